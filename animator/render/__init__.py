@@ -4,13 +4,16 @@
     render_buffers(state)  the image with the (supersampled) depth and visibility buffers
 
 One frame (frame.draw), stage by stage, each a numba kernel (see the modules):
-  pipeline.gather      objects -> world positions, normals, clip coordinates, faces, edges
+  pipeline.gather      objects -> world positions, normals, clip coordinates, screen
+                       positions (raster.project_vertex), faces, edges
   shading.*_colors     Gouraud vertex colors, flat face colors (only where used)
-  raster.setup/clip    reject, clip (near plane + guard band), project, cull
-  raster.rasterize     depth + triangle-id visibility buffer, top-left rule
-  lines.*              wireframe / hidden-line edges, depth-tested
-  shading.shade_frame  shade the visible pixels (perspective-correct), average the
-                       antialias blocks, encode (output: linear / sRGB), tone
+  raster.setup/clip    reject, clip (near plane + guard band), cull, set up (depth and
+                       shading planes), bin to row strips
+  lines.*              wireframe / hidden-line edges: clip, project, bin to row strips
+  strips.draw_strips   per row strip, on the thread that owns it: depth + triangle-id
+                       visibility buffer (top-left rule), lines (depth-tested), shade
+                       the visible pixels (shading.shade_row, perspective-correct),
+                       average the antialias blocks, encode (output: linear / sRGB), tone
 camera.py holds the view and projection matrices.
 """
 from __future__ import annotations
@@ -19,7 +22,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from animator.render.frame import draw
+from animator import runtime
+
+runtime.choose()  # the threading layer, before any kernel runs
+
+from animator.render.frame import draw  # noqa: E402
 from animator.render.pipeline import Workspace, workspace
 from animator.scene.state import FrameState
 
@@ -42,20 +49,24 @@ class RenderBuffers:
 
 
 def render(state: FrameState) -> np.ndarray:
-    """Render one frame: an (H, W, 3) uint8 C-contiguous image, H, W = size[1], size[0]."""
-    return draw(state, workspace()).image
+    """Render one frame: an (H, W, 3) uint8 C-contiguous image, H, W = size[1], size[0].
+
+    Safe to call from several threads at once (each has its own buffers; see
+    animator.runtime for the threading layer)."""
+    with runtime.kernel_lock():
+        return draw(state, workspace()).image
 
 
 def render_buffers(state: FrameState) -> RenderBuffers:
     """Render one frame and keep copies of its buffers (for tests and debugging)."""
-    d = draw(state, Workspace())
-    face_of = np.arange(d.ntri, dtype=np.int64)
-    face_of[d.nface:] = d.esrc[: d.ntri - d.nface]
+    with runtime.kernel_lock():
+        d = draw(state, Workspace(), export=True)
+    t = d.tri
+    face_of = np.arange(t.ntri, dtype=np.int64)
+    face_of[t.nface:] = t.tsrc[t.nface:t.ntri]
     return RenderBuffers(
-        image=d.image, depth=d.depth.copy(), ids=d.ids.copy(), face_of=face_of,
+        image=d.image, depth=d.depth, ids=d.ids, face_of=face_of,
         object_faces=tuple((span[3], span[4]) for span in d.geo.spans),
-        raster_x=d.tri.tx[: d.ntri].copy(), raster_y=d.tri.ty[: d.ntri].copy(),
-        raster_flag=d.tri.tflag[: d.ntri].copy(),
+        raster_x=t.tX[: t.ntri].astype(np.int64), raster_y=t.tY[: t.ntri].astype(np.int64),
+        raster_flag=t.tflag[: t.ntri].copy(),
     )
-
-

@@ -22,22 +22,33 @@ def _normalize(v: np.ndarray) -> np.ndarray:
     return v / n if n > 0.0 else v
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.cross of two 3-vectors (the same products and differences), without its
+    general machinery."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
+def _norm(v: np.ndarray) -> float:
+    return float(np.linalg.norm(v))
+
+
 def view_basis(position, target, up) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(right, true up, forward) unit vectors of a look-at camera, in world space."""
     position = np.asarray(position, dtype=np.float64)
     forward = np.asarray(target, dtype=np.float64) - position
-    if not np.linalg.norm(forward) > 0.0:
+    if not _norm(forward) > 0.0:
         forward = np.array([0.0, 0.0, -1.0])  # target at the eye: keep the default view
     forward = _normalize(forward)
     up = np.asarray(up, dtype=np.float64)
     candidates = (up, FALLBACK_UP, np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0]))
     for cand in candidates:
-        side = np.cross(forward, cand)
-        norm_c = float(np.linalg.norm(cand))
-        if norm_c > 0.0 and np.linalg.norm(side) > _PARALLEL_EPS * norm_c:
+        side = _cross(forward, cand)
+        norm_c = _norm(cand)
+        if norm_c > 0.0 and _norm(side) > _PARALLEL_EPS * norm_c:
             break
     right = _normalize(side)
-    true_up = np.cross(right, forward)
+    true_up = _cross(right, forward)
     return right, true_up, forward
 
 
@@ -108,10 +119,13 @@ def eye_for(cam: CameraState, width: int, height: int) -> Eye:
         raise ValueError(f"camera fov must lie in (0, 180) degrees, not {cam.fov}")
     aspect = width / height
     position = np.asarray(cam.position, dtype=np.float64)
-    view = view_matrix(position, cam.target, cam.up)
+    right, true_up, forward = view_basis(position, cam.target, cam.up)
+    view = np.eye(4)
+    view[0, :3], view[1, :3], view[2, :3] = right, true_up, -forward
+    view[:3, 3] = -view[:3, :3] @ position
     proj = projection_matrix(cam, aspect)
     if ortho:
-        dist = float(np.linalg.norm(np.asarray(cam.target, dtype=np.float64) - position))
+        dist = _norm(np.asarray(cam.target, dtype=np.float64) - position)
         pull = LINE_DEPTH_PULL * max(dist, near)
         pull_w, pull_c = 0.0, 2.0 * pull / (far - near)
     else:
@@ -121,7 +135,7 @@ def eye_for(cam: CameraState, width: int, height: int) -> Eye:
     return Eye(
         view_proj=np.ascontiguousarray(proj @ view),
         position=position,
-        back=np.ascontiguousarray(-view_basis(position, cam.target, cam.up)[2]),
+        back=np.ascontiguousarray(-forward),
         orthographic=ortho,
         line_pull_w=pull_w,
         line_pull_c=pull_c,

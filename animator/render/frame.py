@@ -1,49 +1,70 @@
 """One frame, stage by stage: a Python function per stage, a numba kernel (or two) inside.
 
 No Python loop here runs over triangles or pixels; the loop over objects calls the
-per-object lighting kernels (Gouraud vertex colors, flat face colors).
+per-object Gouraud vertex-color kernel. Flat face colors are lit once the faces are
+culled (shading.flat_planes); everything per pixel happens in strips.draw_strips.
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numba
 import numpy as np
 
 from animator.render import lines, raster, shading
-from animator.render.output import SRGB_LUT, SRGB_THRESHOLDS
+from animator.render.output import SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD
 from animator.render.pipeline import PARALLEL_MIN, Geometry, Workspace, gather
+from animator.render.strips import draw_strips
 from animator.scene.state import FrameState
+
+# shading mode -> the kind of screen planes its raster triangles carry
+_PLANE_KIND = {
+    shading.FLAT: raster.PLANE_CONST, shading.GOURAUD: raster.PLANE_COLOR,
+    shading.PHONG: raster.PLANE_NORMAL, shading.BLINN_PHONG: raster.PLANE_NORMAL,
+    shading.HIDDEN_LINE: raster.PLANE_NONE, shading.WIREFRAME: raster.PLANE_NONE,
+}
+_MAX_EXPONENT = 256  # whole shininess up to this is raised by repeated squaring
 
 
 @dataclass
 class Triangles:
     """Raster triangles: the faces (rows < nface), then the clipped pieces."""
 
-    tx: np.ndarray  # (R, 3) int64 fixed-point screen x
-    ty: np.ndarray  # (R, 3) int64 fixed-point screen y
-    tz: np.ndarray  # (R, 3) float64 z_ndc (hidden-line faces pushed back)
-    tiw: np.ndarray  # (R, 3) float64 1 / w
     tflag: np.ndarray  # (R,) int8 raster.SKIP / FRONT / BACK / NEEDS_CLIP
+    tX: np.ndarray  # (R, 3) int32 fixed-point screen x
+    tY: np.ndarray  # (R, 3) int32 fixed-point screen y
+    tzp: np.ndarray  # (R, 3) float64 depth plane: z_ndc at pixel (0, 0), d/dx, d/dy
+    trow: np.ndarray  # (R, 2) int64 first and last row
+    tpl: np.ndarray  # (R, 12) float64 shading planes (raster.py)
+    tmat: np.ndarray  # (R,) int32 material row
+    tsrc: np.ndarray  # (R,) int32 source face
     nface: int
     ntri: int
-    esrc: np.ndarray  # (>= ntri - nface,) int64 source face of each piece
-    cbary: np.ndarray  # (>= ntri - nface, 3, 3) its corners' barycentrics in that face
+    starts: np.ndarray  # (strips + 1,) int64: strip s's triangles are bins[starts[s]:starts[s+1]]
+    bins: np.ndarray  # raster triangle ids
+    mkind: np.ndarray  # (M,) int64 raster.PLANE_* of each material row
 
 
 @dataclass
 class Drawn:
     image: np.ndarray
-    depth: np.ndarray  # workspace buffers: valid until the workspace draws again
+    depth: np.ndarray  # (sh, sw) when exported, else a placeholder
     ids: np.ndarray
     geo: Geometry
-    ntri: int
-    nface: int
-    esrc: np.ndarray
     tri: Triangles
 
 
-def draw(state: FrameState, ws: Workspace) -> Drawn:
+def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
+         times: dict | None = None) -> Drawn:
+    """Render `state` with the buffers of `ws`; `export`: keep full depth and ids.
+
+    For benchmarks: `upto` stops the strip pass early (1: raster and lines only,
+    2: and shading, 3: and encoding: the picture), and `times`, a dict, gets the seconds
+    of the stages before it (gather, colors, setup, lines) and of the strip pass.
+    """
+    clock = time.perf_counter if times is not None else None
+    t0 = clock() if clock else 0.0
     width, height = int(state.size[0]), int(state.size[1])
     if width < 1 or height < 1:
         raise ValueError(f"frame size must be positive, not {state.size}")
@@ -57,45 +78,101 @@ def draw(state: FrameState, ws: Workspace) -> Drawn:
     aa = min(max(int(state.antialias), 1), 4)
     sw, sh = width * aa, height * aa
     cull_back = state.cull != "none"
-    geo = gather(state, sw, sh, aa, ws)
-    vcol, vcolb, fcol = _precomputed_colors(state, geo, cull_back, ws)
-    tri = _triangles(geo, sw, sh, cull_back, ws)
-
-    depth = ws.get("depth", (sh, sw), np.float64)
-    ids = ws.get("ids", (sh, sw), np.int32)
     nthreads = numba.get_num_threads()
-    raster.rasterize(tri.ntri, tri.tx, tri.ty, tri.tz, tri.tflag, depth, ids, nthreads)
-    _lines(geo, sw, sh, aa, depth, ids, nthreads, ws)
+    S = raster.strip_rows(aa)
+    geo = gather(state, sw, sh, aa, ws)
+    t1 = clock() if clock else 0.0
+    vcol, vcolb, fcol = _precomputed_colors(state, geo, cull_back, ws)
+    t2 = clock() if clock else 0.0
+    tri = _triangles(geo, sw, sh, S, cull_back, vcol, vcolb, fcol, nthreads, ws,
+                     float(state.ambient))
+    t3 = clock() if clock else 0.0
+    lstarts, lbins, seg = _lines(geo, sw, sh, aa, S, tri.starts.shape[0] - 1, ws)
+    t4 = clock() if clock else 0.0
 
-    eye = geo.eye
+    if export:
+        depth = np.empty((sh, sw), np.float64)
+        ids = np.empty((sh, sw), np.int32)
+    else:
+        depth = ws.get("depth_none", (1, 1), np.float64)
+        ids = ws.get("ids_none", (1, 1), np.int32)
     image = np.empty((height, width, 3), np.uint8)
     linecol = geo.linecol if len(geo.linecol) else np.zeros((1, 3))
-    shading.shade_frame(
-        image, ids, aa, np.asarray(state.background, dtype=np.float64),
-        state.encoding == "srgb", state.tone == "printer", SRGB_LUT, SRGB_THRESHOLDS,
-        tri.tx, tri.ty, tri.tiw, tri.tflag, tri.nface, tri.esrc, tri.cbary,
-        geo.faces, geo.fmat, geo.pos, geo.nrm, vcol, vcolb, fcol,
-        geo.mcolor, geo.mkd, geo.mks, geo.mshin, geo.mmode,
-        eye.position, eye.back, bool(eye.orthographic), float(state.ambient),
-        _light_arrays(geo), linecol)
-    return Drawn(image=image, depth=depth, ids=ids, geo=geo, ntri=tri.ntri, nface=tri.nface,
-                 esrc=tri.esrc, tri=tri)
+    pad = sw + raster.PAD
+    draw_strips(
+        nthreads, aa, S, tri.starts, tri.bins, tri.tX, tri.tY, tri.tflag, tri.tzp, tri.trow,
+        tri.tpl, tri.tmat, tri.tsrc, tri.mkind, lstarts, lbins, seg, geo.ecol, geo.faces,
+        geo.pos, np.asarray(state.background, dtype=np.float64), linecol, *_materials(geo),
+        *_view(state, geo, sw, sh), *_light_arrays(geo),
+        state.encoding == "srgb", state.tone == "printer", SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD,
+        ws.get("zbuf", (nthreads, S, pad), np.float64),
+        ws.get("ibuf", (nthreads, S, pad), np.int32),
+        ws.get("cbuf", (nthreads, S, pad), np.int32),
+        ws.get("abuf", (nthreads, 4, S, pad), np.float64),
+        ws.get("ebuf", (nthreads, S, 2), np.int64),
+        ws.get("rowbuf", (nthreads, 3, sw), np.float64),
+        ws.get("acc", (nthreads, 3, width), np.float64),
+        ws.get("fs", (nthreads, shading.NSCRATCH, shading.CHUNK), np.float32),
+        image, export, depth, ids, upto)
+    if times is not None:
+        t5 = clock()
+        for key, dt in (("gather", t1 - t0), ("colors", t2 - t1), ("setup", t3 - t2),
+                        ("lines", t4 - t3), ("strips", t5 - t4)):
+            times[key] = times.get(key, 0.0) + dt
+    return Drawn(image=image, depth=depth, ids=ids, geo=geo, tri=tri)
 
 
 def _light_arrays(geo: Geometry):
     return geo.ltype, geo.ldir, geo.lpos, geo.lcol, geo.lrange
 
 
+def _materials(geo: Geometry):
+    """The material table for the deferred pass, with the whole exponents (-1: not
+    whole, or above _MAX_EXPONENT: raised by `**`) and the Blinn flags."""
+    shin = geo.mshin
+    whole = (shin == np.floor(shin)) & (shin >= 0) & (shin <= _MAX_EXPONENT)
+    mexp = np.where(whole, shin, -1).astype(np.int64)
+    mblinn = (geo.mmode == shading.BLINN_PHONG).astype(np.int64)
+    return geo.mcolor, geo.mkd, geo.mks, geo.mshin, geo.mmode, mexp, mblinn
+
+
+def _view(state: FrameState, geo: Geometry, sw: int, sh: int):
+    """What the deferred pass needs of the eye: the pixel rays (world direction from
+    the eye through pixel (px, py)'s center: D0 + px Dx + py Dy), the map from
+    (px, py, z_ndc) back to world space (homogeneous: U0 + px Ux + py Uy + z Uz), and
+    whether there are point lights."""
+    eye = geo.eye
+    inv = np.linalg.inv(eye.view_proj)
+    # NDC of pixel centers: x = (px + 0.5) 2 / sw - 1, y = 1 - (py + 0.5) 2 / sh
+    unproj = np.empty((4, 4))
+    unproj[0] = inv[:, 0] * (1.0 / sw - 1.0) + inv[:, 1] * (1.0 - 1.0 / sh) + inv[:, 3]
+    unproj[1] = inv[:, 0] * (2.0 / sw)
+    unproj[2] = inv[:, 1] * (-2.0 / sh)
+    unproj[3] = inv[:, 2]
+    dray = np.zeros((3, 3))
+    if not eye.orthographic:
+        def near_point(px, py):
+            h = unproj[0] + px * unproj[1] + py * unproj[2] - unproj[3]
+            return h[:3] / h[3]
+        p00 = near_point(0.0, 0.0)
+        dray[0] = p00 - eye.position
+        dray[1] = near_point(1.0, 0.0) - p00
+        dray[2] = near_point(0.0, 1.0) - p00
+    return (bool(eye.orthographic), eye.back, np.ascontiguousarray(dray), unproj,
+            float(state.ambient), bool((geo.ltype == shading.POINT).any()))
+
+
 def _precomputed_colors(state: FrameState, geo: Geometry, cull_back: bool, ws: Workspace):
-    """Gouraud vertex colors (front, and flipped for back faces when they are drawn) and
-    flat face colors, for the objects that use them; the rest of the rows stay unset."""
+    """Gouraud vertex colors (front, and flipped for back faces when they are drawn), for
+    the objects that use them; the rest of the rows stay unset. (Flat face colors are
+    lit after culling: shading.flat_planes.)"""
     eye = geo.eye
     ortho = bool(eye.orthographic)
     ambient = float(state.ambient)
-    nv, nface = geo.pos.shape[0], geo.faces.shape[0]
+    nv = geo.pos.shape[0]
     vcol = ws.get("vcol", (nv, 3), np.float64)
     vcolb = vcol if cull_back else ws.get("vcolb", (nv, 3), np.float64)
-    fcol = ws.get("fcol", (nface, 3), np.float64)
+    fcol = ws.get("fcol", (1, 3), np.float64)  # unused: flat colors are lit after culling
     lights = _light_arrays(geo)
     for k, v0, v1, f0, f1 in geo.spans:
         mode = geo.mmode[k]
@@ -105,50 +182,71 @@ def _precomputed_colors(state: FrameState, geo: Geometry, cull_back: bool, ws: W
                       else shading.vertex_colors_serial)
             kernel(geo.pos[v0:v1], geo.nrm[v0:v1], *mat, ambient, eye.position, eye.back,
                    ortho, lights, vcol[v0:v1], vcolb[v0:v1], not cull_back)
-        elif mode == shading.FLAT and f1 > f0:
-            kernel = (shading.face_colors if f1 - f0 >= PARALLEL_MIN
-                      else shading.face_colors_serial)
-            kernel(geo.faces[f0:f1], geo.pos, *mat, False, ambient, eye.position, eye.back,
-                   ortho, lights, fcol[f0:f1])
     return vcol, vcolb, fcol
 
 
-def _triangles(geo: Geometry, sw: int, sh: int, cull_back: bool, ws: Workspace) -> Triangles:
-    """Reject, clip, project and cull the frame's faces."""
+def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, vcolb, fcol,
+               nthreads: int, ws: Workspace, ambient: float) -> Triangles:
+    """Reject, clip, project, cull and set up the frame's faces; bin them to strips."""
     G = raster.guard_band(sw, sh)
     nface = geo.faces.shape[0]
+    nstrips = -(-sh // S)
+    mkind = np.array([_PLANE_KIND[int(m)] for m in geo.mmode], np.int64)
 
     def buffers(cap, keep=0):
-        return (ws.get("tx", (cap, 3), np.int64, keep), ws.get("ty", (cap, 3), np.int64, keep),
-                ws.get("tz", (cap, 3), np.float64, keep),
-                ws.get("tiw", (cap, 3), np.float64, keep),
-                ws.get("tflag", (cap,), np.int8, keep))
+        return (ws.get("tflag", (cap,), np.int8, keep), ws.get("tX", (cap, 3), np.int32, keep),
+                ws.get("tY", (cap, 3), np.int32, keep),
+                ws.get("tzp", (cap, 3), np.float64, keep),
+                ws.get("trow", (cap, 2), np.int64, keep),
+                ws.get("tpl", (cap, raster.NPLANE), np.float64, keep),
+                ws.get("tmat", (cap,), np.int32, keep), ws.get("tsrc", (cap,), np.int32, keep))
 
-    tx, ty, tz, tiw, tflag = buffers(nface)
-    raster.setup_triangles(geo.faces, geo.fmat, geo.moffset, geo.clip, G, sw, sh, cull_back,
-                           tx, ty, tz, tiw, tflag)
-    todo = np.flatnonzero(tflag == raster.NEEDS_CLIP)
-    room = max(raster.MAX_PIECES * todo.size, 1)
-    esrc = ws.get("esrc", (room,), np.int64)
-    cbary = ws.get("cbary", (room, 3, 3), np.float64)
+    counts = ws.get("counts", (nthreads + 1, nstrips), np.int64)
+    bufs = buffers(nface)
+    raster.setup_faces(geo.faces, geo.fmat, mkind, geo.moffset, geo.vx, geo.vy, geo.vz,
+                       geo.viw, geo.vcode, geo.nrm, vcol, vcolb, fcol, sh, S, cull_back,
+                       *bufs, counts)
+    todo = np.flatnonzero(bufs[0] == raster.NEEDS_CLIP)
     npieces = 0
     if todo.size:
-        tx, ty, tz, tiw, tflag = buffers(nface + room, keep=nface)
-        npieces = raster.clip_triangles(todo, geo.faces, geo.fmat, geo.moffset, geo.clip, G,
-                                        sw, sh, cull_back, tx, ty, tz, tiw, tflag, nface,
-                                        esrc, cbary)
-    return Triangles(tx=tx, ty=ty, tz=tz, tiw=tiw, tflag=tflag, nface=nface,
-                     ntri=nface + npieces, esrc=esrc, cbary=cbary)
+        bufs = buffers(nface + raster.MAX_PIECES * todo.size, keep=nface)
+        npieces = raster.clip_faces(todo, geo.faces, geo.fmat, mkind, geo.moffset, geo.clip,
+                                    G, sw, sh, S, cull_back, geo.nrm, vcol, vcolb, fcol,
+                                    nface, *bufs, counts)
+    else:
+        counts[nthreads] = 0
+    ntri = nface + npieces
+    starts = ws.get("starts", (nstrips + 1,), np.int64)
+    offsets = ws.get("offsets", (nthreads + 1, nstrips), np.int64)
+    total = raster.bin_offsets(counts, starts, offsets)
+    bins = ws.get("bins", (max(total, 1),), np.int32)
+    raster.fill_bins(bufs[0], bufs[4], nface, ntri, S, offsets, bins)
+    tflag, tX, tY, tzp, trow, tpl, tmat, tsrc = bufs
+    mflat = geo.mmode == shading.FLAT
+    if mflat.any():
+        eye = geo.eye
+        shading.flat_planes(ntri, tflag, tmat, tsrc, mflat, geo.faces, geo.pos, geo.mcolor,
+                            geo.mkd, geo.mks, geo.mshin, float(ambient), eye.position,
+                            eye.back, bool(eye.orthographic), _light_arrays(geo), tpl)
+    return Triangles(tflag=tflag, tX=tX, tY=tY, tzp=tzp, trow=trow, tpl=tpl, tmat=tmat,
+                     tsrc=tsrc, nface=nface, ntri=ntri, starts=starts, bins=bins,
+                     mkind=mkind)
 
 
-def _lines(geo: Geometry, sw: int, sh: int, aa: int, depth, ids, nthreads: int,
-           ws: Workspace) -> None:
-    """Wireframe and hidden-line edges, aa pixels wide, into depth and ids."""
+def _lines(geo: Geometry, sw: int, sh: int, aa: int, S: int, nstrips: int, ws: Workspace):
+    """Wireframe and hidden-line edges: projected, clipped, binned to strips."""
     ne = geo.edges.shape[0]
+    seg = ws.get("seg", (max(ne, 1), 6), np.float64)
+    starts = ws.get("lstarts", (nstrips + 1,), np.int64)
     if not ne:
-        return
-    seg = ws.get("seg", (ne, 6), np.float64)
+        starts[:] = 0
+        return starts, ws.get("lbins", (1,), np.int32), seg
     valid = ws.get("valid", (ne,), np.int8)
+    rows = ws.get("lrows", (ne, 2), np.int64)
     lines.project_lines(geo.edges, geo.edraw, geo.clip, raster.guard_band(sw, sh), sw, sh,
                         geo.eye.line_pull_w, geo.eye.line_pull_c, seg, valid)
-    lines.draw_lines(seg, valid, geo.ecol, aa, depth, ids, nthreads)
+    lines.line_rows(seg, valid, aa, sh, rows)
+    span = np.maximum(rows[:, 1] // S - rows[:, 0] // S + 1, 0)
+    bins = ws.get("lbins", (max(int(span[rows[:, 0] <= rows[:, 1]].sum()), 1),), np.int32)
+    lines.bin_lines(rows, S, nstrips, starts, bins)
+    return starts, bins, seg

@@ -49,6 +49,10 @@ def _tables() -> tuple[np.ndarray, np.ndarray]:
 
 
 SRGB_LUT, SRGB_THRESHOLDS = _tables()
+# per cell of the grid, the threshold encode() compares with (thresholds[lut[cell]]):
+# indexed by the cell too, so the two loads of a lookup do not wait on each other
+SRGB_CELL_THRESHOLD = np.ascontiguousarray(SRGB_THRESHOLDS[SRGB_LUT])
+SRGB_CELL_LEVEL = np.ascontiguousarray(SRGB_LUT.astype(np.int32))
 
 
 @njit(inline="always")

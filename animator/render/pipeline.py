@@ -10,6 +10,7 @@ from frame to frame (Workspace).
 """
 from __future__ import annotations
 
+import math
 import threading
 import weakref
 from dataclasses import dataclass
@@ -18,6 +19,7 @@ import numpy as np
 from numba import njit, prange
 
 from animator.render.camera import Eye, eye_for
+from animator.render.raster import guard_band, project_vertex
 from animator.render.shading import (
     DIRECTIONAL, HIDDEN_LINE, POINT, SHADING_CODES, WIREFRAME,
 )
@@ -31,10 +33,16 @@ class Workspace:
 
     def __init__(self) -> None:
         self._bufs: dict[str, np.ndarray] = {}
+        self._views: dict[str, np.ndarray] = {}  # the last view handed out, by name
+        self.generation = 0  # bumped whenever a buffer is replaced
+        self.memo: dict = {}  # what gather() may reuse from the last frame
 
     def get(self, name: str, shape: tuple[int, ...], dtype, keep: int = 0) -> np.ndarray:
         """A C-contiguous array of `shape`; `keep` leading rows survive a regrowth."""
-        n = int(np.prod(shape))
+        view = self._views.get(name)
+        if view is not None and view.shape == shape and view.dtype == dtype:
+            return view
+        n = math.prod(shape)
         buf = self._bufs.get(name)
         if buf is None or buf.size < n or buf.dtype != np.dtype(dtype):
             new = np.empty(max(n + n // 4, 16), dtype)
@@ -42,7 +50,9 @@ class Workspace:
                 row = n // shape[0] if shape[0] else 0
                 new[: keep * row] = buf[: keep * row]
             self._bufs[name] = buf = new
-        return buf[:n].reshape(shape)
+            self.generation += 1
+        view = self._views[name] = buf[:n].reshape(shape)
+        return view
 
 
 _local = threading.local()
@@ -61,7 +71,8 @@ PARALLEL_MIN = 16384
 
 
 @njit(inline="always")
-def _transform_one(i, verts, normals, m, nm, q, pos, nrm, clip):
+def _transform_one(i, verts, normals, m, nm, q, G, hw, hh, pos, nrm, clip, vx, vy, vz, viw,
+                   vcode):
     x, y, z = verts[i, 0], verts[i, 1], verts[i, 2]
     wx = m[0, 0] * x + m[0, 1] * y + m[0, 2] * z + m[0, 3]
     wy = m[1, 0] * x + m[1, 1] * y + m[1, 2] * z + m[1, 3]
@@ -80,19 +91,25 @@ def _transform_one(i, verts, normals, m, nm, q, pos, nrm, clip):
     nrm[i, 0] = nx * inv
     nrm[i, 1] = ny * inv
     nrm[i, 2] = nz * inv
+    project_vertex(i, clip, G, hw, hh, vx, vy, vz, viw, vcode)
 
 
 @njit(parallel=True, **_OPTS)
-def transform_vertices(verts, normals, world, normal_m, view_proj, pos, nrm, clip):
-    """Object -> world positions and unit normals, and world -> clip coordinates."""
+def transform_vertices(verts, normals, world, normal_m, view_proj, G, hw, hh, pos, nrm, clip,
+                       vx, vy, vz, viw, vcode):
+    """Object -> world positions and unit normals, world -> clip coordinates, and the
+    screen projection (raster.project_vertex)."""
     for i in prange(verts.shape[0]):
-        _transform_one(i, verts, normals, world, normal_m, view_proj, pos, nrm, clip)
+        _transform_one(i, verts, normals, world, normal_m, view_proj, G, hw, hh, pos, nrm,
+                       clip, vx, vy, vz, viw, vcode)
 
 
 @njit(**_OPTS)
-def transform_vertices_serial(verts, normals, world, normal_m, view_proj, pos, nrm, clip):
+def transform_vertices_serial(verts, normals, world, normal_m, view_proj, G, hw, hh, pos,
+                              nrm, clip, vx, vy, vz, viw, vcode):
     for i in range(verts.shape[0]):
-        _transform_one(i, verts, normals, world, normal_m, view_proj, pos, nrm, clip)
+        _transform_one(i, verts, normals, world, normal_m, view_proj, G, hw, hh, pos, nrm,
+                       clip, vx, vy, vz, viw, vcode)
 
 
 @njit(inline="always")
@@ -210,6 +227,11 @@ class Geometry:
     pos: np.ndarray  # (Nv, 3) float64
     nrm: np.ndarray  # (Nv, 3) float64, unit
     clip: np.ndarray  # (Nv, 4) float64
+    vx: np.ndarray  # (Nv,) int32 fixed-point screen x (raster.project_vertex)
+    vy: np.ndarray  # (Nv,) int32 fixed-point screen y
+    vz: np.ndarray  # (Nv,) float64 z_ndc
+    viw: np.ndarray  # (Nv,) float64 1 / w
+    vcode: np.ndarray  # (Nv,) uint8 outcode, raster.OUT_GUARD: needs clipping
     faces: np.ndarray  # (F, 3) int32, global vertex indices, faces drawn into depth
     fmat: np.ndarray  # (F,) int32, material row per face
     edges: np.ndarray  # (E, 2) int32, global vertex indices, lines to draw
@@ -265,8 +287,19 @@ def _lights(state: FrameState):
     return ltype, ldir, lpos, lcol, lrange
 
 
+def _same(a, b) -> bool:
+    return a is b or (a is not None and b is not None and a.shape == b.shape
+                      and bool((a == b).all()))
+
+
 def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -> Geometry:
-    """Transform every object of the frame; `width` x `height` is the raster's size."""
+    """Transform every object of the frame; `width` x `height` is the raster's size.
+
+    What the last frame of the same workspace left in its buffers is kept where it
+    still holds: an object whose vertex arrays (the very same arrays: FrameState's
+    are not written to), world matrix, camera and raster size are unchanged is not
+    transformed again, and face and edge lists that sit where they sat are not copied.
+    """
     eye = eye_for(state.camera, width, height)
     objs = state.objects
     nobj = len(objs)
@@ -284,6 +317,11 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
     pos = ws.get("pos", (nv, 3), np.float64)
     nrm = ws.get("nrm", (nv, 3), np.float64)
     clip = ws.get("clip", (nv, 4), np.float64)
+    vx = ws.get("vx", (nv,), np.int32)
+    vy = ws.get("vy", (nv,), np.int32)
+    vz = ws.get("vz", (nv,), np.float64)
+    viw = ws.get("viw", (nv,), np.float64)
+    vcode = ws.get("vcode", (nv,), np.uint8)
     faces = ws.get("faces", (nf, 3), np.int32)
     fmat = ws.get("fmat", (nf,), np.int32)
     edges = ws.get("edges", (ne, 2), np.int32)
@@ -303,6 +341,16 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
 
     worlds = np.array([o.world for o in objs], dtype=np.float64).reshape(nobj, 4, 4)
     normal_ms, dets = _normal_matrices(worlds[:, :3, :3])
+    G = guard_band(width, height)
+    hw, hh = 0.5 * width, 0.5 * height
+    view_proj = eye.view_proj
+    # what the last frame left: per object slot, the arrays and matrices it used
+    memo = ws.memo
+    if memo.get("generation") != ws.generation or memo.get("size") != (width, height) \
+            or not _same(memo.get("view_proj"), view_proj):
+        memo.clear()
+    old = memo.get("slots", {})
+    slots = {}
 
     vo = fo = eo = 0
     for k, (obj, mode) in enumerate(zip(objs, modes)):
@@ -316,22 +364,37 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
         # center lies from its edge (half the line width, and a margin)
         moffset[k] = 0.5 * aa + 1.0 if mode == HIDDEN_LINE else 0.0
 
-        verts = np.ascontiguousarray(obj.vertices, dtype=np.float64)
-        n = len(verts)
-        normals = np.ascontiguousarray(obj.vertex_normals, dtype=np.float64)
-        if normals.shape != verts.shape:
-            normals = np.zeros_like(verts)
-        if n:
-            kernel = transform_vertices if n >= PARALLEL_MIN else transform_vertices_serial
-            kernel(verts, normals, worlds[k], normal_ms[k], eye.view_proj,
-                   pos[vo:vo + n], nrm[vo:vo + n], clip[vo:vo + n])
+        prev = old.get(k)
+        n = len(obj.vertices)
+        flip = bool(dets[k] < 0.0)
+        slot = dict(prev) if prev is not None and prev["vo"] == vo else {"vo": vo}
+        if not (slot.get("vertices") is obj.vertices
+                and slot.get("normals") is obj.vertex_normals
+                and _same(slot.get("world"), worlds[k])):
+            slot.update(vertices=obj.vertices, normals=obj.vertex_normals,
+                        world=worlds[k].copy())
+            verts = np.ascontiguousarray(obj.vertices, dtype=np.float64)
+            normals = np.ascontiguousarray(obj.vertex_normals, dtype=np.float64)
+            if normals.shape != verts.shape:
+                normals = np.zeros_like(verts)
+            if n:
+                kernel = transform_vertices if n >= PARALLEL_MIN else transform_vertices_serial
+                kernel(verts, normals, worlds[k], normal_ms[k], view_proj, G, hw, hh,
+                       pos[vo:vo + n], nrm[vo:vo + n], clip[vo:vo + n], vx[vo:vo + n],
+                       vy[vo:vo + n], vz[vo:vo + n], viw[vo:vo + n], vcode[vo:vo + n])
         f0 = fo
         if mode != WIREFRAME and len(obj.faces):
-            fs = np.ascontiguousarray(obj.faces, dtype=np.int32)
-            kernel = offset_indices if len(fs) >= PARALLEL_MIN else offset_indices_serial
-            kernel(fs, np.int32(vo), bool(dets[k] < 0.0), faces[fo:fo + len(fs)])
-            fmat[fo:fo + len(fs)] = k
-            fo += len(fs)
+            nfo = len(obj.faces)
+            if not (slot.get("faces") is obj.faces and slot.get("fo") == fo
+                    and slot.get("flip") == flip and slot.get("fk") == k):
+                fs = np.ascontiguousarray(obj.faces, dtype=np.int32)
+                kernel = offset_indices if nfo >= PARALLEL_MIN else offset_indices_serial
+                kernel(fs, np.int32(vo), flip, faces[fo:fo + nfo])
+                fmat[fo:fo + nfo] = k
+                slot.update(faces=obj.faces, fo=fo, flip=flip, fk=k)
+            fo += nfo
+        else:
+            slot.pop("faces", None)
         if mode in (WIREFRAME, HIDDEN_LINE) and len(obj.edges):
             es = np.ascontiguousarray(obj.edges, dtype=np.int32)
             kernel = offset_indices if len(es) >= PARALLEL_MIN else offset_indices_serial
@@ -340,18 +403,21 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
             if mode == WIREFRAME and cull_back and len(obj.faces):
                 front_face_edges(np.ascontiguousarray(obj.faces, dtype=np.int32),
                                  face_edges_of(obj), pos[vo:vo + n], eye.position, eye.back,
-                                 bool(eye.orthographic), bool(dets[k] < 0.0),
-                                 edraw[eo:eo + len(es)])
+                                 bool(eye.orthographic), flip, edraw[eo:eo + len(es)])
             else:
                 edraw[eo:eo + len(es)] = 1
             eo += len(es)
             linecol.append(line_color if line_color is not None else mcolor[k].copy())
+        slots[k] = slot
         spans.append((k, vo, vo + n, f0, fo))
         vo += n
+    memo.update(generation=ws.generation, size=(width, height), view_proj=view_proj.copy(),
+                slots=slots)
 
     ltype, ldir, lpos, lcol, lrange = _lights(state)
     return Geometry(
-        eye=eye, pos=pos, nrm=nrm, clip=clip, faces=faces, fmat=fmat, edges=edges,
+        eye=eye, pos=pos, nrm=nrm, clip=clip, vx=vx, vy=vy, vz=vz, viw=viw, vcode=vcode,
+        faces=faces, fmat=fmat, edges=edges,
         ecol=ecol, edraw=edraw, linecol=np.array(linecol, dtype=np.float64).reshape(-1, 3),
         mcolor=mcolor, mkd=mkd, mks=mks, mshin=mshin, mmode=mmode, moffset=moffset,
         spans=spans, ltype=ltype, ldir=ldir, lpos=lpos, lcol=lcol, lrange=lrange,

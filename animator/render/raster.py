@@ -1,22 +1,38 @@
-"""Triangles in clip space -> a depth buffer and a visibility buffer (triangle ids).
+"""Triangles in clip space -> raster triangles, bins of row strips, depth + visibility.
 
 Steps, each a numba kernel:
-- `setup_triangles` (parallel over faces): trivially reject what lies outside the view
-  frustum, mark what needs clipping, project the rest to fixed-point screen coordinates
-  (1/256 pixel, int64), cull by the sign of the exact integer area.
-- `clip_triangles` (serial, over the few marked faces): Sutherland-Hodgman in homogeneous
+- `project_vertices` (with the vertex transform, pipeline.py): each vertex's outcode
+  against the view frustum and the guard band, and, where it lies inside the guard band
+  in front of the near plane, its fixed-point screen position (1/256 pixel), z_ndc and
+  1 / w. A face then needs only integer work to be rejected, culled or kept.
+- `setup_faces` (parallel over chunks of faces): trivially reject what lies outside the
+  view frustum, mark what needs clipping, cull the rest by the sign of the exact
+  integer area, and for each kept raster triangle store what the later passes need:
+  its corners, its depth plane, its rows, and the screen-space planes of its shading
+  attributes (see below); it counts the triangles of each row strip as it goes.
+- `clip_faces` (serial, over the few marked faces): Sutherland-Hodgman in homogeneous
   clip space against the near plane and a guard band, the polygon re-triangulated as a
-  fan. Every clipped vertex keeps its barycentric coordinates in the source triangle, so
-  the shading pass interpolates attributes of any triangle the same way.
-- `rasterize` (parallel): the screen is cut into strips of STRIP rows, dealt out to the
-  threads in turn, so no two threads write one pixel. Coverage is exact: integer edge
-  functions at pixel centers with the top-left fill rule, solved per row for the span of
-  covered pixels. Depth is z_ndc interpolated linearly in screen space; nearest wins,
-  strictly less.
+  fan. Every clipped corner keeps its barycentric coordinates in the source face, so
+  its attributes are those of the source face at that point.
+- `fill_bins` (parallel): the raster triangles of each strip of STRIP rows, in drawing
+  order (faces, then clipped pieces).
+- `raster_strip` (called per strip by frame.draw_strips): coverage is exact: integer
+  edge functions at pixel centers with the top-left fill rule, solved per row for the
+  span of covered pixels. Depth is z_ndc interpolated linearly in screen space; nearest
+  wins, strictly less. The strips are dealt out to the threads in turn, so no two
+  threads write one pixel, and a strip's buffers stay in the thread's cache.
 
-Raster triangle r < F is source face r itself; clipped pieces are appended after F, each
-with its source face (`esrc`) and the barycentric coordinates of its three corners in
-that face (`cbary`).
+Shading planes: attribute q / w and 1 / w are affine in screen space over a triangle, so
+each is stored as q(px, py) = C + A px + B py over pixel (px, py)'s center (12 values a
+triangle: three attributes, then 1 / w). The attributes are the vertex normal, turned
+around for a face seen from behind (phong / blinn-phong: only its direction is used,
+so q / w needs no division), the vertex color (gouraud, front or back as seen), or the
+face color with A = B = 0 and 1 / w = 1 (flat: shading.flat_planes fills in the color,
+lit only for the triangles kept). Interpolation is perspective-correct:
+q = (q / w) / (1 / w).
+
+Raster triangle r < F is source face r itself; clipped pieces follow, each knowing its
+source face (`tsrc`).
 """
 from __future__ import annotations
 
@@ -25,7 +41,7 @@ from numba import njit, prange
 
 SUBPIXEL = 256  # fixed-point steps per pixel (8 bits)
 HALF = 128  # a pixel center, in fixed-point steps from the pixel's corner
-STRIP = 8  # rows per strip of the screen owned by one thread
+STRIP = 16  # supersampled rows per strip of the screen owned by one thread (see strip_rows)
 MAX_SCREEN = 2**20  # |screen coordinate| bound, in pixels, so int64 edge math is safe
 
 # raster triangle flags
@@ -33,6 +49,15 @@ SKIP, FRONT, BACK, NEEDS_CLIP = 0, 1, 2, 3
 
 # A clipped triangle has at most 3 + 5 corners (5 clip planes): at most 6 fan triangles.
 MAX_PIECES = 6
+
+# vertex codes: bits 0-5 the view frustum planes outside of, bit 6 outside the guard
+# band or behind the near plane (the face must be clipped)
+OUT_GUARD = 64
+
+# shading plane kinds (the `kind` argument of the emit, by material shading mode)
+PLANE_NORMAL, PLANE_COLOR, PLANE_CONST, PLANE_NONE = 0, 1, 2, 3
+PAD = 32  # extra columns of the strip buffers, for fixed-width writes past the edge
+NPLANE = 12  # floats per raster triangle: three attributes, then 1 / w, each (C, A, B)
 
 _OPTS = dict(cache=True, error_model="numpy")
 
@@ -42,60 +67,16 @@ def guard_band(width: int, height: int) -> float:
     return float(2**19) / max(width, height)
 
 
+def strip_rows(aa: int) -> int:
+    """Supersampled rows per strip: a whole number of output rows, about STRIP rows of
+    the raster (16 at antialias 1, 8 output rows at 2, 5 at 3, 4 at 4), so a strip's
+    buffers stay in a core's cache."""
+    return aa * max(4, STRIP // aa)
+
+
 @njit(inline="always")
 def snap(v):
     return np.int64(np.floor(v * SUBPIXEL + 0.5))
-
-
-@njit(inline="always")
-def _emit(r, x0, y0, z0, w0, x1, y1, z1, w1, x2, y2, z2, w2,
-          width, height, cull_back, offset_factor, tx, ty, tz, tiw):
-    """Project one triangle (w > 0) to the screen and store it as raster triangle r.
-
-    Returns its flag: SKIP (zero area, or a back face when culling), FRONT or BACK.
-    """
-    iw0 = 1.0 / w0
-    iw1 = 1.0 / w1
-    iw2 = 1.0 / w2
-    hw = 0.5 * width
-    hh = 0.5 * height
-    X0 = snap((x0 * iw0 + 1.0) * hw)
-    X1 = snap((x1 * iw1 + 1.0) * hw)
-    X2 = snap((x2 * iw2 + 1.0) * hw)
-    Y0 = snap((1.0 - y0 * iw0) * hh)
-    Y1 = snap((1.0 - y1 * iw1) * hh)
-    Y2 = snap((1.0 - y2 * iw2) * hh)
-    # edge function of v1 -> v2 at v0; positive for a counter-clockwise (front) face
-    area = (Y2 - Y1) * (X0 - X1) - (X2 - X1) * (Y0 - Y1)
-    if area == 0:
-        return SKIP
-    if area < 0 and cull_back:
-        return SKIP
-    zn0 = z0 * iw0
-    zn1 = z1 * iw1
-    zn2 = z2 * iw2
-    if offset_factor > 0.0:
-        # polygon offset: push the face back by its largest depth slope per pixel
-        inv = SUBPIXEL / float(area)
-        dzx = ((Y2 - Y1) * zn0 + (Y0 - Y2) * zn1 + (Y1 - Y0) * zn2) * inv
-        dzy = ((X1 - X2) * zn0 + (X2 - X0) * zn1 + (X0 - X1) * zn2) * inv
-        off = offset_factor * max(abs(dzx), abs(dzy))
-        zn0 += off
-        zn1 += off
-        zn2 += off
-    tx[r, 0] = X0
-    tx[r, 1] = X1
-    tx[r, 2] = X2
-    ty[r, 0] = Y0
-    ty[r, 1] = Y1
-    ty[r, 2] = Y2
-    tz[r, 0] = zn0
-    tz[r, 1] = zn1
-    tz[r, 2] = zn2
-    tiw[r, 0] = iw0
-    tiw[r, 1] = iw1
-    tiw[r, 2] = iw2
-    return FRONT if area > 0 else BACK
 
 
 @njit(inline="always")
@@ -124,25 +105,167 @@ def _inside_clip(x, y, z, w, G):
     return z >= -w and x <= gw and x >= -gw and y <= gw and y >= -gw
 
 
+@njit(inline="always")
+def project_vertex(i, clip, G, hw, hh, vx, vy, vz, viw, vcode):
+    """Outcode of vertex i, and its screen position where it is safe to project."""
+    x, y, z, w = clip[i, 0], clip[i, 1], clip[i, 2], clip[i, 3]
+    c = _outcode(x, y, z, w)
+    if _inside_clip(x, y, z, w, G):
+        iw = 1.0 / w
+        vx[i] = snap((x * iw + 1.0) * hw)
+        vy[i] = snap((1.0 - y * iw) * hh)
+        vz[i] = z * iw
+        viw[i] = iw
+    else:
+        c |= OUT_GUARD
+        vx[i] = 0
+        vy[i] = 0
+        vz[i] = 0.0
+        viw[i] = 0.0
+    vcode[i] = c
+
+
+@njit(inline="always")
+def _row_range(Y0, Y1, Y2, height):
+    """Rows whose pixel centers lie within the triangle's vertical extent."""
+    ymin = min(Y0, min(Y1, Y2))
+    ymax = max(Y0, max(Y1, Y2))
+    r0 = -((HALF - ymin) // SUBPIXEL)
+    r1 = (ymax - HALF) // SUBPIXEL
+    return max(r0, 0), min(r1, height - 1)
+
+
+@njit(inline="always")
+def _plane(r, slot, q0, q1, q2, X0, Y0, X1, Y1, X2, Y2, inv_area, tpl):
+    """Store q's screen plane over pixel centers: q = C + A px + B py."""
+    a_sub = (q0 * float(Y2 - Y1) + q1 * float(Y0 - Y2) + q2 * float(Y1 - Y0)) * inv_area
+    b_sub = -(q0 * float(X2 - X1) + q1 * float(X0 - X2) + q2 * float(X1 - X0)) * inv_area
+    tpl[r, slot] = q0 + a_sub * float(HALF - X0) + b_sub * float(HALF - Y0)
+    tpl[r, slot + 1] = a_sub * SUBPIXEL
+    tpl[r, slot + 2] = b_sub * SUBPIXEL
+
+
+@njit(inline="always")
+def _emit(r, X0, Y0, z0, iw0, X1, Y1, z1, iw1, X2, Y2, z2, iw2, height, S, cull_back,
+          offset_factor, kind, a0, a1, a2, tX, tY, tzp, trow, tpl):
+    """Store raster triangle r (corners already projected); a0..a2 its corners'
+    attribute triples. Returns its flag: SKIP (zero area, or a back face when
+    culling), FRONT or BACK."""
+    # edge function of v1 -> v2 at v0; positive for a counter-clockwise (front) face
+    area = (Y2 - Y1) * (X0 - X1) - (X2 - X1) * (Y0 - Y1)
+    if area == 0:
+        return SKIP
+    if area < 0 and cull_back:
+        return SKIP
+    zn0, zn1, zn2 = z0, z1, z2
+    if offset_factor > 0.0:
+        # polygon offset: push the face back by its largest depth slope per pixel
+        inv = SUBPIXEL / float(area)
+        dzx = ((Y2 - Y1) * zn0 + (Y0 - Y2) * zn1 + (Y1 - Y0) * zn2) * inv
+        dzy = ((X1 - X2) * zn0 + (X2 - X0) * zn1 + (X0 - X1) * zn2) * inv
+        off = offset_factor * max(abs(dzx), abs(dzy))
+        zn0 += off
+        zn1 += off
+        zn2 += off
+    tX[r, 0] = X0
+    tX[r, 1] = X1
+    tX[r, 2] = X2
+    tY[r, 0] = Y0
+    tY[r, 1] = Y1
+    tY[r, 2] = Y2
+    # depth plane z = zc + dzx * px + dzy * py over pixel centers (the edge functions,
+    # scaled to whole pixels, over the doubled area)
+    inv = 1.0 / float(area)
+    dzx = (float((Y2 - Y1) * SUBPIXEL) * zn0 + float((Y0 - Y2) * SUBPIXEL) * zn1
+           + float((Y1 - Y0) * SUBPIXEL) * zn2) * inv
+    dzy = (float((X1 - X2) * SUBPIXEL) * zn0 + float((X2 - X0) * SUBPIXEL) * zn1
+           + float((X0 - X1) * SUBPIXEL) * zn2) * inv
+    cx0 = (X0 - HALF) / SUBPIXEL
+    cy0 = (Y0 - HALF) / SUBPIXEL
+    tzp[r, 0] = zn0 - dzx * cx0 - dzy * cy0
+    tzp[r, 1] = dzx
+    tzp[r, 2] = dzy
+    ylo, yhi = _row_range(Y0, Y1, Y2, height)
+    trow[r, 0] = ylo
+    trow[r, 1] = yhi
+    # shading planes
+    if kind == PLANE_CONST:
+        for k in range(3):
+            tpl[r, 3 * k] = a0[k]
+            tpl[r, 3 * k + 1] = 0.0
+            tpl[r, 3 * k + 2] = 0.0
+        tpl[r, 9] = 1.0
+        tpl[r, 10] = 0.0
+        tpl[r, 11] = 0.0
+    elif kind != PLANE_NONE:
+        sgn = -1.0 if (kind == PLANE_NORMAL and area < 0) else 1.0
+        for k in range(3):
+            _plane(r, 3 * k, sgn * a0[k] * iw0, sgn * a1[k] * iw1, sgn * a2[k] * iw2,
+                   X0, Y0, X1, Y1, X2, Y2, inv, tpl)
+        if kind != PLANE_NORMAL:  # a normal's direction needs no 1 / w
+            _plane(r, 9, iw0, iw1, iw2, X0, Y0, X1, Y1, X2, Y2, inv, tpl)
+    return FRONT if area > 0 else BACK
+
+
+@njit(inline="always")
+def _attrs(kind, f, i, nrm, vcol, vcolb, fcol, back):
+    """Attribute triple of corner vertex i of face f for a plane of this kind."""
+    if kind == PLANE_NORMAL:
+        return nrm[i, 0], nrm[i, 1], nrm[i, 2]
+    if kind == PLANE_COLOR:
+        if back:
+            return vcolb[i, 0], vcolb[i, 1], vcolb[i, 2]
+        return vcol[i, 0], vcol[i, 1], vcol[i, 2]
+    return 0.0, 0.0, 0.0  # PLANE_CONST: shading.flat_planes sets the color
+
+
+@njit(inline="always")
+def _is_back(X0, Y0, X1, Y1, X2, Y2):
+    return (Y2 - Y1) * (X0 - X1) - (X2 - X1) * (Y0 - Y1) < 0
+
+
 @njit(parallel=True, **_OPTS)
-def setup_triangles(faces, fmat, moffset, clip, G, width, height, cull_back,
-                    tx, ty, tz, tiw, tflag):
-    """Flag every face (SKIP / FRONT / BACK / NEEDS_CLIP), projecting the unclipped."""
-    for f in prange(faces.shape[0]):
-        i0 = faces[f, 0]
-        i1 = faces[f, 1]
-        i2 = faces[f, 2]
-        x0, y0, z0, w0 = clip[i0, 0], clip[i0, 1], clip[i0, 2], clip[i0, 3]
-        x1, y1, z1, w1 = clip[i1, 0], clip[i1, 1], clip[i1, 2], clip[i1, 3]
-        x2, y2, z2, w2 = clip[i2, 0], clip[i2, 1], clip[i2, 2], clip[i2, 3]
-        if _outcode(x0, y0, z0, w0) & _outcode(x1, y1, z1, w1) & _outcode(x2, y2, z2, w2):
-            tflag[f] = SKIP
-        elif not (_inside_clip(x0, y0, z0, w0, G) and _inside_clip(x1, y1, z1, w1, G)
-                  and _inside_clip(x2, y2, z2, w2, G)):
-            tflag[f] = NEEDS_CLIP
-        else:
-            tflag[f] = _emit(f, x0, y0, z0, w0, x1, y1, z1, w1, x2, y2, z2, w2,
-                             width, height, cull_back, moffset[fmat[f]], tx, ty, tz, tiw)
+def setup_faces(faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, nrm, vcol, vcolb,
+                fcol, height, S, cull_back, tflag, tX, tY, tzp, trow, tpl, tmat, tsrc,
+                counts):
+    """Flag every face (SKIP / FRONT / BACK / NEEDS_CLIP), set up the kept ones, and
+    count per chunk of faces (counts' rows) the kept ones of each strip (its columns)."""
+    nchunks = counts.shape[0] - 1  # the last row is the clipped pieces'
+    nf = faces.shape[0]
+    for c in prange(nchunks):
+        for s in range(counts.shape[1]):
+            counts[c, s] = 0
+        f0 = nf * c // nchunks
+        f1 = nf * (c + 1) // nchunks
+        for f in range(f0, f1):
+            i0 = faces[f, 0]
+            i1 = faces[f, 1]
+            i2 = faces[f, 2]
+            c0, c1, c2 = vcode[i0], vcode[i1], vcode[i2]
+            if c0 & c1 & c2 & 63:
+                tflag[f] = SKIP
+                continue
+            if (c0 | c1 | c2) & OUT_GUARD:
+                tflag[f] = NEEDS_CLIP
+                continue
+            m = fmat[f]
+            kind = mkind[m]
+            X0, X1, X2 = np.int64(vx[i0]), np.int64(vx[i1]), np.int64(vx[i2])
+            Y0, Y1, Y2 = np.int64(vy[i0]), np.int64(vy[i1]), np.int64(vy[i2])
+            back = _is_back(X0, Y0, X1, Y1, X2, Y2)
+            fl = _emit(f, X0, Y0, vz[i0], viw[i0], X1, Y1, vz[i1], viw[i1],
+                       X2, Y2, vz[i2], viw[i2], height, S, cull_back, moffset[m], kind,
+                       _attrs(kind, f, i0, nrm, vcol, vcolb, fcol, back),
+                       _attrs(kind, f, i1, nrm, vcol, vcolb, fcol, back),
+                       _attrs(kind, f, i2, nrm, vcol, vcolb, fcol, back),
+                       tX, tY, tzp, trow, tpl)
+            tflag[f] = fl
+            if fl != SKIP:
+                tmat[f] = m
+                tsrc[f] = f
+                if trow[f, 0] <= trow[f, 1]:
+                    for s in range(trow[f, 0] // S, trow[f, 1] // S + 1):
+                        counts[c, s] += 1
 
 
 @njit(inline="always")
@@ -158,17 +281,34 @@ def _plane_dist(p, x, y, z, w, G):
     return G * w + y
 
 
+@njit(inline="always")
+def _mixed(kind, f, cb, c, faces, nrm, vcol, vcolb, fcol, back):
+    """Attributes of clipped corner c (barycentrics cb[c, 4:7] in face f)."""
+    b0, b1, b2 = cb[c, 4], cb[c, 5], cb[c, 6]
+    p0 = _attrs(kind, f, faces[f, 0], nrm, vcol, vcolb, fcol, back)
+    p1 = _attrs(kind, f, faces[f, 1], nrm, vcol, vcolb, fcol, back)
+    p2 = _attrs(kind, f, faces[f, 2], nrm, vcol, vcolb, fcol, back)
+    return (b0 * p0[0] + b1 * p1[0] + b2 * p2[0],
+            b0 * p0[1] + b1 * p1[1] + b2 * p2[1],
+            b0 * p0[2] + b1 * p1[2] + b2 * p2[2])
+
+
 @njit(**_OPTS)
-def clip_triangles(todo, faces, fmat, moffset, clip, G, width, height, cull_back,
-                   tx, ty, tz, tiw, tflag, first, esrc, cbary):
+def clip_faces(todo, faces, fmat, mkind, moffset, clip, G, width, height, S, cull_back,
+               nrm, vcol, vcolb, fcol, first, tflag, tX, tY, tzp, trow, tpl, tmat, tsrc,
+               counts):
     """Clip the faces listed in `todo`; append the pieces as raster triangles first...
 
-    Returns the number of pieces written (raster triangles first .. first + n - 1;
-    their source faces in esrc[:n], their corners' barycentrics in cbary[:n]).
+    Returns the number of pieces written; counts' last row gets their strips.
     """
     nmax = 3 + 5 + 1
     pv = np.empty((nmax, 7))  # x, y, z, w, b0, b1, b2
     qv = np.empty((nmax, 7))
+    last = counts.shape[0] - 1
+    for s in range(counts.shape[1]):
+        counts[last, s] = 0
+    hw = 0.5 * width
+    hh = 0.5 * height
     n = 0
     for k in range(todo.shape[0]):
         f = todo[k]
@@ -211,23 +351,71 @@ def clip_triangles(todo, faces, fmat, moffset, clip, G, width, height, cull_back
                     q += 1
             m = q
             pv, qv = qv, pv
-        off = moffset[fmat[f]]
+        mat = fmat[f]
+        kind = mkind[mat]
+        off = moffset[mat]
+        # project the polygon's corners
+        for c in range(m):
+            iw = 1.0 / pv[c, 3]
+            qv[c, 0] = snap((pv[c, 0] * iw + 1.0) * hw)
+            qv[c, 1] = snap((1.0 - pv[c, 1] * iw) * hh)
+            qv[c, 2] = pv[c, 2] * iw
+            qv[c, 3] = iw
         for c in range(1, m - 1):
             r = first + n
-            fl = _emit(r, pv[0, 0], pv[0, 1], pv[0, 2], pv[0, 3],
-                       pv[c, 0], pv[c, 1], pv[c, 2], pv[c, 3],
-                       pv[c + 1, 0], pv[c + 1, 1], pv[c + 1, 2], pv[c + 1, 3],
-                       width, height, cull_back, off, tx, ty, tz, tiw)
+            X0, Y0 = np.int64(qv[0, 0]), np.int64(qv[0, 1])
+            X1, Y1 = np.int64(qv[c, 0]), np.int64(qv[c, 1])
+            X2, Y2 = np.int64(qv[c + 1, 0]), np.int64(qv[c + 1, 1])
+            back = _is_back(X0, Y0, X1, Y1, X2, Y2)
+            fl = _emit(r, X0, Y0, qv[0, 2], qv[0, 3], X1, Y1, qv[c, 2], qv[c, 3],
+                       X2, Y2, qv[c + 1, 2], qv[c + 1, 3], height, S, cull_back, off, kind,
+                       _mixed(kind, f, pv, 0, faces, nrm, vcol, vcolb, fcol, back),
+                       _mixed(kind, f, pv, c, faces, nrm, vcol, vcolb, fcol, back),
+                       _mixed(kind, f, pv, c + 1, faces, nrm, vcol, vcolb, fcol, back),
+                       tX, tY, tzp, trow, tpl)
             if fl == SKIP:
                 continue
             tflag[r] = fl
-            esrc[n] = f
-            for j in range(3):
-                cbary[n, 0, j] = pv[0, 4 + j]
-                cbary[n, 1, j] = pv[c, 4 + j]
-                cbary[n, 2, j] = pv[c + 1, 4 + j]
+            tmat[r] = mat
+            tsrc[r] = f
+            if trow[r, 0] <= trow[r, 1]:
+                for s in range(trow[r, 0] // S, trow[r, 1] // S + 1):
+                    counts[last, s] += 1
             n += 1
     return n
+
+
+@njit(**_OPTS)
+def bin_offsets(counts, starts, offsets):
+    """starts[s]: where strip s's list begins in the bins; offsets[c, s]: where chunk c's
+    triangles of strip s go. Returns the total."""
+    total = 0
+    for s in range(counts.shape[1]):
+        starts[s] = total
+        for c in range(counts.shape[0]):
+            offsets[c, s] = total
+            total += counts[c, s]
+    starts[counts.shape[1]] = total
+    return total
+
+
+@njit(parallel=True, **_OPTS)
+def fill_bins(tflag, trow, nface, ntri, S, offsets, bins):
+    """Each kept raster triangle into the bins of its strips, in drawing order."""
+    nchunks = offsets.shape[0] - 1
+    for c in prange(nchunks + 1):
+        if c < nchunks:
+            r0 = nface * c // nchunks
+            r1 = nface * (c + 1) // nchunks
+        else:
+            r0 = nface
+            r1 = ntri
+        for r in range(r0, r1):
+            fl = tflag[r]
+            if (fl == FRONT or fl == BACK) and trow[r, 0] <= trow[r, 1]:
+                for s in range(trow[r, 0] // S, trow[r, 1] // S + 1):
+                    bins[offsets[c, s]] = r
+                    offsets[c, s] += 1
 
 
 @njit(inline="always")
@@ -285,67 +473,144 @@ def _span(py, e, lo, hi):
 
 
 @njit(inline="always")
-def _row_range(Y0, Y1, Y2, height):
-    """Rows whose pixel centers lie within the triangle's vertical extent."""
-    ymin = min(Y0, min(Y1, Y2))
-    ymax = max(Y0, max(Y1, Y2))
-    r0 = -((HALF - ymin) // SUBPIXEL)
-    r1 = (ymax - HALF) // SUBPIXEL
-    return max(r0, 0), min(r1, height - 1)
+def _bound_fast(A, invA, K, lo, hi):
+    """_bound, with the division done in floating point and then made exact: the
+    integer test A px + K >= 0 decides each end."""
+    if A > 0:
+        # the first px with A px + K >= 0: ceil(-K / A)
+        mf = -float(K) * invA
+        if mf > hi + 1.0:
+            return lo, lo - 1
+        if mf > lo - 1.0:
+            m = np.int64(np.ceil(mf))
+            while A * m + K < 0:
+                m += 1
+            while A * (m - 1) + K >= 0:
+                m -= 1
+            if m > lo:
+                lo = m
+    elif A < 0:
+        # the last px with A px + K >= 0: floor(K / -A)
+        mf = -float(K) * invA
+        if mf < lo - 1.0:
+            return lo, lo - 1
+        if mf < hi + 1.0:
+            m = np.int64(np.floor(mf))
+            while A * m + K < 0:
+                m -= 1
+            while A * (m + 1) + K >= 0:
+                m += 1
+            if m < hi:
+                hi = m
+    elif K < 0:
+        hi = lo - 1
+    return lo, hi
 
 
 @njit(inline="always")
-def _first_owned(y, t, nthreads):
-    """First row >= y in a strip owned by thread t."""
-    s = y // STRIP
-    s += (t - s % nthreads) % nthreads
-    return max(y, s * STRIP)
+def _span_write(lo, hi, r, code, zrow, dzx, ly, depth, ids, mc):
+    """Depth test and write pixels lo..hi of strip row ly (the loop runs over slices,
+    indices from 0, so it can vectorise)."""
+    dr = depth[ly, lo:hi + 1]
+    ir = ids[ly, lo:hi + 1]
+    cr = mc[ly, lo:hi + 1]
+    for k in range(hi + 1 - lo):
+        z = zrow + dzx * (lo + k)
+        if z < dr[k]:
+            dr[k] = z
+            ir[k] = r
+            cr[k] = code
 
 
-@njit(parallel=True, **_OPTS)
-def rasterize(ntri, tx, ty, tz, tflag, depth, ids, nthreads):
-    """Clear the buffers and draw raster triangles 0..ntri-1 into depth and ids."""
-    height, width = depth.shape
-    for t in prange(nthreads):
-        y = _first_owned(0, t, nthreads)
-        while y < height:
-            for yy in range(y, min(height, y + STRIP)):
-                for x in range(width):
-                    depth[yy, x] = 1.0
-                    ids[yy, x] = -1
-            y = _first_owned(y + STRIP, t, nthreads)
-        for r in range(ntri):
-            fl = tflag[r]
-            if fl != FRONT and fl != BACK:
-                continue
-            X0, X1, X2 = tx[r, 0], tx[r, 1], tx[r, 2]
-            Y0, Y1, Y2 = ty[r, 0], ty[r, 1], ty[r, 2]
-            ylo, yhi = _row_range(Y0, Y1, Y2, height)
-            y = _first_owned(ylo, t, nthreads)
-            if y > yhi:
-                continue
-            e = _edges(X0, Y0, X1, Y1, X2, Y2, fl == BACK)
-            # depth plane z = zc + dzx * px + dzy * py over pixel centers; the edge
-            # functions sum to the doubled area, positive once _edges has oriented them
-            area2 = (Y2 - Y1) * (X0 - X1) - (X2 - X1) * (Y0 - Y1)
-            inv = 1.0 / float(-area2 if fl == BACK else area2)
-            z0, z1, z2 = tz[r, 0], tz[r, 1], tz[r, 2]
-            dzx = (float(e[0]) * z0 + float(e[3]) * z1 + float(e[6]) * z2) * inv
-            dzy = (float(e[1]) * z0 + float(e[4]) * z1 + float(e[7]) * z2) * inv
-            cx0 = (X0 - HALF) / SUBPIXEL
-            cy0 = (Y0 - HALF) / SUBPIXEL
-            zc = z0 - dzx * cx0 - dzy * cy0
-            while y <= yhi:
-                yend = min(yhi, (y // STRIP) * STRIP + STRIP - 1)
-                for py in range(y, yend + 1):
-                    lo, hi = _span(py, e, 0, width - 1)
-                    zrow = zc + dzy * py
-                    for px in range(lo, hi + 1):
-                        z = zrow + dzx * px
-                        if z < depth[py, px]:
-                            depth[py, px] = z
-                            ids[py, px] = r
-                y = _first_owned(yend + 1, t, nthreads)
+@njit(inline="always")
+def _span_write_att(lo, hi, r, code, zrow, dzx, ly, depth, ids, mc, att, c0, a0, c1, a1,
+                    c2, a2, c3, a3):
+    """_span_write, and the four shading plane values at the pixels written."""
+    dr = depth[ly, lo:hi + 1]
+    ir = ids[ly, lo:hi + 1]
+    cr = mc[ly, lo:hi + 1]
+    q0 = att[0, ly, lo:hi + 1]
+    q1 = att[1, ly, lo:hi + 1]
+    q2 = att[2, ly, lo:hi + 1]
+    q3 = att[3, ly, lo:hi + 1]
+    for k in range(hi + 1 - lo):
+        px = lo + k
+        z = zrow + dzx * px
+        if z < dr[k]:
+            dr[k] = z
+            ir[k] = r
+            cr[k] = code
+            q0[k] = c0 + a0 * px
+            q1[k] = c1 + a1 * px
+            q2[k] = c2 + a2 * px
+            q3[k] = c3 + a3 * px
+
+
+@njit(inline="always")
+def _span_write_att3(lo, hi, r, code, zrow, dzx, ly, depth, ids, mc, att, c0, a0, c1, a1,
+                     c2, a2):
+    """_span_write, and the first three shading plane values (a normal's direction)."""
+    dr = depth[ly, lo:hi + 1]
+    ir = ids[ly, lo:hi + 1]
+    cr = mc[ly, lo:hi + 1]
+    q0 = att[0, ly, lo:hi + 1]
+    q1 = att[1, ly, lo:hi + 1]
+    q2 = att[2, ly, lo:hi + 1]
+    for k in range(hi + 1 - lo):
+        px = lo + k
+        z = zrow + dzx * px
+        if z < dr[k]:
+            dr[k] = z
+            ir[k] = r
+            cr[k] = code
+            q0[k] = c0 + a0 * px
+            q1[k] = c1 + a1 * px
+            q2[k] = c2 + a2 * px
+
+
+@njit(inline="always")
+def raster_strip(r, code, natt, tX, tY, tflag, tzp, trow, tpl, ys0, ys1, width, depth,
+                 ids, mc, att, ext):
+    """Draw raster triangle r's rows in [ys0, ys1) into the strip's depth, ids, mc (the
+    code it shows: its material row, -1 for the background) and the first natt (0, 3
+    or 4) shading plane values att (their row 0 is screen row ys0); widen each row's written
+    extent ext[row] = (first, last column)."""
+    X0, X1, X2 = np.int64(tX[r, 0]), np.int64(tX[r, 1]), np.int64(tX[r, 2])
+    Y0, Y1, Y2 = np.int64(tY[r, 0]), np.int64(tY[r, 1]), np.int64(tY[r, 2])
+    e = _edges(X0, Y0, X1, Y1, X2, Y2, tflag[r] == BACK)
+    i0 = 1.0 / float(e[0]) if e[0] != 0 else 0.0
+    i1 = 1.0 / float(e[3]) if e[3] != 0 else 0.0
+    i2 = 1.0 / float(e[6]) if e[6] != 0 else 0.0
+    zc, dzx, dzy = tzp[r, 0], tzp[r, 1], tzp[r, 2]
+    y0 = max(trow[r, 0], ys0)
+    y1 = min(trow[r, 1], ys1 - 1)
+    for py in range(y0, y1 + 1):
+        lo, hi = _bound_fast(e[0], i0, e[1] * py + e[2], 0, width - 1)
+        lo, hi = _bound_fast(e[3], i1, e[4] * py + e[5], lo, hi)
+        lo, hi = _bound_fast(e[6], i2, e[7] * py + e[8], lo, hi)
+        if lo > hi:
+            continue
+        zrow = zc + dzy * py
+        ly = py - ys0
+        if natt == 4:
+            fy = float(py)
+            _span_write_att(lo, hi, r, code, zrow, dzx, ly, depth, ids, mc, att,
+                            tpl[r, 0] + tpl[r, 2] * fy, tpl[r, 1],
+                            tpl[r, 3] + tpl[r, 5] * fy, tpl[r, 4],
+                            tpl[r, 6] + tpl[r, 8] * fy, tpl[r, 7],
+                            tpl[r, 9] + tpl[r, 11] * fy, tpl[r, 10])
+        elif natt == 3:
+            fy = float(py)
+            _span_write_att3(lo, hi, r, code, zrow, dzx, ly, depth, ids, mc, att,
+                             tpl[r, 0] + tpl[r, 2] * fy, tpl[r, 1],
+                             tpl[r, 3] + tpl[r, 5] * fy, tpl[r, 4],
+                             tpl[r, 6] + tpl[r, 8] * fy, tpl[r, 7])
+        else:
+            _span_write(lo, hi, r, code, zrow, dzx, ly, depth, ids, mc)
+        if lo < ext[ly, 0]:
+            ext[ly, 0] = lo
+        if hi > ext[ly, 1]:
+            ext[ly, 1] = hi
 
 
 @njit(**_OPTS)

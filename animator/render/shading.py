@@ -12,14 +12,16 @@ light j with color C_j (intensity folded in) and unit travel direction L_j:
 k_j = 1 for a directional light, 1 / (1 + (d / range)^2) for a point light at distance
 d. `flat` evaluates it once per face (face normal, V from the centroid), `gouraud` at
 the vertices, `phong` / `blinn-phong` per pixel. Orthographic views use one V.
+(Flat: `flat_planes`, for the raster triangles kept after culling; Gouraud:
+`vertex_colors`; per pixel: the deferred pass below.)
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
 
-from animator.render.output import encode
-from animator.render.raster import BACK, HALF, SUBPIXEL
+from animator.render.output import LUT_SIZE
+from animator.render.raster import BACK, FRONT
 
 # shading codes (MaterialState.shading)
 FLAT, GOURAUD, PHONG, BLINN_PHONG, HIDDEN_LINE, WIREFRAME = 0, 1, 2, 3, 4, 5
@@ -161,8 +163,8 @@ def vertex_colors_serial(pos, nrm, color, kd, ks, shininess, ambient, eye, back,
 
 
 @njit(inline="always")
-def _face_color(f, faces, pos, color, kd, ks, shininess, blinn, ambient, eye, back, ortho,
-                lights, out):
+def _face_rgb(f, faces, pos, color, kd, ks, shininess, blinn, ambient, eye, back, ortho,
+              lights):
     i0, i1, i2 = faces[f, 0], faces[f, 1], faces[f, 2]
     ux = pos[i1, 0] - pos[i0, 0]
     uy = pos[i1, 1] - pos[i0, 1]
@@ -188,162 +190,363 @@ def _face_color(f, faces, pos, color, kd, ks, shininess, blinn, ambient, eye, ba
             nx, ny, nz = -nx, -ny, -nz
         r, g, b = lighting(cx, cy, cz, nx, ny, nz, vx, vy, vz, color[0], color[1], color[2],
                            kd, ks, shininess, blinn, ambient, lights)
-    out[f, 0] = r
-    out[f, 1] = g
-    out[f, 2] = b
+    return r, g, b
 
 
 @njit(parallel=True, **_OPTS)
-def face_colors(faces, pos, color, kd, ks, shininess, blinn, ambient, eye, back, ortho,
-                lights, out):
-    """Flat: I once per face, with the world face normal and V from its centroid.
-
-    A face seen from behind (drawn only with cull: none) is lit as seen: its normal
-    turned toward the eye.
-    """
-    for f in prange(faces.shape[0]):
-        _face_color(f, faces, pos, color, kd, ks, shininess, blinn, ambient, eye, back, ortho,
-                    lights, out)
-
-
-@njit(**_OPTS)
-def face_colors_serial(faces, pos, color, kd, ks, shininess, blinn, ambient, eye, back,
-                       ortho, lights, out):
-    for f in range(faces.shape[0]):
-        _face_color(f, faces, pos, color, kd, ks, shininess, blinn, ambient, eye, back, ortho,
-                    lights, out)
+def flat_planes(ntri, tflag, tmat, tsrc, mflat, faces, pos, mcolor, mkd, mks, mshin,
+                ambient, eye, back, ortho, lights, tpl):
+    """Flat: the lit color of each kept raster triangle's source face (its constant
+    plane, raster.py), once per triangle drawn: the face normal turned toward the eye,
+    V from the centroid; a face seen from behind (cull: none) is lit as seen."""
+    for r in prange(ntri):
+        fl = tflag[r]
+        if fl == FRONT or fl == BACK:
+            m = tmat[r]
+            if mflat[m]:
+                cr, cg, cb = _face_rgb(tsrc[r], faces, pos, mcolor[m], mkd[m], mks[m],
+                                       mshin[m], False, ambient, eye, back, ortho, lights)
+                tpl[r, 0] = cr
+                tpl[r, 3] = cg
+                tpl[r, 6] = cb
 
 
-@njit(inline="always")
-def _barycentrics(r, px, py, tx, ty, tiw, nface, cbary):
-    """Perspective-correct barycentrics, in its source face, of the center of pixel
-    (px, py) in raster triangle r: from the integer edge functions, divided by w."""
-    X0, X1, X2 = tx[r, 0], tx[r, 1], tx[r, 2]
-    Y0, Y1, Y2 = ty[r, 0], ty[r, 1], ty[r, 2]
-    cx = px * SUBPIXEL + HALF
-    cy = py * SUBPIXEL + HALF
-    e0 = float((Y2 - Y1) * (cx - X1) - (X2 - X1) * (cy - Y1)) * tiw[r, 0]
-    e1 = float((Y0 - Y2) * (cx - X2) - (X0 - X2) * (cy - Y2)) * tiw[r, 1]
-    e2 = float((Y1 - Y0) * (cx - X0) - (X1 - X0) * (cy - Y0)) * tiw[r, 2]
-    s = e0 + e1 + e2
-    if s != 0.0:
-        inv = 1.0 / s
-        b0, b1, b2 = e0 * inv, e1 * inv, e2 * inv
-    else:
-        b0, b1, b2 = 1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0
-    if r >= nface:  # a clipped piece: its corners' barycentrics in the source face
-        c = r - nface
-        b0, b1, b2 = (b0 * cbary[c, 0, 0] + b1 * cbary[c, 1, 0] + b2 * cbary[c, 2, 0],
-                      b0 * cbary[c, 0, 1] + b1 * cbary[c, 1, 1] + b2 * cbary[c, 2, 1],
-                      b0 * cbary[c, 0, 2] + b1 * cbary[c, 1, 2] + b2 * cbary[c, 2, 2])
-    return b0, b1, b2
+# ---------------------------------------------------------------- the deferred pass
+#
+# The rasterizer leaves, per pixel of a strip, the raster triangle (ids), what it shows
+# (mc: its material row, -1 for the background) and the values of its four shading
+# planes (att: q0 / w, q1 / w, q2 / w, 1 / w). A row is shaded run by run, a run being
+# pixels side by side that show the same thing: a phong / blinn-phong run is lit in
+# chunks of CHUNK pixels, light by light, each step a plain loop over contiguous arrays
+# (they vectorise: indices from 0, no calls); a flat / gouraud run is q / (1 / w); a
+# background or line run is one color. Lighting runs in float32 (8 lanes a vector):
+# its rounding is some 1e-7 of a value, far below the 1 / 255 of an output level.
+# Rows come out as linear colors in rowbuf (3, width), planar, float64.
+
+CHUNK = 256
+# rows of the per-thread float32 scratch (CHUNK wide)
+_NX, _NY, _NZ, _VX, _VY, _VZ, _PX, _PY, _PZ = 0, 1, 2, 3, 4, 5, 6, 7, 8
+_DR, _DG, _DB, _SR, _SG, _SB = 9, 10, 11, 12, 13, 14
+_DIF, _BASE, _RES, _K = 15, 16, 17, 18
+NSCRATCH = 19
+
+_F0 = np.float32(0.0)
+_F1 = np.float32(1.0)
+_F2 = np.float32(2.0)
 
 
 @njit(inline="always")
-def _normal(b0, b1, b2, i0, i1, i2, nrm, pos, back, flip):
-    """The interpolated vertex normal, renormalised (the face normal if it vanishes),
-    turned around for a face seen from behind."""
-    nx = b0 * nrm[i0, 0] + b1 * nrm[i1, 0] + b2 * nrm[i2, 0]
-    ny = b0 * nrm[i0, 1] + b1 * nrm[i1, 1] + b2 * nrm[i2, 1]
-    nz = b0 * nrm[i0, 2] + b1 * nrm[i1, 2] + b2 * nrm[i2, 2]
+def _fallback_normal(r, tflag, tsrc, faces, pos, back):
+    """The face normal (outward, unit) for a pixel whose interpolated normal vanished;
+    `back` if the face has no area either; turned around for a face seen from behind."""
+    f = tsrc[r]
+    i0, i1, i2 = faces[f, 0], faces[f, 1], faces[f, 2]
+    ux = pos[i1, 0] - pos[i0, 0]
+    uy = pos[i1, 1] - pos[i0, 1]
+    uz = pos[i1, 2] - pos[i0, 2]
+    wx = pos[i2, 0] - pos[i0, 0]
+    wy = pos[i2, 1] - pos[i0, 1]
+    wz = pos[i2, 2] - pos[i0, 2]
+    nx = uy * wz - uz * wy
+    ny = uz * wx - ux * wz
+    nz = ux * wy - uy * wx
     n = np.sqrt(nx * nx + ny * ny + nz * nz)
     if not n > 0.0:
-        ux = pos[i1, 0] - pos[i0, 0]
-        uy = pos[i1, 1] - pos[i0, 1]
-        uz = pos[i1, 2] - pos[i0, 2]
-        wx = pos[i2, 0] - pos[i0, 0]
-        wy = pos[i2, 1] - pos[i0, 1]
-        wz = pos[i2, 2] - pos[i0, 2]
-        nx = uy * wz - uz * wy
-        ny = uz * wx - ux * wz
-        nz = ux * wy - uy * wx
-        n = np.sqrt(nx * nx + ny * ny + nz * nz)
-        if not n > 0.0:
-            nx, ny, nz, n = back[0], back[1], back[2], 1.0
-    inv = -1.0 / n if flip else 1.0 / n
+        nx, ny, nz, n = back[0], back[1], back[2], 1.0
+    inv = -1.0 / n if tflag[r] == BACK else 1.0 / n
     return nx * inv, ny * inv, nz * inv
 
 
-@njit(inline="always")
-def _mix(b0, b1, b2, i0, i1, i2, v):
-    """b0 v[i0] + b1 v[i1] + b2 v[i2] for rows of three."""
-    return (b0 * v[i0, 0] + b1 * v[i1, 0] + b2 * v[i2, 0],
-            b0 * v[i0, 1] + b1 * v[i1, 1] + b2 * v[i2, 1],
-            b0 * v[i0, 2] + b1 * v[i1, 2] + b2 * v[i2, 2])
-
-
-@njit(inline="always")
-def _sample(r, sx, sy, bg, nface, tx, ty, tiw, tflag, esrc, cbary, faces, fmat, pos, nrm,
-            vcol, vcolb, fcol, mcolor, mkd, mks, mshin, mmode, eye, back, ortho, ambient,
-            lights, linecol):
-    """The linear color of (supersampled) pixel (sx, sy), which shows r: a raster
-    triangle (>= 0), the background (-1) or line color -2 - r."""
-    if r == -1:
-        return bg[0], bg[1], bg[2]
-    if r < -1:
-        k = -2 - r
-        return linecol[k, 0], linecol[k, 1], linecol[k, 2]
-    f = r if r < nface else esrc[r - nface]
-    m = fmat[f]
-    mode = mmode[m]
-    if mode == HIDDEN_LINE:
-        return bg[0], bg[1], bg[2]
-    if mode == FLAT:
-        return fcol[f, 0], fcol[f, 1], fcol[f, 2]
-    b0, b1, b2 = _barycentrics(r, sx, sy, tx, ty, tiw, nface, cbary)
-    i0, i1, i2 = faces[f, 0], faces[f, 1], faces[f, 2]
-    seen_back = tflag[r] == BACK
-    if mode == GOURAUD:
-        if seen_back:
-            return _mix(b0, b1, b2, i0, i1, i2, vcolb)
-        return _mix(b0, b1, b2, i0, i1, i2, vcol)
-    nx, ny, nz = _normal(b0, b1, b2, i0, i1, i2, nrm, pos, back, seen_back)
-    px, py, pz = _mix(b0, b1, b2, i0, i1, i2, pos)
-    vx, vy, vz = _to_eye(px, py, pz, eye, back, ortho)
-    return lighting(px, py, pz, nx, ny, nz, vx, vy, vz, mcolor[m, 0], mcolor[m, 1],
-                    mcolor[m, 2], mkd[m], mks[m], mshin[m], mode == BLINN_PHONG, ambient,
-                    lights)
-
-
-@njit(parallel=True, **_OPTS)
-def shade_frame(out, ids, aa, bg, srgb, printer, lut, thresholds,
-                tx, ty, tiw, tflag, nface, esrc, cbary, faces, fmat, pos, nrm,
-                vcol, vcolb, fcol, mcolor, mkd, mks, mshin, mmode,
-                eye, back, ortho, ambient, lights, linecol):
-    """Shade every visible pixel, average each aa x aa block, encode into `out` (uint8).
-
-    ids >= 0: a raster triangle; -1: the background; <= -2: line color -2 - id.
-    A pixel whose sum equals its left neighbour's reuses its encoding (backgrounds).
-    """
-    height, width = out.shape[0], out.shape[1]
-    norm = 1.0 / (aa * aa)
-    for y in prange(height):
-        lr = lg = lb = -1.0  # the last sums encoded, and their values
-        vr = vg = vb = 0
-        for x in range(width):
-            if aa == 1:
-                ar, ag, ab = _sample(ids[y, x], x, y, bg, nface, tx, ty, tiw, tflag, esrc,
-                                     cbary, faces, fmat, pos, nrm, vcol, vcolb, fcol, mcolor,
-                                     mkd, mks, mshin, mmode, eye, back, ortho, ambient,
-                                     lights, linecol)
+@njit(**_OPTS)
+def lit_chunk(x0, n, fy, ly, ids, att, depth, rowbuf, fs, m, tflag, tsrc, faces, pos,
+              mats, view, lights):
+    """Light pixels x0 .. x0 + n - 1 (n <= CHUNK) of strip row ly, all of material m,
+    into rowbuf."""
+    mcolor, mkd, mks, mshin, mmode, mexp, mblinn = mats
+    ortho, back, dray, unproj, ambient, has_point = view
+    ltype, ldir, lpos, lcol, lrange = lights
+    a0 = att[0, ly, x0:x0 + n]
+    a1 = att[1, ly, x0:x0 + n]
+    a2 = att[2, ly, x0:x0 + n]
+    fnx, fny, fnz = fs[_NX], fs[_NY], fs[_NZ]
+    fvx, fvy, fvz = fs[_VX], fs[_VY], fs[_VZ]
+    # N: the interpolated normal direction (q / w planes: the 1 / w factor drops out);
+    # V: toward the eye along the pixel's ray (the reverse view direction if ortho)
+    nbad = 0
+    if ortho:
+        bx, by, bz = np.float32(back[0]), np.float32(back[1]), np.float32(back[2])
+        for k in range(n):
+            nx, ny, nz = np.float32(a0[k]), np.float32(a1[k]), np.float32(a2[k])
+            l2 = nx * nx + ny * ny + nz * nz
+            nbad += 0 if l2 > _F0 else 1
+            inv = _F1 / np.sqrt(l2)
+            fnx[k] = nx * inv
+            fny[k] = ny * inv
+            fnz[k] = nz * inv
+            fvx[k] = bx
+            fvy[k] = by
+            fvz[k] = bz
+    else:
+        ex = np.float32(dray[0, 0] + dray[2, 0] * fy)
+        ey = np.float32(dray[0, 1] + dray[2, 1] * fy)
+        ez = np.float32(dray[0, 2] + dray[2, 2] * fy)
+        gx, gy, gz = np.float32(dray[1, 0]), np.float32(dray[1, 1]), np.float32(dray[1, 2])
+        fx0 = np.float32(x0)
+        for k in range(n):
+            nx, ny, nz = np.float32(a0[k]), np.float32(a1[k]), np.float32(a2[k])
+            l2 = nx * nx + ny * ny + nz * nz
+            nbad += 0 if l2 > _F0 else 1
+            inv = _F1 / np.sqrt(l2)
+            fnx[k] = nx * inv
+            fny[k] = ny * inv
+            fnz[k] = nz * inv
+            fx = fx0 + np.float32(k)
+            dx = ex + gx * fx
+            dy = ey + gy * fx
+            dz = ez + gz * fx
+            invd = -_F1 / np.sqrt(dx * dx + dy * dy + dz * dz)
+            fvx[k] = dx * invd
+            fvy[k] = dy * invd
+            fvz[k] = dz * invd
+    if nbad:
+        for k in range(n):
+            nx, ny, nz = a0[k], a1[k], a2[k]
+            if not nx * nx + ny * ny + nz * nz > 0.0:
+                qx, qy, qz = _fallback_normal(ids[ly, x0 + k], tflag, tsrc, faces, pos, back)
+                fnx[k] = np.float32(qx)
+                fny[k] = np.float32(qy)
+                fnz[k] = np.float32(qz)
+    # P, for point lights: the pixel center at its depth, back to world space (float64:
+    # z_ndc is steep in the view depth)
+    fpx, fpy, fpz = fs[_PX], fs[_PY], fs[_PZ]
+    if has_point:
+        zs = depth[ly, x0:x0 + n]
+        for k in range(n):
+            fx = float(x0 + k)
+            z = zs[k]
+            hx = unproj[0, 0] + unproj[1, 0] * fx + unproj[2, 0] * fy + unproj[3, 0] * z
+            hy = unproj[0, 1] + unproj[1, 1] * fx + unproj[2, 1] * fy + unproj[3, 1] * z
+            hz = unproj[0, 2] + unproj[1, 2] * fx + unproj[2, 2] * fy + unproj[3, 2] * z
+            hw = unproj[0, 3] + unproj[1, 3] * fx + unproj[2, 3] * fy + unproj[3, 3] * z
+            iw = 1.0 / hw
+            fpx[k] = hx * iw
+            fpy[k] = hy * iw
+            fpz[k] = hz * iw
+    dr, dg, db = fs[_DR], fs[_DG], fs[_DB]
+    sr, sg, sb = fs[_SR], fs[_SG], fs[_SB]
+    fdif, fbase, fres, fk = fs[_DIF], fs[_BASE], fs[_RES], fs[_K]
+    blinn = mblinn[m] != 0
+    e = mexp[m]
+    shin = mshin[m]
+    shin32 = np.float32(shin)
+    for j in range(ltype.shape[0]):
+        # the diffuse factor -N.L and the specular base (R.V or N.H) of light j
+        if ltype[j] == DIRECTIONAL:
+            lx, ly_, lz = np.float32(ldir[j, 0]), np.float32(ldir[j, 1]), np.float32(ldir[j, 2])
+            if blinn:
+                for k in range(n):
+                    nx, ny, nz = fnx[k], fny[k], fnz[k]
+                    fdif[k] = -(nx * lx + ny * ly_ + nz * lz)
+                    hx = fvx[k] - lx
+                    hy = fvy[k] - ly_
+                    hz = fvz[k] - lz
+                    hn = np.sqrt(hx * hx + hy * hy + hz * hz)
+                    c = (nx * hx + ny * hy + nz * hz) / hn
+                    fbase[k] = c if hn > _F0 else _F0
+                    fk[k] = _F1
             else:
-                ar = ag = ab = 0.0
-                for sy in range(y * aa, y * aa + aa):
-                    for sx in range(x * aa, x * aa + aa):
-                        cr, cg, cb = _sample(ids[sy, sx], sx, sy, bg, nface, tx, ty, tiw,
-                                             tflag, esrc, cbary, faces, fmat, pos, nrm, vcol,
-                                             vcolb, fcol, mcolor, mkd, mks, mshin, mmode,
-                                             eye, back, ortho, ambient, lights, linecol)
-                        ar += cr
-                        ag += cg
-                        ab += cb
-            if ar != lr or ag != lg or ab != lb:
-                lr, lg, lb = ar, ag, ab
-                vr = encode(ar * norm, srgb, lut, thresholds)
-                vg = encode(ag * norm, srgb, lut, thresholds)
-                vb = encode(ab * norm, srgb, lut, thresholds)
-                if printer:
-                    vr, vg, vb = 255 - vr, 255 - vg, 255 - vb
-            out[y, x, 0] = vr
-            out[y, x, 1] = vg
-            out[y, x, 2] = vb
+                for k in range(n):
+                    nx, ny, nz = fnx[k], fny[k], fnz[k]
+                    ndl = nx * lx + ny * ly_ + nz * lz
+                    fdif[k] = -ndl
+                    fbase[k] = ((lx - _F2 * ndl * nx) * fvx[k] + (ly_ - _F2 * ndl * ny) * fvy[k]
+                                + (lz - _F2 * ndl * nz) * fvz[k])
+                    fk[k] = _F1
+        else:
+            qx, qy, qz = np.float32(lpos[j, 0]), np.float32(lpos[j, 1]), np.float32(lpos[j, 2])
+            rng = np.float32(lrange[j])
+            for k in range(n):
+                lx = fpx[k] - qx
+                ly_ = fpy[k] - qy
+                lz = fpz[k] - qz
+                d = np.sqrt(lx * lx + ly_ * ly_ + lz * lz)
+                ok = d > _F0 and rng > _F0
+                inv = _F1 / d
+                lx *= inv
+                ly_ *= inv
+                lz *= inv
+                q = d / rng
+                nx, ny, nz = fnx[k], fny[k], fnz[k]
+                vx, vy, vz = fvx[k], fvy[k], fvz[k]
+                ndl = nx * lx + ny * ly_ + nz * lz
+                fdif[k] = -ndl if ok else _F0
+                fk[k] = _F1 / (_F1 + q * q)
+                if blinn:
+                    hx = vx - lx
+                    hy = vy - ly_
+                    hz = vz - lz
+                    hn = np.sqrt(hx * hx + hy * hy + hz * hz)
+                    c = (nx * hx + ny * hy + nz * hz) / hn
+                    fbase[k] = c if hn > _F0 else _F0
+                else:
+                    fbase[k] = ((lx - _F2 * ndl * nx) * vx + (ly_ - _F2 * ndl * ny) * vy
+                                + (lz - _F2 * ndl * nz) * vz)
+        # specular: c ** n (_power), 0 where c <= 0 (1 if n == 0); a whole n by
+        # repeated squaring, one pass over the chunk per bit
+        if e >= 0:
+            for k in range(n):
+                c = fbase[k]
+                fbase[k] = c if c > _F0 else _F0
+                fres[k] = _F1
+            b = e
+            while b:
+                if b & 1:
+                    for k in range(n):
+                        fres[k] *= fbase[k]
+                b >>= 1
+                if b:
+                    for k in range(n):
+                        fbase[k] *= fbase[k]
+        else:
+            for k in range(n):
+                c = fbase[k]
+                fres[k] = c ** shin32 if c > _F0 else (_F1 if shin == 0.0 else _F0)
+        cr, cg, cb = np.float32(lcol[j, 0]), np.float32(lcol[j, 1]), np.float32(lcol[j, 2])
+        first = j == 0
+        for k in range(n):
+            dif = fdif[k]
+            lit = dif > _F0
+            kk = fk[k]
+            d = dif if lit else _F0
+            spec = fres[k] if lit else _F0
+            kr = kk * cr
+            kg = kk * cg
+            kb = kk * cb
+            if first:
+                dr[k] = kr * d
+                dg[k] = kg * d
+                db[k] = kb * d
+                sr[k] = kr * spec
+                sg[k] = kg * spec
+                sb[k] = kb * spec
+            else:
+                dr[k] += kr * d
+                dg[k] += kg * d
+                db[k] += kb * d
+                sr[k] += kr * spec
+                sg[k] += kg * spec
+                sb[k] += kb * spec
+    if ltype.shape[0] == 0:
+        for k in range(n):
+            dr[k] = _F0
+            dg[k] = _F0
+            db[k] = _F0
+            sr[k] = _F0
+            sg[k] = _F0
+            sb[k] = _F0
+    amb = np.float32(ambient)
+    ia = np.float32(1.0 - ambient)
+    kd = mkd[m]
+    ks = np.float32(mks[m])
+    cr = np.float32(mcolor[m, 0] * kd)
+    cg = np.float32(mcolor[m, 1] * kd)
+    cb = np.float32(mcolor[m, 2] * kd)
+    outr = rowbuf[0, x0:x0 + n]
+    outg = rowbuf[1, x0:x0 + n]
+    outb = rowbuf[2, x0:x0 + n]
+    for k in range(n):
+        r = cr * (amb + ia * dr[k]) + ks * sr[k]
+        g = cg * (amb + ia * dg[k]) + ks * sg[k]
+        b = cb * (amb + ia * db[k]) + ks * sb[k]
+        outr[k] = min(max(r, _F0), _F1)
+        outg[k] = min(max(g, _F0), _F1)
+        outb[k] = min(max(b, _F0), _F1)
+
+
+@njit(**_OPTS)
+def shade_row(py, ly, xlo, xhi, ids, mc, att, depth, rowbuf, fs, bg, linecol, tflag, tsrc,
+              faces, pos, mats, view, lights):
+    """Linear colors of pixels xlo..xhi of supersampled row py (strip row ly) into
+    rowbuf[:, xlo:xhi + 1]. mc: per pixel, the material row shown, -1 the background,
+    <= -2 a line color (-2 - k)."""
+    mmode = mats[4]
+    fy = float(py)
+    codes = mc[ly]
+    x = xlo
+    while x <= xhi:
+        code = codes[x]
+        x1 = x + 1
+        while x1 <= xhi and codes[x1] == code:
+            x1 += 1
+        n = x1 - x
+        if code < 0:
+            if code == -1:
+                cr, cg, cb = bg[0], bg[1], bg[2]
+            else:
+                cr, cg, cb = linecol[-2 - code, 0], linecol[-2 - code, 1], linecol[-2 - code, 2]
+            outr = rowbuf[0, x:x1]
+            outg = rowbuf[1, x:x1]
+            outb = rowbuf[2, x:x1]
+            for k in range(n):
+                outr[k] = cr
+                outg[k] = cg
+                outb[k] = cb
+        else:
+            md = mmode[code]
+            if md == PHONG or md == BLINN_PHONG:
+                for k0 in range(x, x1, CHUNK):
+                    lit_chunk(k0, min(CHUNK, x1 - k0), fy, ly, ids, att, depth, rowbuf, fs,
+                              code, tflag, tsrc, faces, pos, mats, view, lights)
+            else:
+                # flat and gouraud: (color / w) / (1 / w)
+                q0 = att[0, ly, x:x1]
+                q1 = att[1, ly, x:x1]
+                q2 = att[2, ly, x:x1]
+                q3 = att[3, ly, x:x1]
+                outr = rowbuf[0, x:x1]
+                outg = rowbuf[1, x:x1]
+                outb = rowbuf[2, x:x1]
+                for k in range(n):
+                    inv = 1.0 / q3[k]
+                    outr[k] = q0[k] * inv
+                    outg[k] = q1[k] * inv
+                    outb[k] = q2[k] * inv
+        x = x1
+
+
+@njit(inline="always")
+def _level(v, srgb, lut, thresholds):
+    """output.encode without its branches: the value is clamped to [0, 1] first (NaN
+    to 0), then looked up. lut, thresholds: output.SRGB_CELL_LEVEL and
+    SRGB_CELL_THRESHOLD (the last cell, v = 1, is level 255 with threshold +inf)."""
+    v = v if v > 0.0 else 0.0
+    v = v if v < 1.0 else 1.0
+    if srgb:
+        i = np.int64(v * LUT_SIZE)
+        return lut[i] + np.int32(v >= thresholds[i])
+    return np.int32(v * 255.0 + 0.5)
+
+
+@njit(**_OPTS)
+def encode_row(out, oy, xlo, xhi, src, scale, srgb, printer, lut, thresholds, bgrow):
+    """out[oy, xlo:xhi + 1] = the 8-bit encoding of the planar linear row src (times
+    scale); the rest of the row is copied from bgrow, the background's row."""
+    o = out[oy].reshape(-1)
+    a = 3 * max(min(xlo, out.shape[1]), 0)
+    b = 3 * max(min(xhi + 1, out.shape[1]), 0)
+    if b < a:
+        b = a
+    for i in range(a):
+        o[i] = bgrow[i]
+    for i in range(b, o.shape[0]):
+        o[i] = bgrow[i]
+    r, g, bl = src[0], src[1], src[2]
+    for x in range(a // 3, b // 3):
+        vr = _level(r[x] * scale, srgb, lut, thresholds)
+        vg = _level(g[x] * scale, srgb, lut, thresholds)
+        vb = _level(bl[x] * scale, srgb, lut, thresholds)
+        if printer:
+            vr, vg, vb = 255 - vr, 255 - vg, 255 - vb
+        o[3 * x] = vr
+        o[3 * x + 1] = vg
+        o[3 * x + 2] = vb

@@ -1,0 +1,140 @@
+"""The fused per-strip pass: raster, lines, shading and encoding, one strip at a time.
+
+The screen (supersampled) is cut into strips of raster.strip_rows(aa) rows, dealt out
+to the threads in turn (strip s to thread s % nthreads), so threads never share a pixel
+and each strip's buffers stay in its thread's cache: draw the strip's raster triangles
+(raster.raster_strip) then its line segments (lines.line_strip) in drawing order, shade
+the visible pixels (shading.shade_row), average each antialias block and encode it
+into the output rows (shading.encode_row); then clear what was drawn. With `export`,
+the strip's depth and ids are also copied to full-frame arrays (render_buffers).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from animator.render.lines import line_strip
+from animator.render.raster import PLANE_NONE, PLANE_NORMAL, raster_strip
+from animator.render.shading import HIDDEN_LINE, _level, encode_row, shade_row
+
+_OPTS = dict(cache=True, error_model="numpy")
+
+
+@njit(**_OPTS)
+def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth_full,
+               ids_full, upto):
+    """Strip s: raster, lines, shade, encode, clear."""
+    starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mkind = tri
+    lstarts, lbins, seg, ecol = lin
+    faces, pos, bg, linecol, mats, view, lights = scene
+    srgb, printer, lut, thresholds = encoding
+    depth, ids, mc, att, ext, row, sums, fs = buf
+    mmode = mats[4]
+    height = out.shape[0] * aa
+    width = out.shape[1] * aa
+    ys0 = s * S
+    ys1 = min(ys0 + S, height)
+    for k in range(starts[s], starts[s + 1]):
+        r = bins[k]
+        m = tmat[r]
+        kind = mkind[m]
+        raster_strip(r, -1 if mmode[m] == HIDDEN_LINE else m,
+                     0 if kind == PLANE_NONE else (3 if kind == PLANE_NORMAL else 4),
+                     tX, tY, tflag, tzp, trow, tpl, ys0, ys1, width, depth, ids, mc, att, ext)
+    for k in range(lstarts[s], lstarts[s + 1]):
+        line_strip(lbins[k], seg, ecol, aa, ys0, ys1, width, height, depth, ids, mc, ext)
+    norm = 1.0 / (aa * aa)
+    for oy in range(ys0 // aa, ys1 // aa if upto > 1 else ys0 // aa):
+        # the output columns something was drawn in
+        lo = width
+        hi = -1
+        for j in range(aa):
+            ly = oy * aa + j - ys0
+            lo = min(lo, ext[ly, 0])
+            hi = max(hi, ext[ly, 1])
+        olo = lo // aa
+        ohi = hi // aa if hi >= 0 else -1
+        if aa == 1:
+            if ohi >= olo:
+                shade_row(oy, oy - ys0, olo, ohi, ids, mc, att, depth, row, fs, bg, linecol,
+                          tflag, tsrc, faces, pos, mats, view, lights)
+            if upto > 2:
+                encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds, bgq)
+        else:
+            if ohi >= olo:
+                for c in range(3):
+                    for x in range(olo, ohi + 1):
+                        sums[c, x] = 0.0
+                for j in range(aa):
+                    py = oy * aa + j
+                    shade_row(py, py - ys0, olo * aa, ohi * aa + aa - 1, ids, mc, att, depth,
+                              row, fs, bg, linecol, tflag, tsrc, faces, pos, mats, view,
+                              lights)
+                    for c in range(3):
+                        for x in range(olo, ohi + 1):
+                            for i in range(aa):
+                                sums[c, x] += row[c, x * aa + i]
+            if upto > 2:
+                encode_row(out, oy, olo, ohi, sums, norm, srgb, printer, lut, thresholds,
+                           bgq)
+    if export:
+        for ly in range(ys1 - ys0):
+            for x in range(width):
+                depth_full[ys0 + ly, x] = depth[ly, x]
+                ids_full[ys0 + ly, x] = ids[ly, x]
+    for ly in range(ys1 - ys0):
+        for x in range(ext[ly, 0], ext[ly, 1] + 1):
+            depth[ly, x] = 1.0
+            ids[ly, x] = -1
+            mc[ly, x] = -1
+        ext[ly, 0] = width
+        ext[ly, 1] = -1
+
+
+@njit(**_OPTS)
+def _clear(width, depth, ids, mc, ext):
+    for ly in range(depth.shape[0]):
+        for x in range(width):
+            depth[ly, x] = 1.0
+            ids[ly, x] = -1
+            mc[ly, x] = -1
+        ext[ly, 0] = width
+        ext[ly, 1] = -1
+
+
+@njit(parallel=True, **_OPTS)
+def draw_strips(nthreads, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
+                mkind, lstarts, lbins, seg, ecol, faces, pos, bg, linecol, mcolor, mkd, mks,
+                mshin, mmode, mexp, mblinn, ortho, back, dray, unproj, ambient, has_point,
+                ltype, ldir, lpos, lcol, lrange, srgb, printer, lut, thresholds, zbuf, ibuf,
+                cbuf, abuf, ebuf, rowbuf, acc, fs, out, export, depth_full, ids_full, upto):
+    """Draw, shade and encode every strip; out is (H, W, 3) uint8, the raster aa times.
+    upto < 3 stops each strip early, for benchmarks (frame.draw).
+
+    (A flat argument list: the parallel loop takes arrays, not tuples of them.)"""
+    nstrips = starts.shape[0] - 1
+    width = out.shape[1] * aa
+    norm = 1.0 / (aa * aa)
+    # the background's row of 8-bit values (averaged as a block of aa x aa samples)
+    bgq = np.empty(out.shape[1] * 3, np.uint8)
+    for c in range(3):
+        v = 0.0
+        for i in range(aa * aa):
+            v += bg[c]
+        q = _level(v * norm, srgb, lut, thresholds)
+        q = 255 - q if printer else q
+        for x in range(out.shape[1]):
+            bgq[3 * x + c] = q
+    for t in prange(nthreads):
+        tri = (starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mkind)
+        lin = (lstarts, lbins, seg, ecol)
+        scene = (faces, pos, bg, linecol, (mcolor, mkd, mks, mshin, mmode, mexp, mblinn),
+                 (ortho, back, dray, unproj, ambient, has_point),
+                 (ltype, ldir, lpos, lcol, lrange))
+        encoding = (srgb, printer, lut, thresholds)
+        # the strip buffers start clean; after each strip only what it drew is cleared
+        _clear(width, zbuf[t], ibuf[t], cbuf[t], ebuf[t])
+        buf = (zbuf[t], ibuf[t], cbuf[t], abuf[t], ebuf[t], rowbuf[t], acc[t], fs[t])
+        for s in range(t, nstrips, nthreads):
+            strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export,
+                       depth_full, ids_full, upto)

@@ -1,0 +1,133 @@
+"""Thread settings for the renderer's kernels: numba's threading layer and BLAS threads.
+
+Importing this module only sets environment defaults (cheap: it imports no numpy, no
+numba), so it is best imported before numpy, as animator/__init__.py may do, for the
+BLAS variables to take effect. animator.render calls `choose()` before any parallel
+kernel runs.
+
+Threading layer (numba.config.THREADING_LAYER), chosen once per process:
+- `tbb` when Intel TBB is installed (the `tbb` wheel): safe when several Python threads
+  call the kernels at once, and in forked processes;
+- else `omp` (GNU OpenMP, which numba's wheels link): safe from several threads; not
+  fork-safe: a process forked after the kernels ran must not run them (it would hang).
+  Process pools (the farm, Dask) should start workers with 'spawn' or 'forkserver':
+  `mp_context()` gives the right one. Dask's own workers are spawned by default;
+- else `workqueue`: not safe from several threads, so every frame then holds
+  `kernel_lock()` (render() does), and threads take turns.
+NUMBA_THREADING_LAYER in the environment wins over all of this.
+
+Threads: numba uses every core (NUMBA_NUM_THREADS, or numba.set_num_threads); numpy's
+BLAS (OpenBLAS / MKL) is held to one thread, so its pool never competes with the
+kernels on a small machine (the renderer makes only tiny BLAS calls). Variables already
+set in the environment are left alone. GNU OpenMP's wait policy is left at its default
+(workers spin a while after a parallel region, GOMP_SPINCOUNT): measured on the 2-core
+machine, rendering a 10 s video beside ffmpeg took 5.8-6.1 s with the default and
+7.3-8.5 s with GOMP_SPINCOUNT=0 (workers asleep at once, woken for every kernel).
+"""
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import multiprocessing
+import os
+import sys
+import threading
+
+# numpy's BLAS: one thread (only effective before numpy is first imported)
+_BLAS_VARS = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS",
+              "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
+for _name in _BLAS_VARS:
+    os.environ.setdefault(_name, "1")
+
+_lock = threading.RLock()
+_chosen: str | None = None
+
+
+def _tbb_available() -> bool:
+    if importlib.util.find_spec("numba") is None:
+        return False
+    try:
+        from numba.np.ufunc import tbbpool  # noqa: F401
+    except (ImportError, OSError):
+        return False
+    return True
+
+
+def _omp_available() -> bool:
+    try:
+        from numba.np.ufunc import omppool  # noqa: F401
+    except (ImportError, OSError):
+        return False
+    return True
+
+
+def choose() -> str:
+    """Set numba's threading layer (once) and return the name asked for."""
+    global _chosen
+    if _chosen is not None:
+        return _chosen
+    import numba
+
+    wanted = os.environ.get("NUMBA_THREADING_LAYER")
+    if wanted:
+        _chosen = wanted
+    elif _tbb_available():
+        _chosen = "tbb"
+    elif _omp_available():
+        _chosen = "omp"
+    else:
+        _chosen = "workqueue"
+    numba.config.THREADING_LAYER = _chosen
+    _limit_blas()
+    return _chosen
+
+
+def _limit_blas() -> None:
+    """numpy was imported before us: hold its BLAS pool to one thread where we can."""
+    if "numpy" not in sys.modules:
+        return
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return
+    threadpool_limits(1, user_api="blas")
+
+
+def threading_layer() -> str:
+    """The layer numba runs (after the first parallel kernel), else the one asked for."""
+    import numba
+
+    try:
+        return numba.threading_layer()
+    except ValueError:  # no parallel kernel has run yet
+        return f"{choose()} (chosen, not yet started)"
+
+
+def thread_safe() -> bool:
+    return choose() in ("tbb", "omp", "threadsafe", "safe")
+
+
+def fork_safe() -> bool:
+    return choose() in ("tbb", "workqueue", "safe", "forksafe")
+
+
+def kernel_lock():
+    """Held around a frame's kernels when the layer is not thread-safe."""
+    return contextlib.nullcontext() if thread_safe() else _lock
+
+
+def mp_context():
+    """A multiprocessing context whose workers may run the kernels: 'fork' only when
+    the layer survives it, else 'forkserver' (POSIX) or 'spawn'."""
+    if fork_safe():
+        return multiprocessing.get_context()
+    methods = multiprocessing.get_all_start_methods()
+    return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+
+
+def describe() -> str:
+    blas = ", ".join(f"{k}={os.environ.get(k)}" for k in _BLAS_VARS[:2])
+    return (f"{'thread-safe' if thread_safe() else 'one frame at a time'}, "
+            f"{'fork-safe' if fork_safe() else 'not fork-safe: pools use ' + mp_context().get_start_method()}"
+            f"; {blas}; GOMP_SPINCOUNT={os.environ.get('GOMP_SPINCOUNT', 'default')}")
+
