@@ -1,4 +1,4 @@
-"""Frame-rendering benchmark: three scenes as FrameStates, median milliseconds per frame.
+"""Frame-rendering benchmark scenes as FrameStates, and median milliseconds per frame.
 
     python benchmarks/frame_scenes.py [--runs 21] [--scene dense]
 
@@ -10,15 +10,18 @@ Scenes (Phong, antialias 1, white material diffuse 0.8 specular 0.5 shininess 8,
   crowd       100 icospheres subdivisions 2, radius 0.4, on a 10 x 10 grid spaced 1.0 in
               the XY plane centered on the origin, camera at (0, 0, 12), 1280x720
 
-`build_scenes()` returns {name: FrameState} for other scripts.
+`build_scenes()` returns {name: FrameState} for other scripts; `sphere_frame()` builds
+one sphere scene of any subdivision, size and shading.
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import sys
 import time
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -42,14 +45,20 @@ def _camera(z: float) -> CameraState:
                        projection="perspective", height=2.0)
 
 
-def _sphere(name: str, subdivisions: int, radius: float, at=(0.0, 0.0, 0.0)) -> ObjectState:
+@lru_cache(maxsize=None)
+def _icosphere(subdivisions: int, radius: float):
     mesh = trimesh.creation.icosphere(subdivisions=subdivisions, radius=radius)
+    return (np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces, np.int32),
+            np.asarray(mesh.vertex_normals, np.float64), np.asarray(mesh.edges_unique, np.int32))
+
+
+def _sphere(name: str, subdivisions: int, radius: float, at=(0.0, 0.0, 0.0),
+            material: MaterialState = MATERIAL) -> ObjectState:
+    vertices, faces, normals, edges = _icosphere(subdivisions, radius)
     world = np.eye(4)
     world[:3, 3] = at
-    return ObjectState(name=name, world=world, vertices=np.asarray(mesh.vertices, np.float64),
-                       faces=np.asarray(mesh.faces, np.int32),
-                       vertex_normals=np.asarray(mesh.vertex_normals, np.float64),
-                       edges=np.asarray(mesh.edges_unique, np.int32), material=MATERIAL)
+    return ObjectState(name=name, world=world, vertices=vertices, faces=faces,
+                       vertex_normals=normals, edges=edges, material=material)
 
 
 def _frame(size, camera, objects) -> FrameState:
@@ -58,14 +67,29 @@ def _frame(size, camera, objects) -> FrameState:
                       camera=camera, lights=(LIGHT,), objects=tuple(objects))
 
 
+def sphere_frame(subdivisions: int = 6, size=(1280, 720), shading: str = "phong") -> FrameState:
+    """One unit icosphere seen from (0, 0, 3): the dense scene at subdivisions 6."""
+    material = dataclasses.replace(MATERIAL, shading=shading)
+    return _frame(size, _camera(3.0), [_sphere("ball", subdivisions, 1.0, material=material)])
+
+
+def turned(state: FrameState, angle_deg: float) -> FrameState:
+    """The scene with every object turned about Y (a new world matrix: no reuse of the
+    last frame's transforms)."""
+    a = np.radians(angle_deg)
+    rot = np.eye(4)
+    rot[0, 0], rot[0, 2], rot[2, 0], rot[2, 2] = np.cos(a), np.sin(a), -np.sin(a), np.cos(a)
+    objs = tuple(dataclasses.replace(o, world=o.world @ rot) for o in state.objects)
+    return dataclasses.replace(state, objects=objs)
+
+
 def build_scenes() -> dict[str, FrameState]:
-    sphere = _sphere("ball", 4, 1.0)
     crowd = [_sphere(f"ball{i}{j}", 2, 0.4, (i - 4.5, j - 4.5, 0.0))
              for j in range(10) for i in range(10)]
     return {
-        "sphere": _frame((1280, 720), _camera(3.0), [sphere]),
-        "sphere-640": _frame((640, 480), _camera(3.0), [sphere]),
-        "dense": _frame((1280, 720), _camera(3.0), [_sphere("ball", 6, 1.0)]),
+        "sphere": sphere_frame(4),
+        "sphere-640": sphere_frame(4, (640, 480)),
+        "dense": sphere_frame(6),
         "crowd": _frame((1280, 720), _camera(12.0), crowd),
     }
 

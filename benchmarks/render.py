@@ -1,34 +1,77 @@
-"""Benchmark: ms per frame of the three benchmark scenes, and one end-to-end render.
+"""Benchmark: every figure of the speed issue, in one run.
 
-    python benchmarks/render.py [--runs N] [--skip-video]
+    python benchmarks/render.py [--runs N] [--skip-video] [--skip-startup] [--skip-scaling]
+                                [--skip-farm]
 
-Prints, for this machine: the core count and numba's thread count; the median ms per
-frame (after a warm-up) of `sphere` (icosphere 4, 1280x720 and 640x480), `dense`
-(icosphere 6, 81,920 faces) and `crowd` (100 icospheres of subdivision 2), all
-Phong at 1280x720; and the wall time of `animator render` of a 10 s, 30 fps, 1280x720
-storyboard of the dense scene turning, as a fresh process (numba's cache warm); and
-the same render chunked on 1 and 2 local workers (`--workers`) and on a LocalCluster of
-2 single-threaded Dask worker processes (`--scheduler`; skipped without dask).
+Prints, for this machine (core count, numba threads and threading layer, load):
+- per-frame medians of the benchmark scenes (benchmarks/frame_scenes.py): sphere at
+  1280x720 and 640x480, dense (81,920 faces), crowd, all Phong at 1280x720; dense under
+  gouraud and flat; dense at 1920x1080; dense turning (a new world matrix every frame);
+- the stage split of each (gather, setup, raster, shading, encoding) and its slowest;
+- the baseline: the same scenes drawn by Mesa llvmpipe through moderngl's headless EGL
+  context with an equivalent Phong shader (benchmarks/llvmpipe.py), and our time over
+  llvmpipe's (skipped, saying why, where EGL or moderngl is missing);
+- end to end: `animator render` of a 10 s, 30 fps, 1280x720 storyboard of the dense
+  scene turning, as a fresh process: wall time, frames/s, x real time; beside ffmpeg
+  alone encoding the very same frames (rendered once to a raw file) with the very same
+  command VideoWriter runs (the default quality's x264 preset and CRF);
+- start-up: `animator still` of the sphere scene, first run (empty kernel cache: every
+  kernel compiled) and second run (cached);
+- memory: peak RSS of the animator process (ffmpeg not counted) rendering 31 and 301
+  frames at 1280x720, and 31 frames at 1920x1080 (`--workers 1`: drawn in that process);
+- scaling: ms per frame for icosphere subdivisions 3..7 and for 640x360 .. 3840x2160;
+- the same 10 s render chunked on 1 and 2 local workers (`--workers`) and on a
+  LocalCluster of 2 single-threaded Dask worker processes (`--scheduler`; skipped
+  without dask).
+
+The machine may be shared: figures are medians of several runs, and the load average
+is printed before and after.
 """
 from __future__ import annotations
 
 import argparse
 import os
+import platform
+import re
+import shutil
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+import types
+from fractions import Fraction
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
-sys.path.insert(0, str(HERE.parent))
+sys.path.insert(0, str(ROOT))
+
+import animator.runtime  # noqa: E402,F401  (thread settings before numpy/numba load)
 
 DENSE_TURNING = """\
 version: 1
 title: dense sphere turning (benchmark)
-output: {size: [1280, 720], fps: 30, duration: 10s}
+output: {{size: [{w}, {h}], fps: 30, duration: {seconds}s}}
+render: {{shading: phong, ambient: 0.25, antialias: 1}}
+camera: {{position: [0, 0, 3], look_at: [0, 0, 0], fov: 45}}
+lights:
+  sun: {{type: directional, direction: [1, -1, -1]}}
+materials:
+  white: {{color: white, diffuse: 0.8, specular: 0.5, shininess: 8}}
+objects:
+  dense: {{mesh: {{icosphere: {{subdivisions: 6, radius: 1}}}}, material: white, smooth: true}}
+keyframes:
+  - at: 0s
+  - at: {seconds}s
+    dense: {{rotation: [30, {degrees}, 0]}}
+"""
+
+SPHERE_STILL = """\
+version: 1
+title: sphere (benchmark)
+output: {size: [1280, 720], fps: 30, duration: 1s}
 render: {shading: phong, ambient: 0.25, antialias: 1}
 camera: {position: [0, 0, 3], look_at: [0, 0, 0], fov: 45}
 lights:
@@ -36,98 +79,366 @@ lights:
 materials:
   white: {color: white, diffuse: 0.8, specular: 0.5, shininess: 8}
 objects:
-  dense: {mesh: {icosphere: {subdivisions: 6, radius: 1}}, material: white, smooth: true}
-keyframes:
-  - at: 0s
-  - at: 10s
-    dense: {rotation: [30, 360, 0]}
+  ball: {mesh: {icosphere: {subdivisions: 4, radius: 1}}, material: white, smooth: true}
 """
 
 
-def frame_figures(runs: int) -> None:
+def dense_board(seconds: int = 10, size=(1280, 720)) -> str:
+    return DENSE_TURNING.format(w=size[0], h=size[1], seconds=seconds, degrees=36 * seconds)
+
+
+def _load() -> str:
+    return "load average {:.2f} {:.2f} {:.2f}".format(*os.getloadavg())
+
+
+def _cpu_model() -> str:
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "?"
+
+
+def header() -> None:
+    import llvmlite
     import numba
-    import numpy as np
+    import numpy
 
-    from animator.render import render
-    from frame_scenes import build_scenes
+    from animator import runtime
 
-    print(f"cores: {os.cpu_count()}  numba threads: {numba.get_num_threads()}")
-    for name, state in build_scenes().items():
-        render(state)  # warm-up: compile or load cached kernels
-        times = []
+    cores = os.cpu_count()
+    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else cores
+    print(f"machine: {_cpu_model()}, {cores} cores ({usable} usable), Python "
+          f"{platform.python_version()}, numpy {numpy.__version__}, numba {numba.__version__}"
+          f" (llvmlite {llvmlite.__version__})")
+    print(f"numba: {numba.get_num_threads()} threads, threading layer "
+          f"{runtime.threading_layer()}; {runtime.describe()}")
+    print(_load())
+
+
+# ---------------------------------------------------------------- frames
+
+
+def _time(state, runs: int, render) -> tuple[float, float]:
+    render(state)  # warm-up: load the cached kernels, size the buffers
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        render(state)
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times), 1e3 * min(times)
+
+
+def _stages(state, runs: int) -> dict[str, float]:
+    """Median ms of gather, setup (colors, triangles, lines), raster, shading, encoding."""
+    from animator.render.frame import draw
+    from animator.render.pipeline import workspace
+
+    ws = workspace()
+    out = {}
+    samples: dict[str, list[float]] = {}
+    for upto in (1, 2, 3):
+        draw(state, ws, upto=upto)
         for _ in range(runs):
-            start = time.perf_counter()
-            image = render(state)
-            times.append((time.perf_counter() - start) * 1000)
+            times: dict[str, float] = {}
+            draw(state, ws, upto=upto, times=times)
+            samples.setdefault(f"strips{upto}", []).append(times["strips"])
+            if upto == 3:
+                for key in ("gather", "colors", "setup", "lines"):
+                    samples.setdefault(key, []).append(times[key])
+    med = {k: 1e3 * statistics.median(v) for k, v in samples.items()}
+    out["gather"] = med["gather"]
+    out["setup"] = med["colors"] + med["setup"] + med["lines"]
+    out["raster"] = med["strips1"]
+    out["shading"] = max(med["strips2"] - med["strips1"], 0.0)
+    out["encoding"] = max(med["strips3"] - med["strips2"], 0.0)
+    return out
+
+
+def frame_scenes():
+    from frame_scenes import build_scenes, sphere_frame
+
+    scenes = build_scenes()
+    return {
+        "sphere": scenes["sphere"],
+        "sphere-640": scenes["sphere-640"],
+        "dense": scenes["dense"],
+        "crowd": scenes["crowd"],
+        "dense-gouraud": sphere_frame(6, shading="gouraud"),
+        "dense-flat": sphere_frame(6, shading="flat"),
+        "dense-1080p": sphere_frame(6, (1920, 1080)),
+    }
+
+
+def frame_figures(runs: int) -> dict[str, float]:
+    from animator.render import render
+    from frame_scenes import turned
+
+    scenes = frame_scenes()
+    print()
+    print(f"Per frame (median of {runs} after a warm-up; Phong unless named)")
+    print(f"{'scene':<15}{'size':>10}{'faces':>8}{'median ms':>11}{'min ms':>8}   stages ms "
+          "(gather / setup / raster / shading / encoding)   slowest")
+    medians = {}
+    for name, state in scenes.items():
+        med, best = _time(state, runs, render)
+        medians[name] = med
+        st = _stages(state, max(5, runs // 2))
+        slowest = max(st, key=st.get)
         faces = sum(len(o.faces) for o in state.objects)
         w, h = state.size
-        print(f"{name:<14} {w}x{h}  {faces:>7} faces  median {statistics.median(times):7.2f} ms"
-              f"  (min {min(times):.2f}, {runs} runs)  lit pixels {int((image.max(axis=2) > 0).sum())}")
+        print(f"{name:<15}{f'{w}x{h}':>10}{faces:>8}{med:>11.2f}{best:>8.2f}   "
+              + " / ".join(f"{st[k]:.2f}" for k in ("gather", "setup", "raster", "shading",
+                                                    "encoding"))
+              + f"   {slowest}")
+    # a new world matrix every frame: nothing of the last frame's transforms is reused
+    dense = scenes["dense"]
+    frames = [turned(dense, 1.2 * k) for k in range(runs + 1)]
+    render(frames[0])
+    times = []
+    for f in frames[1:]:
+        t0 = time.perf_counter()
+        render(f)
+        times.append(time.perf_counter() - t0)
+    medians["dense-turning"] = 1e3 * statistics.median(times)
+    print(f"{'dense-turning':<15}{'1280x720':>10}{81920:>8}{medians['dense-turning']:>11.2f}"
+          f"{1e3 * min(times):>8.2f}   (world matrix new every frame)")
+    return medians
 
 
-def end_to_end() -> None:
-    with tempfile.TemporaryDirectory() as tmp:
-        board = Path(tmp) / "dense-turning.yaml"
-        board.write_text(DENSE_TURNING)
-        out = Path(tmp) / "dense-turning.mp4"
-        command = [sys.executable, "-m", "animator", "render", str(board), "-o", str(out), "-q"]
-        start = time.perf_counter()
-        subprocess.run(command, check=True, cwd=tmp, env={**os.environ, "PYTHONPATH": str(HERE.parent)})
-        wall = time.perf_counter() - start
-        from animator.video import count_frames
+def baseline(runs: int, medians: dict[str, float]) -> None:
+    import llvmpipe
 
-        frames = count_frames(out)
-        print(f"end to end: animator render, 10 s at 30 fps, 1280x720, dense turning: "
-              f"{wall:.2f} s wall for {frames} frames ({frames / wall:.1f} frames/s, "
-              f"{10 / wall:.2f}x real time)")
+    print()
+    why = llvmpipe.available()
+    if why:
+        print(f"llvmpipe baseline: skipped: {why}")
+        return
+    base = llvmpipe.Baseline()
+    scenes = frame_scenes()
+    print(f"Baseline: {base.renderer} via moderngl EGL, same scenes, per-pixel Phong "
+          f"(LP_NUM_THREADS={os.environ.get('LP_NUM_THREADS', 'default: all cores')})")
+    print(f"{'scene':<15}{'ours ms':>9}{'llvmpipe ms':>13}{'ours/llvmpipe':>15}")
+    for name in ("sphere", "sphere-640", "dense", "crowd", "dense-1080p"):
+        ms, _ = base.time(scenes[name], runs)
+        print(f"{name:<15}{medians[name]:>9.2f}{ms:>13.2f}{medians[name] / ms:>15.2f}")
 
 
-def _timed_render(tmp: str, board: Path, name: str, *extra: str) -> tuple[float, int]:
+# ---------------------------------------------------------------- scaling
+
+
+def scaling(runs: int) -> None:
+    from animator.render import render
+    from frame_scenes import sphere_frame
+
+    print()
+    print("Scaling: icosphere at 1280x720, by subdivisions (per-triangle cost)")
+    print(f"{'subdiv':>7}{'faces':>9}{'ms':>9}{'ns/face':>9}")
+    for sub in range(3, 8):
+        st = sphere_frame(sub)
+        ms, _ = _time(st, max(5, runs // 2), render)
+        faces = len(st.objects[0].faces)
+        print(f"{sub:>7}{faces:>9}{ms:>9.2f}{1e6 * ms / faces:>9.1f}")
+    print("Scaling: the dense scene by frame size (per-pixel cost)")
+    print(f"{'size':>10}{'Mpx':>7}{'ms':>9}{'ns/px':>8}")
+    for size in ((640, 360), (1280, 720), (1920, 1080), (3840, 2160)):
+        st = sphere_frame(6, size)
+        ms, _ = _time(st, max(5, runs // 2), render)
+        px = size[0] * size[1]
+        print(f"{f'{size[0]}x{size[1]}':>10}{px / 1e6:>7.2f}{ms:>9.2f}{1e6 * ms / px:>8.2f}")
+
+
+# ---------------------------------------------------------------- processes
+
+
+def _env(**extra) -> dict:
+    env = {**os.environ, "PYTHONPATH": str(ROOT), **extra}
+    return env
+
+
+def _animator(args: list[str], cwd: Path, **env) -> tuple[float, int | None, str]:
+    """Run the animator command as a fresh process (through peak_rss.py): wall seconds,
+    its peak RSS in KiB, stderr."""
+    command = [sys.executable, str(HERE / "peak_rss.py"), *args]
+    t0 = time.perf_counter()
+    done = subprocess.run(command, cwd=cwd, env=_env(**env), capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if done.returncode != 0:
+        raise RuntimeError(f"{' '.join(args)} failed ({done.returncode}):\n{done.stderr}")
+    m = re.search(r"peak_rss_kib (\d+)", done.stderr)
+    return wall, int(m.group(1)) if m else None, done.stderr
+
+
+def _ffmpeg_command(size, fps, quality: str, raw: Path, out: Path) -> list[str]:
+    """The very command VideoWriter runs, reading `raw` instead of its pipe."""
+    from animator.video import QUALITY, VideoWriter, _ffmpeg_exe
+
+    stub = types.SimpleNamespace(size=tuple(size), fps=Fraction(fps),
+                                 settings=QUALITY[quality], partial_path=out, quality=quality)
+    command = VideoWriter._command(stub, _ffmpeg_exe())
+    command[command.index("-i") + 1] = str(raw)
+    return command
+
+
+def end_to_end(tmp: Path) -> None:
+    """`animator render` as a fresh process, ffmpeg alone on the same frames, and one
+    pipe to one ffmpeg."""
+    import animator
+    from animator.render import render
+    from animator.video import QUALITY, count_frames
+
+    board = tmp / "dense-turning.yaml"
+    board.write_text(dense_board(10))
+    out = tmp / "dense-turning.mp4"
+    wall, _, _ = _animator(["render", str(board), "-o", str(out), "-q"], tmp)
+    frames = count_frames(out)
+    sb = animator.load(board)
+    quality = sb.output.quality
+    preset, crf = QUALITY[quality]
+    # ffmpeg alone: the same frames, rendered once to a raw file
+    raw = tmp / "frames.rgb"
+    tl = sb.timeline()
+    with open(raw, "wb") as f:
+        for i in range(tl.frame_count):
+            f.write(render(tl.at(tl.frame_time(i))))
+    command = _ffmpeg_command(sb.output.size, sb.output.fps, quality, raw, tmp / "alone.mp4")
+    alone = []
+    for _ in range(2):
+        t0 = time.perf_counter()
+        subprocess.run(command, check=True, stdin=subprocess.DEVNULL)
+        alone.append(time.perf_counter() - t0)
+    raw.unlink()
+    ff = min(alone)
+    # the same frames through one pipe to one ffmpeg, no chunks: api.frames -> VideoWriter
+    direct_py = (
+        "import sys, animator\n"
+        "from animator.api import frames\n"
+        "from animator.video import write_video\n"
+        "sb = animator.load(sys.argv[1]); tl = sb.timeline()\n"
+        "write_video(frames(tl, range(tl.frame_count)), sys.argv[2], size=sb.output.size,\n"
+        "            fps=sb.output.fps, quality=sb.output.quality,\n"
+        "            expected_frames=tl.frame_count)\n")
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", direct_py, str(board), str(tmp / "direct.mp4")],
+                   check=True, cwd=tmp, env=_env())
+    direct = time.perf_counter() - t0
+    print()
+    print(f"End to end: `animator render` of a 10 s, 30 fps, 1280x720 storyboard of the dense "
+          f"scene turning (output.quality {quality!r}: x264 preset {preset}, CRF {crf})")
+    print(f"  animator render : {wall:6.2f} s wall for {frames} frames = {frames / wall:5.1f} "
+          f"frames/s, {10 / wall:.2f}x real time (fresh process, kernels cached)")
+    print(f"  ffmpeg alone    : {ff:6.2f} s for the same {frames} frames from a raw file "
+          f"({frames / ff:.1f} frames/s; best of 2)")
+    print(f"  render / ffmpeg alone = {wall / ff:.2f}")
+    print(f"  for comparison, one pipe to one ffmpeg (api.frames -> video.write_video, no "
+          f"chunks): {direct:.2f} s = {frames / direct:.1f} frames/s, {direct / ff:.2f}x "
+          f"ffmpeg alone, {10 / direct:.2f}x real time")
+
+
+def _timed_render(tmp: Path, board: Path, name: str, *extra: str) -> tuple[float, int]:
     from animator.video import count_frames
 
-    out = Path(tmp) / f"{name}.mp4"
+    out = tmp / f"{name}.mp4"
     command = [sys.executable, "-m", "animator", "render", str(board), "-o", str(out), "-q",
                "--fresh", *extra]
     start = time.perf_counter()
-    subprocess.run(command, check=True, cwd=tmp,
-                   env={**os.environ, "PYTHONPATH": str(HERE.parent)})
+    subprocess.run(command, check=True, cwd=tmp, env=_env())
     return time.perf_counter() - start, count_frames(out)
 
 
-def farm_figures() -> None:
+def farm_figures(tmp: Path) -> None:
     """Wall time of the 10 s 720p render with 1 and 2 local workers and on a LocalCluster."""
-    with tempfile.TemporaryDirectory() as tmp:
-        board = Path(tmp) / "dense-turning.yaml"
-        board.write_text(DENSE_TURNING)
-        runs = [("1 local worker", ("--workers", "1")),
-                ("2 local workers", ("--workers", "2"))]
-        for label, extra in runs:
-            wall, frames = _timed_render(tmp, board, label.replace(" ", "-"), *extra)
-            print(f"chunked, {label:<26}: {wall:6.2f} s wall for {frames} frames "
-                  f"({frames / wall:.1f} frames/s)")
-        try:
-            from distributed import LocalCluster
-        except ImportError:
-            print("chunked, LocalCluster: skipped (pip install 'animator[cluster]')")
-            return
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                          dashboard_address=None,
-                          env={"NUMBA_NUM_THREADS": "1"}) as cluster:
-            wall, frames = _timed_render(tmp, board, "dask", "--scheduler",
-                                         cluster.scheduler_address)
-        print(f"chunked, {'LocalCluster of 2 workers':<26}: {wall:6.2f} s wall for {frames} "
-              f"frames ({frames / wall:.1f} frames/s; cluster start not counted)")
+    board = tmp / "dense-turning.yaml"
+    board.write_text(dense_board(10))
+    runs = [("1 local worker", ("--workers", "1")),
+            ("2 local workers", ("--workers", "2"))]
+    for label, extra in runs:
+        wall, frames = _timed_render(tmp, board, label.replace(" ", "-"), *extra)
+        print(f"  chunked, {label:<26}: {wall:6.2f} s wall for {frames} frames "
+              f"({frames / wall:.1f} frames/s)")
+    try:
+        from distributed import LocalCluster
+    except ImportError:
+        print("  chunked, LocalCluster: skipped (pip install 'animator[cluster]')")
+        return
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None,
+                      env={"NUMBA_NUM_THREADS": "1"}) as cluster:
+        wall, frames = _timed_render(tmp, board, "dask", "--scheduler",
+                                     cluster.scheduler_address)
+    print(f"  chunked, {'LocalCluster of 2 workers':<26}: {wall:6.2f} s wall for {frames} "
+          f"frames ({frames / wall:.1f} frames/s; cluster start not counted)")
+
+
+def startup(tmp: Path) -> None:
+    board = tmp / "sphere.yaml"
+    board.write_text(SPHERE_STILL)
+    png = tmp / "sphere.png"
+    cache = tmp / "numba-cache"
+    first, _, _ = _animator(["still", str(board), "-o", str(png), "-q"], tmp,
+                            NUMBA_CACHE_DIR=str(cache))
+    second, _, _ = _animator(["still", str(board), "-o", str(png), "-q"], tmp,
+                             NUMBA_CACHE_DIR=str(cache))
+    usual = []
+    for _ in range(3):
+        usual.append(_animator(["still", str(board), "-o", str(png), "-q"], tmp)[0])
+    print()
+    print("Start-up: `animator still` of the sphere scene (1280x720), wall time")
+    print(f"  first run, empty kernel cache (every kernel compiled): {first:6.2f} s")
+    print(f"  second run (kernels cached)                          : {second:6.2f} s")
+    print(f"  with the installed cache, median of 3                 : "
+          f"{statistics.median(usual):6.2f} s")
+
+
+def memory(tmp: Path) -> None:
+    """Peak RSS of the process that renders: `--workers 1`, so the frames are drawn in
+    the animator process itself (with more workers it only hands chunks out)."""
+    print()
+    print("Memory: peak RSS of the animator process rendering (--workers 1; ffmpeg not "
+          "counted), antialias 1")
+    rows = []
+    for seconds, size in ((1, (1280, 720)), (10, (1280, 720)), (1, (1920, 1080))):
+        board = tmp / f"dense-{seconds}-{size[1]}.yaml"
+        board.write_text(dense_board(seconds, size))
+        _, rss, _ = _animator(["render", str(board), "-o", str(tmp / "m.mp4"), "-q",
+                               "--workers", "1", "--fresh"], tmp)
+        rows.append((30 * seconds + 1, size, rss))
+    for frames, size, rss in rows:
+        print(f"  {frames:>3} frames {size[0]}x{size[1]}: {rss / 1024:7.1f} MiB")
+    a, b = rows[0][2], rows[1][2]
+    print(f"  {rows[1][0]} vs {rows[0][0]} frames: {100 * (b - a) / a:+.1f} %")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=15)
-    parser.add_argument("--skip-video", action="store_true")
+    parser.add_argument("--runs", type=int, default=21, help="timed renders per figure")
+    parser.add_argument("--skip-video", action="store_true", help="no end-to-end / memory")
+    parser.add_argument("--skip-startup", action="store_true")
+    parser.add_argument("--skip-scaling", action="store_true")
+    parser.add_argument("--skip-farm", action="store_true",
+                        help="no chunked renders on 1 and 2 workers and a LocalCluster")
     args = parser.parse_args()
-    frame_figures(args.runs)
-    if not args.skip_video:
-        end_to_end()
-        farm_figures()
+    t_start = time.perf_counter()
+    header()
+    medians = frame_figures(args.runs)
+    baseline(args.runs, medians)
+    with tempfile.TemporaryDirectory(prefix="animator-bench-") as name:
+        tmp = Path(name)
+        if not args.skip_video:
+            end_to_end(tmp)
+            if not args.skip_farm:
+                farm_figures(tmp)
+        if not args.skip_startup:
+            startup(tmp)
+        if not args.skip_video:
+            memory(tmp)
+        shutil.rmtree(tmp / "numba-cache", ignore_errors=True)
+    if not args.skip_scaling:
+        scaling(args.runs)
+    print()
+    print(f"{_load()}; the whole run took {time.perf_counter() - t_start:.0f} s")
 
 
 if __name__ == "__main__":
