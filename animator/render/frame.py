@@ -25,6 +25,8 @@ _PLANE_KIND = {
     shading.HIDDEN_LINE: raster.PLANE_NONE, shading.WIREFRAME: raster.PLANE_NONE,
 }
 _MAX_EXPONENT = 256  # whole shininess up to this is raised by repeated squaring
+ITEMS_PER_TASK = 4096  # vertices or edges per task of a parallel loop
+FACE_TASKS_PER_THREAD = 4  # setup and binning: face chunks per thread
 
 
 @dataclass
@@ -80,14 +82,21 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
     cull_back = state.cull != "none"
     nthreads = numba.get_num_threads()
     S = raster.strip_rows(aa)
-    geo = gather(state, sw, sh, aa, ws)
-    t1 = clock() if clock else 0.0
-    vcol, vcolb, fcol = _precomputed_colors(state, geo, cull_back, ws)
-    t2 = clock() if clock else 0.0
-    tri = _triangles(geo, sw, sh, S, cull_back, vcol, vcolb, fcol, nthreads, ws,
-                     float(state.ambient))
+    # Every parallel loop is scheduled dynamically: its iterations (vertices, edges:
+    # ITEMS_PER_TASK of them; face chunks and row strips: one) go to whichever thread
+    # is free, so a thread the system preempts (for the video encoder, say) holds up
+    # one task, not a half of the frame fixed in advance.
+    with numba.parallel_chunksize(ITEMS_PER_TASK):
+        geo = gather(state, sw, sh, aa, ws)
+        t1 = clock() if clock else 0.0
+        vcol, vcolb, fcol = _precomputed_colors(state, geo, cull_back, ws)
+        t2 = clock() if clock else 0.0
+    with numba.parallel_chunksize(1):
+        tri = _triangles(geo, sw, sh, S, cull_back, vcol, vcolb, fcol, nthreads, ws,
+                         float(state.ambient))
     t3 = clock() if clock else 0.0
-    lstarts, lbins, seg = _lines(geo, sw, sh, aa, S, tri.starts.shape[0] - 1, ws)
+    with numba.parallel_chunksize(ITEMS_PER_TASK):
+        lstarts, lbins, seg = _lines(geo, sw, sh, aa, S, tri.starts.shape[0] - 1, ws)
     t4 = clock() if clock else 0.0
 
     if export:
@@ -99,21 +108,25 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
     image = np.empty((height, width, 3), np.uint8)
     linecol = geo.linecol if len(geo.linecol) else np.zeros((1, 3))
     pad = sw + raster.PAD
-    draw_strips(
-        nthreads, aa, S, tri.starts, tri.bins, tri.tX, tri.tY, tri.tflag, tri.tzp, tri.trow,
-        tri.tpl, tri.tmat, tri.tsrc, tri.mkind, lstarts, lbins, seg, geo.ecol, geo.faces,
-        geo.pos, np.asarray(state.background, dtype=np.float64), linecol, *_materials(geo),
-        *_view(state, geo, sw, sh), *_light_arrays(geo),
-        state.encoding == "srgb", state.tone == "printer", SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD,
-        ws.get("zbuf", (nthreads, S, pad), np.float64),
-        ws.get("ibuf", (nthreads, S, pad), np.int32),
-        ws.get("cbuf", (nthreads, S, pad), np.int32),
-        ws.get("abuf", (nthreads, 4, S, pad), np.float64),
-        ws.get("ebuf", (nthreads, S, 2), np.int64),
-        ws.get("rowbuf", (nthreads, 3, sw), np.float64),
-        ws.get("acc", (nthreads, 3, width), np.float64),
-        ws.get("fs", (nthreads, shading.NSCRATCH, shading.CHUNK), np.float32),
-        image, export, depth, ids, upto)
+    # per-thread strip buffers, one set for every thread of numba's pool (a strip goes
+    # to whichever thread is free: numba.get_thread_id() picks the set)
+    pool = numba.config.NUMBA_NUM_THREADS
+    with numba.parallel_chunksize(1):
+        draw_strips(
+            nthreads, aa, S, tri.starts, tri.bins, tri.tX, tri.tY, tri.tflag, tri.tzp, tri.trow,
+            tri.tpl, tri.tmat, tri.tsrc, tri.mkind, lstarts, lbins, seg, geo.ecol, geo.faces,
+            geo.pos, np.asarray(state.background, dtype=np.float64), linecol, *_materials(geo),
+            *_view(state, geo, sw, sh), *_light_arrays(geo),
+            state.encoding == "srgb", state.tone == "printer", SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD,
+            ws.get("zbuf", (pool, S, pad), np.float64),
+            ws.get("ibuf", (pool, S, pad), np.int32),
+            ws.get("cbuf", (pool, S, pad), np.int32),
+            ws.get("abuf", (pool, 4, S, pad), np.float64),
+            ws.get("ebuf", (pool, S, 2), np.int64),
+            ws.get("rowbuf", (pool, 3, sw), np.float64),
+            ws.get("acc", (pool, 3, width), np.float64),
+            ws.get("fs", (pool, shading.NSCRATCH, shading.CHUNK), np.float32),
+            image, export, depth, ids, upto)
     if times is not None:
         t5 = clock()
         for key, dt in (("gather", t1 - t0), ("colors", t2 - t1), ("setup", t3 - t2),
@@ -201,7 +214,8 @@ def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, v
                 ws.get("tpl", (cap, raster.NPLANE), np.float64, keep),
                 ws.get("tmat", (cap,), np.int32, keep), ws.get("tsrc", (cap,), np.int32, keep))
 
-    counts = ws.get("counts", (nthreads + 1, nstrips), np.int64)
+    # chunks of faces (the rows; the last row is for the clipped pieces) x strips
+    counts = ws.get("counts", (FACE_TASKS_PER_THREAD * nthreads + 1, nstrips), np.int64)
     bufs = buffers(nface)
     raster.setup_faces(geo.faces, geo.fmat, mkind, geo.moffset, geo.vx, geo.vy, geo.vz,
                        geo.viw, geo.vcode, geo.nrm, vcol, vcolb, fcol, sh, S, cull_back,
@@ -214,10 +228,10 @@ def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, v
                                     G, sw, sh, S, cull_back, geo.nrm, vcol, vcolb, fcol,
                                     nface, *bufs, counts)
     else:
-        counts[nthreads] = 0
+        counts[-1] = 0
     ntri = nface + npieces
     starts = ws.get("starts", (nstrips + 1,), np.int64)
-    offsets = ws.get("offsets", (nthreads + 1, nstrips), np.int64)
+    offsets = ws.get("offsets", counts.shape, np.int64)
     total = raster.bin_offsets(counts, starts, offsets)
     bins = ws.get("bins", (max(total, 1),), np.int32)
     raster.fill_bins(bufs[0], bufs[4], nface, ntri, S, offsets, bins)
@@ -225,9 +239,10 @@ def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, v
     mflat = geo.mmode == shading.FLAT
     if mflat.any():
         eye = geo.eye
-        shading.flat_planes(ntri, tflag, tmat, tsrc, mflat, geo.faces, geo.pos, geo.mcolor,
-                            geo.mkd, geo.mks, geo.mshin, float(ambient), eye.position,
-                            eye.back, bool(eye.orthographic), _light_arrays(geo), tpl)
+        with numba.parallel_chunksize(ITEMS_PER_TASK):  # a task per 4096 triangles
+            shading.flat_planes(ntri, tflag, tmat, tsrc, mflat, geo.faces, geo.pos, geo.mcolor,
+                                geo.mkd, geo.mks, geo.mshin, float(ambient), eye.position,
+                                eye.back, bool(eye.orthographic), _light_arrays(geo), tpl)
     return Triangles(tflag=tflag, tX=tX, tY=tY, tzp=tzp, trow=trow, tpl=tpl, tmat=tmat,
                      tsrc=tsrc, nface=nface, ntri=ntri, starts=starts, bins=bins,
                      mkind=mkind)

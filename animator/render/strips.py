@@ -11,7 +11,7 @@ the strip's depth and ids are also copied to full-frame arrays (render_buffers).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import get_thread_id, njit, prange
 
 from animator.render.lines import line_strip
 from animator.render.raster import PLANE_NONE, PLANE_NORMAL, raster_strip
@@ -125,16 +125,20 @@ def draw_strips(nthreads, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tm
         q = 255 - q if printer else q
         for x in range(out.shape[1]):
             bgq[3 * x + c] = q
-    for t in prange(nthreads):
+    # the strip buffers start clean; after each strip only what it drew is cleared
+    for t in prange(zbuf.shape[0]):
+        _clear(width, zbuf[t], ibuf[t], cbuf[t], ebuf[t])
+    # one strip per task, handed to whichever thread is free (frame.draw sets the
+    # parallel chunk size to 1): a thread the system preempts, for the video encoder
+    # say, holds up one strip, not a share of the frame fixed in advance
+    for s in prange(nstrips):
+        t = get_thread_id()
         tri = (starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mkind)
         lin = (lstarts, lbins, seg, ecol)
         scene = (faces, pos, bg, linecol, (mcolor, mkd, mks, mshin, mmode, mexp, mblinn),
                  (ortho, back, dray, unproj, ambient, has_point),
                  (ltype, ldir, lpos, lcol, lrange))
         encoding = (srgb, printer, lut, thresholds)
-        # the strip buffers start clean; after each strip only what it drew is cleared
-        _clear(width, zbuf[t], ibuf[t], cbuf[t], ebuf[t])
         buf = (zbuf[t], ibuf[t], cbuf[t], abuf[t], ebuf[t], rowbuf[t], acc[t], fs[t])
-        for s in range(t, nstrips, nthreads):
-            strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export,
-                       depth_full, ids_full, upto)
+        strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export,
+                   depth_full, ids_full, upto)
