@@ -9,8 +9,9 @@ The output is chosen by the target's suffix (:data:`SUFFIXES`, :func:`open_write
 - no suffix: a folder of PNG files ``0000.png``, ``0001.png``, ... numbered by frame
   (:class:`PngSequenceWriter`).
 
-The three video formats are written by an ffmpeg process reading raw RGB frames from
-a pipe. Everything above this module talks only to :func:`open_writer` (or
+The three video formats are written by an ffmpeg process reading raw frames from a
+pipe: yuv420p for MP4 and WebM (converted here by :mod:`animator.yuv`, in parallel,
+half the bytes of RGB), RGB for GIF. Everything above this module talks only to :func:`open_writer` (or
 :func:`write_video`), and asks :func:`format_problem` and :func:`size_problem` what a
 target needs before rendering anything.
 
@@ -36,6 +37,7 @@ import imageio_ffmpeg
 import numpy as np
 
 from animator.errors import ExternalFailure
+from animator.yuv import to_yuv420
 
 if TYPE_CHECKING:
     from animator.progress import Progress
@@ -79,15 +81,11 @@ QUALITY: dict[str, X264Settings] = {
     "best": X264Settings("slow", 16),
 }
 
-# The BT.709 matrix is set on the RGB -> Y'CbCr conversion itself (not only tagged), in
-# TV range. `setparams` also stamps the primaries and transfer on the frames: ffmpeg
-# takes the stream's colour description from the frames, so without it the
-# -color_primaries/-color_trc options alone end up "unknown" in the file.
-_MP4_FILTER = (
-    "scale=out_color_matrix=bt709:out_range=tv,"
-    "format=yuv420p,"
-    "setparams=colorspace=bt709:color_primaries=bt709:color_trc=bt709:range=tv"
-)
+# Frames reach the MP4 and WebM encoders as yuv420p, converted by animator.yuv with
+# the BT.709 matrix in TV range. `setparams` stamps the matrix, primaries and transfer
+# on the frames: ffmpeg takes the stream's colour description from the frames, so
+# without it the -color_primaries/-color_trc options alone end up "unknown" in the file.
+_YUV_FILTER = "setparams=colorspace=bt709:color_primaries=bt709:color_trc=bt709:range=tv"
 _MP4_TAGS = [
     "-colorspace", "bt709",
     "-color_primaries", "bt709",
@@ -215,6 +213,8 @@ class VideoWriter:
     suffix = ".mp4"
     #: What the format is called in messages.
     format_name = "MP4"
+    #: What ffmpeg reads from the pipe: yuv420p (converted by animator.yuv) or rgb24.
+    pix_fmt = "yuv420p"
 
     @staticmethod
     def size_problem(size: tuple[int, int]) -> str | None:
@@ -252,6 +252,7 @@ class VideoWriter:
         self._proc: subprocess.Popen[bytes] | None = None
         self._reader: threading.Thread | None = None
         self._finished = False
+        self._yuv: np.ndarray | None = None
         self._start()
 
     # -- lifecycle -------------------------------------------------------------------
@@ -260,11 +261,11 @@ class VideoWriter:
         width, height = self.size
         return [
             exe, "-hide_banner", "-loglevel", "error", "-y",
-            "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width}x{height}",
+            "-f", "rawvideo", "-pix_fmt", self.pix_fmt, "-s", f"{width}x{height}",
             "-framerate", f"{self.fps.numerator}/{self.fps.denominator}",
             "-i", "-",
             "-an",
-            "-vf", _MP4_FILTER,
+            "-vf", _YUV_FILTER,
             "-c:v", "libx264", "-preset", self.settings.preset, "-crf", str(self.settings.crf),
             *_MP4_TAGS,
             "-movflags", "+faststart",
@@ -300,7 +301,7 @@ class VideoWriter:
                 stdin=subprocess.PIPE,
                 stdout=subprocess.DEVNULL,
                 stderr=subprocess.PIPE,
-                bufsize=0,  # raw pipe: frames go straight from the array to ffmpeg
+                bufsize=0,  # raw pipe: frames go straight from the buffer to ffmpeg
                 **group,
             )
         except OSError as err:
@@ -320,7 +321,7 @@ class VideoWriter:
         return ExternalFailure(f"{what}: {_last_line(self._stderr)}")
 
     def write(self, frame: np.ndarray) -> None:
-        """Send one (h, w, 3) uint8 RGB frame to ffmpeg (no copy if C-contiguous)."""
+        """Send one (h, w, 3) uint8 RGB frame to ffmpeg (as yuv420p, or as it is for rgb24)."""
         if self._finished:
             raise RuntimeError(f"VideoWriter for {self.path} is already closed")
         if not isinstance(frame, np.ndarray) or frame.shape != self._shape \
@@ -334,9 +335,13 @@ class VideoWriter:
             raise ValueError(
                 f"more frames than the {self.expected_frames} expected for {self.path}"
             )
-        if not frame.flags.c_contiguous:
-            frame = np.ascontiguousarray(frame)
-        view = memoryview(frame).cast("B")
+        if self.pix_fmt == "yuv420p":
+            self._yuv = to_yuv420(frame, self._yuv)
+            view = memoryview(self._yuv)
+        else:
+            if not frame.flags.c_contiguous:
+                frame = np.ascontiguousarray(frame)
+            view = memoryview(frame).cast("B")
         assert self._proc is not None and self._proc.stdin is not None
         try:
             while view:
@@ -520,11 +525,11 @@ class WebmWriter(VideoWriter):
         settings: WebmSettings = self.settings
         return [
             exe, "-hide_banner", "-loglevel", "error", "-y",
-            "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width}x{height}",
+            "-f", "rawvideo", "-pix_fmt", self.pix_fmt, "-s", f"{width}x{height}",
             "-framerate", f"{self.fps.numerator}/{self.fps.denominator}",
             "-i", "-",
             "-an",
-            "-vf", _MP4_FILTER,
+            "-vf", _YUV_FILTER,
             "-c:v", "libvpx-vp9", "-crf", str(settings.crf), "-b:v", "0",
             "-deadline", settings.deadline, "-cpu-used", str(settings.cpu_used),
             "-row-mt", "1",
@@ -543,6 +548,7 @@ class GifWriter(VideoWriter):
 
     suffix = ".gif"
     format_name = "GIF"
+    pix_fmt = "rgb24"  # the palette is chosen from the frames' own colors
 
     @staticmethod
     def size_problem(size: tuple[int, int]) -> str | None:
@@ -573,7 +579,7 @@ class GifWriter(VideoWriter):
         )
         return [
             exe, "-hide_banner", "-loglevel", "error", "-y",
-            "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width}x{height}",
+            "-f", "rawvideo", "-pix_fmt", self.pix_fmt, "-s", f"{width}x{height}",
             "-framerate", f"{self.fps.numerator}/{self.fps.denominator}",
             "-i", "-",
             "-filter_complex", graph,

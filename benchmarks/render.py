@@ -276,7 +276,8 @@ def _ffmpeg_command(size, fps, quality: str, raw: Path, out: Path) -> list[str]:
     from animator.video import QUALITY, VideoWriter, _ffmpeg_exe
 
     stub = types.SimpleNamespace(size=tuple(size), fps=Fraction(fps),
-                                 settings=QUALITY[quality], partial_path=out, quality=quality)
+                                 settings=QUALITY[quality], partial_path=out, quality=quality,
+                                 pix_fmt=VideoWriter.pix_fmt)
     command = VideoWriter._command(stub, _ffmpeg_exe())
     command[command.index("-i") + 1] = str(raw)
     return command
@@ -297,20 +298,25 @@ def end_to_end(tmp: Path) -> None:
     sb = animator.load(board)
     quality = sb.output.quality
     preset, crf = QUALITY[quality]
-    # ffmpeg alone: the same frames, rendered once to a raw file
-    raw = tmp / "frames.rgb"
+    # ffmpeg alone: the same frames, rendered once to a raw file in the pixel format
+    # VideoWriter sends (yuv420p, converted as VideoWriter converts them)
+    from animator.video import VideoWriter
+    from animator.yuv import to_yuv420
+
+    raw = tmp / "frames.raw"
     tl = sb.timeline()
     with open(raw, "wb") as f:
         for i in range(tl.frame_count):
-            f.write(render(tl.at(tl.frame_time(i))))
+            frame = render(tl.at(tl.frame_time(i)))
+            f.write(to_yuv420(frame) if VideoWriter.pix_fmt == "yuv420p" else frame)
     command = _ffmpeg_command(sb.output.size, sb.output.fps, quality, raw, tmp / "alone.mp4")
     alone = []
-    for _ in range(2):
+    for _ in range(3):
         t0 = time.perf_counter()
         subprocess.run(command, check=True, stdin=subprocess.DEVNULL)
         alone.append(time.perf_counter() - t0)
     raw.unlink()
-    ff = min(alone)
+    ff = statistics.median(alone)
     # the same frames through one pipe to one ffmpeg, no chunks: api.frames -> VideoWriter
     direct_py = (
         "import sys, animator\n"
@@ -330,7 +336,7 @@ def end_to_end(tmp: Path) -> None:
     print(f"  animator render : {wall:6.2f} s wall for {frames} frames = {frames / wall:5.1f} "
           f"frames/s, {10 / wall:.2f}x real time (fresh process, kernels cached)")
     print(f"  ffmpeg alone    : {ff:6.2f} s for the same {frames} frames from a raw file "
-          f"({frames / ff:.1f} frames/s; best of 2)")
+          f"({frames / ff:.1f} frames/s; median of 3)")
     print(f"  render / ffmpeg alone = {wall / ff:.2f}")
     print(f"  for comparison, one pipe to one ffmpeg (api.frames -> video.write_video, no "
           f"chunks): {direct:.2f} s = {frames / direct:.1f} frames/s, {direct / ff:.2f}x "

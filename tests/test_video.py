@@ -18,6 +18,7 @@ from animator.errors import ExternalFailure
 from animator.progress import Progress
 from animator.video import (
     QUALITY,
+    GifWriter,
     VideoWriter,
     count_frames,
     even_size_problem,
@@ -187,11 +188,39 @@ def test_non_contiguous_frames_are_accepted(tmp_path: Path):
         assert np.abs(got.reshape(-1, 3).mean(axis=0) - (0, 0, 255)).max() <= 3
 
 
-def test_frames_are_piped_without_a_copy(tmp_path: Path):
+def test_mp4_frames_go_down_the_pipe_from_one_reused_yuv_buffer(tmp_path: Path):
+    # Each frame is converted to yuv420p once, into the writer's own buffer, and that
+    # buffer is what ffmpeg reads: no further copy, and no new buffer per frame.
+    frames = [solid((9, 9, 9)), solid((200, 10, 10))]
+    sent = []
+    with VideoWriter(tmp_path / "nocopy.mp4", size=(W, H), fps=NTSC,
+                     expected_frames=2) as writer:
+        pipe = writer._proc.stdin
+
+        class Spy:
+            def write(self, data):
+                sent.append((np.shares_memory(np.frombuffer(data, np.uint8), writer._yuv),
+                             len(data)))
+                return pipe.write(data)
+
+            def close(self):
+                pipe.close()
+
+        writer._proc.stdin = Spy()
+        buffers = []
+        for frame in frames:
+            writer.write(frame)
+            buffers.append(writer._yuv)
+    assert sent and all(shared for shared, _ in sent)
+    assert sum(n for _, n in sent) == 2 * W * H * 3 // 2
+    assert buffers[0] is buffers[1]
+
+
+def test_gif_frames_are_piped_as_rgb_without_a_copy(tmp_path: Path):
     frame = solid((9, 9, 9))
     shared = []
-    with VideoWriter(tmp_path / "nocopy.mp4", size=(W, H), fps=NTSC,
-                     expected_frames=1) as writer:
+    with GifWriter(tmp_path / "nocopy.gif", size=(W, H), fps=10,
+                   expected_frames=1) as writer:
         pipe = writer._proc.stdin
 
         class Spy:

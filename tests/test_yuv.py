@@ -1,0 +1,86 @@
+"""animator.yuv: R'G'B' frames to yuv420p planes, BT.709 TV range, as the encoders read them."""
+from __future__ import annotations
+
+import imageio_ffmpeg
+import numpy as np
+import pytest
+import subprocess
+
+from animator.yuv import frame_bytes, plane_sizes, to_yuv420
+
+KR, KB = 0.2126, 0.0722
+
+
+def exact(frame: np.ndarray) -> np.ndarray:
+    """The conversion in float64, rounded to the nearest code value: the reference."""
+    rgb = frame.astype(np.float64) / 255.0
+    h, w = frame.shape[:2]
+
+    def ycc(c):
+        y = KR * c[..., 0] + (1 - KR - KB) * c[..., 1] + KB * c[..., 2]
+        return y, (c[..., 2] - y) / (2 * (1 - KB)), (c[..., 0] - y) / (2 * (1 - KR))
+
+    y, _, _ = ycc(rgb)
+    ch, cw = (h + 1) // 2, (w + 1) // 2
+    mean = np.empty((ch, cw, 3))
+    for j in range(ch):
+        for i in range(cw):
+            mean[j, i] = rgb[2 * j:2 * j + 2, 2 * i:2 * i + 2].reshape(-1, 3).mean(axis=0)
+    _, cb, cr = ycc(mean)
+    planes = (16 + 219 * y, 128 + 224 * cb, 128 + 224 * cr)
+    return np.concatenate([np.floor(p + 0.5).astype(np.uint8).ravel() for p in planes])
+
+
+@pytest.mark.parametrize("size", [(64, 48), (63, 47), (1, 1), (5, 2), (2, 5)])
+def test_matches_the_exact_bt709_conversion(size):
+    w, h = size
+    rng = np.random.default_rng(w * 100 + h)
+    frame = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+    got = to_yuv420(frame).astype(int)
+    want = exact(frame).astype(int)
+    assert got.shape == (frame_bytes(w, h),)
+    # float32 arithmetic: off by one only where the exact value sits on a half level
+    assert np.abs(got - want).max() <= 1
+    assert (got != want).mean() < 0.01
+
+
+def test_known_code_values():
+    frame = np.zeros((2, 4, 3), np.uint8)
+    frame[:, :2] = (255, 255, 255)  # white block
+    frame[:, 2:] = (255, 0, 0)  # red block
+    out = to_yuv420(frame)
+    n, cw, ch = plane_sizes(4, 2)
+    y, cb, cr = out[:n].reshape(2, 4), out[n:n + cw * ch], out[n + cw * ch:]
+    assert (y[:, :2] == 235).all() and (y[:, 2:] == 63).all()  # 16 + 219 * 0.2126 = 62.6
+    assert list(cb) == [128, 102] and list(cr) == [128, 240]  # 128 - 224 * 0.2126 / 1.8556
+
+
+def test_black_and_white_span_the_tv_range():
+    for value, (y, c) in ((0, (16, 128)), (255, (235, 128))):
+        out = to_yuv420(np.full((4, 4, 3), value, np.uint8))
+        assert (out[:16] == y).all() and (out[16:] == c).all()
+
+
+def test_the_buffer_is_reused_when_it_fits():
+    frame = np.zeros((4, 6, 3), np.uint8)
+    out = to_yuv420(frame)
+    assert to_yuv420(frame, out) is out
+    assert to_yuv420(np.zeros((4, 8, 3), np.uint8), out) is not out
+
+
+def test_ffmpeg_reads_the_planes_as_we_lay_them_out():
+    # ffmpeg's own yuv420p -> rgb24 of our planes gives back the picture (odd size too)
+    w, h = 33, 17
+    frame = np.zeros((h, w, 3), np.uint8)
+    frame[:, : w // 2] = (200, 40, 40)
+    frame[:, w // 2:] = (40, 40, 200)
+    result = subprocess.run(
+        [imageio_ffmpeg.get_ffmpeg_exe(), "-loglevel", "error", "-f", "rawvideo",
+         "-pix_fmt", "yuv420p", "-s", f"{w}x{h}", "-i", "-",
+         "-vf", "scale=in_color_matrix=bt709:in_range=tv", "-f", "rawvideo",
+         "-pix_fmt", "rgb24", "-"],
+        input=to_yuv420(frame).tobytes(), capture_output=True, check=True)
+    back = np.frombuffer(result.stdout, np.uint8).reshape(h, w, 3).astype(int)
+    # away from the colour edge (chroma is shared by 2 x 2 blocks)
+    assert np.abs(back[:, :12] - (200, 40, 40)).max() <= 3
+    assert np.abs(back[:, 21:] - (40, 40, 200)).max() <= 3
