@@ -272,6 +272,8 @@ def near_plane_cut(view: _View, v: np.ndarray, faces: np.ndarray, closed: bool) 
     """'cut' if the object's surface crosses the visible part of the near plane,
     'inside' if the near plane's centre is inside the (closed) object, else None."""
     s = v[:, 2] - view.near
+    if not (s.min() < 0 <= s.max()):  # every vertex on one side: no face crosses
+        return None
     sf = s[faces]  # (m, 3)
     crossing = (sf.min(axis=1) < 0) & (sf.max(axis=1) >= 0)
     if not np.any(crossing):
@@ -376,6 +378,22 @@ def _camera_location(sb: Storyboard, t: Fraction, obj: str) -> Location | None:
     return sb.where("camera") or sb.where(f"objects.{obj}")
 
 
+def _clear_of_near_plane(view: _View, obj, bounds: dict) -> bool:
+    """True if the object's bounding sphere lies wholly before or behind the near
+    plane, so no face of it can cross the plane (cheap: no vertex is transformed)."""
+    key = id(obj.vertices)
+    if key not in bounds:
+        v = np.asarray(obj.vertices, float)
+        centre = (v.min(axis=0) + v.max(axis=0)) / 2
+        bounds[key] = (obj.vertices, centre, float(np.sqrt(((v - centre) ** 2).sum(1).max())))
+    _, centre, radius = bounds[key]
+    m = np.asarray(obj.world, float)
+    scale = float(np.sqrt((m[:3, :3] ** 2).sum(axis=0).max()))
+    d = float((m[:3, :3] @ centre + m[:3, 3] - view.position) @ view.forward)
+    reach = radius * scale * (1 + 1e-9) + 1e-12
+    return d - reach > view.near or d + reach < view.near
+
+
 def camera_checks(sb: Storyboard, timeline: Timeline, max_frames: int = MAX_FRAMES
                   ) -> list[Finding]:
     """The near-plane and never-in-view checks over the sampled frames."""
@@ -384,12 +402,15 @@ def camera_checks(sb: Storyboard, timeline: Timeline, max_frames: int = MAX_FRAM
     inside: dict[str, list[int]] = {}
     seen: dict[str, bool] = {}  # name -> entered the view at some frame
     closed: dict[str, bool] = {}
+    bounds: dict[int, tuple[np.ndarray, np.ndarray, float]] = {}
     for i in sampled:
         state = timeline.at(timeline.frame_time(i))
         view = _View.of(state)
         for obj in state.objects:
             if len(obj.vertices) == 0 or len(obj.faces) == 0:
                 continue
+            if seen.get(obj.name) and _clear_of_near_plane(view, obj, bounds):
+                continue  # nothing to learn from its vertices in this frame
             v = view.coords(_world(obj))
             if not np.all(np.isfinite(v)):
                 continue
