@@ -88,8 +88,8 @@ def render_video(storyboard: Storyboard, out_path: str | os.PathLike | None = No
     MP4 is rendered in chunks (animator.farm): one H.264 segment per chunk of
     `chunk_frames` frames, kept in a work folder beside the output until they are
     joined, so a render run again after an interruption renders only the missing
-    chunks (`fresh=True` starts over). `workers`: local processes (default: the
-    machine's cores); `scheduler`: the address of a Dask distributed scheduler to run
+    chunks (`fresh=True` starts over). `workers`: local processes (default 1: this
+    process, kernels on every core, one encoder streaming every chunk); `scheduler`: the address of a Dask distributed scheduler to run
     the chunks on instead. WebM, GIF and PNG sequences are rendered in one pass, in
     this process. `manifest=True` also writes `OUTPUT.frames.sha256`: the SHA-256 of
     every raw frame, one `frame_index sha256` line each.
@@ -111,7 +111,7 @@ def render_video(storyboard: Storyboard, out_path: str | os.PathLike | None = No
             from animator.farm import render_chunked
 
             digests = render_chunked(storyboard, path, indices, workers=workers,
-                                     scheduler=scheduler, fresh=fresh,
+                                     scheduler=scheduler, fresh=fresh, manifest=manifest,
                                      chunk_frames=chunk_frames, progress=bar)
         else:  # cannot be joined by stream copy: one pass, here
             if scheduler or (workers or 1) > 1:

@@ -274,7 +274,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--watch", action="store_true",
                    help="render again whenever the storyboard changes (Ctrl-C to stop)")
     p.add_argument("--workers", type=_positive, metavar="N",
-                   help="local worker processes for MP4 (default: the machine's cores)")
+                   help="local worker processes for MP4 (default 1: this process, its kernels "
+                        "on every core, one encoder for all chunks)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="render the MP4's chunks on a Dask distributed cluster, e.g. "
                         "tcp://10.0.0.5:8786 (needs the 'cluster' extra)")

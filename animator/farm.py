@@ -15,18 +15,21 @@ the frames and their encoding: the storyboard's text, the bytes of every mesh (a
 sha256 of every mesh file), the output's size, fps and quality, the frames rendered,
 the chunk plan, animator's version and the source of the animator package. A segment
 is written under a temporary name and renamed only when it is complete (with the
-SHA-256 of each of its raw frames beside it, ``chunk-NNNN.sha256``, written first), so
+SHA-256 of each of its raw frames beside it, ``chunk-NNNN.sha256``, written first;
+NO_DIGEST lines when the render writes no manifest), so
 a later render with the same HASH renders only the chunks that are missing. A changed
 storyboard has another HASH and never sees the old segments. ``fresh=True`` removes the
 work folder first. The work folder is removed after a successful join (and after a
 failure that left no finished segment).
 
-Executors (:func:`render_chunks`): in this process (one worker, or one chunk); local
-worker processes (``workers=N``: numba's threads set to 1 in each, x264's threads to
-cores // N, so kernels and encoders do not oversubscribe the cores); or a Dask
-distributed scheduler (``scheduler=ADDRESS``: one thread per worker process; a worker
-gets the pickled Timeline and its chunk, and sends the segment back as bytes; a chunk
-whose worker dies is run again on another worker).
+Executors (:func:`render_chunked`): in this process, the default (kernels on every
+core; one ffmpeg per run of consecutive missing chunks, whose segment muxer writes one
+segment per chunk: :func:`_render_run`); local worker processes (``workers=N``:
+numba's threads set to 1 in each, x264's threads to cores // N, so kernels and
+encoders do not oversubscribe the cores; an encoder per chunk); or a Dask distributed
+scheduler (``scheduler=ADDRESS``: one thread per worker process; a worker gets the
+pickled Timeline and its chunk, and sends the segment back as bytes; a chunk whose
+worker dies is run again on another worker).
 
 A worker needs nothing but the compiled Timeline (plain data, it pickles) and a Chunk.
 """
@@ -75,6 +78,9 @@ CHUNK_FRAMES = 48
 #: How many times Dask runs a chunk again after an exception in it (a worker dying is
 #: handled by the scheduler itself: the chunk goes to another worker).
 DASK_RETRIES = 2
+
+#: What a chunk's digest file holds for a frame that was not hashed (no --manifest).
+NO_DIGEST = "-"
 
 #: Test hook (tests only): "CHUNK_INDEX:MARKER_FILE". The first attempt of that chunk,
 #: while MARKER_FILE does not exist, creates it and kills its own worker process.
@@ -126,7 +132,8 @@ def frame_digest(frame: np.ndarray) -> str:
     """The SHA-256 of a frame's raw RGB bytes (row-major, h x w x 3 uint8)."""
     import numpy as np
 
-    return hashlib.sha256(np.ascontiguousarray(frame, dtype=np.uint8).tobytes()).hexdigest()
+    return hashlib.sha256(memoryview(np.ascontiguousarray(frame, dtype=np.uint8)).cast("B")
+                          ).hexdigest()
 
 
 # -- what decides the frames -------------------------------------------------------------
@@ -238,31 +245,30 @@ def _test_hook(chunk: Chunk) -> None:
 
 
 def render_segment(timeline: Timeline, chunk: Chunk, encoding: Encoding, segment: Path,
-                   *, x264_threads: int = 1,
+                   *, x264_threads: int = 1, hash_frames: bool = True,
                    progress: Callable[[int], None] | None = None) -> list[str]:
     """Render ``chunk`` to the H.264 segment ``segment`` and its frames' digests beside it.
 
-    The digests (``.sha256``) are written first; the segment takes its name only when
-    it is complete and decodes to the chunk's frame count. Returns the digests.
+    The digests (``.sha256``; NO_DIGEST lines unless ``hash_frames``) are written
+    first; the segment takes its name only when it is complete and decodes to the
+    chunk's frame count. Returns the digests.
     """
     from animator.api import frames
-    from animator.output_files import atomic_write
 
     _test_hook(chunk)
     digests = []
     with _segment_writer(segment, encoding, len(chunk.frames), x264_threads) as writer:
         for frame in frames(timeline, chunk.frames):
             writer.write(frame)
-            digests.append(frame_digest(frame))
+            digests.append(frame_digest(frame) if hash_frames else NO_DIGEST)
             if progress is not None:
                 progress(1)
-        text = "".join(f"{d}\n" for d in digests)
-        atomic_write(segment.with_suffix(".sha256"), lambda temp: temp.write_text(text))
+        _write_digests(segment, digests)
     return digests
 
 
-def render_segment_bytes(timeline: Timeline, chunk: Chunk,
-                         encoding: Encoding) -> tuple[int, bytes, list[str]]:
+def render_segment_bytes(timeline: Timeline, chunk: Chunk, encoding: Encoding,
+                         hash_frames: bool = True) -> tuple[int, bytes, list[str]]:
     """For a remote worker: the chunk's segment as bytes, and its frames' digests.
 
     One thread: numba's kernels and x264 each use one (a Dask worker process runs one
@@ -273,8 +279,137 @@ def render_segment_bytes(timeline: Timeline, chunk: Chunk,
     numba.set_num_threads(1)
     with tempfile.TemporaryDirectory(prefix="animator-chunk-") as tmp:
         segment = Path(tmp) / f"{chunk.name}.mp4"
-        digests = render_segment(timeline, chunk, encoding, segment, x264_threads=1)
+        digests = render_segment(timeline, chunk, encoding, segment, x264_threads=1,
+                                 hash_frames=hash_frames)
         return chunk.index, segment.read_bytes(), digests
+
+
+# -- a run of chunks through one encoder (this process) ----------------------------------
+
+def _stream_writer(work: Path, run: Sequence[Chunk], encoding: Encoding):
+    """One ffmpeg for a run of consecutive chunks: its segment muxer cuts the stream
+    into one MP4 per chunk, each starting on a forced IDR frame (closed GOPs), and
+    appends each segment's name to a list file once the segment is complete."""
+    from animator.video import VideoWriter
+
+    length = len(run[0].frames)  # every chunk of a run but its last has this length
+    cuts = [c.start - run[0].start for c in run[1:]]
+
+    class StreamWriter(VideoWriter):
+        def _command(self, exe: str) -> list[str]:
+            command = super()._command(exe)
+            at = command.index("-crf") + 2
+            command[at:at] = ["-x264-params", "open-gop=0",
+                              "-force_key_frames", f"expr:eq(mod(n,{length}),0)"]
+            out = command.index("-movflags")
+            command[out:] = [
+                "-f", "segment", "-segment_format", "mp4", "-reset_timestamps", "1",
+                *(["-segment_frames", ",".join(map(str, cuts))] if cuts else
+                  ["-segment_time", "100000000"]),
+                "-segment_list", str(self.partial_path), "-segment_list_type", "flat",
+                "-segment_start_number", str(run[0].index),
+                str(work / ".partial-seg-%04d.mp4"),
+            ]
+            return command
+
+        def completed(self) -> list[str]:
+            """The names of the segments ffmpeg has finished, in order."""
+            try:
+                return self.partial_path.read_text().split()
+            except OSError:
+                return []
+
+        def close(self) -> None:
+            """Wait for ffmpeg to finish the last segment (the caller checks them)."""
+            if self._finished:
+                return
+            proc = self._proc
+            try:
+                if self.frames_written != self.expected_frames:
+                    raise ExternalFailure(
+                        f"only {self.frames_written} of {self.expected_frames} frames were "
+                        f"written for {self.path}")
+                proc.stdin.close()
+                code = proc.wait()
+                if self._reader is not None:
+                    self._reader.join()
+                if code != 0:
+                    raise self._fail(f"ffmpeg failed writing the segments in {work} "
+                                     f"(exit code {code})")
+            except BaseException:
+                self.abort()
+                raise
+            self._finished = True
+
+    listing = work / f"segments-{run[0].index:04d}.txt"
+    return StreamWriter(listing, size=encoding.size, fps=encoding.fps,
+                        quality=encoding.quality, expected_frames=sum(len(c.frames) for c in run))
+
+
+def _render_run(timeline: Timeline, run: Sequence[Chunk], encoding: Encoding, work: Path,
+                hash_frames: bool, progress: Callable[[int], None] | None) -> dict[int, list[str]]:
+    """Render consecutive chunks here, through one encoder, kernels on every core.
+
+    The encoder never waits for a new process between chunks. Each segment ffmpeg
+    lists as complete gets its digest file, then its chunk's name; a render
+    interrupted at any point keeps those and loses only the chunk it was in."""
+    from animator.api import frames
+
+    digests: dict[int, list[str]] = {c.index: [] for c in run}
+    finished: dict[int, list[str]] = {}
+
+    def collect(writer) -> None:
+        for name in writer.completed()[len(finished):]:
+            if len(finished) == len(run):
+                raise ExternalFailure(f"ffmpeg wrote more segments than the {len(run)} "
+                                      f"chunks asked for in {work}")
+            chunk = run[len(finished)]
+            partial = work / name
+            count = _mp4_frame_count(partial)
+            if name != f".partial-seg-{chunk.index:04d}.mp4" or count != len(chunk.frames):
+                raise ExternalFailure(
+                    f"ffmpeg's segment {name} holds {count} frames where chunk "
+                    f"{chunk.index} has {len(chunk.frames)}; render again with --fresh")
+            _write_digests(_segment_path(work, chunk), digests[chunk.index])
+            os.replace(partial, _segment_path(work, chunk))
+            finished[chunk.index] = digests[chunk.index]
+
+    writer = _stream_writer(work, run, encoding)
+    with writer:
+        for chunk in run:
+            _test_hook(chunk)
+            for frame in frames(timeline, chunk.frames):
+                writer.write(frame)
+                digests[chunk.index].append(frame_digest(frame) if hash_frames else NO_DIGEST)
+                if progress is not None:
+                    progress(1)
+                collect(writer)
+    collect(writer)
+    if len(finished) != len(run):
+        raise ExternalFailure(f"ffmpeg finished {len(finished)} of the {len(run)} segments "
+                              f"in {work}")
+    writer.partial_path.unlink(missing_ok=True)
+    return finished
+
+
+def _mp4_frame_count(path: Path) -> int:
+    """The sample count of an MP4's (only) video track, read from its stsz box."""
+    data = path.read_bytes()
+    at = data.find(b"stsz")
+    if at < 4 or len(data) < at + 16:
+        return -1
+    return int.from_bytes(data[at + 12:at + 16], "big")
+
+
+def _runs(todo: Sequence[Chunk]) -> list[list[Chunk]]:
+    """The chunks to render, as runs of consecutive chunks."""
+    runs: list[list[Chunk]] = []
+    for chunk in todo:
+        if runs and runs[-1][-1].index + 1 == chunk.index:
+            runs[-1].append(chunk)
+        else:
+            runs.append([chunk])
+    return runs
 
 
 # Local worker processes: the timeline is sent once, when each process starts.
@@ -290,10 +425,10 @@ def _init_local_worker(timeline: Timeline) -> None:
 
 
 def _local_worker_task(chunk: Chunk, encoding: Encoding, segment: str,
-                       x264_threads: int) -> tuple[int, list[str]]:
+                       x264_threads: int, hash_frames: bool) -> tuple[int, list[str]]:
     assert _worker_timeline is not None
     return chunk.index, render_segment(_worker_timeline, chunk, encoding, Path(segment),
-                                       x264_threads=x264_threads)
+                                       x264_threads=x264_threads, hash_frames=hash_frames)
 
 
 # -- the work folder ---------------------------------------------------------------------
@@ -302,14 +437,27 @@ def _segment_path(work: Path, chunk: Chunk) -> Path:
     return work / f"{chunk.name}.mp4"
 
 
-def _finished_digests(work: Path, chunk: Chunk) -> list[str] | None:
-    """The chunk's frame digests if its segment is finished, else None."""
+def _finished_digests(work: Path, chunk: Chunk, need: bool = False) -> list[str] | None:
+    """The chunk's frame digests if its segment is finished, else None.
+
+    A render without ``--manifest`` does not hash its frames: its digest files hold
+    NO_DIGEST lines, and when ``need`` (a manifest is asked for) such a chunk counts
+    as unfinished and is rendered again."""
     segment = _segment_path(work, chunk)
     digests = segment.with_suffix(".sha256")
     if not (segment.is_file() and digests.is_file()):
         return None
     lines = digests.read_text().split()
-    return lines if len(lines) == len(chunk.frames) else None
+    if len(lines) != len(chunk.frames) or (need and NO_DIGEST in lines):
+        return None
+    return lines
+
+
+def _write_digests(segment: Path, digests: Sequence[str]) -> None:
+    from animator.output_files import atomic_write
+
+    text = "".join(f"{d}\n" for d in digests)
+    atomic_write(segment.with_suffix(".sha256"), lambda temp: temp.write_text(text))
 
 
 def _open_work_folder(work: Path, key: str, chunks: Sequence[Chunk], encoding: Encoding,
@@ -368,6 +516,9 @@ def stream_parameters(path: str | os.PathLike) -> dict[str, str]:
         raise ExternalFailure(f"ffmpeg finds no video stream in {os.fspath(path)}")
     video = lines[0].split("Video:", 1)[1]
     video = re.sub(r",\s*\d+(\.\d+)? kb/s", "", video)
+    # where the first frame is shown (a segment cut from a longer stream starts after
+    # its B-frame delay) is the container's business: the join re-times every file
+    video = re.sub(r",\s*start -?\d+(\.\d+)?", "", video)
     return {"stream": video.strip(), "avcC": _avcc(Path(path)).hex()}
 
 
@@ -418,7 +569,7 @@ def join_segments(segments: Sequence[Path], out_path: Path, expected_frames: int
 
 # -- executors -----------------------------------------------------------------------------
 
-def default_workers() -> int:
+def usable_cores() -> int:
     """The machine's cores (those this process may use)."""
     try:
         return max(1, len(os.sched_getaffinity(0)))
@@ -426,21 +577,20 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _render_here(timeline, todo, encoding, work, progress) -> dict[int, list[str]]:
+def _render_here(timeline, todo, encoding, work, hash_frames,
+                 progress) -> dict[int, list[str]]:
     done = {}
-    for chunk in todo:
-        done[chunk.index] = render_segment(
-            timeline, chunk, encoding, _segment_path(work, chunk),
-            x264_threads=default_workers(), progress=progress)
+    for run in _runs(todo):
+        done.update(_render_run(timeline, run, encoding, work, hash_frames, progress))
     return done
 
 
-def _render_local(timeline, todo, encoding, work, workers, progress) -> dict[int, list[str]]:
+def _render_local(timeline, todo, encoding, work, workers, hash_frames, progress) -> dict[int, list[str]]:
     import multiprocessing
     from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
 
-    x264_threads = max(1, default_workers() // workers)
+    x264_threads = max(1, usable_cores() // workers)
     by_index = {c.index: c for c in todo}
     done = {}
     # spawn, not fork: numba's thread pool and ffmpeg's pipes do not survive a fork.
@@ -448,7 +598,7 @@ def _render_local(timeline, todo, encoding, work, workers, progress) -> dict[int
                                initializer=_init_local_worker, initargs=(timeline,))
     try:
         futures = [pool.submit(_local_worker_task, c, encoding, str(_segment_path(work, c)),
-                               x264_threads) for c in todo]
+                               x264_threads, hash_frames) for c in todo]
         pending = set(futures)
         while pending:
             finished, pending = wait(pending, return_when=FIRST_EXCEPTION)
@@ -473,7 +623,7 @@ def _render_local(timeline, todo, encoding, work, workers, progress) -> dict[int
     return done
 
 
-def _render_dask(timeline, todo, encoding, work, scheduler, progress) -> dict[int, list[str]]:
+def _render_dask(timeline, todo, encoding, work, scheduler, hash_frames, progress) -> dict[int, list[str]]:
     try:
         from distributed import Client, as_completed
     except ImportError:
@@ -489,7 +639,7 @@ def _render_dask(timeline, todo, encoding, work, scheduler, progress) -> dict[in
     with client:
         remote_timeline = client.scatter(timeline, broadcast=True, hash=False)
         futures = [client.submit(render_segment_bytes, remote_timeline, c, encoding,
-                                 key=f"animator-{work.name}-{c.name}", pure=False,
+                                 hash_frames, key=f"animator-{work.name}-{c.name}", pure=False,
                                  retries=DASK_RETRIES) for c in todo]
         try:
             for future in as_completed(futures, loop=client.loop):
@@ -518,10 +668,14 @@ def _render_dask(timeline, todo, encoding, work, scheduler, progress) -> dict[in
 def render_chunked(storyboard: Storyboard, out_path: Path, frames: range, *,
                    workers: int | None = None, scheduler: str | None = None,
                    fresh: bool = False, chunk_frames: int | None = None,
+                   manifest: bool = False,
                    progress: Progress | None = None) -> list[tuple[int, str]]:
     """Render frames ``frames`` of ``storyboard`` to the MP4 ``out_path`` in chunks.
 
-    Returns ``(frame index, sha256 of its raw frame)`` for every frame, in order.
+    ``workers``: None or 1 renders here (kernels on every core, one encoder for each
+    run of consecutive chunks); N > 1 in N local processes. Returns ``(frame index,
+    sha256 of its raw frame)`` for every frame, in order; the digests are NO_DIGEST
+    unless ``manifest`` (hashing every frame costs about 2 ms a 720p frame).
     """
     from animator.api import timeline_of
 
@@ -536,7 +690,7 @@ def render_chunked(storyboard: Storyboard, out_path: Path, frames: range, *,
     digests: dict[int, list[str]] = {}
     todo = []
     for chunk in chunks:
-        found = _finished_digests(work, chunk)
+        found = _finished_digests(work, chunk, need=manifest)
         if found is None:
             todo.append(chunk)
         else:
@@ -547,13 +701,16 @@ def render_chunked(storyboard: Storyboard, out_path: Path, frames: range, *,
     try:
         if todo:
             if scheduler:
-                digests.update(_render_dask(timeline, todo, encoding, work, scheduler, step))
+                digests.update(_render_dask(timeline, todo, encoding, work, scheduler,
+                                            manifest, step))
             else:
-                n = min(workers or default_workers(), len(todo))
+                n = min(workers or 1, len(todo))
                 if n <= 1:
-                    digests.update(_render_here(timeline, todo, encoding, work, step))
+                    digests.update(_render_here(timeline, todo, encoding, work, manifest,
+                                                step))
                 else:
-                    digests.update(_render_local(timeline, todo, encoding, work, n, step))
+                    digests.update(_render_local(timeline, todo, encoding, work, n,
+                                                 manifest, step))
         join_segments([_segment_path(work, c) for c in chunks], out_path, len(frames))
     except BaseException:
         if not any(_finished_digests(work, c) for c in chunks):

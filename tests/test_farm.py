@@ -53,21 +53,21 @@ def work_folders(folder: Path, name: str) -> list[Path]:
 
 @pytest.fixture
 def calls(monkeypatch):
-    """The chunks render_segment is called for (in this process) and the mtimes of the
-    work folder's segments just before the join."""
+    """The chunks rendered in this process (each starts with farm._test_hook) and the
+    mtimes of the work folder's segments just before the join."""
     rendered: list[int] = []
     before_join: dict[str, int] = {}
-    real_render, real_join = farm.render_segment, farm.join_segments
+    real_hook, real_join = farm._test_hook, farm.join_segments
 
-    def render_segment(timeline, chunk, *args, **kwargs):
+    def hook(chunk):
         rendered.append(chunk.index)
-        return real_render(timeline, chunk, *args, **kwargs)
+        return real_hook(chunk)
 
     def join_segments(segments, *args, **kwargs):
         before_join.update({s.name: s.stat().st_mtime_ns for s in segments})
         return real_join(segments, *args, **kwargs)
 
-    monkeypatch.setattr(farm, "render_segment", render_segment)
+    monkeypatch.setattr(farm, "_test_hook", hook)
     monkeypatch.setattr(farm, "join_segments", join_segments)
     return rendered, before_join
 
@@ -134,14 +134,15 @@ def test_killed_midway_and_resumed_equals_an_uninterrupted_render(board, tmp_pat
     assert work_folders(tmp_path, "out.mp4") == []
 
 
-def _interrupted(board, out, monkeypatch) -> Path:
+def _interrupted(board, out, monkeypatch, *extra) -> Path:
     """Render every segment but fail the join: the work folder stays, complete."""
     def no_join(*args, **kwargs):
         raise ExternalFailure("join refused by the test")
 
     with monkeypatch.context() as m:
         m.setattr(farm, "join_segments", no_join)
-        assert main(["render", str(board), "-o", str(out), "--workers", "1", *CHUNK, "-q"]) == 3
+        assert main(["render", str(board), "-o", str(out), "--workers", "1", *CHUNK, "-q",
+                     *extra]) == 3
     [work] = work_folders(out.parent, out.name)
     assert len(list(work.glob("chunk-*.mp4"))) == CHUNKS
     return work
@@ -167,7 +168,7 @@ def test_unchanged_resume_renders_nothing_and_fresh_renders_everything(board, tm
                                                                       monkeypatch, calls,
                                                                       reference):
     out = tmp_path / "out.mp4"
-    _interrupted(board, out, monkeypatch)
+    _interrupted(board, out, monkeypatch, "--manifest")
     rendered, _ = calls
     rendered.clear()
     assert main(["render", str(board), "-o", str(out), "--workers", "1", *CHUNK,
@@ -175,13 +176,84 @@ def test_unchanged_resume_renders_nothing_and_fresh_renders_everything(board, tm
     assert rendered == []
     assert manifest(out) == reference
 
-    _interrupted(board, out, monkeypatch)
+    _interrupted(board, out, monkeypatch, "--manifest")
     rendered.clear()
     assert main(["render", str(board), "-o", str(out), "--workers", "1", *CHUNK,
                  "--manifest", "--fresh", "-q"]) == 0
     assert sorted(rendered) == list(range(CHUNKS))
     assert manifest(out) == reference
     assert work_folders(tmp_path, "out.mp4") == []
+
+
+def test_a_manifest_after_a_render_without_one_renders_the_unhashed_chunks_again(
+        board, tmp_path, monkeypatch, calls, reference):
+    # Without --manifest no frame is hashed (2 ms a 720p frame); the digest files say
+    # so, and a resume that must write a manifest renders those chunks again.
+    out = tmp_path / "out.mp4"
+    work = _interrupted(board, out, monkeypatch)
+    assert set((work / "chunk-0000.sha256").read_text().split()) == {farm.NO_DIGEST}
+    rendered, _ = calls
+    rendered.clear()
+    assert main(["render", str(board), "-o", str(out), "--workers", "1", *CHUNK,
+                 "--manifest", "-q"]) == 0
+    assert sorted(rendered) == list(range(CHUNKS))
+    assert manifest(out) == reference
+
+
+def test_a_resume_without_a_manifest_keeps_every_finished_chunk(board, tmp_path, monkeypatch,
+                                                                calls):
+    out = tmp_path / "out.mp4"
+    _interrupted(board, out, monkeypatch)
+    rendered, _ = calls
+    rendered.clear()
+    assert main(["render", str(board), "-o", str(out), "--workers", "1", *CHUNK, "-q"]) == 0
+    assert rendered == []
+    assert count_frames(out) == FRAMES
+    assert not farm.manifest_path(out).exists()
+
+
+def test_a_render_in_this_process_runs_one_encoder_for_all_its_chunks(board, tmp_path,
+                                                                     monkeypatch, reference):
+    from animator import video
+
+    started = []
+    real_start = video.VideoWriter._start
+
+    def start(self):
+        started.append(self.path.name)
+        return real_start(self)
+
+    monkeypatch.setattr(video.VideoWriter, "_start", start)
+    out = tmp_path / "one.mp4"
+    assert main(["render", str(board), "-o", str(out), "--workers", "1", *CHUNK,
+                 "--manifest", "-q"]) == 0
+    assert len(started) == 1  # not one per chunk: the encoder never waits for a new one
+    assert manifest(out) == reference
+
+
+def test_missing_chunks_between_finished_ones_are_rendered_in_runs(board, tmp_path,
+                                                                   monkeypatch, calls,
+                                                                   reference):
+    out = tmp_path / "out.mp4"
+    work = _interrupted(board, out, monkeypatch, "--manifest")
+    for i in (2, 3, 6):
+        (work / f"chunk-{i:04d}.mp4").unlink()
+    rendered, _ = calls
+    rendered.clear()
+    assert main(["render", str(board), "-o", str(out), "--workers", "1", *CHUNK,
+                 "--manifest", "-q"]) == 0
+    assert rendered == [2, 3, 6]
+    assert manifest(out) == reference
+    assert count_frames(out) == FRAMES
+
+
+def test_the_frame_count_read_from_a_segment_is_the_decoded_count(board, tmp_path):
+    sb = animator.load(board)
+    timeline = animator.api.timeline_of(sb)
+    encoding = farm.Encoding(size=(64, 48), fps=sb.output.fps, quality="good")
+    segment = tmp_path / "seg.mp4"
+    farm.render_segment(timeline, farm.Chunk(0, 3, 10), encoding, segment)
+    assert farm._mp4_frame_count(segment) == count_frames(segment) == 7
 
 
 def test_two_local_workers_equal_one(board, tmp_path, reference):
