@@ -13,6 +13,10 @@ from __future__ import annotations
 
 from typing import Any
 
+# Thread settings (numpy's BLAS held to one thread) must be in the environment before
+# numpy is first imported; animator.runtime sets them and imports nothing heavy.
+from animator import runtime as _runtime  # noqa: F401
+
 __version__ = "0.1.0"
 __all__ = ["load", "render_frame", "render_video", "easing", "__version__"]
 

@@ -200,7 +200,43 @@ class FrameWriter(Protocol):
     ) -> None: ...
 
 
-class VideoWriter:
+class _AllOrNothing:
+    """A writer used as a context manager: close() (finish, check, move onto the
+    target) when the body ends normally, abort() (remove the temporary output) when it
+    raises, whose exception then propagates unchanged; abort() too when the writer is
+    dropped unclosed, so no half-written output is ever finished unchecked."""
+
+    _finished = True
+
+    def close(self) -> None:  # pragma: no cover - every writer has its own
+        raise NotImplementedError
+
+    def abort(self) -> None:  # pragma: no cover
+        raise NotImplementedError
+
+    def __del__(self) -> None:
+        if not self._finished:
+            try:
+                self.abort()
+            except Exception:  # pragma: no cover - interpreter shutdown
+                pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
+
+
+class VideoWriter(_AllOrNothing):
     """Writes (h, w, 3) uint8 RGB frames to an MP4 file through an ffmpeg process.
 
     Use it as a context manager. The target only appears (or is replaced) when the
@@ -436,27 +472,6 @@ class VideoWriter:
                 proc.stderr.close()
         _remove(self.partial_path)
 
-    def __del__(self) -> None:
-        # Dropped without close(): never let ffmpeg finish a file nobody will check.
-        if not getattr(self, "_finished", True):
-            try:
-                self.abort()
-            except Exception:  # pragma: no cover - interpreter shutdown
-                pass
-
-    def __enter__(self) -> VideoWriter:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        if exc_type is None:
-            self.close()
-        else:
-            self.abort()  # the body's exception propagates unchanged
 
 
 class WebmSettings(NamedTuple):
@@ -618,7 +633,7 @@ def png_folder_problem(path: str | os.PathLike[str]) -> str | None:
     return None
 
 
-class PngSequenceWriter:
+class PngSequenceWriter(_AllOrNothing):
     """Writes frames as a folder of PNG files named by frame number: ``0000.png``, ...
 
     The numbers are the storyboard's frame numbers (``first_frame`` on), with at least
@@ -770,26 +785,6 @@ class PngSequenceWriter:
         self._finished = True
         shutil.rmtree(self.partial_path, ignore_errors=True)
 
-    def __del__(self) -> None:
-        if not getattr(self, "_finished", True):
-            try:
-                self.abort()
-            except Exception:  # pragma: no cover - interpreter shutdown
-                pass
-
-    def __enter__(self) -> PngSequenceWriter:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        if exc_type is None:
-            self.close()
-        else:
-            self.abort()
 
 
 #: Output suffix -> writer class; "" (no suffix) is a folder of PNG frames.

@@ -28,11 +28,8 @@ keyframes:
 
 
 @pytest.fixture
-def board(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    path = tmp_path / "small.yaml"
-    path.write_text(SMALL)
-    return path
+def board(write_board):
+    return write_board(SMALL)
 
 
 def test_render_writes_an_mp4_with_the_frame_count_the_storyboard_implies(board, tmp_path):

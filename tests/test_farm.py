@@ -36,11 +36,8 @@ CHUNKS = 8
 
 
 @pytest.fixture
-def board(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    path = tmp_path / "b.yaml"
-    path.write_text(BOARD)
-    return path
+def board(write_board):
+    return write_board(BOARD, "b.yaml")
 
 
 def manifest(out: Path) -> list[str]:
@@ -247,10 +244,15 @@ def test_missing_chunks_between_finished_ones_are_rendered_in_runs(board, tmp_pa
     assert count_frames(out) == FRAMES
 
 
-def test_the_frame_count_read_from_a_segment_is_the_decoded_count(board, tmp_path):
-    sb = animator.load(board)
-    timeline = animator.api.timeline_of(sb)
-    encoding = farm.Encoding(size=(64, 48), fps=sb.output.fps, quality="good")
+@pytest.fixture
+def timeline(board):
+    from animator.api import timeline_of
+
+    return timeline_of(animator.load(board))
+
+
+def test_the_frame_count_read_from_a_segment_is_the_decoded_count(timeline, tmp_path):
+    encoding = farm.Encoding(size=(64, 48), fps=timeline.fps, quality="good")
     segment = tmp_path / "seg.mp4"
     farm.render_segment(timeline, farm.Chunk(0, 3, 10), encoding, segment)
     assert farm._mp4_frame_count(segment) == count_frames(segment) == 7
@@ -264,11 +266,9 @@ def test_two_local_workers_equal_one(board, tmp_path, reference):
     assert count_frames(out) == FRAMES
 
 
-def test_segments_that_disagree_are_not_joined(board, tmp_path):
-    sb = animator.load(board)
-    timeline = animator.api.timeline_of(sb)
-    small = farm.Encoding(size=(64, 48), fps=sb.output.fps, quality="good")
-    other = farm.Encoding(size=(64, 48), fps=sb.output.fps * 2, quality="good")
+def test_segments_that_disagree_are_not_joined(timeline, tmp_path):
+    small = farm.Encoding(size=(64, 48), fps=timeline.fps, quality="good")
+    other = farm.Encoding(size=(64, 48), fps=timeline.fps * 2, quality="good")
     a, b = tmp_path / "a.mp4", tmp_path / "b.mp4"
     farm.render_segment(timeline, farm.Chunk(0, 0, 3), small, a)
     farm.render_segment(timeline, farm.Chunk(1, 3, 6), other, b)

@@ -35,11 +35,8 @@ keyframes:
 
 
 @pytest.fixture
-def board(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    path = tmp_path / "small.yaml"
-    path.write_text(SMALL)
-    return path
+def board(write_board):
+    return write_board(SMALL)
 
 
 def codec(path: Path) -> str:
