@@ -1,7 +1,7 @@
 """Benchmark: every figure of the speed issue, in one run.
 
-    python benchmarks/render.py [--runs N] [--skip-video] [--skip-startup] [--skip-scaling]
-                                [--skip-farm]
+    python benchmarks/render.py [--runs N] [--video-runs N] [--skip-video] [--skip-startup]
+                                [--skip-scaling] [--skip-farm]
 
 Prints, for this machine (core count, numba threads and threading layer, load):
 - per-frame medians of the benchmark scenes (benchmarks/frame_scenes.py): sphere at
@@ -20,9 +20,9 @@ Prints, for this machine (core count, numba threads and threading layer, load):
 - memory: peak RSS of the animator process (ffmpeg not counted) rendering 31 and 301
   frames at 1280x720, and 31 frames at 1920x1080 (`--workers 1`: drawn in that process);
 - scaling: ms per frame for icosphere subdivisions 3..7 and for 640x360 .. 3840x2160;
-- the same 10 s render chunked on 1 and 2 local workers (`--workers`) and on a
-  LocalCluster of 2 single-threaded Dask worker processes (`--scheduler`; skipped
-  without dask).
+- the same 10 s render in this process (`--workers 1`, the default), on 2 local
+  worker processes (`--workers 2`) and on a LocalCluster of 2 single-threaded Dask
+  worker processes (`--scheduler`; skipped without dask).
 
 The machine may be shared: figures are medians of several runs, and the load average
 is printed before and after.
@@ -283,7 +283,7 @@ def _ffmpeg_command(size, fps, quality: str, raw: Path, out: Path) -> list[str]:
     return command
 
 
-def end_to_end(tmp: Path) -> None:
+def end_to_end(tmp: Path, video_runs: int) -> None:
     """`animator render` as a fresh process, ffmpeg alone on the same frames, and one
     pipe to one ffmpeg."""
     import animator
@@ -293,7 +293,9 @@ def end_to_end(tmp: Path) -> None:
     board = tmp / "dense-turning.yaml"
     board.write_text(dense_board(10))
     out = tmp / "dense-turning.mp4"
-    wall, _, _ = _animator(["render", str(board), "-o", str(out), "-q"], tmp)
+    walls = [_animator(["render", str(board), "-o", str(out), "-q"], tmp)[0]
+             for _ in range(video_runs)]
+    wall = statistics.median(walls)
     frames = count_frames(out)
     sb = animator.load(board)
     quality = sb.output.quality
@@ -326,18 +328,23 @@ def end_to_end(tmp: Path) -> None:
         "write_video(frames(tl, range(tl.frame_count)), sys.argv[2], size=sb.output.size,\n"
         "            fps=sb.output.fps, quality=sb.output.quality,\n"
         "            expected_frames=tl.frame_count)\n")
-    t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-c", direct_py, str(board), str(tmp / "direct.mp4")],
-                   check=True, cwd=tmp, env=_env())
-    direct = time.perf_counter() - t0
+    directs = []
+    for _ in range(video_runs):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", direct_py, str(board), str(tmp / "direct.mp4")],
+                       check=True, cwd=tmp, env=_env())
+        directs.append(time.perf_counter() - t0)
+    direct = statistics.median(directs)
     print()
     print(f"End to end: `animator render` of a 10 s, 30 fps, 1280x720 storyboard of the dense "
           f"scene turning (output.quality {quality!r}: x264 preset {preset}, CRF {crf})")
     print(f"  animator render : {wall:6.2f} s wall for {frames} frames = {frames / wall:5.1f} "
-          f"frames/s, {10 / wall:.2f}x real time (fresh process, kernels cached)")
+          f"frames/s, {10 / wall:.2f}x real time (fresh process, kernels cached; median "
+          f"of {video_runs}: {', '.join(f'{w:.2f}' for w in walls)})")
     print(f"  ffmpeg alone    : {ff:6.2f} s for the same {frames} frames from a raw file "
           f"({frames / ff:.1f} frames/s; median of 3)")
-    print(f"  render / ffmpeg alone = {wall / ff:.2f}")
+    print(f"  render / ffmpeg alone = {wall / ff:.2f}  (target <= 1.25; and real time / "
+          f"render = {10 / wall:.2f}, target >= 1.5)")
     print(f"  for comparison, one pipe to one ffmpeg (api.frames -> video.write_video, no "
           f"chunks): {direct:.2f} s = {frames / direct:.1f} frames/s, {direct / ff:.2f}x "
           f"ffmpeg alone, {10 / direct:.2f}x real time")
@@ -354,16 +361,18 @@ def _timed_render(tmp: Path, board: Path, name: str, *extra: str) -> tuple[float
     return time.perf_counter() - start, count_frames(out)
 
 
-def farm_figures(tmp: Path) -> None:
-    """Wall time of the 10 s 720p render with 1 and 2 local workers and on a LocalCluster."""
+def farm_figures(tmp: Path, video_runs: int) -> None:
+    """Wall time of the 10 s 720p render in this process, on 2 local workers and on a
+    LocalCluster (medians)."""
     board = tmp / "dense-turning.yaml"
     board.write_text(dense_board(10))
-    runs = [("1 local worker", ("--workers", "1")),
+    runs = [("this process (--workers 1)", ("--workers", "1")),
             ("2 local workers", ("--workers", "2"))]
     for label, extra in runs:
-        wall, frames = _timed_render(tmp, board, label.replace(" ", "-"), *extra)
+        timed = [_timed_render(tmp, board, "farm", *extra) for _ in range(video_runs)]
+        wall, frames = statistics.median(w for w, _ in timed), timed[0][1]
         print(f"  chunked, {label:<26}: {wall:6.2f} s wall for {frames} frames "
-              f"({frames / wall:.1f} frames/s)")
+              f"({frames / wall:.1f} frames/s; median of {video_runs})")
     try:
         from distributed import LocalCluster
     except ImportError:
@@ -420,6 +429,8 @@ def memory(tmp: Path) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=21, help="timed renders per figure")
+    parser.add_argument("--video-runs", type=int, default=3,
+                        help="renders per end-to-end figure (median)")
     parser.add_argument("--skip-video", action="store_true", help="no end-to-end / memory")
     parser.add_argument("--skip-startup", action="store_true")
     parser.add_argument("--skip-scaling", action="store_true")
@@ -433,9 +444,9 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="animator-bench-") as name:
         tmp = Path(name)
         if not args.skip_video:
-            end_to_end(tmp)
+            end_to_end(tmp, args.video_runs)
             if not args.skip_farm:
-                farm_figures(tmp)
+                farm_figures(tmp, args.video_runs)
         if not args.skip_startup:
             startup(tmp)
         if not args.skip_video:
