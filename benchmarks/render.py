@@ -230,24 +230,32 @@ def baseline(runs: int, medians: dict[str, float]) -> None:
 
 
 def scaling(runs: int) -> None:
+    """ms per frame as the faces and the pixels grow; the marginal cost (the step from
+    the row above) shows whether each grows linearly on top of the other's fixed part."""
     from animator.render import render
     from frame_scenes import sphere_frame
 
     print()
     print("Scaling: icosphere at 1280x720, by subdivisions (per-triangle cost)")
-    print(f"{'subdiv':>7}{'faces':>9}{'ms':>9}{'ns/face':>9}")
+    print(f"{'subdiv':>7}{'faces':>9}{'ms':>9}{'marginal ns/face':>18}")
+    last = None
     for sub in range(3, 8):
         st = sphere_frame(sub)
         ms, _ = _time(st, max(5, runs // 2), render)
         faces = len(st.objects[0].faces)
-        print(f"{sub:>7}{faces:>9}{ms:>9.2f}{1e6 * ms / faces:>9.1f}")
+        step = f"{1e6 * (ms - last[1]) / (faces - last[0]):>18.1f}" if last else f"{'':>18}"
+        print(f"{sub:>7}{faces:>9}{ms:>9.2f}{step}")
+        last = (faces, ms)
     print("Scaling: the dense scene by frame size (per-pixel cost)")
-    print(f"{'size':>10}{'Mpx':>7}{'ms':>9}{'ns/px':>8}")
+    print(f"{'size':>10}{'Mpx':>7}{'ms':>9}{'marginal ns/px':>16}")
+    last = None
     for size in ((640, 360), (1280, 720), (1920, 1080), (3840, 2160)):
         st = sphere_frame(6, size)
         ms, _ = _time(st, max(5, runs // 2), render)
         px = size[0] * size[1]
-        print(f"{f'{size[0]}x{size[1]}':>10}{px / 1e6:>7.2f}{ms:>9.2f}{1e6 * ms / px:>8.2f}")
+        step = f"{1e6 * (ms - last[1]) / (px - last[0]):>16.2f}" if last else f"{'':>16}"
+        print(f"{f'{size[0]}x{size[1]}':>10}{px / 1e6:>7.2f}{ms:>9.2f}{step}")
+        last = (px, ms)
 
 
 # ---------------------------------------------------------------- processes
