@@ -507,110 +507,93 @@ def _bound_fast(A, invA, K, lo, hi):
     return lo, hi
 
 
-@njit(inline="always")
-def _span_write(lo, hi, r, code, zrow, dzx, ly, depth, ids, mc):
-    """Depth test and write pixels lo..hi of strip row ly (the loop runs over slices,
-    indices from 0, so it can vectorise)."""
-    dr = depth[ly, lo:hi + 1]
-    ir = ids[ly, lo:hi + 1]
-    cr = mc[ly, lo:hi + 1]
-    for k in range(hi + 1 - lo):
-        z = zrow + dzx * (lo + k)
-        if z < dr[k]:
-            dr[k] = z
-            ir[k] = r
-            cr[k] = code
+SMALL = 8  # widest bounding box, in pixel columns, drawn by testing every pixel of it
 
 
 @njit(inline="always")
-def _span_write_att(lo, hi, r, code, zrow, dzx, ly, depth, ids, mc, att, c0, a0, c1, a1,
-                    c2, a2, c3, a3):
-    """_span_write, and the four shading plane values at the pixels written."""
-    dr = depth[ly, lo:hi + 1]
-    ir = ids[ly, lo:hi + 1]
-    cr = mc[ly, lo:hi + 1]
-    q0 = att[0, ly, lo:hi + 1]
-    q1 = att[1, ly, lo:hi + 1]
-    q2 = att[2, ly, lo:hi + 1]
-    q3 = att[3, ly, lo:hi + 1]
-    for k in range(hi + 1 - lo):
-        px = lo + k
-        z = zrow + dzx * px
-        if z < dr[k]:
-            dr[k] = z
-            ir[k] = r
-            cr[k] = code
-            q0[k] = c0 + a0 * px
-            q1[k] = c1 + a1 * px
-            q2[k] = c2 + a2 * px
-            q3[k] = c3 + a3 * px
+def _box_rows(r, code, e, c0, c1, y0, y1, zc, dzx, dzy, ys0, depth, ids, mc, ext):
+    """A narrow triangle: every pixel of columns c0..c1 of its rows y0..y1 tested by its
+    three edge functions, stepped by whole pixels (no division), branch-free writes."""
+    a0, a1, a2 = e[0], e[3], e[6]
+    for py in range(y0, y1 + 1):
+        ly = py - ys0
+        w0 = e[1] * py + e[2] + a0 * c0
+        w1 = e[4] * py + e[5] + a1 * c0
+        w2 = e[7] * py + e[8] + a2 * c0
+        zrow = zc + dzy * py
+        drow = depth[ly]
+        irow = ids[ly]
+        crow = mc[ly]
+        lo = ext[ly, 0]
+        hi = ext[ly, 1]
+        for px in range(c0, c1 + 1):
+            inside = (w0 | w1 | w2) >= 0
+            z = zrow + dzx * px
+            d = drow[px]
+            win = inside and z < d
+            drow[px] = z if win else d
+            irow[px] = r if win else irow[px]
+            crow[px] = code if win else crow[px]
+            lo = min(lo, px) if inside else lo
+            hi = max(hi, px) if inside else hi
+            w0 += a0
+            w1 += a1
+            w2 += a2
+        ext[ly, 0] = lo
+        ext[ly, 1] = hi
 
 
 @njit(inline="always")
-def _span_write_att3(lo, hi, r, code, zrow, dzx, ly, depth, ids, mc, att, c0, a0, c1, a1,
-                     c2, a2):
-    """_span_write, and the first three shading plane values (a normal's direction)."""
-    dr = depth[ly, lo:hi + 1]
-    ir = ids[ly, lo:hi + 1]
-    cr = mc[ly, lo:hi + 1]
-    q0 = att[0, ly, lo:hi + 1]
-    q1 = att[1, ly, lo:hi + 1]
-    q2 = att[2, ly, lo:hi + 1]
-    for k in range(hi + 1 - lo):
-        px = lo + k
-        z = zrow + dzx * px
-        if z < dr[k]:
-            dr[k] = z
-            ir[k] = r
-            cr[k] = code
-            q0[k] = c0 + a0 * px
-            q1[k] = c1 + a1 * px
-            q2[k] = c2 + a2 * px
-
-
-@njit(inline="always")
-def raster_strip(r, code, natt, tX, tY, tflag, tzp, trow, tpl, ys0, ys1, width, depth,
-                 ids, mc, att, ext):
-    """Draw raster triangle r's rows in [ys0, ys1) into the strip's depth, ids, mc (the
-    code it shows: its material row, -1 for the background) and the first natt (0, 3
-    or 4) shading plane values att (their row 0 is screen row ys0); widen each row's written
-    extent ext[row] = (first, last column)."""
-    X0, X1, X2 = np.int64(tX[r, 0]), np.int64(tX[r, 1]), np.int64(tX[r, 2])
-    Y0, Y1, Y2 = np.int64(tY[r, 0]), np.int64(tY[r, 1]), np.int64(tY[r, 2])
-    e = _edges(X0, Y0, X1, Y1, X2, Y2, tflag[r] == BACK)
+def _span_rows(r, code, e, c0, c1, y0, y1, zc, dzx, dzy, ys0, depth, ids, mc, ext):
+    """A wider triangle: per row, the span of covered pixels solved from the edge
+    functions (_bound_fast), then depth-tested."""
     i0 = 1.0 / float(e[0]) if e[0] != 0 else 0.0
     i1 = 1.0 / float(e[3]) if e[3] != 0 else 0.0
     i2 = 1.0 / float(e[6]) if e[6] != 0 else 0.0
-    zc, dzx, dzy = tzp[r, 0], tzp[r, 1], tzp[r, 2]
-    y0 = max(trow[r, 0], ys0)
-    y1 = min(trow[r, 1], ys1 - 1)
     for py in range(y0, y1 + 1):
-        lo, hi = _bound_fast(e[0], i0, e[1] * py + e[2], 0, width - 1)
+        lo, hi = _bound_fast(e[0], i0, e[1] * py + e[2], c0, c1)
         lo, hi = _bound_fast(e[3], i1, e[4] * py + e[5], lo, hi)
         lo, hi = _bound_fast(e[6], i2, e[7] * py + e[8], lo, hi)
         if lo > hi:
             continue
         zrow = zc + dzy * py
         ly = py - ys0
-        if natt == 4:
-            fy = float(py)
-            _span_write_att(lo, hi, r, code, zrow, dzx, ly, depth, ids, mc, att,
-                            tpl[r, 0] + tpl[r, 2] * fy, tpl[r, 1],
-                            tpl[r, 3] + tpl[r, 5] * fy, tpl[r, 4],
-                            tpl[r, 6] + tpl[r, 8] * fy, tpl[r, 7],
-                            tpl[r, 9] + tpl[r, 11] * fy, tpl[r, 10])
-        elif natt == 3:
-            fy = float(py)
-            _span_write_att3(lo, hi, r, code, zrow, dzx, ly, depth, ids, mc, att,
-                             tpl[r, 0] + tpl[r, 2] * fy, tpl[r, 1],
-                             tpl[r, 3] + tpl[r, 5] * fy, tpl[r, 4],
-                             tpl[r, 6] + tpl[r, 8] * fy, tpl[r, 7])
-        else:
-            _span_write(lo, hi, r, code, zrow, dzx, ly, depth, ids, mc)
+        drow = depth[ly]
+        irow = ids[ly]
+        crow = mc[ly]
+        for px in range(lo, hi + 1):
+            z = zrow + dzx * px
+            if z < drow[px]:
+                drow[px] = z
+                irow[px] = r
+                crow[px] = code
         if lo < ext[ly, 0]:
             ext[ly, 0] = lo
         if hi > ext[ly, 1]:
             ext[ly, 1] = hi
+
+
+@njit(inline="always")
+def raster_strip(r, code, tX, tY, tflag, tzp, trow, ys0, ys1, width, depth, ids, mc, ext):
+    """Draw raster triangle r's rows in [ys0, ys1) into the strip's depth, ids and mc
+    (the code it shows: its material row, -1 for the background; row 0 is screen row
+    ys0): a visibility buffer, the shading planes are read back per pixel by
+    shading.shade_row. Widens each row's written extent ext[row] = (first, last column)."""
+    X0, X1, X2 = np.int64(tX[r, 0]), np.int64(tX[r, 1]), np.int64(tX[r, 2])
+    Y0, Y1, Y2 = np.int64(tY[r, 0]), np.int64(tY[r, 1]), np.int64(tY[r, 2])
+    y0 = max(trow[r, 0], ys0)
+    y1 = min(trow[r, 1], ys1 - 1)
+    # the columns whose pixel centers lie within the triangle's horizontal extent
+    c0 = max(-((HALF - min(X0, min(X1, X2))) // SUBPIXEL), 0)
+    c1 = min((max(X0, max(X1, X2)) - HALF) // SUBPIXEL, width - 1)
+    if c0 > c1 or y0 > y1:
+        return
+    e = _edges(X0, Y0, X1, Y1, X2, Y2, tflag[r] == BACK)
+    zc, dzx, dzy = tzp[r, 0], tzp[r, 1], tzp[r, 2]
+    if c1 - c0 < SMALL:
+        _box_rows(r, code, e, c0, c1, y0, y1, zc, dzx, dzy, ys0, depth, ids, mc, ext)
+    else:
+        _span_rows(r, code, e, c0, c1, y0, y1, zc, dzx, dzy, ys0, depth, ids, mc, ext)
 
 
 @njit(**_OPTS)

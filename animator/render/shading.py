@@ -213,15 +213,16 @@ def flat_planes(ntri, tflag, tmat, tsrc, mflat, faces, pos, mcolor, mkd, mks, ms
 
 # ---------------------------------------------------------------- the deferred pass
 #
-# The rasterizer leaves, per pixel of a strip, the raster triangle (ids), what it shows
-# (mc: its material row, -1 for the background) and the values of its four shading
-# planes (att: q0 / w, q1 / w, q2 / w, 1 / w). A row is shaded run by run, a run being
-# pixels side by side that show the same thing: a phong / blinn-phong run is lit in
-# chunks of CHUNK pixels, light by light, each step a plain loop over contiguous arrays
-# (they vectorise: indices from 0, no calls); a flat / gouraud run is q / (1 / w); a
-# background or line run is one color. Lighting runs in float32 (8 lanes a vector):
-# its rounding is some 1e-7 of a value, far below the 1 / 255 of an output level.
-# Rows come out as linear colors in rowbuf (3, width), planar, float64.
+# The rasterizer leaves, per pixel of a strip, the raster triangle (ids) and what it shows
+# (mc: its material row, -1 for the background): a visibility buffer. A row is shaded
+# run by run, a run being pixels side by side that show the same thing: a phong /
+# blinn-phong run is lit in chunks of CHUNK pixels: the values of each pixel's shading
+# planes (q / w, raster.py: tpl[ids]) gathered first, then light by light, each step a
+# plain loop over contiguous arrays (they vectorise: indices from 0, no calls); a flat /
+# gouraud run is q / (1 / w); a background or line run is one color. Lighting runs in
+# float32 (8 lanes a vector): its rounding is some 1e-7 of a value, far below the 1 / 255
+# of an output level. Rows come out as linear colors in rowbuf (3, width), planar,
+# float64.
 
 CHUNK = 256
 # rows of the per-thread float32 scratch (CHUNK wide)
@@ -257,26 +258,38 @@ def _fallback_normal(r, tflag, tsrc, faces, pos, back):
     return nx * inv, ny * inv, nz * inv
 
 
+@njit(inline="always")
+def _plane_at(tpl, r, slot, fy, px):
+    """Shading plane `slot` of raster triangle r at pixel (px, fy), as the rasterizer
+    would have computed it: (C + B py) + A px."""
+    return (tpl[r, slot] + tpl[r, slot + 2] * fy) + tpl[r, slot + 1] * px
+
+
 @njit(**_OPTS)
-def lit_chunk(x0, n, fy, ly, ids, att, depth, rowbuf, fs, m, tflag, tsrc, faces, pos,
+def lit_chunk(x0, n, fy, ly, ids, tpl, depth, rowbuf, fs, m, tflag, tsrc, faces, pos,
               mats, view, lights):
     """Light pixels x0 .. x0 + n - 1 (n <= CHUNK) of strip row ly, all of material m,
     into rowbuf."""
     mcolor, mkd, mks, mshin, mmode, mexp, mblinn = mats
     ortho, back, dray, unproj, ambient, has_point = view
     ltype, ldir, lpos, lcol, lrange = lights
-    a0 = att[0, ly, x0:x0 + n]
-    a1 = att[1, ly, x0:x0 + n]
-    a2 = att[2, ly, x0:x0 + n]
     fnx, fny, fnz = fs[_NX], fs[_NY], fs[_NZ]
     fvx, fvy, fvz = fs[_VX], fs[_VY], fs[_VZ]
-    # N: the interpolated normal direction (q / w planes: the 1 / w factor drops out);
+    # N: the interpolated normal direction (q / w planes: the 1 / w factor drops out),
+    # gathered from the triangles' planes (a loop of its own: the rest vectorises);
     # V: toward the eye along the pixel's ray (the reverse view direction if ortho)
+    idr = ids[ly, x0:x0 + n]
+    for k in range(n):
+        r = idr[k]
+        px = x0 + k
+        fnx[k] = np.float32(_plane_at(tpl, r, 0, fy, px))
+        fny[k] = np.float32(_plane_at(tpl, r, 3, fy, px))
+        fnz[k] = np.float32(_plane_at(tpl, r, 6, fy, px))
     nbad = 0
     if ortho:
         bx, by, bz = np.float32(back[0]), np.float32(back[1]), np.float32(back[2])
         for k in range(n):
-            nx, ny, nz = np.float32(a0[k]), np.float32(a1[k]), np.float32(a2[k])
+            nx, ny, nz = fnx[k], fny[k], fnz[k]
             l2 = nx * nx + ny * ny + nz * nz
             nbad += 0 if l2 > _F0 else 1
             inv = _F1 / np.sqrt(l2)
@@ -293,7 +306,7 @@ def lit_chunk(x0, n, fy, ly, ids, att, depth, rowbuf, fs, m, tflag, tsrc, faces,
         gx, gy, gz = np.float32(dray[1, 0]), np.float32(dray[1, 1]), np.float32(dray[1, 2])
         fx0 = np.float32(x0)
         for k in range(n):
-            nx, ny, nz = np.float32(a0[k]), np.float32(a1[k]), np.float32(a2[k])
+            nx, ny, nz = fnx[k], fny[k], fnz[k]
             l2 = nx * nx + ny * ny + nz * nz
             nbad += 0 if l2 > _F0 else 1
             inv = _F1 / np.sqrt(l2)
@@ -310,9 +323,12 @@ def lit_chunk(x0, n, fy, ly, ids, att, depth, rowbuf, fs, m, tflag, tsrc, faces,
             fvz[k] = dz * invd
     if nbad:
         for k in range(n):
-            nx, ny, nz = a0[k], a1[k], a2[k]
+            r = idr[k]
+            nx = _plane_at(tpl, r, 0, fy, x0 + k)
+            ny = _plane_at(tpl, r, 3, fy, x0 + k)
+            nz = _plane_at(tpl, r, 6, fy, x0 + k)
             if not nx * nx + ny * ny + nz * nz > 0.0:
-                qx, qy, qz = _fallback_normal(ids[ly, x0 + k], tflag, tsrc, faces, pos, back)
+                qx, qy, qz = _fallback_normal(r, tflag, tsrc, faces, pos, back)
                 fnx[k] = np.float32(qx)
                 fny[k] = np.float32(qy)
                 fnz[k] = np.float32(qz)
@@ -464,7 +480,7 @@ def lit_chunk(x0, n, fy, ly, ids, att, depth, rowbuf, fs, m, tflag, tsrc, faces,
 
 
 @njit(**_OPTS)
-def shade_row(py, ly, xlo, xhi, ids, mc, att, depth, rowbuf, fs, bg, linecol, tflag, tsrc,
+def shade_row(py, ly, xlo, xhi, ids, mc, tpl, depth, rowbuf, fs, bg, linecol, tflag, tsrc,
               faces, pos, mats, view, lights):
     """Linear colors of pixels xlo..xhi of supersampled row py (strip row ly) into
     rowbuf[:, xlo:xhi + 1]. mc: per pixel, the material row shown, -1 the background,
@@ -495,34 +511,32 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, depth, rowbuf, fs, bg, linecol, tf
             md = mmode[code]
             if md == PHONG or md == BLINN_PHONG:
                 for k0 in range(x, x1, CHUNK):
-                    lit_chunk(k0, min(CHUNK, x1 - k0), fy, ly, ids, att, depth, rowbuf, fs,
+                    lit_chunk(k0, min(CHUNK, x1 - k0), fy, ly, ids, tpl, depth, rowbuf, fs,
                               code, tflag, tsrc, faces, pos, mats, view, lights)
             else:
                 # flat and gouraud: (color / w) / (1 / w)
-                q0 = att[0, ly, x:x1]
-                q1 = att[1, ly, x:x1]
-                q2 = att[2, ly, x:x1]
-                q3 = att[3, ly, x:x1]
+                idr = ids[ly, x:x1]
                 outr = rowbuf[0, x:x1]
                 outg = rowbuf[1, x:x1]
                 outb = rowbuf[2, x:x1]
                 for k in range(n):
-                    inv = 1.0 / q3[k]
-                    outr[k] = q0[k] * inv
-                    outg[k] = q1[k] * inv
-                    outb[k] = q2[k] * inv
+                    r = idr[k]
+                    inv = 1.0 / _plane_at(tpl, r, 9, fy, x + k)
+                    outr[k] = _plane_at(tpl, r, 0, fy, x + k) * inv
+                    outg[k] = _plane_at(tpl, r, 3, fy, x + k) * inv
+                    outb[k] = _plane_at(tpl, r, 6, fy, x + k) * inv
         x = x1
 
 
 @njit(inline="always")
 def _level(v, srgb, lut, thresholds):
     """output.encode without its branches: the value is clamped to [0, 1] first (NaN
-    to 0), then looked up. lut, thresholds: output.SRGB_CELL_LEVEL and
-    SRGB_CELL_THRESHOLD (the last cell, v = 1, is level 255 with threshold +inf)."""
-    v = v if v > 0.0 else 0.0
-    v = v if v < 1.0 else 1.0
+    to 0: max(0, NaN) is 0), then looked up (an unsigned index: no wraparound test).
+    lut, thresholds: output.SRGB_CELL_LEVEL and SRGB_CELL_THRESHOLD (the last cell,
+    v = 1, is level 255 with threshold +inf)."""
+    v = min(1.0, max(0.0, v))
     if srgb:
-        i = np.int64(v * LUT_SIZE)
+        i = np.uint64(v * LUT_SIZE)
         return lut[i] + np.int32(v >= thresholds[i])
     return np.int32(v * 255.0 + 0.5)
 
@@ -530,7 +544,8 @@ def _level(v, srgb, lut, thresholds):
 @njit(**_OPTS)
 def encode_row(out, oy, xlo, xhi, src, scale, srgb, printer, lut, thresholds, bgrow):
     """out[oy, xlo:xhi + 1] = the 8-bit encoding of the planar linear row src (times
-    scale); the rest of the row is copied from bgrow, the background's row."""
+    scale); the rest of the row is copied from bgrow, the background's row. (Loops,
+    not slice assignments: those check for overlap and cost more than the copy.)"""
     o = out[oy].reshape(-1)
     a = 3 * max(min(xlo, out.shape[1]), 0)
     b = 3 * max(min(xhi + 1, out.shape[1]), 0)
@@ -540,13 +555,14 @@ def encode_row(out, oy, xlo, xhi, src, scale, srgb, printer, lut, thresholds, bg
         o[i] = bgrow[i]
     for i in range(b, o.shape[0]):
         o[i] = bgrow[i]
-    r, g, bl = src[0], src[1], src[2]
-    for x in range(a // 3, b // 3):
-        vr = _level(r[x] * scale, srgb, lut, thresholds)
-        vg = _level(g[x] * scale, srgb, lut, thresholds)
-        vb = _level(bl[x] * scale, srgb, lut, thresholds)
-        if printer:
-            vr, vg, vb = 255 - vr, 255 - vg, 255 - vb
-        o[3 * x] = vr
-        o[3 * x + 1] = vg
-        o[3 * x + 2] = vb
+    x0 = a // 3
+    n = b // 3 - x0
+    dst = o[a:b]
+    r = src[0, x0:x0 + n]
+    g = src[1, x0:x0 + n]
+    bl = src[2, x0:x0 + n]
+    flip = 255 if printer else 0
+    for k in range(n):
+        dst[3 * k] = _level(r[k] * scale, srgb, lut, thresholds) ^ flip
+        dst[3 * k + 1] = _level(g[k] * scale, srgb, lut, thresholds) ^ flip
+        dst[3 * k + 2] = _level(bl[k] * scale, srgb, lut, thresholds) ^ flip
