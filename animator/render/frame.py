@@ -114,13 +114,14 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
     with numba.parallel_chunksize(1):
         draw_strips(
             nthreads, aa, S, tri.starts, tri.bins, tri.tX, tri.tY, tri.tflag, tri.tzp, tri.trow,
-            tri.tpl, tri.tmat, tri.tsrc, lstarts, lbins, seg, geo.ecol, geo.faces,
+            tri.tpl, tri.tmat, tri.tsrc, *_raster_codes(geo, tri), lstarts, lbins, seg, geo.ecol, geo.faces,
             geo.pos, np.asarray(state.background, dtype=np.float64), linecol, *_materials(geo),
             *_view(state, geo, sw, sh), *_light_arrays(geo),
             state.encoding == "srgb", state.tone == "printer", SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD,
             ws.get("zbuf", (pool, S, pad), np.float64),
             ws.get("ibuf", (pool, S, pad), np.int32),
             ws.get("cbuf", (pool, S, pad), np.int32),
+            ws.get("abuf", (pool, 3, S, pad), np.float32),
             ws.get("ebuf", (pool, S, 2), np.int64),
             ws.get("rowbuf", (pool, 3, sw), np.float64),
             ws.get("acc", (pool, 3, width), np.float64),
@@ -132,6 +133,14 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
                         ("lines", t4 - t3), ("strips", t5 - t4)):
             times[key] = times.get(key, 0.0) + dt
     return Drawn(image=image, depth=depth, ids=ids, geo=geo, tri=tri)
+
+
+def _raster_codes(geo: Geometry, tri: Triangles):
+    """Per material row, what its triangles show in the visibility buffer (the row
+    itself; -1, the background, for hidden-line faces) and whether the rasterizer writes
+    their normal planes (phong, blinn-phong)."""
+    mcode = np.where(geo.mmode == shading.HIDDEN_LINE, -1, np.arange(len(geo.mmode)))
+    return mcode.astype(np.int32), (tri.mkind == raster.PLANE_NORMAL).astype(np.int8)
 
 
 def _light_arrays(geo: Geometry):

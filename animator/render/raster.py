@@ -511,89 +511,105 @@ SMALL = 8  # widest bounding box, in pixel columns, drawn by testing every pixel
 
 
 @njit(inline="always")
-def _box_rows(r, code, e, c0, c1, y0, y1, zc, dzx, dzy, ys0, depth, ids, mc, ext):
-    """A narrow triangle: every pixel of columns c0..c1 of its rows y0..y1 tested by its
-    three edge functions, stepped by whole pixels (no division), branch-free writes."""
+def _scan_row(e, py, c0, c1):
+    """The covered pixels [lo, hi] of row py of a narrow triangle: every column c0..c1
+    tested by the three edge functions, stepped by whole pixels (no division, no branch
+    but the loop's)."""
     a0, a1, a2 = e[0], e[3], e[6]
-    for py in range(y0, y1 + 1):
-        ly = py - ys0
-        w0 = e[1] * py + e[2] + a0 * c0
-        w1 = e[4] * py + e[5] + a1 * c0
-        w2 = e[7] * py + e[8] + a2 * c0
-        zrow = zc + dzy * py
-        drow = depth[ly]
-        irow = ids[ly]
-        crow = mc[ly]
-        lo = ext[ly, 0]
-        hi = ext[ly, 1]
-        for px in range(c0, c1 + 1):
-            inside = (w0 | w1 | w2) >= 0
-            z = zrow + dzx * px
-            d = drow[px]
-            win = inside and z < d
-            drow[px] = z if win else d
-            irow[px] = r if win else irow[px]
-            crow[px] = code if win else crow[px]
-            lo = min(lo, px) if inside else lo
-            hi = max(hi, px) if inside else hi
-            w0 += a0
-            w1 += a1
-            w2 += a2
-        ext[ly, 0] = lo
-        ext[ly, 1] = hi
+    w0 = e[1] * py + e[2] + a0 * c0
+    w1 = e[4] * py + e[5] + a1 * c0
+    w2 = e[7] * py + e[8] + a2 * c0
+    lo = c1 + 1
+    hi = c0 - 1
+    for px in range(c0, c1 + 1):
+        inside = (w0 | w1 | w2) >= 0
+        lo = min(lo, px) if inside else lo
+        hi = px if inside else hi
+        w0 += a0
+        w1 += a1
+        w2 += a2
+    return lo, hi
 
 
 @njit(inline="always")
-def _span_rows(r, code, e, c0, c1, y0, y1, zc, dzx, dzy, ys0, depth, ids, mc, ext):
-    """A wider triangle: per row, the span of covered pixels solved from the edge
-    functions (_bound_fast), then depth-tested."""
-    i0 = 1.0 / float(e[0]) if e[0] != 0 else 0.0
-    i1 = 1.0 / float(e[3]) if e[3] != 0 else 0.0
-    i2 = 1.0 / float(e[6]) if e[6] != 0 else 0.0
-    for py in range(y0, y1 + 1):
-        lo, hi = _bound_fast(e[0], i0, e[1] * py + e[2], c0, c1)
-        lo, hi = _bound_fast(e[3], i1, e[4] * py + e[5], lo, hi)
-        lo, hi = _bound_fast(e[6], i2, e[7] * py + e[8], lo, hi)
-        if lo > hi:
+def _solve_row(e, i0, i1, i2, py, c0, c1):
+    """The covered pixels [lo, hi] of row py of a wider triangle, solved from the edge
+    functions (_bound_fast; i0..i2 their reciprocal slopes)."""
+    lo, hi = _bound_fast(e[0], i0, e[1] * py + e[2], c0, c1)
+    lo, hi = _bound_fast(e[3], i1, e[4] * py + e[5], lo, hi)
+    return _bound_fast(e[6], i2, e[7] * py + e[8], lo, hi)
+
+
+@njit(inline="always")
+def raster_strip(k0, k1, bins, tmat, mcode, mnormal, tX, tY, tflag, tzp, trow, tpl, ys0,
+                 ys1, width, depth, ids, mc, att, ext):
+    """Draw the rows in [ys0, ys1) of raster triangles bins[k0:k1] into the strip's
+    depth, ids and mc (the code a triangle shows: mcode of its material row, -1 for the
+    background; row 0 is screen row ys0) and, for the materials with mnormal set (phong,
+    blinn-phong), the float32 values of the three normal planes into att: what the
+    lighting reads; the planes of flat and gouraud triangles are read back from tpl by
+    shading.shade_row. Widens each row's written extent ext[row] = (first, last column).
+
+    One loop over the triangles, every array access inline in it: helpers that take
+    arrays would reference-count them at each call. Unsigned indices, no row views:
+    no wraparound test per pixel."""
+    for k in range(k0, k1):
+        r = bins[k]
+        m = tmat[r]
+        code = mcode[m]
+        normals = mnormal[m]
+        X0, X1, X2 = np.int64(tX[r, 0]), np.int64(tX[r, 1]), np.int64(tX[r, 2])
+        Y0, Y1, Y2 = np.int64(tY[r, 0]), np.int64(tY[r, 1]), np.int64(tY[r, 2])
+        y0 = max(trow[r, 0], ys0)
+        y1 = min(trow[r, 1], ys1 - 1)
+        # the columns whose pixel centers lie within the triangle's horizontal extent
+        c0 = max(-((HALF - min(X0, min(X1, X2))) // SUBPIXEL), 0)
+        c1 = min((max(X0, max(X1, X2)) - HALF) // SUBPIXEL, width - 1)
+        if c0 > c1 or y0 > y1:
             continue
-        zrow = zc + dzy * py
-        ly = py - ys0
-        drow = depth[ly]
-        irow = ids[ly]
-        crow = mc[ly]
-        for px in range(lo, hi + 1):
-            z = zrow + dzx * px
-            if z < drow[px]:
-                drow[px] = z
-                irow[px] = r
-                crow[px] = code
-        if lo < ext[ly, 0]:
-            ext[ly, 0] = lo
-        if hi > ext[ly, 1]:
-            ext[ly, 1] = hi
-
-
-@njit(inline="always")
-def raster_strip(r, code, tX, tY, tflag, tzp, trow, ys0, ys1, width, depth, ids, mc, ext):
-    """Draw raster triangle r's rows in [ys0, ys1) into the strip's depth, ids and mc
-    (the code it shows: its material row, -1 for the background; row 0 is screen row
-    ys0): a visibility buffer, the shading planes are read back per pixel by
-    shading.shade_row. Widens each row's written extent ext[row] = (first, last column)."""
-    X0, X1, X2 = np.int64(tX[r, 0]), np.int64(tX[r, 1]), np.int64(tX[r, 2])
-    Y0, Y1, Y2 = np.int64(tY[r, 0]), np.int64(tY[r, 1]), np.int64(tY[r, 2])
-    y0 = max(trow[r, 0], ys0)
-    y1 = min(trow[r, 1], ys1 - 1)
-    # the columns whose pixel centers lie within the triangle's horizontal extent
-    c0 = max(-((HALF - min(X0, min(X1, X2))) // SUBPIXEL), 0)
-    c1 = min((max(X0, max(X1, X2)) - HALF) // SUBPIXEL, width - 1)
-    if c0 > c1 or y0 > y1:
-        return
-    e = _edges(X0, Y0, X1, Y1, X2, Y2, tflag[r] == BACK)
-    zc, dzx, dzy = tzp[r, 0], tzp[r, 1], tzp[r, 2]
-    if c1 - c0 < SMALL:
-        _box_rows(r, code, e, c0, c1, y0, y1, zc, dzx, dzy, ys0, depth, ids, mc, ext)
-    else:
-        _span_rows(r, code, e, c0, c1, y0, y1, zc, dzx, dzy, ys0, depth, ids, mc, ext)
+        e = _edges(X0, Y0, X1, Y1, X2, Y2, tflag[r] == BACK)
+        zc, dzx, dzy = tzp[r, 0], tzp[r, 1], tzp[r, 2]
+        small = c1 - c0 < SMALL
+        i0 = 1.0 / float(e[0]) if e[0] != 0 else 0.0
+        i1 = 1.0 / float(e[3]) if e[3] != 0 else 0.0
+        i2 = 1.0 / float(e[6]) if e[6] != 0 else 0.0
+        for py in range(y0, y1 + 1):
+            if small:
+                lo, hi = _scan_row(e, py, c0, c1)
+            else:
+                lo, hi = _solve_row(e, i0, i1, i2, py, c0, c1)
+            if lo > hi:
+                continue
+            zrow = zc + dzy * py
+            v = np.uint64(py - ys0)
+            if normals:
+                fy = float(py)
+                q0 = tpl[r, 0] + tpl[r, 2] * fy
+                q1 = tpl[r, 3] + tpl[r, 5] * fy
+                q2 = tpl[r, 6] + tpl[r, 8] * fy
+                a0, a1, a2 = tpl[r, 1], tpl[r, 4], tpl[r, 7]
+                for px in range(lo, hi + 1):
+                    u = np.uint64(px)
+                    z = zrow + dzx * px
+                    if z < depth[v, u]:
+                        depth[v, u] = z
+                        ids[v, u] = r
+                        mc[v, u] = code
+                        att[0, v, u] = np.float32(q0 + a0 * px)
+                        att[1, v, u] = np.float32(q1 + a1 * px)
+                        att[2, v, u] = np.float32(q2 + a2 * px)
+            else:
+                for px in range(lo, hi + 1):
+                    u = np.uint64(px)
+                    z = zrow + dzx * px
+                    if z < depth[v, u]:
+                        depth[v, u] = z
+                        ids[v, u] = r
+                        mc[v, u] = code
+            if lo < ext[v, 0]:
+                ext[v, 0] = lo
+            if hi > ext[v, 1]:
+                ext[v, 1] = hi
 
 
 @njit(**_OPTS)

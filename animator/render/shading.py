@@ -214,15 +214,15 @@ def flat_planes(ntri, tflag, tmat, tsrc, mflat, faces, pos, mcolor, mkd, mks, ms
 # ---------------------------------------------------------------- the deferred pass
 #
 # The rasterizer leaves, per pixel of a strip, the raster triangle (ids) and what it shows
-# (mc: its material row, -1 for the background): a visibility buffer. A row is shaded
-# run by run, a run being pixels side by side that show the same thing: a phong /
-# blinn-phong run is lit in chunks of CHUNK pixels: the values of each pixel's shading
-# planes (q / w, raster.py: tpl[ids]) gathered first, then light by light, each step a
-# plain loop over contiguous arrays (they vectorise: indices from 0, no calls); a flat /
-# gouraud run is q / (1 / w); a background or line run is one color. Lighting runs in
-# float32 (8 lanes a vector): its rounding is some 1e-7 of a value, far below the 1 / 255
-# of an output level. Rows come out as linear colors in rowbuf (3, width), planar,
-# float64.
+# (mc: its material row, -1 for the background), and for phong / blinn-phong triangles
+# the float32 values of their normal planes (att: q0 / w, q1 / w, q2 / w). A row is
+# shaded run by run, a run being pixels side by side that show the same thing: a phong /
+# blinn-phong run is lit in chunks of CHUNK pixels, light by light, each step a plain
+# loop over contiguous arrays (they vectorise: indices from 0, no calls); a flat /
+# gouraud run is q / (1 / w), its planes read back from tpl[ids] (raster.py); a
+# background or line run is one color. Lighting runs in float32 (8 lanes a vector): its
+# rounding is some 1e-7 of a value, far below the 1 / 255 of an output level. Rows come
+# out as linear colors in rowbuf (3, width), planar, float64.
 
 CHUNK = 256
 # rows of the per-thread float32 scratch (CHUNK wide)
@@ -266,8 +266,8 @@ def _plane_at(tpl, r, slot, fy, px):
 
 
 @njit(**_OPTS)
-def lit_chunk(x0, n, fy, ly, ids, tpl, depth, rowbuf, fs, m, tflag, tsrc, faces, pos,
-              mats, view, lights):
+def lit_chunk(x0, n, fy, ly, ids, att, tpl, depth, rowbuf, fs, m, tflag, tsrc, faces,
+              pos, mats, view, lights):
     """Light pixels x0 .. x0 + n - 1 (n <= CHUNK) of strip row ly, all of material m,
     into rowbuf."""
     mcolor, mkd, mks, mshin, mmode, mexp, mblinn = mats
@@ -275,21 +275,17 @@ def lit_chunk(x0, n, fy, ly, ids, tpl, depth, rowbuf, fs, m, tflag, tsrc, faces,
     ltype, ldir, lpos, lcol, lrange = lights
     fnx, fny, fnz = fs[_NX], fs[_NY], fs[_NZ]
     fvx, fvy, fvz = fs[_VX], fs[_VY], fs[_VZ]
-    # N: the interpolated normal direction (q / w planes: the 1 / w factor drops out),
-    # gathered from the triangles' planes (a loop of its own: the rest vectorises);
-    # V: toward the eye along the pixel's ray (the reverse view direction if ortho)
-    idr = ids[ly, x0:x0 + n]
-    for k in range(n):
-        r = idr[k]
-        px = x0 + k
-        fnx[k] = np.float32(_plane_at(tpl, r, 0, fy, px))
-        fny[k] = np.float32(_plane_at(tpl, r, 3, fy, px))
-        fnz[k] = np.float32(_plane_at(tpl, r, 6, fy, px))
+    # N: the interpolated normal direction (q / w planes: the 1 / w factor drops out;
+    # the rasterizer wrote their float32 values to att); V: toward the eye along the
+    # pixel's ray (the reverse view direction if ortho)
+    a0 = att[0, ly, x0:x0 + n]
+    a1 = att[1, ly, x0:x0 + n]
+    a2 = att[2, ly, x0:x0 + n]
     nbad = 0
     if ortho:
         bx, by, bz = np.float32(back[0]), np.float32(back[1]), np.float32(back[2])
         for k in range(n):
-            nx, ny, nz = fnx[k], fny[k], fnz[k]
+            nx, ny, nz = a0[k], a1[k], a2[k]
             l2 = nx * nx + ny * ny + nz * nz
             nbad += 0 if l2 > _F0 else 1
             inv = _F1 / np.sqrt(l2)
@@ -306,7 +302,7 @@ def lit_chunk(x0, n, fy, ly, ids, tpl, depth, rowbuf, fs, m, tflag, tsrc, faces,
         gx, gy, gz = np.float32(dray[1, 0]), np.float32(dray[1, 1]), np.float32(dray[1, 2])
         fx0 = np.float32(x0)
         for k in range(n):
-            nx, ny, nz = fnx[k], fny[k], fnz[k]
+            nx, ny, nz = a0[k], a1[k], a2[k]
             l2 = nx * nx + ny * ny + nz * nz
             nbad += 0 if l2 > _F0 else 1
             inv = _F1 / np.sqrt(l2)
@@ -322,6 +318,7 @@ def lit_chunk(x0, n, fy, ly, ids, tpl, depth, rowbuf, fs, m, tflag, tsrc, faces,
             fvy[k] = dy * invd
             fvz[k] = dz * invd
     if nbad:
+        idr = ids[ly, x0:x0 + n]
         for k in range(n):
             r = idr[k]
             nx = _plane_at(tpl, r, 0, fy, x0 + k)
@@ -480,8 +477,8 @@ def lit_chunk(x0, n, fy, ly, ids, tpl, depth, rowbuf, fs, m, tflag, tsrc, faces,
 
 
 @njit(**_OPTS)
-def shade_row(py, ly, xlo, xhi, ids, mc, tpl, depth, rowbuf, fs, bg, linecol, tflag, tsrc,
-              faces, pos, mats, view, lights):
+def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, linecol, tflag,
+              tsrc, faces, pos, mats, view, lights):
     """Linear colors of pixels xlo..xhi of supersampled row py (strip row ly) into
     rowbuf[:, xlo:xhi + 1]. mc: per pixel, the material row shown, -1 the background,
     <= -2 a line color (-2 - k)."""
@@ -511,7 +508,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, tpl, depth, rowbuf, fs, bg, linecol, tf
             md = mmode[code]
             if md == PHONG or md == BLINN_PHONG:
                 for k0 in range(x, x1, CHUNK):
-                    lit_chunk(k0, min(CHUNK, x1 - k0), fy, ly, ids, tpl, depth, rowbuf, fs,
+                    lit_chunk(k0, min(CHUNK, x1 - k0), fy, ly, ids, att, tpl, depth, rowbuf, fs,
                               code, tflag, tsrc, faces, pos, mats, view, lights)
             else:
                 # flat and gouraud: (color / w) / (1 / w)
@@ -544,8 +541,9 @@ def _level(v, srgb, lut, thresholds):
 @njit(**_OPTS)
 def encode_row(out, oy, xlo, xhi, src, scale, srgb, printer, lut, thresholds, bgrow):
     """out[oy, xlo:xhi + 1] = the 8-bit encoding of the planar linear row src (times
-    scale); the rest of the row is copied from bgrow, the background's row. (Loops,
-    not slice assignments: those check for overlap and cost more than the copy.)"""
+    scale); the rest of the row is copied from bgrow, the background's row. (Loops over
+    slices, indices from 0 so that they vectorise; not slice assignments: those check
+    for overlap and cost more than the copy.)"""
     o = out[oy].reshape(-1)
     a = 3 * max(min(xlo, out.shape[1]), 0)
     b = 3 * max(min(xhi + 1, out.shape[1]), 0)
@@ -553,8 +551,10 @@ def encode_row(out, oy, xlo, xhi, src, scale, srgb, printer, lut, thresholds, bg
         b = a
     for i in range(a):
         o[i] = bgrow[i]
-    for i in range(b, o.shape[0]):
-        o[i] = bgrow[i]
+    tail = o[b:]
+    bgtail = bgrow[b:]
+    for i in range(tail.shape[0]):
+        tail[i] = bgtail[i]
     x0 = a // 3
     n = b // 3 - x0
     dst = o[a:b]

@@ -15,7 +15,7 @@ from numba import get_thread_id, njit, prange
 
 from animator.render.lines import line_strip
 from animator.render.raster import raster_strip
-from animator.render.shading import HIDDEN_LINE, _level, encode_row, shade_row
+from animator.render.shading import _level, encode_row, shade_row
 
 _OPTS = dict(cache=True, error_model="numpy")
 
@@ -24,21 +24,17 @@ _OPTS = dict(cache=True, error_model="numpy")
 def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth_full,
                ids_full, upto):
     """Strip s: raster, lines, shade, encode, clear."""
-    starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc = tri
+    starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mnormal = tri
     lstarts, lbins, seg, ecol = lin
     faces, pos, bg, linecol, mats, view, lights = scene
     srgb, printer, lut, thresholds = encoding
-    depth, ids, mc, ext, row, sums, fs = buf
-    mmode = mats[4]
+    depth, ids, mc, att, ext, row, sums, fs = buf
     height = out.shape[0] * aa
     width = out.shape[1] * aa
     ys0 = s * S
     ys1 = min(ys0 + S, height)
-    for k in range(starts[s], starts[s + 1]):
-        r = bins[k]
-        m = tmat[r]
-        raster_strip(r, -1 if mmode[m] == HIDDEN_LINE else m, tX, tY, tflag, tzp, trow,
-                     ys0, ys1, width, depth, ids, mc, ext)
+    raster_strip(starts[s], starts[s + 1], bins, tmat, mcode, mnormal, tX, tY, tflag, tzp, trow,
+                 tpl, ys0, ys1, width, depth, ids, mc, att, ext)
     for k in range(lstarts[s], lstarts[s + 1]):
         line_strip(lbins[k], seg, ecol, aa, ys0, ys1, width, height, depth, ids, mc, ext)
     norm = 1.0 / (aa * aa)
@@ -54,7 +50,7 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
         ohi = hi // aa if hi >= 0 else -1
         if aa == 1:
             if ohi >= olo:
-                shade_row(oy, oy - ys0, olo, ohi, ids, mc, tpl, depth, row, fs, bg, linecol,
+                shade_row(oy, oy - ys0, olo, ohi, ids, mc, att, tpl, depth, row, fs, bg, linecol,
                           tflag, tsrc, faces, pos, mats, view, lights)
             if upto > 2:
                 encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds, bgq)
@@ -65,7 +61,7 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
                         sums[c, x] = 0.0
                 for j in range(aa):
                     py = oy * aa + j
-                    shade_row(py, py - ys0, olo * aa, ohi * aa + aa - 1, ids, mc, tpl, depth,
+                    shade_row(py, py - ys0, olo * aa, ohi * aa + aa - 1, ids, mc, att, tpl, depth,
                               row, fs, bg, linecol, tflag, tsrc, faces, pos, mats, view,
                               lights)
                     for c in range(3):
@@ -102,10 +98,10 @@ def _clear(width, depth, ids, mc, ext):
 
 @njit(parallel=True, **_OPTS)
 def draw_strips(nthreads, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
-                lstarts, lbins, seg, ecol, faces, pos, bg, linecol, mcolor, mkd, mks,
+                mcode, mnormal, lstarts, lbins, seg, ecol, faces, pos, bg, linecol, mcolor, mkd, mks,
                 mshin, mmode, mexp, mblinn, ortho, back, dray, unproj, ambient, has_point,
                 ltype, ldir, lpos, lcol, lrange, srgb, printer, lut, thresholds, zbuf, ibuf,
-                cbuf, ebuf, rowbuf, acc, fs, out, export, depth_full, ids_full, upto):
+                cbuf, abuf, ebuf, rowbuf, acc, fs, out, export, depth_full, ids_full, upto):
     """Draw, shade and encode every strip; out is (H, W, 3) uint8, the raster aa times.
     upto < 3 stops each strip early, for benchmarks (frame.draw).
 
@@ -131,12 +127,12 @@ def draw_strips(nthreads, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tm
     # say, holds up one strip, not a share of the frame fixed in advance
     for s in prange(nstrips):
         t = get_thread_id()
-        tri = (starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc)
+        tri = (starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mnormal)
         lin = (lstarts, lbins, seg, ecol)
         scene = (faces, pos, bg, linecol, (mcolor, mkd, mks, mshin, mmode, mexp, mblinn),
                  (ortho, back, dray, unproj, ambient, has_point),
                  (ltype, ldir, lpos, lcol, lrange))
         encoding = (srgb, printer, lut, thresholds)
-        buf = (zbuf[t], ibuf[t], cbuf[t], ebuf[t], rowbuf[t], acc[t], fs[t])
+        buf = (zbuf[t], ibuf[t], cbuf[t], abuf[t], ebuf[t], rowbuf[t], acc[t], fs[t])
         strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export,
                    depth_full, ids_full, upto)
