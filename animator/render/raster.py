@@ -16,10 +16,11 @@ Steps, each a numba kernel:
   its attributes are those of the source face at that point.
 - `fill_bins` (parallel): the raster triangles of each strip of STRIP rows, in drawing
   order (faces, then clipped pieces).
-- `raster_strip` (called per strip by frame.draw_strips): coverage is exact: integer
-  edge functions at pixel centers with the top-left fill rule, solved per row for the
-  span of covered pixels. Depth is z_ndc interpolated linearly in screen space; nearest
-  wins, strictly less. The strips are dealt out to the threads in turn, so no two
+- `raster_strip` (called per strip by strips.strip_pass): coverage is exact: integer
+  edge functions at pixel centers with the top-left fill rule, each row's span of
+  covered pixels found by testing every column of the bounding box (narrow triangles,
+  under SMALL columns) or solved from the edge functions. Depth is z_ndc interpolated
+  linearly in screen space; nearest wins, strictly less. The strips are dealt out to the threads in turn, so no two
   threads write one pixel, and a strip's buffers stay in the thread's cache.
 
 Shading planes: attribute q / w and 1 / w are affine in screen space over a triangle, so
