@@ -103,7 +103,7 @@ def test_killed_midway_and_resumed_equals_an_uninterrupted_render(board, tmp_pat
                "--workers", "1", *CHUNK, "--manifest", "-q"]
     env = {**os.environ, farm._PAUSE_HOOK: "0.5", "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen(command, cwd=tmp_path, env=env)
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + 120  # a first run may compile the kernels
     try:
         while not list(tmp_path.glob(".out.mp4.chunks-*/chunk-0000.mp4")):
             assert proc.poll() is None, "the render ended before it could be killed"
