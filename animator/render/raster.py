@@ -249,11 +249,16 @@ def setup_faces(faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, nrm, vcol, 
             if (c0 | c1 | c2) & OUT_GUARD:
                 tflag[f] = NEEDS_CLIP
                 continue
-            m = fmat[f]
-            kind = mkind[m]
             X0, X1, X2 = np.int64(vx[i0]), np.int64(vx[i1]), np.int64(vx[i2])
             Y0, Y1, Y2 = np.int64(vy[i0]), np.int64(vy[i1]), np.int64(vy[i2])
-            back = _is_back(X0, Y0, X1, Y1, X2, Y2)
+            # culled and degenerate faces leave before anything else is read
+            area = (Y2 - Y1) * (X0 - X1) - (X2 - X1) * (Y0 - Y1)
+            if area == 0 or (area < 0 and cull_back):
+                tflag[f] = SKIP
+                continue
+            back = area < 0
+            m = fmat[f]
+            kind = mkind[m]
             fl = _emit(f, X0, Y0, vz[i0], viw[i0], X1, Y1, vz[i1], viw[i1],
                        X2, Y2, vz[i2], viw[i2], height, S, cull_back, moffset[m], kind,
                        _attrs(kind, f, i0, nrm, vcol, vcolb, fcol, back),
