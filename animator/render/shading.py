@@ -218,7 +218,8 @@ def flat_planes(ntri, tflag, tmat, tsrc, mflat, faces, pos, mcolor, mkd, mks, ms
 # the float32 values of their normal planes (att: q0 / w, q1 / w, q2 / w). A row is
 # shaded run by run, a run being pixels side by side that show the same thing: a phong /
 # blinn-phong run is lit in chunks of CHUNK pixels, light by light, each step a plain
-# loop over contiguous arrays (they vectorise: indices from 0, no calls); a flat /
+# loop over contiguous arrays (they vectorise: unsigned indices or from 0, no calls;
+# one function, shade_row, for the whole row, see there); a flat /
 # gouraud run is q / (1 / w), its planes read back from tpl[ids] (raster.py); a
 # background or line run is one color. Lighting runs in float32 (8 lanes a vector): its
 # rounding is some 1e-7 of a value, far below the 1 / 255 of an output level. Rows come
@@ -266,225 +267,31 @@ def _plane_at(tpl, r, slot, fy, px):
 
 
 @njit(**_OPTS)
-def lit_chunk(x0, n, fy, ly, ids, att, tpl, depth, rowbuf, fs, m, tflag, tsrc, faces,
-              pos, mats, view, lights):
-    """Light pixels x0 .. x0 + n - 1 (n <= CHUNK) of strip row ly, all of material m,
-    into rowbuf."""
-    mcolor, mkd, mks, mshin, mmode, mexp, mblinn = mats
-    ortho, back, dray, unproj, ambient, has_point = view
-    ltype, ldir, lpos, lcol, lrange = lights
-    fnx, fny, fnz = fs[_NX], fs[_NY], fs[_NZ]
-    fvx, fvy, fvz = fs[_VX], fs[_VY], fs[_VZ]
-    # N: the interpolated normal direction (q / w planes: the 1 / w factor drops out;
-    # the rasterizer wrote their float32 values to att); V: toward the eye along the
-    # pixel's ray (the reverse view direction if ortho)
-    a0 = att[0, ly, x0:x0 + n]
-    a1 = att[1, ly, x0:x0 + n]
-    a2 = att[2, ly, x0:x0 + n]
-    nbad = 0
-    if ortho:
-        bx, by, bz = np.float32(back[0]), np.float32(back[1]), np.float32(back[2])
-        for k in range(n):
-            nx, ny, nz = a0[k], a1[k], a2[k]
-            l2 = nx * nx + ny * ny + nz * nz
-            nbad += 0 if l2 > _F0 else 1
-            inv = _F1 / np.sqrt(l2)
-            fnx[k] = nx * inv
-            fny[k] = ny * inv
-            fnz[k] = nz * inv
-            fvx[k] = bx
-            fvy[k] = by
-            fvz[k] = bz
-    else:
-        ex = np.float32(dray[0, 0] + dray[2, 0] * fy)
-        ey = np.float32(dray[0, 1] + dray[2, 1] * fy)
-        ez = np.float32(dray[0, 2] + dray[2, 2] * fy)
-        gx, gy, gz = np.float32(dray[1, 0]), np.float32(dray[1, 1]), np.float32(dray[1, 2])
-        fx0 = np.float32(x0)
-        for k in range(n):
-            nx, ny, nz = a0[k], a1[k], a2[k]
-            l2 = nx * nx + ny * ny + nz * nz
-            nbad += 0 if l2 > _F0 else 1
-            inv = _F1 / np.sqrt(l2)
-            fnx[k] = nx * inv
-            fny[k] = ny * inv
-            fnz[k] = nz * inv
-            fx = fx0 + np.float32(k)
-            dx = ex + gx * fx
-            dy = ey + gy * fx
-            dz = ez + gz * fx
-            invd = -_F1 / np.sqrt(dx * dx + dy * dy + dz * dz)
-            fvx[k] = dx * invd
-            fvy[k] = dy * invd
-            fvz[k] = dz * invd
-    if nbad:
-        idr = ids[ly, x0:x0 + n]
-        for k in range(n):
-            r = idr[k]
-            nx = _plane_at(tpl, r, 0, fy, x0 + k)
-            ny = _plane_at(tpl, r, 3, fy, x0 + k)
-            nz = _plane_at(tpl, r, 6, fy, x0 + k)
-            if not nx * nx + ny * ny + nz * nz > 0.0:
-                qx, qy, qz = _fallback_normal(r, tflag, tsrc, faces, pos, back)
-                fnx[k] = np.float32(qx)
-                fny[k] = np.float32(qy)
-                fnz[k] = np.float32(qz)
-    # P, for point lights: the pixel center at its depth, back to world space (float64:
-    # z_ndc is steep in the view depth)
-    fpx, fpy, fpz = fs[_PX], fs[_PY], fs[_PZ]
-    if has_point:
-        zs = depth[ly, x0:x0 + n]
-        for k in range(n):
-            fx = float(x0 + k)
-            z = zs[k]
-            hx = unproj[0, 0] + unproj[1, 0] * fx + unproj[2, 0] * fy + unproj[3, 0] * z
-            hy = unproj[0, 1] + unproj[1, 1] * fx + unproj[2, 1] * fy + unproj[3, 1] * z
-            hz = unproj[0, 2] + unproj[1, 2] * fx + unproj[2, 2] * fy + unproj[3, 2] * z
-            hw = unproj[0, 3] + unproj[1, 3] * fx + unproj[2, 3] * fy + unproj[3, 3] * z
-            iw = 1.0 / hw
-            fpx[k] = hx * iw
-            fpy[k] = hy * iw
-            fpz[k] = hz * iw
-    dr, dg, db = fs[_DR], fs[_DG], fs[_DB]
-    sr, sg, sb = fs[_SR], fs[_SG], fs[_SB]
-    fdif, fbase, fres, fk = fs[_DIF], fs[_BASE], fs[_RES], fs[_K]
-    blinn = mblinn[m] != 0
-    e = mexp[m]
-    shin = mshin[m]
-    shin32 = np.float32(shin)
-    for j in range(ltype.shape[0]):
-        # the diffuse factor -N.L and the specular base (R.V or N.H) of light j
-        if ltype[j] == DIRECTIONAL:
-            lx, ly_, lz = np.float32(ldir[j, 0]), np.float32(ldir[j, 1]), np.float32(ldir[j, 2])
-            if blinn:
-                for k in range(n):
-                    nx, ny, nz = fnx[k], fny[k], fnz[k]
-                    fdif[k] = -(nx * lx + ny * ly_ + nz * lz)
-                    hx = fvx[k] - lx
-                    hy = fvy[k] - ly_
-                    hz = fvz[k] - lz
-                    hn = np.sqrt(hx * hx + hy * hy + hz * hz)
-                    c = (nx * hx + ny * hy + nz * hz) / hn
-                    fbase[k] = c if hn > _F0 else _F0
-                    fk[k] = _F1
-            else:
-                for k in range(n):
-                    nx, ny, nz = fnx[k], fny[k], fnz[k]
-                    ndl = nx * lx + ny * ly_ + nz * lz
-                    fdif[k] = -ndl
-                    fbase[k] = ((lx - _F2 * ndl * nx) * fvx[k] + (ly_ - _F2 * ndl * ny) * fvy[k]
-                                + (lz - _F2 * ndl * nz) * fvz[k])
-                    fk[k] = _F1
-        else:
-            qx, qy, qz = np.float32(lpos[j, 0]), np.float32(lpos[j, 1]), np.float32(lpos[j, 2])
-            rng = np.float32(lrange[j])
-            for k in range(n):
-                lx = fpx[k] - qx
-                ly_ = fpy[k] - qy
-                lz = fpz[k] - qz
-                d = np.sqrt(lx * lx + ly_ * ly_ + lz * lz)
-                ok = d > _F0 and rng > _F0
-                inv = _F1 / d
-                lx *= inv
-                ly_ *= inv
-                lz *= inv
-                q = d / rng
-                nx, ny, nz = fnx[k], fny[k], fnz[k]
-                vx, vy, vz = fvx[k], fvy[k], fvz[k]
-                ndl = nx * lx + ny * ly_ + nz * lz
-                fdif[k] = -ndl if ok else _F0
-                fk[k] = _F1 / (_F1 + q * q)
-                if blinn:
-                    hx = vx - lx
-                    hy = vy - ly_
-                    hz = vz - lz
-                    hn = np.sqrt(hx * hx + hy * hy + hz * hz)
-                    c = (nx * hx + ny * hy + nz * hz) / hn
-                    fbase[k] = c if hn > _F0 else _F0
-                else:
-                    fbase[k] = ((lx - _F2 * ndl * nx) * vx + (ly_ - _F2 * ndl * ny) * vy
-                                + (lz - _F2 * ndl * nz) * vz)
-        # specular: c ** n (_power), 0 where c <= 0 (1 if n == 0); a whole n by
-        # repeated squaring, one pass over the chunk per bit
-        if e >= 0:
-            for k in range(n):
-                c = fbase[k]
-                fbase[k] = c if c > _F0 else _F0
-                fres[k] = _F1
-            b = e
-            while b:
-                if b & 1:
-                    for k in range(n):
-                        fres[k] *= fbase[k]
-                b >>= 1
-                if b:
-                    for k in range(n):
-                        fbase[k] *= fbase[k]
-        else:
-            for k in range(n):
-                c = fbase[k]
-                fres[k] = c ** shin32 if c > _F0 else (_F1 if shin == 0.0 else _F0)
-        cr, cg, cb = np.float32(lcol[j, 0]), np.float32(lcol[j, 1]), np.float32(lcol[j, 2])
-        first = j == 0
-        for k in range(n):
-            dif = fdif[k]
-            lit = dif > _F0
-            kk = fk[k]
-            d = dif if lit else _F0
-            spec = fres[k] if lit else _F0
-            kr = kk * cr
-            kg = kk * cg
-            kb = kk * cb
-            if first:
-                dr[k] = kr * d
-                dg[k] = kg * d
-                db[k] = kb * d
-                sr[k] = kr * spec
-                sg[k] = kg * spec
-                sb[k] = kb * spec
-            else:
-                dr[k] += kr * d
-                dg[k] += kg * d
-                db[k] += kb * d
-                sr[k] += kr * spec
-                sg[k] += kg * spec
-                sb[k] += kb * spec
-    if ltype.shape[0] == 0:
-        for k in range(n):
-            dr[k] = _F0
-            dg[k] = _F0
-            db[k] = _F0
-            sr[k] = _F0
-            sg[k] = _F0
-            sb[k] = _F0
-    amb = np.float32(ambient)
-    ia = np.float32(1.0 - ambient)
-    kd = mkd[m]
-    ks = np.float32(mks[m])
-    cr = np.float32(mcolor[m, 0] * kd)
-    cg = np.float32(mcolor[m, 1] * kd)
-    cb = np.float32(mcolor[m, 2] * kd)
-    outr = rowbuf[0, x0:x0 + n]
-    outg = rowbuf[1, x0:x0 + n]
-    outb = rowbuf[2, x0:x0 + n]
-    for k in range(n):
-        r = cr * (amb + ia * dr[k]) + ks * sr[k]
-        g = cg * (amb + ia * dg[k]) + ks * sg[k]
-        b = cb * (amb + ia * db[k]) + ks * sb[k]
-        outr[k] = min(max(r, _F0), _F1)
-        outg[k] = min(max(g, _F0), _F1)
-        outb[k] = min(max(b, _F0), _F1)
-
-
-@njit(**_OPTS)
 def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, linecol, tflag,
               tsrc, faces, pos, mats, view, lights):
     """Linear colors of pixels xlo..xhi of supersampled row py (strip row ly) into
     rowbuf[:, xlo:xhi + 1]. mc: per pixel, the material row shown, -1 the background,
-    <= -2 a line color (-2 - k)."""
-    mmode = mats[4]
+    <= -2 a line color (-2 - k).
+
+    One function for the whole row, its views of the buffers made once: a view made
+    per run or per chunk (or a call taking arrays) costs two atomic reference-count
+    updates for each array. Pixel indices are unsigned (no wraparound test: the loops
+    vectorise)."""
+    mcolor, mkd, mks, mshin, mmode, mexp, mblinn = mats
+    ortho, back, dray, unproj, ambient, has_point = view
+    ltype, ldir, lpos, lcol, lrange = lights
     fy = float(py)
     codes = mc[ly]
+    idrow = ids[ly]
+    zs = depth[ly]
+    arow0, arow1, arow2 = att[0, ly], att[1, ly], att[2, ly]
+    outr, outg, outb = rowbuf[0], rowbuf[1], rowbuf[2]
+    fnx, fny, fnz = fs[_NX], fs[_NY], fs[_NZ]
+    fvx, fvy, fvz = fs[_VX], fs[_VY], fs[_VZ]
+    fpx, fpy, fpz = fs[_PX], fs[_PY], fs[_PZ]
+    dr, dg, db = fs[_DR], fs[_DG], fs[_DB]
+    sr, sg, sb = fs[_SR], fs[_SG], fs[_SB]
+    fdif, fbase, fres, fk = fs[_DIF], fs[_BASE], fs[_RES], fs[_K]
     x = xlo
     while x <= xhi:
         code = codes[x]
@@ -492,36 +299,231 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
         while x1 <= xhi and codes[x1] == code:
             x1 += 1
         n = x1 - x
+        o = np.uint64(x)
         if code < 0:
             if code == -1:
-                cr, cg, cb = bg[0], bg[1], bg[2]
+                qr, qg, qb = bg[0], bg[1], bg[2]
             else:
-                cr, cg, cb = linecol[-2 - code, 0], linecol[-2 - code, 1], linecol[-2 - code, 2]
-            outr = rowbuf[0, x:x1]
-            outg = rowbuf[1, x:x1]
-            outb = rowbuf[2, x:x1]
+                qr, qg, qb = linecol[-2 - code, 0], linecol[-2 - code, 1], linecol[-2 - code, 2]
             for k in range(n):
-                outr[k] = cr
-                outg[k] = cg
-                outb[k] = cb
-        else:
-            md = mmode[code]
-            if md == PHONG or md == BLINN_PHONG:
-                for k0 in range(x, x1, CHUNK):
-                    lit_chunk(k0, min(CHUNK, x1 - k0), fy, ly, ids, att, tpl, depth, rowbuf, fs,
-                              code, tflag, tsrc, faces, pos, mats, view, lights)
-            else:
-                # flat and gouraud: (color / w) / (1 / w)
-                idr = ids[ly, x:x1]
-                outr = rowbuf[0, x:x1]
-                outg = rowbuf[1, x:x1]
-                outb = rowbuf[2, x:x1]
+                u = o + np.uint64(k)
+                outr[u] = qr
+                outg[u] = qg
+                outb[u] = qb
+        elif mmode[code] == PHONG or mmode[code] == BLINN_PHONG:
+            # lit in chunks of CHUNK pixels, light by light (the scratch rows fs)
+            for x0 in range(x, x1, CHUNK):
+                n = min(CHUNK, x1 - x0)
+                o = np.uint64(x0)
+                # N: the interpolated normal direction (q / w planes: the 1 / w factor
+                # drops out; the rasterizer wrote their float32 values to att); V: toward
+                # the eye along the pixel's ray (the reverse view direction if ortho)
+                nbad = 0
+                if ortho:
+                    bx, by, bz = np.float32(back[0]), np.float32(back[1]), np.float32(back[2])
+                    for k in range(n):
+                        u = o + np.uint64(k)
+                        nx, ny, nz = arow0[u], arow1[u], arow2[u]
+                        l2 = nx * nx + ny * ny + nz * nz
+                        nbad += 0 if l2 > _F0 else 1
+                        inv = _F1 / np.sqrt(l2)
+                        fnx[k] = nx * inv
+                        fny[k] = ny * inv
+                        fnz[k] = nz * inv
+                        fvx[k] = bx
+                        fvy[k] = by
+                        fvz[k] = bz
+                else:
+                    ex = np.float32(dray[0, 0] + dray[2, 0] * fy)
+                    ey = np.float32(dray[0, 1] + dray[2, 1] * fy)
+                    ez = np.float32(dray[0, 2] + dray[2, 2] * fy)
+                    gx = np.float32(dray[1, 0])
+                    gy = np.float32(dray[1, 1])
+                    gz = np.float32(dray[1, 2])
+                    fx0 = np.float32(x0)
+                    for k in range(n):
+                        u = o + np.uint64(k)
+                        nx, ny, nz = arow0[u], arow1[u], arow2[u]
+                        l2 = nx * nx + ny * ny + nz * nz
+                        nbad += 0 if l2 > _F0 else 1
+                        inv = _F1 / np.sqrt(l2)
+                        fnx[k] = nx * inv
+                        fny[k] = ny * inv
+                        fnz[k] = nz * inv
+                        fx = fx0 + np.float32(k)
+                        dx = ex + gx * fx
+                        dy = ey + gy * fx
+                        dz = ez + gz * fx
+                        invd = -_F1 / np.sqrt(dx * dx + dy * dy + dz * dz)
+                        fvx[k] = dx * invd
+                        fvy[k] = dy * invd
+                        fvz[k] = dz * invd
+                if nbad:
+                    for k in range(n):
+                        r = idrow[o + np.uint64(k)]
+                        nx = _plane_at(tpl, r, 0, fy, x0 + k)
+                        ny = _plane_at(tpl, r, 3, fy, x0 + k)
+                        nz = _plane_at(tpl, r, 6, fy, x0 + k)
+                        if not nx * nx + ny * ny + nz * nz > 0.0:
+                            qx, qy, qz = _fallback_normal(r, tflag, tsrc, faces, pos, back)
+                            fnx[k] = np.float32(qx)
+                            fny[k] = np.float32(qy)
+                            fnz[k] = np.float32(qz)
+                # P, for point lights: the pixel center at its depth, back to world space (float64:
+                # z_ndc is steep in the view depth)
+                if has_point:
+                    for k in range(n):
+                        fx = float(x0 + k)
+                        z = zs[o + np.uint64(k)]
+                        hx = unproj[0, 0] + unproj[1, 0] * fx + unproj[2, 0] * fy + unproj[3, 0] * z
+                        hy = unproj[0, 1] + unproj[1, 1] * fx + unproj[2, 1] * fy + unproj[3, 1] * z
+                        hz = unproj[0, 2] + unproj[1, 2] * fx + unproj[2, 2] * fy + unproj[3, 2] * z
+                        hw = unproj[0, 3] + unproj[1, 3] * fx + unproj[2, 3] * fy + unproj[3, 3] * z
+                        iw = 1.0 / hw
+                        fpx[k] = hx * iw
+                        fpy[k] = hy * iw
+                        fpz[k] = hz * iw
+                blinn = mblinn[code] != 0
+                e = mexp[code]
+                shin = mshin[code]
+                shin32 = np.float32(shin)
+                for j in range(ltype.shape[0]):
+                    # the diffuse factor -N.L and the specular base (R.V or N.H) of light j
+                    if ltype[j] == DIRECTIONAL:
+                        lx = np.float32(ldir[j, 0])
+                        ly_ = np.float32(ldir[j, 1])
+                        lz = np.float32(ldir[j, 2])
+                        if blinn:
+                            for k in range(n):
+                                nx, ny, nz = fnx[k], fny[k], fnz[k]
+                                fdif[k] = -(nx * lx + ny * ly_ + nz * lz)
+                                hx = fvx[k] - lx
+                                hy = fvy[k] - ly_
+                                hz = fvz[k] - lz
+                                hn = np.sqrt(hx * hx + hy * hy + hz * hz)
+                                c = (nx * hx + ny * hy + nz * hz) / hn
+                                fbase[k] = c if hn > _F0 else _F0
+                                fk[k] = _F1
+                        else:
+                            for k in range(n):
+                                nx, ny, nz = fnx[k], fny[k], fnz[k]
+                                ndl = nx * lx + ny * ly_ + nz * lz
+                                fdif[k] = -ndl
+                                fbase[k] = ((lx - _F2 * ndl * nx) * fvx[k]
+                                            + (ly_ - _F2 * ndl * ny) * fvy[k]
+                                            + (lz - _F2 * ndl * nz) * fvz[k])
+                                fk[k] = _F1
+                    else:
+                        qx = np.float32(lpos[j, 0])
+                        qy = np.float32(lpos[j, 1])
+                        qz = np.float32(lpos[j, 2])
+                        rng = np.float32(lrange[j])
+                        for k in range(n):
+                            lx = fpx[k] - qx
+                            ly_ = fpy[k] - qy
+                            lz = fpz[k] - qz
+                            d = np.sqrt(lx * lx + ly_ * ly_ + lz * lz)
+                            ok = d > _F0 and rng > _F0
+                            inv = _F1 / d
+                            lx *= inv
+                            ly_ *= inv
+                            lz *= inv
+                            q = d / rng
+                            nx, ny, nz = fnx[k], fny[k], fnz[k]
+                            vx, vy, vz = fvx[k], fvy[k], fvz[k]
+                            ndl = nx * lx + ny * ly_ + nz * lz
+                            fdif[k] = -ndl if ok else _F0
+                            fk[k] = _F1 / (_F1 + q * q)
+                            if blinn:
+                                hx = vx - lx
+                                hy = vy - ly_
+                                hz = vz - lz
+                                hn = np.sqrt(hx * hx + hy * hy + hz * hz)
+                                c = (nx * hx + ny * hy + nz * hz) / hn
+                                fbase[k] = c if hn > _F0 else _F0
+                            else:
+                                fbase[k] = ((lx - _F2 * ndl * nx) * vx + (ly_ - _F2 * ndl * ny) * vy
+                                            + (lz - _F2 * ndl * nz) * vz)
+                    # specular: c ** n (_power), 0 where c <= 0 (1 if n == 0); a whole n by
+                    # repeated squaring, one pass over the chunk per bit
+                    if e >= 0:
+                        for k in range(n):
+                            c = fbase[k]
+                            fbase[k] = c if c > _F0 else _F0
+                            fres[k] = _F1
+                        b = e
+                        while b:
+                            if b & 1:
+                                for k in range(n):
+                                    fres[k] *= fbase[k]
+                            b >>= 1
+                            if b:
+                                for k in range(n):
+                                    fbase[k] *= fbase[k]
+                    else:
+                        for k in range(n):
+                            c = fbase[k]
+                            fres[k] = c ** shin32 if c > _F0 else (_F1 if shin == 0.0 else _F0)
+                    cr = np.float32(lcol[j, 0])
+                    cg = np.float32(lcol[j, 1])
+                    cb = np.float32(lcol[j, 2])
+                    first = j == 0
+                    for k in range(n):
+                        dif = fdif[k]
+                        lit = dif > _F0
+                        kk = fk[k]
+                        d = dif if lit else _F0
+                        spec = fres[k] if lit else _F0
+                        kr = kk * cr
+                        kg = kk * cg
+                        kb = kk * cb
+                        if first:
+                            dr[k] = kr * d
+                            dg[k] = kg * d
+                            db[k] = kb * d
+                            sr[k] = kr * spec
+                            sg[k] = kg * spec
+                            sb[k] = kb * spec
+                        else:
+                            dr[k] += kr * d
+                            dg[k] += kg * d
+                            db[k] += kb * d
+                            sr[k] += kr * spec
+                            sg[k] += kg * spec
+                            sb[k] += kb * spec
+                if ltype.shape[0] == 0:
+                    for k in range(n):
+                        dr[k] = _F0
+                        dg[k] = _F0
+                        db[k] = _F0
+                        sr[k] = _F0
+                        sg[k] = _F0
+                        sb[k] = _F0
+                amb = np.float32(ambient)
+                ia = np.float32(1.0 - ambient)
+                kd = mkd[code]
+                ks = np.float32(mks[code])
+                cr = np.float32(mcolor[code, 0] * kd)
+                cg = np.float32(mcolor[code, 1] * kd)
+                cb = np.float32(mcolor[code, 2] * kd)
                 for k in range(n):
-                    r = idr[k]
-                    inv = 1.0 / _plane_at(tpl, r, 9, fy, x + k)
-                    outr[k] = _plane_at(tpl, r, 0, fy, x + k) * inv
-                    outg[k] = _plane_at(tpl, r, 3, fy, x + k) * inv
-                    outb[k] = _plane_at(tpl, r, 6, fy, x + k) * inv
+                    r = cr * (amb + ia * dr[k]) + ks * sr[k]
+                    g = cg * (amb + ia * dg[k]) + ks * sg[k]
+                    b = cb * (amb + ia * db[k]) + ks * sb[k]
+                    u = o + np.uint64(k)
+                    outr[u] = min(max(r, _F0), _F1)
+                    outg[u] = min(max(g, _F0), _F1)
+                    outb[u] = min(max(b, _F0), _F1)
+        else:
+            # flat and gouraud: (color / w) / (1 / w)
+            for k in range(n):
+                u = o + np.uint64(k)
+                r = idrow[u]
+                fx = float(x + k)
+                inv = 1.0 / ((tpl[r, 9] + tpl[r, 11] * fy) + tpl[r, 10] * fx)
+                outr[u] = ((tpl[r, 0] + tpl[r, 2] * fy) + tpl[r, 1] * fx) * inv
+                outg[u] = ((tpl[r, 3] + tpl[r, 5] * fy) + tpl[r, 4] * fx) * inv
+                outb[u] = ((tpl[r, 6] + tpl[r, 8] * fy) + tpl[r, 7] * fx) * inv
         x = x1
 
 
