@@ -20,8 +20,10 @@ Steps, each a numba kernel:
   edge functions at pixel centers with the top-left fill rule, each row's span of
   covered pixels found by testing every column of the bounding box (narrow triangles,
   under SMALL columns) or solved from the edge functions. Depth is z_ndc interpolated
-  linearly in screen space; nearest wins, strictly less. The strips are dealt out to the threads in turn, so no two
-  threads write one pixel, and a strip's buffers stay in the thread's cache.
+  linearly in screen space; nearest wins, strictly less. Each strip is one task of a
+  parallel loop, handed to whichever thread is free (strips.draw_strips), drawn into
+  that thread's own buffers: no two threads write one pixel, and a strip's buffers
+  stay in the thread's cache.
 
 Shading planes: attribute q / w and 1 / w are affine in screen space over a triangle, so
 each is stored as q(px, py) = C + A px + B py over pixel (px, py)'s center (12 values a
@@ -588,30 +590,24 @@ def raster_strip(k0, k1, bins, tmat, mcode, mnormal, tX, tY, tflag, tzp, trow, t
                 continue
             zrow = zc + dzy * py
             v = np.uint64(py - ys0)
+            q0 = q1 = q2 = a0 = a1 = a2 = 0.0
             if normals:
                 fy = float(py)
                 q0 = tpl[r, 0] + tpl[r, 2] * fy
                 q1 = tpl[r, 3] + tpl[r, 5] * fy
                 q2 = tpl[r, 6] + tpl[r, 8] * fy
                 a0, a1, a2 = tpl[r, 1], tpl[r, 4], tpl[r, 7]
-                for px in range(lo, hi + 1):
-                    u = np.uint64(px)
-                    z = zrow + dzx * px
-                    if z < depth[v, u]:
-                        depth[v, u] = z
-                        ids[v, u] = r
-                        mc[v, u] = code
+            for px in range(lo, hi + 1):
+                u = np.uint64(px)
+                z = zrow + dzx * px
+                if z < depth[v, u]:
+                    depth[v, u] = z
+                    ids[v, u] = r
+                    mc[v, u] = code
+                    if normals:
                         att[0, v, u] = np.float32(q0 + a0 * px)
                         att[1, v, u] = np.float32(q1 + a1 * px)
                         att[2, v, u] = np.float32(q2 + a2 * px)
-            else:
-                for px in range(lo, hi + 1):
-                    u = np.uint64(px)
-                    z = zrow + dzx * px
-                    if z < depth[v, u]:
-                        depth[v, u] = z
-                        ids[v, u] = r
-                        mc[v, u] = code
             if lo < ext[v, 0]:
                 ext[v, 0] = lo
             if hi > ext[v, 1]:

@@ -318,46 +318,32 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                 # N: the interpolated normal direction (q / w planes: the 1 / w factor
                 # drops out; the rasterizer wrote their float32 values to att); V: toward
                 # the eye along the pixel's ray (the reverse view direction if ortho)
+                bx, by, bz = np.float32(back[0]), np.float32(back[1]), np.float32(back[2])
+                ex = np.float32(dray[0, 0] + dray[2, 0] * fy)
+                ey = np.float32(dray[0, 1] + dray[2, 1] * fy)
+                ez = np.float32(dray[0, 2] + dray[2, 2] * fy)
+                gx = np.float32(dray[1, 0])
+                gy = np.float32(dray[1, 1])
+                gz = np.float32(dray[1, 2])
+                fx0 = np.float32(x0)
                 nbad = 0
-                if ortho:
-                    bx, by, bz = np.float32(back[0]), np.float32(back[1]), np.float32(back[2])
-                    for k in range(n):
-                        u = o + np.uint64(k)
-                        nx, ny, nz = arow0[u], arow1[u], arow2[u]
-                        l2 = nx * nx + ny * ny + nz * nz
-                        nbad += 0 if l2 > _F0 else 1
-                        inv = _F1 / np.sqrt(l2)
-                        fnx[k] = nx * inv
-                        fny[k] = ny * inv
-                        fnz[k] = nz * inv
-                        fvx[k] = bx
-                        fvy[k] = by
-                        fvz[k] = bz
-                else:
-                    ex = np.float32(dray[0, 0] + dray[2, 0] * fy)
-                    ey = np.float32(dray[0, 1] + dray[2, 1] * fy)
-                    ez = np.float32(dray[0, 2] + dray[2, 2] * fy)
-                    gx = np.float32(dray[1, 0])
-                    gy = np.float32(dray[1, 1])
-                    gz = np.float32(dray[1, 2])
-                    fx0 = np.float32(x0)
-                    for k in range(n):
-                        u = o + np.uint64(k)
-                        nx, ny, nz = arow0[u], arow1[u], arow2[u]
-                        l2 = nx * nx + ny * ny + nz * nz
-                        nbad += 0 if l2 > _F0 else 1
-                        inv = _F1 / np.sqrt(l2)
-                        fnx[k] = nx * inv
-                        fny[k] = ny * inv
-                        fnz[k] = nz * inv
-                        fx = fx0 + np.float32(k)
-                        dx = ex + gx * fx
-                        dy = ey + gy * fx
-                        dz = ez + gz * fx
-                        invd = -_F1 / np.sqrt(dx * dx + dy * dy + dz * dz)
-                        fvx[k] = dx * invd
-                        fvy[k] = dy * invd
-                        fvz[k] = dz * invd
+                for k in range(n):
+                    u = o + np.uint64(k)
+                    nx, ny, nz = arow0[u], arow1[u], arow2[u]
+                    l2 = nx * nx + ny * ny + nz * nz
+                    nbad += 0 if l2 > _F0 else 1
+                    inv = _F1 / np.sqrt(l2)
+                    fnx[k] = nx * inv
+                    fny[k] = ny * inv
+                    fnz[k] = nz * inv
+                    fx = fx0 + np.float32(k)
+                    dx = ex + gx * fx
+                    dy = ey + gy * fx
+                    dz = ez + gz * fx
+                    invd = -_F1 / np.sqrt(dx * dx + dy * dy + dz * dz)
+                    fvx[k] = bx if ortho else dx * invd
+                    fvy[k] = by if ortho else dy * invd
+                    fvz[k] = bz if ortho else dz * invd
                 if nbad:
                     for k in range(n):
                         r = idrow[o + np.uint64(k)]

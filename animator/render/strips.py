@@ -1,8 +1,9 @@
 """The fused per-strip pass: raster, lines, shading and encoding, one strip at a time.
 
-The screen (supersampled) is cut into strips of raster.strip_rows(aa) rows, dealt out
-to the threads in turn (strip s to thread s % nthreads), so threads never share a pixel
-and each strip's buffers stay in its thread's cache: draw the strip's raster triangles
+The screen (supersampled) is cut into strips of raster.strip_rows(aa) rows, each a task
+handed to whichever thread is free and drawn into that thread's buffers (picked by
+numba.get_thread_id()), so threads never share a pixel and the buffers stay in the
+thread's cache: draw the strip's raster triangles
 (raster.raster_strip) then its line segments (lines.line_strip) in drawing order, shade
 the visible pixels (shading.shade_row), average each antialias block and encode it
 into the output rows (shading.encode_row); then clear what was drawn. With `export`,
