@@ -287,6 +287,27 @@ def _lights(state: FrameState):
     return ltype, ldir, lpos, lcol, lrange
 
 
+def _material_table(objs, modes, aa: int):
+    """The material table, a row per object (one row of zeros if there is none):
+    color, diffuse, specular, shininess (>= 0), shading code, polygon offset factor."""
+    n = max(len(objs), 1)
+    mats = [o.material for o in objs]
+    mcolor = np.zeros((n, 3))
+    mcolor[: len(mats)] = np.array([m.color for m in mats], np.float64).reshape(-1, 3)
+    mkd = np.zeros(n)
+    mkd[: len(mats)] = [float(m.diffuse) for m in mats]
+    mks = np.zeros(n)
+    mks[: len(mats)] = [float(m.specular) for m in mats]
+    mshin = np.zeros(n)
+    mshin[: len(mats)] = [max(float(m.shininess), 0.0) for m in mats]
+    mmode = np.zeros(n, np.int64)
+    mmode[: len(mats)] = modes
+    # faces pushed back by their depth slope, times the farthest a line pixel's
+    # center lies from its edge (half the line width, and a margin)
+    moffset = np.where(mmode == HIDDEN_LINE, 0.5 * aa + 1.0, 0.0)
+    return mcolor, mkd, mks, mshin, mmode, moffset
+
+
 def _same(a, b) -> bool:
     return a is b or (a is not None and b is not None and a.shape == b.shape
                       and bool((a == b).all()))
@@ -329,12 +350,7 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
     edraw = ws.get("edraw", (ne,), np.int8)
     cull_back = state.cull != "none"
 
-    mcolor = np.zeros((max(nobj, 1), 3))
-    mkd = np.zeros(max(nobj, 1))
-    mks = np.zeros(max(nobj, 1))
-    mshin = np.zeros(max(nobj, 1))
-    mmode = np.zeros(max(nobj, 1), np.int64)
-    moffset = np.zeros(max(nobj, 1))
+    mcolor, mkd, mks, mshin, mmode, moffset = _material_table(objs, modes, aa)
     linecol = []
     spans = []
     line_color = None if state.line_color is None else np.asarray(state.line_color, np.float64)
@@ -351,28 +367,21 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
         memo.clear()
     old = memo.get("slots", {})
     slots = {}
+    # per object, whether its world matrix is the last frame's (one comparison for all)
+    last = memo.get("worlds")
+    same_world = ((last == worlds).all(axis=(1, 2)).tolist()
+                  if last is not None and last.shape == worlds.shape else [False] * nobj)
 
     vo = fo = eo = 0
     for k, (obj, mode) in enumerate(zip(objs, modes)):
-        mat = obj.material
-        mcolor[k] = mat.color
-        mkd[k] = float(mat.diffuse)
-        mks[k] = float(mat.specular)
-        mshin[k] = max(float(mat.shininess), 0.0)
-        mmode[k] = mode
-        # faces pushed back by their depth slope, times the farthest a line pixel's
-        # center lies from its edge (half the line width, and a margin)
-        moffset[k] = 0.5 * aa + 1.0 if mode == HIDDEN_LINE else 0.0
-
         prev = old.get(k)
         n = len(obj.vertices)
         flip = bool(dets[k] < 0.0)
         slot = dict(prev) if prev is not None and prev["vo"] == vo else {"vo": vo}
         if not (slot.get("vertices") is obj.vertices
                 and slot.get("normals") is obj.vertex_normals
-                and _same(slot.get("world"), worlds[k])):
-            slot.update(vertices=obj.vertices, normals=obj.vertex_normals,
-                        world=worlds[k].copy())
+                and same_world[k]):
+            slot.update(vertices=obj.vertices, normals=obj.vertex_normals)
             verts = np.ascontiguousarray(obj.vertices, dtype=np.float64)
             normals = np.ascontiguousarray(obj.vertex_normals, dtype=np.float64)
             if normals.shape != verts.shape:
@@ -412,7 +421,7 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
         spans.append((k, vo, vo + n, f0, fo))
         vo += n
     memo.update(generation=ws.generation, size=(width, height), view_proj=view_proj.copy(),
-                slots=slots)
+                slots=slots, worlds=worlds)
 
     ltype, ldir, lpos, lcol, lrange = _lights(state)
     return Geometry(
