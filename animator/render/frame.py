@@ -113,7 +113,7 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
     pool = numba.config.NUMBA_NUM_THREADS
     with numba.parallel_chunksize(1):
         draw_strips(
-            nthreads, aa, S, tri.starts, tri.bins, tri.tX, tri.tY, tri.tflag, tri.tzp, tri.trow,
+            aa, S, tri.starts, tri.bins, tri.tX, tri.tY, tri.tflag, tri.tzp, tri.trow,
             tri.tpl, tri.tmat, tri.tsrc, *_raster_codes(geo, tri), lstarts, lbins, seg, geo.ecol, geo.faces,
             geo.pos, np.asarray(state.background, dtype=np.float64), linecol, *_materials(geo),
             *_view(state, geo, sw, sh), *_light_arrays(geo),

@@ -21,7 +21,7 @@ from numba import njit, prange
 from animator.render.camera import Eye, eye_for
 from animator.render.raster import guard_band, project_vertex
 from animator.render.shading import (
-    DIRECTIONAL, HIDDEN_LINE, POINT, SHADING_CODES, WIREFRAME,
+    DIRECTIONAL, HIDDEN_LINE, POINT, SHADING_CODES, WIREFRAME, face_cross,
 )
 from animator.scene.state import FrameState, ObjectState
 
@@ -147,21 +147,13 @@ def front_face_edges(faces, face_edges, pos, eye, back, ortho, flip, out):
     for e in range(out.shape[0]):
         out[e] = 2  # no face seen yet
     for f in range(faces.shape[0]):
-        i0, i1, i2 = faces[f, 0], faces[f, 1], faces[f, 2]
-        ux = pos[i1, 0] - pos[i0, 0]
-        uy = pos[i1, 1] - pos[i0, 1]
-        uz = pos[i1, 2] - pos[i0, 2]
-        wx = pos[i2, 0] - pos[i0, 0]
-        wy = pos[i2, 1] - pos[i0, 1]
-        wz = pos[i2, 2] - pos[i0, 2]
-        nx = uy * wz - uz * wy
-        ny = uz * wx - ux * wz
-        nz = ux * wy - uy * wx
+        nx, ny, nz = face_cross(f, faces, pos)
         if nx == 0.0 and ny == 0.0 and nz == 0.0:
             continue
         if ortho:
             vx, vy, vz = back[0], back[1], back[2]
         else:
+            i0 = faces[f, 0]
             vx = eye[0] - pos[i0, 0]
             vy = eye[1] - pos[i0, 1]
             vz = eye[2] - pos[i0, 2]

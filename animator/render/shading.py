@@ -163,8 +163,9 @@ def vertex_colors_serial(pos, nrm, color, kd, ks, shininess, ambient, eye, back,
 
 
 @njit(inline="always")
-def _face_rgb(f, faces, pos, color, kd, ks, shininess, blinn, ambient, eye, back, ortho,
-              lights):
+def face_cross(f, faces, pos):
+    """(P1 - P0) x (P2 - P0) of face f: its outward normal (counter-clockwise winding)
+    times twice its area, unnormalised."""
     i0, i1, i2 = faces[f, 0], faces[f, 1], faces[f, 2]
     ux = pos[i1, 0] - pos[i0, 0]
     uy = pos[i1, 1] - pos[i0, 1]
@@ -175,6 +176,13 @@ def _face_rgb(f, faces, pos, color, kd, ks, shininess, blinn, ambient, eye, back
     nx = uy * wz - uz * wy
     ny = uz * wx - ux * wz
     nz = ux * wy - uy * wx
+    return nx, ny, nz
+
+
+@njit(inline="always")
+def _face_rgb(f, faces, pos, color, kd, ks, shininess, blinn, ambient, eye, back, ortho,
+              lights):
+    nx, ny, nz = face_cross(f, faces, pos)
     n = np.sqrt(nx * nx + ny * ny + nz * nz)
     r = g = b = 0.0
     if n > 0.0:
@@ -182,6 +190,7 @@ def _face_rgb(f, faces, pos, color, kd, ks, shininess, blinn, ambient, eye, back
         nx *= inv
         ny *= inv
         nz *= inv
+        i0, i1, i2 = faces[f, 0], faces[f, 1], faces[f, 2]
         cx = (pos[i0, 0] + pos[i1, 0] + pos[i2, 0]) / 3.0
         cy = (pos[i0, 1] + pos[i1, 1] + pos[i2, 1]) / 3.0
         cz = (pos[i0, 2] + pos[i1, 2] + pos[i2, 2]) / 3.0
@@ -241,17 +250,7 @@ _F2 = np.float32(2.0)
 def _fallback_normal(r, tflag, tsrc, faces, pos, back):
     """The face normal (outward, unit) for a pixel whose interpolated normal vanished;
     `back` if the face has no area either; turned around for a face seen from behind."""
-    f = tsrc[r]
-    i0, i1, i2 = faces[f, 0], faces[f, 1], faces[f, 2]
-    ux = pos[i1, 0] - pos[i0, 0]
-    uy = pos[i1, 1] - pos[i0, 1]
-    uz = pos[i1, 2] - pos[i0, 2]
-    wx = pos[i2, 0] - pos[i0, 0]
-    wy = pos[i2, 1] - pos[i0, 1]
-    wz = pos[i2, 2] - pos[i0, 2]
-    nx = uy * wz - uz * wy
-    ny = uz * wx - ux * wz
-    nz = ux * wy - uy * wx
+    nx, ny, nz = face_cross(tsrc[r], faces, pos)
     n = np.sqrt(nx * nx + ny * ny + nz * nz)
     if not n > 0.0:
         nx, ny, nz, n = back[0], back[1], back[2], 1.0

@@ -98,7 +98,7 @@ def _clear(width, depth, ids, mc, ext):
 
 
 @njit(parallel=True, **_OPTS)
-def draw_strips(nthreads, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
+def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
                 mcode, mnormal, lstarts, lbins, seg, ecol, faces, pos, bg, linecol, mcolor, mkd, mks,
                 mshin, mmode, mexp, mblinn, ortho, back, dray, unproj, ambient, has_point,
                 ltype, ldir, lpos, lcol, lrange, srgb, printer, lut, thresholds, zbuf, ibuf,
