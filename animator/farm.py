@@ -323,19 +323,8 @@ def _stream_writer(work: Path, run: Sequence[Chunk], encoding: Encoding):
             """Wait for ffmpeg to finish the last segment (the caller checks them)."""
             if self._finished:
                 return
-            proc = self._proc
             try:
-                if self.frames_written != self.expected_frames:
-                    raise ExternalFailure(
-                        f"only {self.frames_written} of {self.expected_frames} frames were "
-                        f"written for {self.path}")
-                proc.stdin.close()
-                code = proc.wait()
-                if self._reader is not None:
-                    self._reader.join()
-                if code != 0:
-                    raise self._fail(f"ffmpeg failed writing the segments in {work} "
-                                     f"(exit code {code})")
+                self._end_encoder(f"the segments in {work}")
             except BaseException:
                 self.abort()
                 raise

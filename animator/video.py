@@ -214,6 +214,20 @@ class _AllOrNothing:
     def abort(self) -> None:  # pragma: no cover
         raise NotImplementedError
 
+    def _check_frame(self, frame) -> None:
+        """A frame for this writer: (h, w, 3) uint8 of its size, and not one too many."""
+        if not isinstance(frame, np.ndarray) or frame.shape != self._shape \
+                or frame.dtype != np.uint8:
+            got = (
+                f"shape {frame.shape} dtype {frame.dtype}"
+                if isinstance(frame, np.ndarray) else type(frame).__name__
+            )
+            raise ValueError(f"frame must be a {self._shape} uint8 array (h, w, RGB), got {got}")
+        if self.frames_written >= self.expected_frames:
+            raise ValueError(
+                f"more frames than the {self.expected_frames} expected for {self.path}"
+            )
+
     def __del__(self) -> None:
         if not self._finished:
             try:
@@ -360,17 +374,7 @@ class VideoWriter(_AllOrNothing):
         """Send one (h, w, 3) uint8 RGB frame to ffmpeg (as yuv420p, or as it is for rgb24)."""
         if self._finished:
             raise RuntimeError(f"VideoWriter for {self.path} is already closed")
-        if not isinstance(frame, np.ndarray) or frame.shape != self._shape \
-                or frame.dtype != np.uint8:
-            got = (
-                f"shape {frame.shape} dtype {frame.dtype}"
-                if isinstance(frame, np.ndarray) else type(frame).__name__
-            )
-            raise ValueError(f"frame must be a {self._shape} uint8 array (h, w, RGB), got {got}")
-        if self.frames_written >= self.expected_frames:
-            raise ValueError(
-                f"more frames than the {self.expected_frames} expected for {self.path}"
-            )
+        self._check_frame(frame)
         if self.pix_fmt == "yuv420p":
             self._yuv = to_yuv420(frame, self._yuv)
             view = memoryview(self._yuv)
@@ -403,28 +407,33 @@ class VideoWriter(_AllOrNothing):
             self._reader.join(timeout=5)
         return code
 
+    def _end_encoder(self, what: str) -> None:
+        """Every expected frame written: tell ffmpeg there are no more and wait for it to
+        exit 0 (else raise, naming `what` it was writing)."""
+        proc = self._proc
+        assert proc is not None and proc.stdin is not None
+        if self.frames_written != self.expected_frames:
+            self.abort()  # no point letting ffmpeg finish a video we will discard
+            raise ExternalFailure(
+                f"only {self.frames_written} of {self.expected_frames} frames were "
+                f"written for {self.path}; the video was not saved"
+            )
+        try:
+            proc.stdin.close()
+        except OSError:
+            pass  # ffmpeg died; its exit code below says why
+        code = proc.wait()
+        if self._reader is not None:
+            self._reader.join()
+        if code != 0:
+            raise self._fail(f"ffmpeg failed writing {what} (exit code {code})")
+
     def close(self) -> None:
         """Finish the file, verify it, and move it onto the target (or raise)."""
         if self._finished:
             return
-        proc = self._proc
-        assert proc is not None and proc.stdin is not None
         try:
-            if self.frames_written != self.expected_frames:
-                self.abort()  # no point letting ffmpeg finish a video we will discard
-                raise ExternalFailure(
-                    f"only {self.frames_written} of {self.expected_frames} frames were "
-                    f"written for {self.path}; the video was not saved"
-                )
-            try:
-                proc.stdin.close()
-            except OSError:
-                pass  # ffmpeg died; its exit code below says why
-            code = proc.wait()
-            if self._reader is not None:
-                self._reader.join()
-            if code != 0:
-                raise self._fail(f"ffmpeg failed writing {self.path} (exit code {code})")
+            self._end_encoder(str(self.path))
             try:
                 decoded = count_frames(self.partial_path)
             except ExternalFailure as err:
@@ -705,17 +714,7 @@ class PngSequenceWriter(_AllOrNothing):
 
         if self._finished:
             raise RuntimeError(f"PngSequenceWriter for {self.path} is already closed")
-        if not isinstance(frame, np.ndarray) or frame.shape != self._shape \
-                or frame.dtype != np.uint8:
-            got = (
-                f"shape {frame.shape} dtype {frame.dtype}"
-                if isinstance(frame, np.ndarray) else type(frame).__name__
-            )
-            raise ValueError(f"frame must be a {self._shape} uint8 array (h, w, RGB), got {got}")
-        if self.frames_written >= self.expected_frames:
-            raise ValueError(
-                f"more frames than the {self.expected_frames} expected for {self.path}"
-            )
+        self._check_frame(frame)
         name = png_name(self.first_frame + self.frames_written, self.digits)
         try:
             Image.fromarray(np.ascontiguousarray(frame), "RGB").save(
