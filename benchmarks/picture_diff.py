@@ -92,11 +92,10 @@ def _variants() -> dict:
         states[f"{shading}-inside-box"] = inside
     quad = trimesh.Trimesh([[-50, -1, 50], [50, -1, 50], [50, -1, -50], [-50, -1, -50]],
                            [[0, 1, 2], [0, 2, 3]], process=False)
-    ground = dataclasses.replace(
-        _frame((320, 240), _camera(2.0), (obj("ground", quad, np.eye(4), MaterialState(
-            color=np.array([0.5, 0.8, 0.5]), diffuse=0.8, specular=0.3, shininess=20.0,
-            shading="phong")),)))
-    states["huge-quad-through-near"] = ground
+    green = MaterialState(color=np.array([0.5, 0.8, 0.5]), diffuse=0.8, specular=0.3,
+                          shininess=20.0, shading="phong")
+    states["huge-quad-through-near"] = _frame(
+        (320, 240), _camera(2.0), (obj("ground", quad, np.eye(4), green),))
     return states
 
 
