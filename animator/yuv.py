@@ -33,12 +33,10 @@ def frame_bytes(width: int, height: int) -> int:
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _luma_row(rgb, row, out, base, w, a, b, c):
-    # fixed point, 16 fraction bits: within 1/2 + 3/65536 of a level of the exact value
-    for x in range(w):
-        out[base + x] = np.uint8((np.int32(rgb[row, x, 0]) * a + np.int32(rgb[row, x, 1]) * b
-                                  + np.int32(rgb[row, x, 2]) * c + np.int32(16 * 65536 + 32768))
-                                 >> 16)
+def _luma(r, g, b, kr, kg, kb):
+    """Y' of one pixel (8-bit R', G', B') in fixed point, 16 fraction bits: within
+    1/2 + 3/65536 of a level of the exact value."""
+    return np.uint8((r * kr + g * kg + b * kb + np.int32(16 * 65536 + 32768)) >> 16)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -55,44 +53,55 @@ def _chroma(r, g, b, n, out, at_u, at_v):
                          * (r - luma))
 
 
+@njit(inline="always")
+def _rgb(flat, at):
+    return np.int32(flat[at]), np.int32(flat[at + np.uint64(1)]), np.int32(flat[at + np.uint64(2)])
+
+
 @njit(parallel=True, cache=True, error_model="numpy")
-def _convert(rgb, out):
-    h, w = rgb.shape[0], rgb.shape[1]
+def _convert(flat, h, w, out):
+    """flat: the frame's bytes, rows of R'G'B' triples. Each 2 x 2 block of pixels is
+    read once, for its four Y' and its chroma (reading the rows once for Y' and again
+    for chroma took twice as long). Unsigned flat indices: no wraparound tests."""
     cw, ch = (w + 1) // 2, (h + 1) // 2
     u0 = w * h
     v0 = u0 + cw * ch
     # Y' code values per unit of 8-bit R', G', B'
-    a = np.int32(round(65536 * 219.0 / 255.0 * KR))
-    b = np.int32(round(65536 * 219.0 / 255.0 * KG))
-    c = np.int32(round(65536 * 219.0 / 255.0 * KB))
+    kr = np.int32(round(65536 * 219.0 / 255.0 * KR))
+    kg = np.int32(round(65536 * 219.0 / 255.0 * KG))
+    kb = np.int32(round(65536 * 219.0 / 255.0 * KB))
     for j in prange(ch):
         r0 = 2 * j
-        r1 = min(r0 + 1, h - 1)
-        _luma_row(rgb, r0, out, r0 * w, w, a, b, c)
-        if r1 > r0:
-            _luma_row(rgb, r1, out, r1 * w, w, a, b, c)
-        for i in range(w // 2):
-            x = 2 * i
-            sr = np.float32(rgb[r0, x, 0]) + np.float32(rgb[r0, x + 1, 0]) \
-                + np.float32(rgb[r1, x, 0]) + np.float32(rgb[r1, x + 1, 0])
-            sg = np.float32(rgb[r0, x, 1]) + np.float32(rgb[r0, x + 1, 1]) \
-                + np.float32(rgb[r1, x, 1]) + np.float32(rgb[r1, x + 1, 1])
-            sb = np.float32(rgb[r0, x, 2]) + np.float32(rgb[r0, x + 1, 2]) \
-                + np.float32(rgb[r1, x, 2]) + np.float32(rgb[r1, x + 1, 2])
-            if r1 == r0:  # the last row of an odd height counted twice
-                sr *= np.float32(0.5)
-                sg *= np.float32(0.5)
-                sb *= np.float32(0.5)
-                _chroma(sr, sg, sb, np.float32(2.0), out, u0 + j * cw + i, v0 + j * cw + i)
-            else:
-                _chroma(sr, sg, sb, np.float32(4.0), out, u0 + j * cw + i, v0 + j * cw + i)
+        r1 = min(r0 + 1, h - 1)  # the last row of an odd height pairs with itself
+        p0 = np.uint64(3 * r0 * w)
+        p1 = np.uint64(3 * r1 * w)
+        y0 = np.uint64(r0 * w)
+        y1 = np.uint64(r1 * w)
+        uo = np.uint64(u0 + j * cw)
+        vo = np.uint64(v0 + j * cw)
+        for i in range(np.uint64(w // 2)):
+            q = np.uint64(6) * i
+            x = np.uint64(2) * i
+            # the block's top left, top right, bottom left and bottom right pixels
+            ra, ga, ba = _rgb(flat, p0 + q)
+            rb, gb, bb = _rgb(flat, p0 + q + np.uint64(3))
+            rc, gc, bc = _rgb(flat, p1 + q)
+            rd, gd, bd = _rgb(flat, p1 + q + np.uint64(3))
+            out[y0 + x] = _luma(ra, ga, ba, kr, kg, kb)
+            out[y0 + x + np.uint64(1)] = _luma(rb, gb, bb, kr, kg, kb)
+            out[y1 + x] = _luma(rc, gc, bc, kr, kg, kb)
+            out[y1 + x + np.uint64(1)] = _luma(rd, gd, bd, kr, kg, kb)
+            # a row paired with itself counts twice: the mean is its own
+            _chroma(np.float32(ra + rb + rc + rd), np.float32(ga + gb + gc + gd),
+                    np.float32(ba + bb + bc + bd), np.float32(4.0), out, uo + i, vo + i)
         if w % 2:  # the last column of an odd width
-            x = w - 1
-            sr = np.float32(rgb[r0, x, 0]) + np.float32(rgb[r1, x, 0])
-            sg = np.float32(rgb[r0, x, 1]) + np.float32(rgb[r1, x, 1])
-            sb = np.float32(rgb[r0, x, 2]) + np.float32(rgb[r1, x, 2])
-            _chroma(sr, sg, sb, np.float32(2.0), out, u0 + j * cw + cw - 1,
-                    v0 + j * cw + cw - 1)
+            x = np.uint64(w - 1)
+            ra, ga, ba = _rgb(flat, p0 + np.uint64(3) * x)
+            rc, gc, bc = _rgb(flat, p1 + np.uint64(3) * x)
+            out[y0 + x] = _luma(ra, ga, ba, kr, kg, kb)
+            out[y1 + x] = _luma(rc, gc, bc, kr, kg, kb)
+            _chroma(np.float32(ra + rc), np.float32(ga + gc), np.float32(ba + bc),
+                    np.float32(2.0), out, uo + np.uint64(cw - 1), vo + np.uint64(cw - 1))
 
 
 def to_yuv420(frame: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
@@ -101,5 +110,7 @@ def to_yuv420(frame: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     size = frame_bytes(w, h)
     if out is None or out.shape != (size,):
         out = np.empty(size, np.uint8)
-    _convert(frame, out)
+    if not frame.flags.c_contiguous:
+        frame = np.ascontiguousarray(frame)
+    _convert(frame.reshape(-1), h, w, out)
     return out

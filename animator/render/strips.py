@@ -72,16 +72,22 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
             if upto > 2:
                 encode_row(out, oy, olo, ohi, sums, norm, srgb, printer, lut, thresholds,
                            bgq)
+    # (unsigned column indices: no wraparound test, so the loops store contiguously
+    # instead of scattering)
     if export:
         for ly in range(ys1 - ys0):
             for x in range(width):
-                depth_full[ys0 + ly, x] = depth[ly, x]
-                ids_full[ys0 + ly, x] = ids[ly, x]
+                u = np.uint64(x)
+                depth_full[ys0 + ly, u] = depth[ly, u]
+                ids_full[ys0 + ly, u] = ids[ly, u]
     for ly in range(ys1 - ys0):
-        for x in range(ext[ly, 0], ext[ly, 1] + 1):
-            depth[ly, x] = 1.0
-            ids[ly, x] = -1
-            mc[ly, x] = -1
+        if ext[ly, 1] >= ext[ly, 0]:
+            u0 = np.uint64(ext[ly, 0])
+            for k in range(np.uint64(ext[ly, 1] - ext[ly, 0] + 1)):
+                u = u0 + k
+                depth[ly, u] = 1.0
+                ids[ly, u] = -1
+                mc[ly, u] = -1
         ext[ly, 0] = width
         ext[ly, 1] = -1
 
@@ -90,9 +96,10 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
 def _clear(width, depth, ids, mc, ext):
     for ly in range(depth.shape[0]):
         for x in range(width):
-            depth[ly, x] = 1.0
-            ids[ly, x] = -1
-            mc[ly, x] = -1
+            u = np.uint64(x)
+            depth[ly, u] = 1.0
+            ids[ly, u] = -1
+            mc[ly, u] = -1
         ext[ly, 0] = width
         ext[ly, 1] = -1
 
