@@ -44,7 +44,7 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
         lo = width
         hi = -1
         for j in range(aa):
-            ly = oy * aa + j - ys0
+            ly = np.uint64(oy * aa + j - ys0)
             lo = min(lo, ext[ly, 0])
             hi = max(hi, ext[ly, 1])
         olo = lo // aa
@@ -57,23 +57,26 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
                 encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds, bgq)
         else:
             if ohi >= olo:
+                u0 = np.uint64(olo)
+                n = np.uint64(ohi - olo + 1)
                 for c in range(3):
-                    for x in range(olo, ohi + 1):
-                        sums[c, x] = 0.0
+                    for k in range(n):
+                        sums[c, u0 + k] = 0.0
                 for j in range(aa):
                     py = oy * aa + j
                     shade_row(py, py - ys0, olo * aa, ohi * aa + aa - 1, ids, mc, att, tpl, depth,
                               row, fs, bg, linecol, tflag, tsrc, faces, pos, mats, view,
                               lights)
                     for c in range(3):
-                        for x in range(olo, ohi + 1):
+                        for k in range(n):
+                            x = u0 + k
                             for i in range(aa):
-                                sums[c, x] += row[c, x * aa + i]
+                                sums[c, x] += row[c, x * np.uint64(aa) + np.uint64(i)]
             if upto > 2:
                 encode_row(out, oy, olo, ohi, sums, norm, srgb, printer, lut, thresholds,
                            bgq)
-    # (unsigned column indices: no wraparound test, so the loops store contiguously
-    # instead of scattering)
+    # (unsigned indices here and above: no wraparound test, so the loops store and load
+    # contiguously instead of scattering and gathering)
     if export:
         for ly in range(ys1 - ys0):
             for x in range(width):
