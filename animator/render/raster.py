@@ -240,10 +240,12 @@ def setup_faces(faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, nrm, vcol, 
             counts[c, s] = 0
         f0 = nf * c // nchunks
         f1 = nf * (c + 1) // nchunks
-        for f in range(f0, f1):
-            i0 = faces[f, 0]
-            i1 = faces[f, 1]
-            i2 = faces[f, 2]
+        # unsigned indices: vertex numbers read from `faces` are not known to be >= 0,
+        # and numba would test each access for wraparound
+        for f in range(np.uint64(f0), np.uint64(f1)):
+            i0 = np.uint64(faces[f, 0])
+            i1 = np.uint64(faces[f, 1])
+            i2 = np.uint64(faces[f, 2])
             c0, c1, c2 = vcode[i0], vcode[i1], vcode[i2]
             if c0 & c1 & c2 & 63:
                 tflag[f] = SKIP
@@ -418,11 +420,11 @@ def fill_bins(tflag, trow, nface, ntri, S, offsets, bins):
         else:
             r0 = nface
             r1 = ntri
-        for r in range(r0, r1):
+        for r in range(np.uint64(r0), np.uint64(r1)):  # unsigned: no wraparound tests
             fl = tflag[r]
             if (fl == FRONT or fl == BACK) and trow[r, 0] <= trow[r, 1]:
                 for s in range(trow[r, 0] // S, trow[r, 1] // S + 1):
-                    bins[offsets[c, s]] = r
+                    bins[np.uint64(offsets[c, s])] = r
                     offsets[c, s] += 1
 
 
@@ -562,8 +564,8 @@ def raster_strip(k0, k1, bins, tmat, mcode, mnormal, tX, tY, tflag, tzp, trow, t
     arrays would reference-count them at each call. Unsigned indices, no row views:
     no wraparound test per pixel."""
     for k in range(k0, k1):
-        r = bins[k]
-        m = tmat[r]
+        r = np.uint64(bins[k])
+        m = np.uint64(tmat[r])
         code = mcode[m]
         normals = mnormal[m]
         X0, X1, X2 = np.int64(tX[r, 0]), np.int64(tX[r, 1]), np.int64(tX[r, 2])
