@@ -343,6 +343,7 @@ def _render_run(timeline: Timeline, run: Sequence[Chunk], encoding: Encoding, wo
     lists as complete gets its digest file, then its chunk's name; a render
     interrupted at any point keeps those and loses only the chunk it was in."""
     from animator.api import frames
+    from animator.video import FrameFeeder
 
     digests: dict[int, list[str]] = {c.index: [] for c in run}
     finished: dict[int, list[str]] = {}
@@ -365,14 +366,16 @@ def _render_run(timeline: Timeline, run: Sequence[Chunk], encoding: Encoding, wo
 
     writer = _stream_writer(work, run, encoding)
     with writer:
-        for chunk in run:
-            _test_hook(chunk)
-            for frame in frames(timeline, chunk.frames):
-                writer.write(frame)
-                digests[chunk.index].append(frame_digest(frame) if hash_frames else NO_DIGEST)
-                if progress is not None:
-                    progress(1)
-                collect(writer)
+        with FrameFeeder(writer) as feeder:  # the next frame renders while this one is sent
+            for chunk in run:
+                _test_hook(chunk)
+                for frame in frames(timeline, chunk.frames):
+                    feeder.put(frame)
+                    digests[chunk.index].append(frame_digest(frame) if hash_frames
+                                                else NO_DIGEST)
+                    if progress is not None:
+                        progress(1)
+                    collect(writer)
     collect(writer)
     if len(finished) != len(run):
         raise ExternalFailure(f"ffmpeg finished {len(finished)} of the {len(run)} segments "

@@ -18,6 +18,7 @@ from animator.errors import ExternalFailure
 from animator.progress import Progress
 from animator.video import (
     QUALITY,
+    FrameFeeder,
     GifWriter,
     VideoWriter,
     count_frames,
@@ -439,6 +440,71 @@ def test_success_replaces_an_existing_target(target: Path):
     assert target.read_bytes() != b"the previous render"
     assert count_frames(target) == 1
     assert leftovers(target.parent) == []
+
+
+class _ListWriter:
+    """Records the frames it is given; raises on the frame numbered `fail_at`."""
+
+    def __init__(self, fail_at: int | None = None, gate=None):
+        self.frames: list[int] = []
+        self.fail_at = fail_at
+        self.gate = gate
+        self.threads: set[str] = set()
+
+    def write(self, frame: np.ndarray) -> None:
+        import threading
+
+        if self.gate is not None:
+            self.gate.wait()
+        self.threads.add(threading.current_thread().name)
+        if len(self.frames) == self.fail_at:
+            raise ExternalFailure(f"ffmpeg stopped taking frames at frame {self.fail_at + 1}")
+        self.frames.append(int(frame[0, 0, 0]))
+
+
+def test_feeder_writes_every_frame_in_order_on_its_own_thread():
+    writer = _ListWriter()
+    with FrameFeeder(writer, depth=2) as feeder:
+        for i in range(50):
+            feeder.put(np.full((2, 2, 3), i, np.uint8))
+    assert writer.frames == list(range(50))
+    assert writer.threads == {"frame-feeder"}
+
+
+def test_feeder_raises_the_writers_error_in_the_caller():
+    writer = _ListWriter(fail_at=3)
+    with pytest.raises(ExternalFailure, match="at frame 4"):
+        with FrameFeeder(writer, depth=2) as feeder:
+            for i in range(20):
+                feeder.put(np.full((2, 2, 3), i, np.uint8))
+    assert writer.frames == [0, 1, 2]
+
+
+def test_feeder_stopped_by_a_failing_caller_ends_its_thread():
+    import threading
+
+    gate = threading.Event()  # the writer blocks, as on a full pipe
+    writer = _ListWriter(gate=gate)
+    with pytest.raises(KeyboardInterrupt):
+        with FrameFeeder(writer, depth=2) as feeder:
+            for i in range(3):  # one being written, two queued
+                feeder.put(np.full((2, 2, 3), i, np.uint8))
+            raise KeyboardInterrupt
+    gate.set()  # the pipe gives way (ffmpeg was killed)
+    feeder._thread.join(timeout=10)
+    assert not feeder._thread.is_alive()
+    assert writer.frames in ([], [0])  # the queued frames were dropped
+
+
+def test_write_video_through_the_feeder_keeps_ffmpegs_error(tmp_path: Path, target: Path,
+                                                             monkeypatch):
+    fake_ffmpeg(tmp_path, "exit 1", monkeypatch)
+    frames = (solid((0, 0, 0)) for _ in range(40))
+    with pytest.raises(ExternalFailure) as caught:
+        write_video(frames, target, size=(W, H), fps=NTSC, expected_frames=40)
+    assert "\n" not in str(caught.value)
+    assert "ffmpeg" in str(caught.value)
+    assert_untouched(target)
 
 
 def test_count_frames_of_a_non_video(tmp_path: Path):
