@@ -41,6 +41,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -522,9 +523,11 @@ def join_segments(segments: Sequence[Path], out_path: Path, expected_frames: int
     """
     from animator.video import _ffmpeg_exe, _last_line, count_frames
 
-    first = stream_parameters(segments[0])
-    for segment in segments[1:]:
-        other = stream_parameters(segment)
+    # one ffmpeg probe per segment, run side by side (each is mostly ffmpeg's start-up)
+    with ThreadPoolExecutor(max_workers=min(len(segments), 2 * usable_cores())) as pool:
+        found = list(pool.map(stream_parameters, segments))
+    first = found[0]
+    for segment, other in zip(segments[1:], found[1:]):
         if other != first:
             what = "stream" if other["stream"] != first["stream"] else "SPS/PPS"
             raise ExternalFailure(

@@ -951,9 +951,12 @@ def write_video(
 
 
 def count_frames(path: str | os.PathLike[str]) -> int:
-    """How many frames the first video stream of ``path`` decodes to (fully decoded)."""
+    """How many frames the first video stream of ``path`` decodes to (every frame
+    decoded; without the deblocking filter, which changes pixels, not the count, and
+    takes 40 % of the decoding time of an H.264 file)."""
     command = [
         _ffmpeg_exe(), "-hide_banner", "-nostdin", "-loglevel", "error",
+        "-skip_loop_filter", "all",
         "-i", os.fspath(path), "-map", "0:v:0",
         "-fps_mode", "passthrough",  # count what is in the file, no CFR dup/drop
         "-f", "null", "-progress", "pipe:1", "-nostats", "-",
