@@ -259,6 +259,24 @@ def _fallback_normal(r, tflag, tsrc, faces, pos, back):
 
 
 @njit(inline="always")
+def _point_light(px, py, pz, qx, qy, qz, rng, nx, ny, nz):
+    """A point light at (qx, qy, qz) of range rng seen from the pixel at (px, py, pz)
+    with unit normal N: the unit direction L from the light, N.L, whether it lights
+    (not at the pixel, range > 0) and its attenuation 1 / (1 + (d / range)^2)."""
+    lx = px - qx
+    ly = py - qy
+    lz = pz - qz
+    d = np.sqrt(lx * lx + ly * ly + lz * lz)
+    ok = (d > _F0) & (rng > _F0)
+    inv = _F1 / d
+    lx *= inv
+    ly *= inv
+    lz *= inv
+    q = d / rng
+    return lx, ly, lz, nx * lx + ny * ly + nz * lz, ok, _F1 / (_F1 + q * q)
+
+
+@njit(inline="always")
 def _plane_at(tpl, r, slot, fy, px):
     """Shading plane `slot` of raster triangle r at pixel (px, fy), as the rasterizer
     would have computed it: (C + B py) + A px."""
@@ -293,9 +311,9 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
     fdif, fbase, fres, fk = fs[_DIF], fs[_BASE], fs[_RES], fs[_K]
     x = xlo
     while x <= xhi:
-        code = codes[x]
+        code = codes[np.uint64(x)]
         x1 = x + 1
-        while x1 <= xhi and codes[x1] == code:
+        while x1 <= xhi and codes[np.uint64(x1)] == code:
             x1 += 1
         n = x1 - x
         o = np.uint64(x)
@@ -403,32 +421,30 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                         qy = np.float32(lpos[j, 1])
                         qz = np.float32(lpos[j, 2])
                         rng = np.float32(lrange[j])
-                        for k in range(n):
-                            lx = fpx[k] - qx
-                            ly_ = fpy[k] - qy
-                            lz = fpz[k] - qz
-                            d = np.sqrt(lx * lx + ly_ * ly_ + lz * lz)
-                            ok = d > _F0 and rng > _F0
-                            inv = _F1 / d
-                            lx *= inv
-                            ly_ *= inv
-                            lz *= inv
-                            q = d / rng
-                            nx, ny, nz = fnx[k], fny[k], fnz[k]
-                            vx, vy, vz = fvx[k], fvy[k], fvz[k]
-                            ndl = nx * lx + ny * ly_ + nz * lz
-                            fdif[k] = -ndl if ok else _F0
-                            fk[k] = _F1 / (_F1 + q * q)
-                            if blinn:
-                                hx = vx - lx
-                                hy = vy - ly_
-                                hz = vz - lz
+                        # (two loops, not a test in one: each vectorises)
+                        if blinn:
+                            for k in range(n):
+                                nx, ny, nz = fnx[k], fny[k], fnz[k]
+                                lx, ly_, lz, ndl, ok, att = _point_light(
+                                    fpx[k], fpy[k], fpz[k], qx, qy, qz, rng, nx, ny, nz)
+                                fdif[k] = -ndl if ok else _F0
+                                fk[k] = att
+                                hx = fvx[k] - lx
+                                hy = fvy[k] - ly_
+                                hz = fvz[k] - lz
                                 hn = np.sqrt(hx * hx + hy * hy + hz * hz)
                                 c = (nx * hx + ny * hy + nz * hz) / hn
                                 fbase[k] = c if hn > _F0 else _F0
-                            else:
-                                fbase[k] = ((lx - _F2 * ndl * nx) * vx + (ly_ - _F2 * ndl * ny) * vy
-                                            + (lz - _F2 * ndl * nz) * vz)
+                        else:
+                            for k in range(n):
+                                nx, ny, nz = fnx[k], fny[k], fnz[k]
+                                lx, ly_, lz, ndl, ok, att = _point_light(
+                                    fpx[k], fpy[k], fpz[k], qx, qy, qz, rng, nx, ny, nz)
+                                fdif[k] = -ndl if ok else _F0
+                                fk[k] = att
+                                fbase[k] = ((lx - _F2 * ndl * nx) * fvx[k]
+                                            + (ly_ - _F2 * ndl * ny) * fvy[k]
+                                            + (lz - _F2 * ndl * nz) * fvz[k])
                     # specular: c ** n (_power), 0 where c <= 0 (1 if n == 0); a whole n by
                     # repeated squaring, one pass over the chunk per bit
                     if e >= 0:
@@ -452,30 +468,32 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                     cr = np.float32(lcol[j, 0])
                     cg = np.float32(lcol[j, 1])
                     cb = np.float32(lcol[j, 2])
-                    first = j == 0
-                    for k in range(n):
-                        dif = fdif[k]
-                        lit = dif > _F0
-                        kk = fk[k]
-                        d = dif if lit else _F0
-                        spec = fres[k] if lit else _F0
-                        kr = kk * cr
-                        kg = kk * cg
-                        kb = kk * cb
-                        if first:
-                            dr[k] = kr * d
-                            dg[k] = kg * d
-                            db[k] = kb * d
-                            sr[k] = kr * spec
-                            sg[k] = kg * spec
-                            sb[k] = kb * spec
-                        else:
-                            dr[k] += kr * d
-                            dg[k] += kg * d
-                            db[k] += kb * d
-                            sr[k] += kr * spec
-                            sg[k] += kg * spec
-                            sb[k] += kb * spec
+                    if j == 0:  # (two loops, not a test in one: each vectorises)
+                        for k in range(n):
+                            dif = fdif[k]
+                            lit = dif > _F0
+                            kk = fk[k]
+                            d = dif if lit else _F0
+                            spec = fres[k] if lit else _F0
+                            dr[k] = kk * cr * d
+                            dg[k] = kk * cg * d
+                            db[k] = kk * cb * d
+                            sr[k] = kk * cr * spec
+                            sg[k] = kk * cg * spec
+                            sb[k] = kk * cb * spec
+                    else:
+                        for k in range(n):
+                            dif = fdif[k]
+                            lit = dif > _F0
+                            kk = fk[k]
+                            d = dif if lit else _F0
+                            spec = fres[k] if lit else _F0
+                            dr[k] += kk * cr * d
+                            dg[k] += kk * cg * d
+                            db[k] += kk * cb * d
+                            sr[k] += kk * cr * spec
+                            sg[k] += kk * cg * spec
+                            sb[k] += kk * cb * spec
                 if ltype.shape[0] == 0:
                     for k in range(n):
                         dr[k] = _F0
