@@ -277,6 +277,24 @@ def _point_light(px, py, pz, qx, qy, qz, rng, nx, ny, nz):
 
 
 @njit(inline="always")
+def _blinn_base(nx, ny, nz, vx, vy, vz, lx, ly, lz):
+    """Blinn's specular base N.H, H the unit half vector of V and -L (0 if they
+    cancel)."""
+    hx = vx - lx
+    hy = vy - ly
+    hz = vz - lz
+    hn = np.sqrt(hx * hx + hy * hy + hz * hz)
+    c = (nx * hx + ny * hy + nz * hz) / hn
+    return c if hn > _F0 else _F0
+
+
+@njit(inline="always")
+def _phong_base(nx, ny, nz, vx, vy, vz, lx, ly, lz, ndl):
+    """Phong's specular base R.V, R the light's travel direction L mirrored in N."""
+    return (lx - _F2 * ndl * nx) * vx + (ly - _F2 * ndl * ny) * vy + (lz - _F2 * ndl * nz) * vz
+
+
+@njit(inline="always")
 def _plane_at(tpl, r, slot, fy, px):
     """Shading plane `slot` of raster triangle r at pixel (px, fy), as the rasterizer
     would have computed it: (C + B py) + A px."""
@@ -396,32 +414,27 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                         lx = np.float32(ldir[j, 0])
                         ly_ = np.float32(ldir[j, 1])
                         lz = np.float32(ldir[j, 2])
+                        # (two loops, not a test in one: each vectorises)
                         if blinn:
                             for k in range(n):
                                 nx, ny, nz = fnx[k], fny[k], fnz[k]
                                 fdif[k] = -(nx * lx + ny * ly_ + nz * lz)
-                                hx = fvx[k] - lx
-                                hy = fvy[k] - ly_
-                                hz = fvz[k] - lz
-                                hn = np.sqrt(hx * hx + hy * hy + hz * hz)
-                                c = (nx * hx + ny * hy + nz * hz) / hn
-                                fbase[k] = c if hn > _F0 else _F0
+                                fbase[k] = _blinn_base(nx, ny, nz, fvx[k], fvy[k], fvz[k],
+                                                       lx, ly_, lz)
                                 fk[k] = _F1
                         else:
                             for k in range(n):
                                 nx, ny, nz = fnx[k], fny[k], fnz[k]
                                 ndl = nx * lx + ny * ly_ + nz * lz
                                 fdif[k] = -ndl
-                                fbase[k] = ((lx - _F2 * ndl * nx) * fvx[k]
-                                            + (ly_ - _F2 * ndl * ny) * fvy[k]
-                                            + (lz - _F2 * ndl * nz) * fvz[k])
+                                fbase[k] = _phong_base(nx, ny, nz, fvx[k], fvy[k], fvz[k],
+                                                       lx, ly_, lz, ndl)
                                 fk[k] = _F1
                     else:
                         qx = np.float32(lpos[j, 0])
                         qy = np.float32(lpos[j, 1])
                         qz = np.float32(lpos[j, 2])
                         rng = np.float32(lrange[j])
-                        # (two loops, not a test in one: each vectorises)
                         if blinn:
                             for k in range(n):
                                 nx, ny, nz = fnx[k], fny[k], fnz[k]
@@ -429,12 +442,8 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                                     fpx[k], fpy[k], fpz[k], qx, qy, qz, rng, nx, ny, nz)
                                 fdif[k] = -ndl if ok else _F0
                                 fk[k] = att
-                                hx = fvx[k] - lx
-                                hy = fvy[k] - ly_
-                                hz = fvz[k] - lz
-                                hn = np.sqrt(hx * hx + hy * hy + hz * hz)
-                                c = (nx * hx + ny * hy + nz * hz) / hn
-                                fbase[k] = c if hn > _F0 else _F0
+                                fbase[k] = _blinn_base(nx, ny, nz, fvx[k], fvy[k], fvz[k],
+                                                       lx, ly_, lz)
                         else:
                             for k in range(n):
                                 nx, ny, nz = fnx[k], fny[k], fnz[k]
@@ -442,9 +451,8 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                                     fpx[k], fpy[k], fpz[k], qx, qy, qz, rng, nx, ny, nz)
                                 fdif[k] = -ndl if ok else _F0
                                 fk[k] = att
-                                fbase[k] = ((lx - _F2 * ndl * nx) * fvx[k]
-                                            + (ly_ - _F2 * ndl * ny) * fvy[k]
-                                            + (lz - _F2 * ndl * nz) * fvz[k])
+                                fbase[k] = _phong_base(nx, ny, nz, fvx[k], fvy[k], fvz[k],
+                                                       lx, ly_, lz, ndl)
                     # specular: c ** n (_power), 0 where c <= 0 (1 if n == 0); a whole n by
                     # repeated squaring, one pass over the chunk per bit
                     if e >= 0:
