@@ -271,6 +271,7 @@ class FrameFeeder:
         self._writer = writer
         self._queue: queue.Queue[np.ndarray | None] = queue.Queue(maxsize=depth)
         self._error: BaseException | None = None
+        self._stopped = False
         self._thread = threading.Thread(target=self._run, name="frame-feeder", daemon=True)
         self._thread.start()
 
@@ -279,7 +280,7 @@ class FrameFeeder:
             frame = self._queue.get()
             if frame is None:
                 return
-            if self._error is None:
+            if self._error is None and not self._stopped:
                 try:
                     self._writer.write(frame)
                 except BaseException as err:  # raised in the caller's thread
@@ -300,7 +301,7 @@ class FrameFeeder:
 
     def stop(self) -> None:
         """Let the thread end without writing what is queued (the caller is failing)."""
-        self._error = self._error or ExternalFailure("frame feeder stopped")
+        self._stopped = True
         while True:  # make room for the end marker: the queued frames are dropped
             try:
                 self._queue.put_nowait(None)
