@@ -435,6 +435,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                         qy = np.float32(lpos[j, 1])
                         qz = np.float32(lpos[j, 2])
                         rng = np.float32(lrange[j])
+                        # (two loops, as for directional lights: each vectorises)
                         if blinn:
                             for k in range(n):
                                 nx, ny, nz = fnx[k], fny[k], fnz[k]
