@@ -176,6 +176,65 @@ def test_lecture_gray_levels(rho, theta):
     assert (img == img[24, 32]).all()  # the face fills the frame, evenly
 
 
+@pytest.mark.parametrize("shininess", [8.0, 7.5, 0.0])
+def test_gouraud_vertex_colors_are_the_formula_at_each_vertex(shininess):
+    """Lit in float32 chunks of shading.CHUNK vertices; the formula in float64 here."""
+    from animator.render import shading
+
+    rng = np.random.default_rng(7)
+    nv = 2 * shading.CHUNK + 37  # two whole chunks and a part
+    nrm = rng.normal(size=(nv, 3))
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    pos = nrm * 1.3 + rng.normal(scale=0.1, size=(nv, 3))
+    lights = [directional((1, -1, -1), color=(1.0, 0.9, 0.8)),
+              point_light((0.5, 2.0, 1.5), range_=2.5, color=(0.3, 0.6, 1.0), intensity=1.5)]
+    mat = material("gouraud", color=(1.0, 0.5, 0.25), diffuse=0.8, specular=0.6,
+                   shininess=shininess)
+    eye = np.array([0.3, 0.2, 4.0])
+    arrays = (np.array([0, 1]), np.array([li.direction for li in lights]),
+              np.array([li.position for li in lights]),
+              np.array([li.color * li.intensity for li in lights]),
+              np.array([li.range for li in lights]))
+    front, back = np.zeros((nv, 3)), np.zeros((nv, 3))
+    fs = np.zeros((4, shading.NSCRATCH, shading.CHUNK), np.float32)
+    whole = int(shininess) if shininess == int(shininess) else -1
+    shading.vertex_colors(pos, nrm, mat.color, mat.diffuse, mat.specular, shininess, whole,
+                          0.25, eye, np.array([0.0, 0.0, 1.0]), False, arrays, front, back,
+                          True, fs)
+    for i in range(nv):
+        assert front[i] == pytest.approx(formula(pos[i], nrm[i], eye, mat, lights, 0.25),
+                                         abs=2e-6)
+        assert back[i] == pytest.approx(formula(pos[i], -nrm[i], eye, mat, lights, 0.25),
+                                        abs=2e-6)
+    lit = front.max(axis=1) > 0.3
+    assert lit.sum() > nv // 4  # not a test of black against black
+
+
+@pytest.mark.parametrize("shininess", [8.0, 7.5])
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_flat_face_is_the_formula_at_its_centroid(shininess, side):
+    """Face normal turned toward the eye, V and point lights from the centroid; seen
+    from behind (cull: none) it is lit as seen."""
+    v = np.array([[-1.5, -1.2, 0.1], [1.4, -0.9, -0.2], [0.1, 1.3, 0.3]])
+    tri = trimesh.Trimesh(vertices=v if side > 0 else v[[0, 2, 1]], faces=[[0, 1, 2]],
+                          process=False)
+    lights = [directional((0.4, -0.3, -1.0), color=(1.0, 0.9, 0.8)),
+              point_light((0.6, 0.5, 1.2), range_=1.5, color=(0.3, 0.6, 1.0))]
+    mat = material("flat", color=(1.0, 0.5, 0.25), diffuse=0.7, specular=0.6,
+                   shininess=shininess)
+    eye = np.array([0.0, 0.0, 3.0])
+    img = render(frame([obj(tri, mat)], size=(96, 72), lights=lights, cull="none",
+                       cam=camera(tuple(eye))))
+    c = v.mean(axis=0)
+    n = np.cross(v[1] - v[0], v[2] - v[0])  # toward +Z: toward the eye
+    expect = level(formula(c, n, eye, mat, lights, 0.25))
+    inside = img.any(axis=2)
+    assert inside.sum() > 500
+    assert (np.abs(img[inside].astype(int) - expect) <= 1).all(), (np.unique(
+        img[inside], axis=0), expect)
+    assert expect.min() > 40 and len(set(expect)) == 3  # lit, specular and colored
+
+
 def test_srgb_encoding_of_a_lit_face():
     f = frame([obj(quad(-3, 3, -3, 3), material("flat", color=(1, 0.5, 0.25), diffuse=0.9))],
               lights=[directional((0, 0, -1))], encoding="srgb")

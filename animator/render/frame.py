@@ -108,9 +108,7 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
     image = np.empty((height, width, 3), np.uint8)
     linecol = geo.linecol if len(geo.linecol) else np.zeros((1, 3))
     pad = sw + raster.PAD
-    # per-thread strip buffers, one set for every thread of numba's pool (a strip goes
-    # to whichever thread is free: numba.get_thread_id() picks the set)
-    pool = numba.config.NUMBA_NUM_THREADS
+    pool = _pool()
     with numba.parallel_chunksize(1):
         draw_strips(
             aa, S, tri.starts, tri.bins, tri.tX, tri.tY, tri.tflag, tri.tzp, tri.trow,
@@ -125,7 +123,7 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
             ws.get("ebuf", (pool, S, 2), np.int64),
             ws.get("rowbuf", (pool, 3, sw), np.float64),
             ws.get("acc", (pool, 3, width), np.float64),
-            ws.get("fs", (pool, shading.NSCRATCH, shading.CHUNK), np.float32),
+            _scratch(ws),
             image, export, depth, ids, upto)
     if times is not None:
         t5 = clock()
@@ -138,9 +136,11 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
 def _raster_codes(geo: Geometry, tri: Triangles):
     """Per material row, what its triangles show in the visibility buffer (the row
     itself; -1, the background, for hidden-line faces) and whether the rasterizer writes
-    their normal planes (phong, blinn-phong)."""
+    the values of their planes per pixel (the normals of phong and blinn-phong, the
+    color / w of gouraud)."""
     mcode = np.where(geo.mmode == shading.HIDDEN_LINE, -1, np.arange(len(geo.mmode)))
-    return mcode.astype(np.int32), (tri.mkind == raster.PLANE_NORMAL).astype(np.int8)
+    planes = (tri.mkind == raster.PLANE_NORMAL) | (tri.mkind == raster.PLANE_COLOR)
+    return mcode.astype(np.int32), planes.astype(np.int8)
 
 
 def _light_arrays(geo: Geometry):
@@ -150,11 +150,27 @@ def _light_arrays(geo: Geometry):
 def _materials(geo: Geometry):
     """The material table for the deferred pass, with the whole exponents (-1: not
     whole, or above _MAX_EXPONENT: raised by `**`) and the Blinn flags."""
+    mblinn = (geo.mmode == shading.BLINN_PHONG).astype(np.int64)
+    return geo.mcolor, geo.mkd, geo.mks, geo.mshin, geo.mmode, _exponents(geo), mblinn
+
+
+def _exponents(geo: Geometry) -> np.ndarray:
+    """Per material row, its shininess if a whole number up to _MAX_EXPONENT (raised by
+    repeated squaring), else -1 (raised by `**`)."""
     shin = geo.mshin
     whole = (shin == np.floor(shin)) & (shin >= 0) & (shin <= _MAX_EXPONENT)
-    mexp = np.where(whole, shin, -1).astype(np.int64)
-    mblinn = (geo.mmode == shading.BLINN_PHONG).astype(np.int64)
-    return geo.mcolor, geo.mkd, geo.mks, geo.mshin, geo.mmode, mexp, mblinn
+    return np.where(whole, shin, -1).astype(np.int64)
+
+
+def _scratch(ws: Workspace) -> np.ndarray:
+    """The lighting scratch rows, one set for every thread of numba's pool."""
+    return ws.get("fs", (_pool(), shading.NSCRATCH, shading.CHUNK), np.float32)
+
+
+def _pool() -> int:
+    """Threads in numba's pool: per-thread buffers come one set for each (a task goes to
+    whichever thread is free: numba.get_thread_id() picks the set)."""
+    return numba.config.NUMBA_NUM_THREADS
 
 
 def _view(state: FrameState, geo: Geometry, sw: int, sh: int):
@@ -194,15 +210,20 @@ def _precomputed_colors(state: FrameState, geo: Geometry, cull_back: bool, ws: W
     vcol = ws.get("vcol", (nv, 3), np.float64)
     vcolb = vcol if cull_back else ws.get("vcolb", (nv, 3), np.float64)
     fcol = ws.get("fcol", (1, 3), np.float64)  # unused: flat colors are lit after culling
+    if not (geo.mmode == shading.GOURAUD).any():
+        return vcol, vcolb, fcol
     lights = _light_arrays(geo)
+    mexp = _exponents(geo)
+    fs = _scratch(ws)
     for k, v0, v1, f0, f1 in geo.spans:
         mode = geo.mmode[k]
-        mat = (geo.mcolor[k], geo.mkd[k], geo.mks[k], geo.mshin[k])
+        mat = (geo.mcolor[k], geo.mkd[k], geo.mks[k], geo.mshin[k], mexp[k])
         if mode == shading.GOURAUD and v1 > v0:
             kernel = (shading.vertex_colors if v1 - v0 >= PARALLEL_MIN
                       else shading.vertex_colors_serial)
-            kernel(geo.pos[v0:v1], geo.nrm[v0:v1], *mat, ambient, eye.position, eye.back,
-                   ortho, lights, vcol[v0:v1], vcolb[v0:v1], not cull_back)
+            with numba.parallel_chunksize(ITEMS_PER_TASK // shading.CHUNK):
+                kernel(geo.pos[v0:v1], geo.nrm[v0:v1], *mat, ambient, eye.position,
+                       eye.back, ortho, lights, vcol[v0:v1], vcolb[v0:v1], not cull_back, fs)
     return vcol, vcolb, fcol
 
 
@@ -247,10 +268,13 @@ def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, v
     mflat = geo.mmode == shading.FLAT
     if mflat.any():
         eye = geo.eye
-        with numba.parallel_chunksize(ITEMS_PER_TASK):  # a task per 4096 triangles
-            shading.flat_planes(ntri, tflag, tmat, tsrc, mflat, geo.faces, geo.pos, geo.mcolor,
-                                geo.mkd, geo.mks, geo.mshin, float(ambient), eye.position,
-                                eye.back, bool(eye.orthographic), _light_arrays(geo), tpl)
+        # a task per 4096 triangles (16 chunks of shading.CHUNK)
+        with numba.parallel_chunksize(ITEMS_PER_TASK // shading.CHUNK):
+            shading.flat_planes(ntri, tflag, tmat, tsrc, mflat, _exponents(geo), geo.faces,
+                                geo.pos, geo.mcolor, geo.mkd, geo.mks, geo.mshin,
+                                float(ambient), eye.position, eye.back,
+                                bool(eye.orthographic), _light_arrays(geo), tpl, _scratch(ws),
+                                ws.get("fsel", (_pool(), shading.CHUNK), np.int64))
     return Triangles(tflag=tflag, tX=tX, tY=tY, tzp=tzp, trow=trow, tpl=tpl, tmat=tmat,
                      tsrc=tsrc, nface=nface, ntri=ntri, starts=starts, bins=bins,
                      mkind=mkind)

@@ -551,14 +551,15 @@ def _solve_row(e, i0, i1, i2, py, c0, c1):
 
 
 @njit(inline="always")
-def raster_strip(k0, k1, bins, tmat, mcode, mnormal, tX, tY, tflag, tzp, trow, tpl, ys0,
+def raster_strip(k0, k1, bins, tmat, mcode, mplanes, tX, tY, tflag, tzp, trow, tpl, ys0,
                  ys1, width, depth, ids, mc, att, ext):
     """Draw the rows in [ys0, ys1) of raster triangles bins[k0:k1] into the strip's
     depth, ids and mc (the code a triangle shows: mcode of its material row, -1 for the
-    background; row 0 is screen row ys0) and, for the materials with mnormal set (phong,
-    blinn-phong), the float32 values of the three normal planes into att: what the
-    lighting reads; the planes of flat and gouraud triangles are read back from tpl by
-    shading.shade_row. Widens each row's written extent ext[row] = (first, last column).
+    background; row 0 is screen row ys0) and, for the materials with mplanes set, the
+    float32 values of their first three planes into att: the normal planes of phong and
+    blinn-phong (what the lighting reads), color / w of gouraud (shading.shade_row
+    divides by 1 / w, read back from tpl, as it reads back the colors of flat
+    triangles). Widens each row's written extent ext[row] = (first, last column).
 
     One loop over the triangles, every array access inline in it: helpers that take
     arrays would reference-count them at each call. Unsigned indices, no row views:
@@ -567,7 +568,7 @@ def raster_strip(k0, k1, bins, tmat, mcode, mnormal, tX, tY, tflag, tzp, trow, t
         r = np.uint64(bins[k])
         m = np.uint64(tmat[r])
         code = mcode[m]
-        normals = mnormal[m]
+        planes = mplanes[m]
         X0, X1, X2 = np.int64(tX[r, 0]), np.int64(tX[r, 1]), np.int64(tX[r, 2])
         Y0, Y1, Y2 = np.int64(tY[r, 0]), np.int64(tY[r, 1]), np.int64(tY[r, 2])
         y0 = max(trow[r, 0], ys0)
@@ -593,7 +594,7 @@ def raster_strip(k0, k1, bins, tmat, mcode, mnormal, tX, tY, tflag, tzp, trow, t
             zrow = zc + dzy * py
             v = np.uint64(py - ys0)
             q0 = q1 = q2 = a0 = a1 = a2 = 0.0
-            if normals:
+            if planes:
                 fy = float(py)
                 q0 = tpl[r, 0] + tpl[r, 2] * fy
                 q1 = tpl[r, 3] + tpl[r, 5] * fy
@@ -606,7 +607,7 @@ def raster_strip(k0, k1, bins, tmat, mcode, mnormal, tX, tY, tflag, tzp, trow, t
                     depth[v, u] = z
                     ids[v, u] = r
                     mc[v, u] = code
-                    if normals:
+                    if planes:
                         att[0, v, u] = np.float32(q0 + a0 * px)
                         att[1, v, u] = np.float32(q1 + a1 * px)
                         att[2, v, u] = np.float32(q2 + a2 * px)

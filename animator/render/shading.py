@@ -18,7 +18,7 @@ the vertices, `phong` / `blinn-phong` per pixel. Orthographic views use one V.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import get_thread_id, njit, prange
 
 from animator.render.output import LUT_SIZE
 from animator.render.raster import BACK, FRONT
@@ -34,139 +34,121 @@ DIRECTIONAL, POINT = 0, 1
 
 _OPTS = dict(cache=True, error_model="numpy")
 
+# Lighting runs in float32 over CHUNK points at a time (pixels of a row, vertices,
+# faces), light by light, in per-thread scratch rows (_light_sums):
+CHUNK = 256
+# rows of the per-thread float32 scratch (CHUNK wide)
+_NX, _NY, _NZ, _VX, _VY, _VZ, _PX, _PY, _PZ = 0, 1, 2, 3, 4, 5, 6, 7, 8
+_DR, _DG, _DB, _SR, _SG, _SB = 9, 10, 11, 12, 13, 14
+_DIF, _BASE, _RES, _K = 15, 16, 17, 18
+_AREA = 19  # flat_planes: 1 where the face has an area
+NSCRATCH = 20
 
-@njit(inline="always")
-def _power(x, e):
-    """x ** e for x in [0, 1]; by repeated squaring when e is a small whole number."""
-    n = np.int64(e)
-    if n == e and 0 <= n <= 256:
-        r = 1.0
-        while n:
-            if n & 1:
-                r *= x
-            x *= x
-            n >>= 1
-        return r
-    return x ** e
-
-
-@njit(inline="always")
-def lighting(px, py, pz, nx, ny, nz, vx, vy, vz, cr, cg, cb, kd, ks, shininess, blinn,
-             ambient, lights):
-    """The formula above at one point; N and V unit. Returns clamped (r, g, b).
-
-    lights = (type, travel direction, position, color * intensity, range) arrays.
-    """
-    ltype, ldir, lpos, lcol, lrange = lights
-    dr = 0.0
-    dg = 0.0
-    db = 0.0
-    sr = 0.0
-    sg = 0.0
-    sb = 0.0
-    for j in range(ltype.shape[0]):
-        if ltype[j] == DIRECTIONAL:
-            lx, ly, lz = ldir[j, 0], ldir[j, 1], ldir[j, 2]
-            k = 1.0
-        else:
-            lx = px - lpos[j, 0]
-            ly = py - lpos[j, 1]
-            lz = pz - lpos[j, 2]
-            d = np.sqrt(lx * lx + ly * ly + lz * lz)
-            if not (d > 0.0 and lrange[j] > 0.0):
-                continue
-            inv = 1.0 / d
-            lx *= inv
-            ly *= inv
-            lz *= inv
-            q = d / lrange[j]
-            k = 1.0 / (1.0 + q * q)
-        ndl = nx * lx + ny * ly + nz * lz
-        diff = -ndl
-        if not diff > 0.0:
-            continue
-        if blinn:
-            hx = vx - lx
-            hy = vy - ly
-            hz = vz - lz
-            hn = np.sqrt(hx * hx + hy * hy + hz * hz)
-            c = (nx * hx + ny * hy + nz * hz) / hn if hn > 0.0 else 0.0
-        else:
-            c = (lx - 2.0 * ndl * nx) * vx + (ly - 2.0 * ndl * ny) * vy + (lz - 2.0 * ndl * nz) * vz
-        spec = _power(c, shininess) if c > 0.0 else (1.0 if shininess == 0.0 else 0.0)
-        kr = k * lcol[j, 0]
-        kg = k * lcol[j, 1]
-        kb = k * lcol[j, 2]
-        dr += kr * diff
-        dg += kg * diff
-        db += kb * diff
-        sr += kr * spec
-        sg += kg * spec
-        sb += kb * spec
-    ia = 1.0 - ambient
-    r = cr * kd * (ambient + ia * dr) + ks * sr
-    g = cg * kd * (ambient + ia * dg) + ks * sg
-    b = cb * kd * (ambient + ia * db) + ks * sb
-    return min(max(r, 0.0), 1.0), min(max(g, 0.0), 1.0), min(max(b, 0.0), 1.0)
+_F0 = np.float32(0.0)
+_F1 = np.float32(1.0)
+_F2 = np.float32(2.0)
 
 
 @njit(inline="always")
-def _to_eye(px, py, pz, eye, back, ortho):
-    """V: the unit vector from P toward the eye (the reverse view direction if ortho)."""
-    if ortho:
-        return back[0], back[1], back[2]
-    vx = eye[0] - px
-    vy = eye[1] - py
-    vz = eye[2] - pz
-    n = np.sqrt(vx * vx + vy * vy + vz * vz)
-    if n > 0.0:
-        inv = 1.0 / n
-        return vx * inv, vy * inv, vz * inv
-    return back[0], back[1], back[2]
+def _eye_rows(n, fs, eye, back, ortho):
+    """V, the unit vector from P toward the eye, of the n points P in the scratch rows
+    fs, in float32: `back` (the reverse view direction) if ortho or P is the eye."""
+    bx, by, bz = np.float32(back[0]), np.float32(back[1]), np.float32(back[2])
+    ex, ey, ez = np.float32(eye[0]), np.float32(eye[1]), np.float32(eye[2])
+    for k in range(n):
+        vx = ex - fs[_PX, k]
+        vy = ey - fs[_PY, k]
+        vz = ez - fs[_PZ, k]
+        l2 = vx * vx + vy * vy + vz * vz
+        inv = _F1 / np.sqrt(l2)
+        far = l2 > _F0
+        fs[_VX, k] = bx if ortho or not far else vx * inv
+        fs[_VY, k] = by if ortho or not far else vy * inv
+        fs[_VZ, k] = bz if ortho or not far else vz * inv
 
 
 @njit(inline="always")
-def _vertex_color(i, pos, nrm, color, kd, ks, shininess, ambient, eye, back, ortho,
-                  lights, out_front, out_back, both):
-    px, py, pz = pos[i, 0], pos[i, 1], pos[i, 2]
-    vx, vy, vz = _to_eye(px, py, pz, eye, back, ortho)
-    nx, ny, nz = nrm[i, 0], nrm[i, 1], nrm[i, 2]
-    r, g, b = lighting(px, py, pz, nx, ny, nz, vx, vy, vz, color[0], color[1], color[2],
-                       kd, ks, shininess, False, ambient, lights)
-    out_front[i, 0] = r
-    out_front[i, 1] = g
-    out_front[i, 2] = b
+def _vertex_chunk(c, pos, nrm, color, kd, ks, shininess, e, ambient, eye, back, ortho,
+                  lights, out_front, out_back, both, fs):
+    """Gouraud colors of vertices c CHUNK .. (c + 1) CHUNK - 1, lit together in the
+    scratch rows fs as the deferred pass lights a chunk of pixels."""
+    v0 = c * CHUNK
+    n = min(CHUNK, pos.shape[0] - v0)
+    for k in range(n):
+        i = np.uint64(v0 + k)
+        fs[_PX, k] = np.float32(pos[i, 0])
+        fs[_PY, k] = np.float32(pos[i, 1])
+        fs[_PZ, k] = np.float32(pos[i, 2])
+        fs[_NX, k] = np.float32(nrm[i, 0])
+        fs[_NY, k] = np.float32(nrm[i, 1])
+        fs[_NZ, k] = np.float32(nrm[i, 2])
+    _eye_rows(n, fs, eye, back, ortho)
+    _colors(n, fs, color, kd, ks, shininess, e, ambient, lights)
+    _vertex_out(n, v0, fs, out_front)
     if both:
-        r, g, b = lighting(px, py, pz, -nx, -ny, -nz, vx, vy, vz, color[0], color[1],
-                           color[2], kd, ks, shininess, False, ambient,
-                           lights)
-        out_back[i, 0] = r
-        out_back[i, 1] = g
-        out_back[i, 2] = b
+        for k in range(n):
+            fs[_NX, k] = -fs[_NX, k]
+            fs[_NY, k] = -fs[_NY, k]
+            fs[_NZ, k] = -fs[_NZ, k]
+        _colors(n, fs, color, kd, ks, shininess, e, ambient, lights)
+        _vertex_out(n, v0, fs, out_back)
+
+
+@njit(inline="always")
+def _colors(n, fs, color, kd, ks, shininess, e, ambient, lights):
+    """I (Phong's specular) of the n points in the scratch rows fs, left in _DR.._DB."""
+    _light_sums(n, fs, False, e, shininess, lights)
+    amb = np.float32(ambient)
+    ia = np.float32(1.0 - ambient)
+    ks32 = np.float32(ks)
+    cr = np.float32(color[0] * kd)
+    cg = np.float32(color[1] * kd)
+    cb = np.float32(color[2] * kd)
+    for k in range(n):
+        fs[_DR, k] = _lit(cr, amb, ia, fs[_DR, k], ks32, fs[_SR, k])
+        fs[_DG, k] = _lit(cg, amb, ia, fs[_DG, k], ks32, fs[_SG, k])
+        fs[_DB, k] = _lit(cb, amb, ia, fs[_DB, k], ks32, fs[_SB, k])
+
+
+@njit(inline="always")
+def _vertex_out(n, v0, fs, out):
+    for k in range(n):
+        i = np.uint64(v0 + k)
+        out[i, 0] = fs[_DR, k]
+        out[i, 1] = fs[_DG, k]
+        out[i, 2] = fs[_DB, k]
 
 
 @njit(parallel=True, **_OPTS)
-def vertex_colors(pos, nrm, color, kd, ks, shininess, ambient, eye, back, ortho,
-                  lights, out_front, out_back, both):
-    """Gouraud: I at each vertex, with its normal (and, if `both`, the flipped one)."""
-    for i in prange(pos.shape[0]):
-        _vertex_color(i, pos, nrm, color, kd, ks, shininess, ambient, eye, back, ortho,
-                      lights, out_front, out_back, both)
+def vertex_colors(pos, nrm, color, kd, ks, shininess, e, ambient, eye, back, ortho,
+                  lights, out_front, out_back, both, fs):
+    """Gouraud: I at each vertex, with its normal (and, if `both`, the flipped one),
+    CHUNK vertices at a time in float32 (as the deferred pass lights pixels); e: the
+    whole shininess or -1; fs: per-thread scratch (threads, NSCRATCH, CHUNK)."""
+    for c in prange((pos.shape[0] + CHUNK - 1) // CHUNK):
+        _vertex_chunk(c, pos, nrm, color, kd, ks, shininess, e, ambient, eye, back, ortho,
+                      lights, out_front, out_back, both, fs[get_thread_id()])
 
 
 @njit(**_OPTS)
-def vertex_colors_serial(pos, nrm, color, kd, ks, shininess, ambient, eye, back, ortho,
-                         lights, out_front, out_back, both):
-    for i in range(pos.shape[0]):
-        _vertex_color(i, pos, nrm, color, kd, ks, shininess, ambient, eye, back, ortho,
-                      lights, out_front, out_back, both)
+def vertex_colors_serial(pos, nrm, color, kd, ks, shininess, e, ambient, eye, back, ortho,
+                         lights, out_front, out_back, both, fs):
+    for c in range((pos.shape[0] + CHUNK - 1) // CHUNK):
+        _vertex_chunk(c, pos, nrm, color, kd, ks, shininess, e, ambient, eye, back, ortho,
+                      lights, out_front, out_back, both, fs[0])
+
+
+@njit(inline="always")
+def _corners(f, faces):
+    """The vertex indices of face f, unsigned (no wraparound test where they index)."""
+    return np.uint64(faces[f, 0]), np.uint64(faces[f, 1]), np.uint64(faces[f, 2])
 
 
 @njit(inline="always")
 def face_cross(f, faces, pos):
     """(P1 - P0) x (P2 - P0) of face f: its outward normal (counter-clockwise winding)
     times twice its area, unnormalised."""
-    i0, i1, i2 = faces[f, 0], faces[f, 1], faces[f, 2]
+    i0, i1, i2 = _corners(f, faces)
     ux = pos[i1, 0] - pos[i0, 0]
     uy = pos[i1, 1] - pos[i0, 1]
     uz = pos[i1, 2] - pos[i0, 2]
@@ -180,44 +162,76 @@ def face_cross(f, faces, pos):
 
 
 @njit(inline="always")
-def _face_rgb(f, faces, pos, color, kd, ks, shininess, blinn, ambient, eye, back, ortho,
-              lights):
-    nx, ny, nz = face_cross(f, faces, pos)
-    n = np.sqrt(nx * nx + ny * ny + nz * nz)
-    r = g = b = 0.0
-    if n > 0.0:
-        inv = 1.0 / n
-        nx *= inv
-        ny *= inv
-        nz *= inv
-        i0, i1, i2 = faces[f, 0], faces[f, 1], faces[f, 2]
-        cx = (pos[i0, 0] + pos[i1, 0] + pos[i2, 0]) / 3.0
-        cy = (pos[i0, 1] + pos[i1, 1] + pos[i2, 1]) / 3.0
-        cz = (pos[i0, 2] + pos[i1, 2] + pos[i2, 2]) / 3.0
-        vx, vy, vz = _to_eye(cx, cy, cz, eye, back, ortho)
-        if nx * vx + ny * vy + nz * vz < 0.0:
-            nx, ny, nz = -nx, -ny, -nz
-        r, g, b = lighting(cx, cy, cz, nx, ny, nz, vx, vy, vz, color[0], color[1], color[2],
-                           kd, ks, shininess, blinn, ambient, lights)
-    return r, g, b
+def _drawn(flag):
+    return flag == FRONT or flag == BACK
+
+
+@njit(inline="always")
+def _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mexp, faces, pos, mcolor, mkd, mks,
+                mshin, ambient, eye, back, ortho, lights, tpl, fs, sel):
+    """Flat colors of the raster triangles drawn among c CHUNK .. (c + 1) CHUNK - 1,
+    run by run of one material, lit together in the scratch rows fs (sel: the
+    triangles of the run); a face of no area is black."""
+    r = c * CHUNK
+    r1 = min(r + CHUNK, ntri)
+    while r < r1:
+        if not _drawn(tflag[r]):
+            r += 1
+            continue
+        m = tmat[r]  # (set only for triangles drawn)
+        n = 0
+        while r < r1:
+            t = np.uint64(r)
+            if _drawn(tflag[t]):
+                if tmat[t] != m:
+                    break
+                sel[n] = r
+                n += 1
+            r += 1
+        if not mflat[m]:
+            continue
+        for k in range(n):
+            f = np.uint64(tsrc[np.uint64(sel[k])])
+            nx, ny, nz = face_cross(f, faces, pos)
+            i0, i1, i2 = _corners(f, faces)
+            ln = np.sqrt(nx * nx + ny * ny + nz * nz)
+            inv = 1.0 / ln if ln > 0.0 else 0.0
+            fs[_NX, k] = np.float32(nx * inv)
+            fs[_NY, k] = np.float32(ny * inv)
+            fs[_NZ, k] = np.float32(nz * inv)
+            fs[_PX, k] = np.float32((pos[i0, 0] + pos[i1, 0] + pos[i2, 0]) / 3.0)
+            fs[_PY, k] = np.float32((pos[i0, 1] + pos[i1, 1] + pos[i2, 1]) / 3.0)
+            fs[_PZ, k] = np.float32((pos[i0, 2] + pos[i1, 2] + pos[i2, 2]) / 3.0)
+            fs[_AREA, k] = _F1 if ln > 0.0 else _F0
+        _eye_rows(n, fs, eye, back, ortho)
+        for k in range(n):  # the face normal turned toward the eye
+            nx, ny, nz = fs[_NX, k], fs[_NY, k], fs[_NZ, k]
+            s = -_F1 if nx * fs[_VX, k] + ny * fs[_VY, k] + nz * fs[_VZ, k] < _F0 else _F1
+            fs[_NX, k] = nx * s
+            fs[_NY, k] = ny * s
+            fs[_NZ, k] = nz * s
+        _colors(n, fs, mcolor[m], mkd[m], mks[m], mshin[m], mexp[m], ambient, lights)
+        for k in range(n):
+            t = np.uint64(sel[k])
+            has = fs[_AREA, k] > _F0
+            tpl[t, 0] = fs[_DR, k] if has else 0.0
+            tpl[t, 3] = fs[_DG, k] if has else 0.0
+            tpl[t, 6] = fs[_DB, k] if has else 0.0
 
 
 @njit(parallel=True, **_OPTS)
-def flat_planes(ntri, tflag, tmat, tsrc, mflat, faces, pos, mcolor, mkd, mks, mshin,
-                ambient, eye, back, ortho, lights, tpl):
+def flat_planes(ntri, tflag, tmat, tsrc, mflat, mexp, faces, pos, mcolor, mkd, mks, mshin,
+                ambient, eye, back, ortho, lights, tpl, fs, sel):
     """Flat: the lit color of each kept raster triangle's source face (its constant
     plane, raster.py), once per triangle drawn: the face normal turned toward the eye,
-    V from the centroid; a face seen from behind (cull: none) is lit as seen."""
-    for r in prange(ntri):
-        fl = tflag[r]
-        if fl == FRONT or fl == BACK:
-            m = tmat[r]
-            if mflat[m]:
-                cr, cg, cb = _face_rgb(tsrc[r], faces, pos, mcolor[m], mkd[m], mks[m],
-                                       mshin[m], False, ambient, eye, back, ortho, lights)
-                tpl[r, 0] = cr
-                tpl[r, 3] = cg
-                tpl[r, 6] = cb
+    V from the centroid; a face seen from behind (cull: none) is lit as seen. CHUNK
+    triangles at a time in float32, as the deferred pass lights pixels; mexp: the
+    whole shininess of each material or -1; fs, sel: per-thread scratch (the float32
+    rows; the triangles lit together)."""
+    for c in prange((ntri + CHUNK - 1) // CHUNK):
+        t = get_thread_id()
+        _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mexp, faces, pos, mcolor, mkd, mks,
+                    mshin, ambient, eye, back, ortho, lights, tpl, fs[t], sel[t])
 
 
 # ---------------------------------------------------------------- the deferred pass
@@ -228,22 +242,13 @@ def flat_planes(ntri, tflag, tmat, tsrc, mflat, faces, pos, mcolor, mkd, mks, ms
 # shaded run by run, a run being pixels side by side that show the same thing: a phong /
 # blinn-phong run is lit in chunks of CHUNK pixels, light by light, each step a plain
 # loop over contiguous arrays (they vectorise: unsigned indices or from 0, no calls;
-# one function, shade_row, for the whole row, see there); a flat /
-# gouraud run is q / (1 / w), its planes read back from tpl[ids] (raster.py); a
-# background or line run is one color. Lighting runs in float32 (8 lanes a vector): its
+# one function, shade_row, for the whole row, see there); a flat run is the color of its
+# triangles, read back from tpl[ids] (flat_planes); a gouraud run is the color / w the
+# rasterizer wrote to att over 1 / w (from the depth); a background or line run is one
+# color. Lighting runs in float32 (8 lanes a vector): its
 # rounding is some 1e-7 of a value, far below the 1 / 255 of an output level. Rows come
 # out as linear colors in rowbuf (3, width), planar, float64.
 
-CHUNK = 256
-# rows of the per-thread float32 scratch (CHUNK wide)
-_NX, _NY, _NZ, _VX, _VY, _VZ, _PX, _PY, _PZ = 0, 1, 2, 3, 4, 5, 6, 7, 8
-_DR, _DG, _DB, _SR, _SG, _SB = 9, 10, 11, 12, 13, 14
-_DIF, _BASE, _RES, _K = 15, 16, 17, 18
-NSCRATCH = 19
-
-_F0 = np.float32(0.0)
-_F1 = np.float32(1.0)
-_F2 = np.float32(2.0)
 
 
 @njit(inline="always")
@@ -295,6 +300,128 @@ def _phong_base(nx, ny, nz, vx, vy, vz, lx, ly, lz, ndl):
 
 
 @njit(inline="always")
+def _light_sums(n, fs, blinn, e, shin, lights):
+    """The light sums of n points, light by light, over the float32 scratch rows fs
+    (CHUNK wide): from unit normals N (_NX.._NZ), unit V (_VX.._VZ) and, for point
+    lights, positions P (_PX.._PZ), sum_j k_j C_j diffuse_j into _DR.._DB and
+    sum_j k_j C_j specular_j into _SR.._SB. blinn: N.H, not R.V; e: the whole
+    shininess shin (-1 if not whole: raised by `**`). Each step is one loop over the
+    chunk without a test inside (so it vectorises)."""
+    ltype, ldir, lpos, lcol, lrange = lights
+    shin32 = np.float32(shin)
+    for j in range(ltype.shape[0]):
+        # the diffuse factor -N.L and the specular base (R.V or N.H) of light j
+        if ltype[j] == DIRECTIONAL:
+            lx = np.float32(ldir[j, 0])
+            ly_ = np.float32(ldir[j, 1])
+            lz = np.float32(ldir[j, 2])
+            # (two loops, not a test in one: each vectorises)
+            if blinn:
+                for k in range(n):
+                    nx, ny, nz = fs[_NX, k], fs[_NY, k], fs[_NZ, k]
+                    fs[_DIF, k] = -(nx * lx + ny * ly_ + nz * lz)
+                    fs[_BASE, k] = _blinn_base(nx, ny, nz, fs[_VX, k], fs[_VY, k],
+                                               fs[_VZ, k], lx, ly_, lz)
+                    fs[_K, k] = _F1
+            else:
+                for k in range(n):
+                    nx, ny, nz = fs[_NX, k], fs[_NY, k], fs[_NZ, k]
+                    ndl = nx * lx + ny * ly_ + nz * lz
+                    fs[_DIF, k] = -ndl
+                    fs[_BASE, k] = _phong_base(nx, ny, nz, fs[_VX, k], fs[_VY, k],
+                                               fs[_VZ, k], lx, ly_, lz, ndl)
+                    fs[_K, k] = _F1
+        else:
+            qx = np.float32(lpos[j, 0])
+            qy = np.float32(lpos[j, 1])
+            qz = np.float32(lpos[j, 2])
+            rng = np.float32(lrange[j])
+            # (two loops, as for directional lights: each vectorises)
+            if blinn:
+                for k in range(n):
+                    nx, ny, nz = fs[_NX, k], fs[_NY, k], fs[_NZ, k]
+                    lx, ly_, lz, ndl, ok, att = _point_light(
+                        fs[_PX, k], fs[_PY, k], fs[_PZ, k], qx, qy, qz, rng, nx, ny, nz)
+                    fs[_DIF, k] = -ndl if ok else _F0
+                    fs[_K, k] = att
+                    fs[_BASE, k] = _blinn_base(nx, ny, nz, fs[_VX, k], fs[_VY, k],
+                                               fs[_VZ, k], lx, ly_, lz)
+            else:
+                for k in range(n):
+                    nx, ny, nz = fs[_NX, k], fs[_NY, k], fs[_NZ, k]
+                    lx, ly_, lz, ndl, ok, att = _point_light(
+                        fs[_PX, k], fs[_PY, k], fs[_PZ, k], qx, qy, qz, rng, nx, ny, nz)
+                    fs[_DIF, k] = -ndl if ok else _F0
+                    fs[_K, k] = att
+                    fs[_BASE, k] = _phong_base(nx, ny, nz, fs[_VX, k], fs[_VY, k],
+                                               fs[_VZ, k], lx, ly_, lz, ndl)
+        # specular: c ** n, 0 where c <= 0 (1 if n == 0); a whole n by
+        # repeated squaring, one pass over the chunk per bit
+        if e >= 0:
+            for k in range(n):
+                c = fs[_BASE, k]
+                fs[_BASE, k] = c if c > _F0 else _F0
+                fs[_RES, k] = _F1
+            b = e
+            while b:
+                if b & 1:
+                    for k in range(n):
+                        fs[_RES, k] *= fs[_BASE, k]
+                b >>= 1
+                if b:
+                    for k in range(n):
+                        fs[_BASE, k] *= fs[_BASE, k]
+        else:
+            for k in range(n):
+                c = fs[_BASE, k]
+                fs[_RES, k] = c ** shin32 if c > _F0 else (_F1 if shin == 0.0 else _F0)
+        cr = np.float32(lcol[j, 0])
+        cg = np.float32(lcol[j, 1])
+        cb = np.float32(lcol[j, 2])
+        if j == 0:  # (two loops, not a test in one: each vectorises)
+            for k in range(n):
+                dif = fs[_DIF, k]
+                lit = dif > _F0
+                kk = fs[_K, k]
+                d = dif if lit else _F0
+                spec = fs[_RES, k] if lit else _F0
+                fs[_DR, k] = kk * cr * d
+                fs[_DG, k] = kk * cg * d
+                fs[_DB, k] = kk * cb * d
+                fs[_SR, k] = kk * cr * spec
+                fs[_SG, k] = kk * cg * spec
+                fs[_SB, k] = kk * cb * spec
+        else:
+            for k in range(n):
+                dif = fs[_DIF, k]
+                lit = dif > _F0
+                kk = fs[_K, k]
+                d = dif if lit else _F0
+                spec = fs[_RES, k] if lit else _F0
+                fs[_DR, k] += kk * cr * d
+                fs[_DG, k] += kk * cg * d
+                fs[_DB, k] += kk * cb * d
+                fs[_SR, k] += kk * cr * spec
+                fs[_SG, k] += kk * cg * spec
+                fs[_SB, k] += kk * cb * spec
+    if ltype.shape[0] == 0:
+        for k in range(n):
+            fs[_DR, k] = _F0
+            fs[_DG, k] = _F0
+            fs[_DB, k] = _F0
+            fs[_SR, k] = _F0
+            fs[_SG, k] = _F0
+            fs[_SB, k] = _F0
+
+
+@njit(inline="always")
+def _lit(c, amb, ia, d, ks, s):
+    """One channel of I: color * kd (c) lit by diffuse sum d and specular sum s,
+    clamped to [0, 1]."""
+    return min(max(c * (amb + ia * d) + ks * s, _F0), _F1)
+
+
+@njit(inline="always")
 def _plane_at(tpl, r, slot, fy, px):
     """Shading plane `slot` of raster triangle r at pixel (px, fy), as the rasterizer
     would have computed it: (C + B py) + A px."""
@@ -314,7 +441,6 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
     vectorise)."""
     mcolor, mkd, mks, mshin, mmode, mexp, mblinn = mats
     ortho, back, dray, unproj, ambient, has_point = view
-    ltype, ldir, lpos, lcol, lrange = lights
     fy = float(py)
     codes = mc[ly]
     idrow = ids[ly]
@@ -326,7 +452,6 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
     fpx, fpy, fpz = fs[_PX], fs[_PY], fs[_PZ]
     dr, dg, db = fs[_DR], fs[_DG], fs[_DB]
     sr, sg, sb = fs[_SR], fs[_SG], fs[_SB]
-    fdif, fbase, fres, fk = fs[_DIF], fs[_BASE], fs[_RES], fs[_K]
     x = xlo
     while x <= xhi:
         code = codes[np.uint64(x)]
@@ -406,111 +531,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                         fpz[k] = hz * iw
                 blinn = mblinn[code] != 0
                 e = mexp[code]
-                shin = mshin[code]
-                shin32 = np.float32(shin)
-                for j in range(ltype.shape[0]):
-                    # the diffuse factor -N.L and the specular base (R.V or N.H) of light j
-                    if ltype[j] == DIRECTIONAL:
-                        lx = np.float32(ldir[j, 0])
-                        ly_ = np.float32(ldir[j, 1])
-                        lz = np.float32(ldir[j, 2])
-                        # (two loops, not a test in one: each vectorises)
-                        if blinn:
-                            for k in range(n):
-                                nx, ny, nz = fnx[k], fny[k], fnz[k]
-                                fdif[k] = -(nx * lx + ny * ly_ + nz * lz)
-                                fbase[k] = _blinn_base(nx, ny, nz, fvx[k], fvy[k], fvz[k],
-                                                       lx, ly_, lz)
-                                fk[k] = _F1
-                        else:
-                            for k in range(n):
-                                nx, ny, nz = fnx[k], fny[k], fnz[k]
-                                ndl = nx * lx + ny * ly_ + nz * lz
-                                fdif[k] = -ndl
-                                fbase[k] = _phong_base(nx, ny, nz, fvx[k], fvy[k], fvz[k],
-                                                       lx, ly_, lz, ndl)
-                                fk[k] = _F1
-                    else:
-                        qx = np.float32(lpos[j, 0])
-                        qy = np.float32(lpos[j, 1])
-                        qz = np.float32(lpos[j, 2])
-                        rng = np.float32(lrange[j])
-                        # (two loops, as for directional lights: each vectorises)
-                        if blinn:
-                            for k in range(n):
-                                nx, ny, nz = fnx[k], fny[k], fnz[k]
-                                lx, ly_, lz, ndl, ok, att = _point_light(
-                                    fpx[k], fpy[k], fpz[k], qx, qy, qz, rng, nx, ny, nz)
-                                fdif[k] = -ndl if ok else _F0
-                                fk[k] = att
-                                fbase[k] = _blinn_base(nx, ny, nz, fvx[k], fvy[k], fvz[k],
-                                                       lx, ly_, lz)
-                        else:
-                            for k in range(n):
-                                nx, ny, nz = fnx[k], fny[k], fnz[k]
-                                lx, ly_, lz, ndl, ok, att = _point_light(
-                                    fpx[k], fpy[k], fpz[k], qx, qy, qz, rng, nx, ny, nz)
-                                fdif[k] = -ndl if ok else _F0
-                                fk[k] = att
-                                fbase[k] = _phong_base(nx, ny, nz, fvx[k], fvy[k], fvz[k],
-                                                       lx, ly_, lz, ndl)
-                    # specular: c ** n (_power), 0 where c <= 0 (1 if n == 0); a whole n by
-                    # repeated squaring, one pass over the chunk per bit
-                    if e >= 0:
-                        for k in range(n):
-                            c = fbase[k]
-                            fbase[k] = c if c > _F0 else _F0
-                            fres[k] = _F1
-                        b = e
-                        while b:
-                            if b & 1:
-                                for k in range(n):
-                                    fres[k] *= fbase[k]
-                            b >>= 1
-                            if b:
-                                for k in range(n):
-                                    fbase[k] *= fbase[k]
-                    else:
-                        for k in range(n):
-                            c = fbase[k]
-                            fres[k] = c ** shin32 if c > _F0 else (_F1 if shin == 0.0 else _F0)
-                    cr = np.float32(lcol[j, 0])
-                    cg = np.float32(lcol[j, 1])
-                    cb = np.float32(lcol[j, 2])
-                    if j == 0:  # (two loops, not a test in one: each vectorises)
-                        for k in range(n):
-                            dif = fdif[k]
-                            lit = dif > _F0
-                            kk = fk[k]
-                            d = dif if lit else _F0
-                            spec = fres[k] if lit else _F0
-                            dr[k] = kk * cr * d
-                            dg[k] = kk * cg * d
-                            db[k] = kk * cb * d
-                            sr[k] = kk * cr * spec
-                            sg[k] = kk * cg * spec
-                            sb[k] = kk * cb * spec
-                    else:
-                        for k in range(n):
-                            dif = fdif[k]
-                            lit = dif > _F0
-                            kk = fk[k]
-                            d = dif if lit else _F0
-                            spec = fres[k] if lit else _F0
-                            dr[k] += kk * cr * d
-                            dg[k] += kk * cg * d
-                            db[k] += kk * cb * d
-                            sr[k] += kk * cr * spec
-                            sg[k] += kk * cg * spec
-                            sb[k] += kk * cb * spec
-                if ltype.shape[0] == 0:
-                    for k in range(n):
-                        dr[k] = _F0
-                        dg[k] = _F0
-                        db[k] = _F0
-                        sr[k] = _F0
-                        sg[k] = _F0
-                        sb[k] = _F0
+                _light_sums(n, fs, blinn, e, mshin[code], lights)
                 amb = np.float32(ambient)
                 ia = np.float32(1.0 - ambient)
                 kd = mkd[code]
@@ -519,23 +540,31 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                 cg = np.float32(mcolor[code, 1] * kd)
                 cb = np.float32(mcolor[code, 2] * kd)
                 for k in range(n):
-                    r = cr * (amb + ia * dr[k]) + ks * sr[k]
-                    g = cg * (amb + ia * dg[k]) + ks * sg[k]
-                    b = cb * (amb + ia * db[k]) + ks * sb[k]
                     u = o + np.uint64(k)
-                    outr[u] = min(max(r, _F0), _F1)
-                    outg[u] = min(max(g, _F0), _F1)
-                    outb[u] = min(max(b, _F0), _F1)
-        else:
-            # flat and gouraud: (color / w) / (1 / w)
+                    outr[u] = _lit(cr, amb, ia, dr[k], ks, sr[k])
+                    outg[u] = _lit(cg, amb, ia, dg[k], ks, sg[k])
+                    outb[u] = _lit(cb, amb, ia, db[k], ks, sb[k])
+        elif mmode[code] == FLAT:
+            # a flat triangle's planes are constant (A = B = 0, 1 / w = 1): its color
             for k in range(n):
                 u = o + np.uint64(k)
                 r = idrow[u]
-                fx = float(x + k)
-                inv = 1.0 / ((tpl[r, 9] + tpl[r, 11] * fy) + tpl[r, 10] * fx)
-                outr[u] = ((tpl[r, 0] + tpl[r, 2] * fy) + tpl[r, 1] * fx) * inv
-                outg[u] = ((tpl[r, 3] + tpl[r, 5] * fy) + tpl[r, 4] * fx) * inv
-                outb[u] = ((tpl[r, 6] + tpl[r, 8] * fy) + tpl[r, 7] * fx) * inv
+                outr[u] = tpl[r, 0]
+                outg[u] = tpl[r, 3]
+                outb[u] = tpl[r, 6]
+        else:
+            # gouraud: the color / w the rasterizer wrote, over 1 / w. That is the
+            # homogeneous w of the pixel's point mapped back (unproj), a function of
+            # its depth: no read of the triangle's 1 / w plane
+            w0 = unproj[0, 3] + unproj[2, 3] * fy
+            wx, wz = unproj[1, 3], unproj[3, 3]
+            fx0 = float(x)
+            for k in range(n):
+                u = o + np.uint64(k)
+                inv = 1.0 / ((w0 + wx * (fx0 + float(k))) + wz * zs[u])
+                outr[u] = arow0[u] * inv
+                outg[u] = arow1[u] * inv
+                outb[u] = arow2[u] * inv
         x = x1
 
 

@@ -25,7 +25,7 @@ _OPTS = dict(cache=True, error_model="numpy")
 def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth_full,
                ids_full, upto):
     """Strip s: raster, lines, shade, encode, clear."""
-    starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mnormal = tri
+    starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mplanes = tri
     lstarts, lbins, seg, ecol = lin
     faces, pos, bg, linecol, mats, view, lights = scene
     srgb, printer, lut, thresholds = encoding
@@ -34,7 +34,7 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
     width = out.shape[1] * aa
     ys0 = s * S
     ys1 = min(ys0 + S, height)
-    raster_strip(starts[s], starts[s + 1], bins, tmat, mcode, mnormal, tX, tY, tflag, tzp, trow,
+    raster_strip(starts[s], starts[s + 1], bins, tmat, mcode, mplanes, tX, tY, tflag, tzp, trow,
                  tpl, ys0, ys1, width, depth, ids, mc, att, ext)
     for k in range(lstarts[s], lstarts[s + 1]):
         line_strip(lbins[k], seg, ecol, aa, ys0, ys1, width, height, depth, ids, mc, ext)
@@ -109,7 +109,7 @@ def _clear(width, depth, ids, mc, ext):
 
 @njit(parallel=True, **_OPTS)
 def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
-                mcode, mnormal, lstarts, lbins, seg, ecol, faces, pos, bg, linecol, mcolor, mkd, mks,
+                mcode, mplanes, lstarts, lbins, seg, ecol, faces, pos, bg, linecol, mcolor, mkd, mks,
                 mshin, mmode, mexp, mblinn, ortho, back, dray, unproj, ambient, has_point,
                 ltype, ldir, lpos, lcol, lrange, srgb, printer, lut, thresholds, zbuf, ibuf,
                 cbuf, abuf, ebuf, rowbuf, acc, fs, out, export, depth_full, ids_full, upto):
@@ -138,7 +138,7 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
     # say, holds up one strip, not a share of the frame fixed in advance
     for s in prange(nstrips):
         t = get_thread_id()
-        tri = (starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mnormal)
+        tri = (starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mplanes)
         lin = (lstarts, lbins, seg, ecol)
         scene = (faces, pos, bg, linecol, (mcolor, mkd, mks, mshin, mmode, mexp, mblinn),
                  (ortho, back, dray, unproj, ambient, has_point),
