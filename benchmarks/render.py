@@ -8,6 +8,7 @@ Prints, for this machine (core count, numba threads and threading layer, load):
   1280x720 and 640x480, dense (81,920 faces), crowd, all Phong at 1280x720; dense under
   gouraud and flat; dense at 1920x1080; dense turning (a new world matrix every frame);
 - the stage split of each (gather, setup, raster, shading, encoding) and its slowest;
+- gouraud and flat against Phong, the three drawn in turn (the ratio per round);
 - the baseline: the same scenes drawn by Mesa llvmpipe through moderngl's headless EGL
   context with an equivalent Phong shader (benchmarks/llvmpipe.py), and our time over
   llvmpipe's (skipped, saying why, where EGL or moderngl is missing);
@@ -206,6 +207,31 @@ def frame_figures(runs: int) -> dict[str, float]:
     print(f"{'dense-turning':<15}{'1280x720':>10}{81920:>8}{medians['dense-turning']:>11.2f}"
           f"{1e3 * min(times):>8.2f}   (world matrix new every frame)")
     return medians
+
+
+def shading_models(runs: int) -> None:
+    """Gouraud and flat against Phong on the dense scene, frames of the three drawn in
+    turn (so that a change in the machine's load hits all three alike): the median of
+    the per-round ratios."""
+    from animator.render import render
+
+    scenes = frame_scenes()
+    models = {"phong": scenes["dense"], "gouraud": scenes["dense-gouraud"],
+              "flat": scenes["dense-flat"]}
+    for state in models.values():
+        render(state)
+    times: dict[str, list[float]] = {name: [] for name in models}
+    for _ in range(3 * runs):
+        for name, state in models.items():
+            t0 = time.perf_counter()
+            render(state)
+            times[name].append(time.perf_counter() - t0)
+    print("Shading models, dense scene, drawn in turn "
+          f"({3 * runs} rounds): median ms, and the median per-round ratio to Phong")
+    for name, ts in times.items():
+        ratio = statistics.median(a / b for a, b in zip(ts, times["phong"]))
+        print(f"  {name:<8}{1e3 * statistics.median(ts):>7.2f} ms   {ratio:.3f} x Phong"
+              + ("   (target <= 1)" if name != "phong" else ""))
 
 
 def baseline(runs: int, medians: dict[str, float]) -> None:
@@ -448,6 +474,7 @@ def main() -> None:
     t_start = time.perf_counter()
     header()
     medians = frame_figures(args.runs)
+    shading_models(args.runs)
     baseline(args.runs, medians)
     with tempfile.TemporaryDirectory(prefix="animator-bench-") as name:
         tmp = Path(name)
