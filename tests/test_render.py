@@ -179,6 +179,8 @@ def test_lecture_gray_levels(rho, theta):
 @pytest.mark.parametrize("shininess", [8.0, 7.5, 0.0])
 def test_gouraud_vertex_colors_are_the_formula_at_each_vertex(shininess):
     """Lit in float32 chunks of shading.CHUNK vertices; the formula in float64 here."""
+    import numba
+
     from animator.render import shading
 
     rng = np.random.default_rng(7)
@@ -196,7 +198,8 @@ def test_gouraud_vertex_colors_are_the_formula_at_each_vertex(shininess):
               np.array([li.color * li.intensity for li in lights]),
               np.array([li.range for li in lights]))
     front, back = np.zeros((nv, 3)), np.zeros((nv, 3))
-    fs = np.zeros((4, shading.NSCRATCH, shading.CHUNK), np.float32)
+    fs = np.zeros((numba.config.NUMBA_NUM_THREADS, shading.NSCRATCH, shading.CHUNK),
+                  np.float32)
     whole = int(shininess) if shininess == int(shininess) else -1
     shading.vertex_colors(pos, nrm, mat.color, mat.diffuse, mat.specular, shininess, whole,
                           0.25, eye, np.array([0.0, 0.0, 1.0]), False, arrays, front, back,
@@ -208,6 +211,46 @@ def test_gouraud_vertex_colors_are_the_formula_at_each_vertex(shininess):
                                         abs=2e-6)
     lit = front.max(axis=1) > 0.3
     assert lit.sum() > nv // 4  # not a test of black against black
+
+
+def test_a_point_light_of_no_range_on_a_vertex_lights_nothing():
+    """d = 0 and range = 0 at once: the light is skipped, not a NaN in the sums."""
+    import numba
+
+    from animator.render import shading
+
+    pos = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    nrm = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
+    arrays = (np.array([1, 0]), np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -1.0]]),
+              np.zeros((2, 3)), np.ones((2, 3)), np.array([0.0, 10.0]))
+    out = np.zeros((2, 3))
+    fs = np.zeros((numba.config.NUMBA_NUM_THREADS, shading.NSCRATCH, shading.CHUNK),
+                  np.float32)
+    shading.vertex_colors_serial(pos, nrm, np.ones(3), 0.8, 0.0, 8.0, 8, 0.25,
+                                 np.array([0.0, 0.0, 3.0]), np.array([0.0, 0.0, 1.0]),
+                                 False, arrays, out, out, False, fs)
+    assert out == pytest.approx(np.full((2, 3), 0.8))  # the directional light alone
+
+
+@pytest.mark.parametrize("shading", ["flat", "gouraud", "phong", "blinn-phong"])
+def test_a_scene_far_from_the_origin_looks_the_same(shading):
+    """Objects, camera and lights moved together a million units: the same picture
+    (float32 lighting works on positions relative to the eye)."""
+    sph = trimesh.creation.icosphere(subdivisions=3)
+    mat = material(shading, color=(1.0, 0.6, 0.3), specular=0.6, shininess=30.0)
+
+    def picture(offset):
+        o = np.asarray(offset, float)
+        lights = [directional((1, -1, -1)),
+                  point_light(o + (1.0, 1.5, 1.5), range_=4.0, color=(0.4, 0.7, 1.0))]
+        world = np.eye(4)
+        world[:3, 3] = o
+        return render(frame([obj(sph, mat, world=world)], size=(96, 72), lights=lights,
+                            cam=camera(tuple(o + (0.3, 0.2, 3.0)), target=tuple(o))))
+
+    near, far = picture((0.0, 0.0, 0.0)), picture((1e6, -3e5, 2e5))
+    assert near.any(axis=2).sum() > 1000
+    assert np.abs(near.astype(int) - far.astype(int)).max() <= 1
 
 
 @pytest.mark.parametrize("shininess", [8.0, 7.5])

@@ -176,8 +176,8 @@ def _pool() -> int:
 def _view(state: FrameState, geo: Geometry, sw: int, sh: int):
     """What the deferred pass needs of the eye: the pixel rays (world direction from
     the eye through pixel (px, py)'s center: D0 + px Dx + py Dy), the map from
-    (px, py, z_ndc) back to world space (homogeneous: U0 + px Ux + py Uy + z Uz), and
-    whether there are point lights."""
+    (px, py, z_ndc) back to world space (homogeneous: U0 + px Ux + py Uy + z Uz),
+    whether there are point lights, and the eye's position."""
     eye = geo.eye
     inv = np.linalg.inv(eye.view_proj)
     # NDC of pixel centers: x = (px + 0.5) 2 / sw - 1, y = 1 - (py + 0.5) 2 / sh
@@ -196,7 +196,7 @@ def _view(state: FrameState, geo: Geometry, sw: int, sh: int):
         dray[1] = near_point(1.0, 0.0) - p00
         dray[2] = near_point(0.0, 1.0) - p00
     return (bool(eye.orthographic), eye.back, np.ascontiguousarray(dray), unproj,
-            float(state.ambient), bool((geo.ltype == shading.POINT).any()))
+            float(state.ambient), bool((geo.ltype == shading.POINT).any()), eye.position)
 
 
 def _precomputed_colors(state: FrameState, geo: Geometry, cull_back: bool, ws: Workspace):

@@ -32,7 +32,8 @@ around for a face seen from behind (phong / blinn-phong: only its direction is u
 so q / w needs no division), the vertex color (gouraud, front or back as seen), or the
 face color with A = B = 0 and 1 / w = 1 (flat: shading.flat_planes fills in the color,
 lit only for the triangles kept). Interpolation is perspective-correct:
-q = (q / w) / (1 / w).
+q = (q / w) / (1 / w); for gouraud, shading.shade_row takes a pixel's 1 / w from its
+depth (1 / w is affine in z_ndc), so that plane is not stored.
 
 Raster triangle r < F is source face r itself; clipped pieces follow, each knowing its
 source face (`tsrc`).
@@ -205,8 +206,6 @@ def _emit(r, X0, Y0, z0, iw0, X1, Y1, z1, iw1, X2, Y2, z2, iw2, height, S, cull_
         for k in range(3):
             _plane(r, 3 * k, sgn * a0[k] * iw0, sgn * a1[k] * iw1, sgn * a2[k] * iw2,
                    X0, Y0, X1, Y1, X2, Y2, inv, tpl)
-        if kind != PLANE_NORMAL:  # a normal's direction needs no 1 / w
-            _plane(r, 9, iw0, iw1, iw2, X0, Y0, X1, Y1, X2, Y2, inv, tpl)
     return FRONT if area > 0 else BACK
 
 
@@ -558,8 +557,8 @@ def raster_strip(k0, k1, bins, tmat, mcode, mplanes, tX, tY, tflag, tzp, trow, t
     background; row 0 is screen row ys0) and, for the materials with mplanes set, the
     float32 values of their first three planes into att: the normal planes of phong and
     blinn-phong (what the lighting reads), color / w of gouraud (shading.shade_row
-    divides by 1 / w, read back from tpl, as it reads back the colors of flat
-    triangles). Widens each row's written extent ext[row] = (first, last column).
+    divides by 1 / w, from the depth; it reads the colors of flat triangles back from
+    tpl). Widens each row's written extent ext[row] = (first, last column).
 
     One loop over the triangles, every array access inline in it: helpers that take
     arrays would reference-count them at each call. Unsigned indices, no row views:

@@ -50,15 +50,15 @@ _F2 = np.float32(2.0)
 
 
 @njit(inline="always")
-def _eye_rows(n, fs, eye, back, ortho):
-    """V, the unit vector from P toward the eye, of the n points P in the scratch rows
-    fs, in float32: `back` (the reverse view direction) if ortho or P is the eye."""
+def _eye_rows(n, fs, back, ortho):
+    """V, the unit vector toward the eye, of the n points in the scratch rows fs (which
+    hold P - eye), in float32: `back` (the reverse view direction) if ortho or P is the
+    eye."""
     bx, by, bz = np.float32(back[0]), np.float32(back[1]), np.float32(back[2])
-    ex, ey, ez = np.float32(eye[0]), np.float32(eye[1]), np.float32(eye[2])
     for k in range(n):
-        vx = ex - fs[_PX, k]
-        vy = ey - fs[_PY, k]
-        vz = ez - fs[_PZ, k]
+        vx = -fs[_PX, k]
+        vy = -fs[_PY, k]
+        vz = -fs[_PZ, k]
         l2 = vx * vx + vy * vy + vz * vz
         inv = _F1 / np.sqrt(l2)
         far = l2 > _F0
@@ -76,28 +76,29 @@ def _vertex_chunk(c, pos, nrm, color, kd, ks, shininess, e, ambient, eye, back, 
     n = min(CHUNK, pos.shape[0] - v0)
     for k in range(n):
         i = np.uint64(v0 + k)
-        fs[_PX, k] = np.float32(pos[i, 0])
-        fs[_PY, k] = np.float32(pos[i, 1])
-        fs[_PZ, k] = np.float32(pos[i, 2])
+        fs[_PX, k] = np.float32(pos[i, 0] - eye[0])  # (relative to the eye: _light_sums)
+        fs[_PY, k] = np.float32(pos[i, 1] - eye[1])
+        fs[_PZ, k] = np.float32(pos[i, 2] - eye[2])
         fs[_NX, k] = np.float32(nrm[i, 0])
         fs[_NY, k] = np.float32(nrm[i, 1])
         fs[_NZ, k] = np.float32(nrm[i, 2])
-    _eye_rows(n, fs, eye, back, ortho)
-    _colors(n, fs, color, kd, ks, shininess, e, ambient, lights)
+    _eye_rows(n, fs, back, ortho)
+    _colors(n, fs, color, kd, ks, shininess, e, ambient, lights, eye)
     _vertex_out(n, v0, fs, out_front)
     if both:
         for k in range(n):
             fs[_NX, k] = -fs[_NX, k]
             fs[_NY, k] = -fs[_NY, k]
             fs[_NZ, k] = -fs[_NZ, k]
-        _colors(n, fs, color, kd, ks, shininess, e, ambient, lights)
+        _colors(n, fs, color, kd, ks, shininess, e, ambient, lights, eye)
         _vertex_out(n, v0, fs, out_back)
 
 
 @njit(inline="always")
-def _colors(n, fs, color, kd, ks, shininess, e, ambient, lights):
-    """I (Phong's specular) of the n points in the scratch rows fs, left in _DR.._DB."""
-    _light_sums(n, fs, False, e, shininess, lights)
+def _colors(n, fs, color, kd, ks, shininess, e, ambient, lights, eye):
+    """I (Phong's specular) of the n points in the scratch rows fs (positions relative
+    to the eye), left in _DR.._DB."""
+    _light_sums(n, fs, False, e, shininess, lights, eye)
     amb = np.float32(ambient)
     ia = np.float32(1.0 - ambient)
     ks32 = np.float32(ks)
@@ -199,18 +200,19 @@ def _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mexp, faces, pos, mcolor, mkd
             fs[_NX, k] = np.float32(nx * inv)
             fs[_NY, k] = np.float32(ny * inv)
             fs[_NZ, k] = np.float32(nz * inv)
-            fs[_PX, k] = np.float32((pos[i0, 0] + pos[i1, 0] + pos[i2, 0]) / 3.0)
-            fs[_PY, k] = np.float32((pos[i0, 1] + pos[i1, 1] + pos[i2, 1]) / 3.0)
-            fs[_PZ, k] = np.float32((pos[i0, 2] + pos[i1, 2] + pos[i2, 2]) / 3.0)
+            # the centroid, relative to the eye (_light_sums)
+            fs[_PX, k] = np.float32((pos[i0, 0] + pos[i1, 0] + pos[i2, 0]) / 3.0 - eye[0])
+            fs[_PY, k] = np.float32((pos[i0, 1] + pos[i1, 1] + pos[i2, 1]) / 3.0 - eye[1])
+            fs[_PZ, k] = np.float32((pos[i0, 2] + pos[i1, 2] + pos[i2, 2]) / 3.0 - eye[2])
             fs[_AREA, k] = _F1 if ln > 0.0 else _F0
-        _eye_rows(n, fs, eye, back, ortho)
+        _eye_rows(n, fs, back, ortho)
         for k in range(n):  # the face normal turned toward the eye
             nx, ny, nz = fs[_NX, k], fs[_NY, k], fs[_NZ, k]
             s = -_F1 if nx * fs[_VX, k] + ny * fs[_VY, k] + nz * fs[_VZ, k] < _F0 else _F1
             fs[_NX, k] = nx * s
             fs[_NY, k] = ny * s
             fs[_NZ, k] = nz * s
-        _colors(n, fs, mcolor[m], mkd[m], mks[m], mshin[m], mexp[m], ambient, lights)
+        _colors(n, fs, mcolor[m], mkd[m], mks[m], mshin[m], mexp[m], ambient, lights, eye)
         for k in range(n):
             t = np.uint64(sel[k])
             has = fs[_AREA, k] > _F0
@@ -245,9 +247,10 @@ def flat_planes(ntri, tflag, tmat, tsrc, mflat, mexp, faces, pos, mcolor, mkd, m
 # one function, shade_row, for the whole row, see there); a flat run is the color of its
 # triangles, read back from tpl[ids] (flat_planes); a gouraud run is the color / w the
 # rasterizer wrote to att over 1 / w (from the depth); a background or line run is one
-# color. Lighting runs in float32 (8 lanes a vector): its
-# rounding is some 1e-7 of a value, far below the 1 / 255 of an output level. Rows come
-# out as linear colors in rowbuf (3, width), planar, float64.
+# color. Lighting runs in float32 (8 lanes a vector), on positions relative to the eye:
+# its rounding is some 1e-7 of a value, far below the 1 / 255 of an output level,
+# wherever the scene is. Rows come out as linear colors in rowbuf (3, width), planar,
+# float64.
 
 
 
@@ -300,10 +303,12 @@ def _phong_base(nx, ny, nz, vx, vy, vz, lx, ly, lz, ndl):
 
 
 @njit(inline="always")
-def _light_sums(n, fs, blinn, e, shin, lights):
+def _light_sums(n, fs, blinn, e, shin, lights, origin):
     """The light sums of n points, light by light, over the float32 scratch rows fs
     (CHUNK wide): from unit normals N (_NX.._NZ), unit V (_VX.._VZ) and, for point
-    lights, positions P (_PX.._PZ), sum_j k_j C_j diffuse_j into _DR.._DB and
+    lights, positions P relative to `origin` (_PX.._PZ: P - origin, the eye's position,
+    so that float32 keeps its precision however far the scene is from the world's
+    origin), sum_j k_j C_j diffuse_j into _DR.._DB and
     sum_j k_j C_j specular_j into _SR.._SB. blinn: N.H, not R.V; e: the whole
     shininess shin (-1 if not whole: raised by `**`). Each step is one loop over the
     chunk without a test inside (so it vectorises)."""
@@ -332,9 +337,9 @@ def _light_sums(n, fs, blinn, e, shin, lights):
                                                fs[_VZ, k], lx, ly_, lz, ndl)
                     fs[_K, k] = _F1
         else:
-            qx = np.float32(lpos[j, 0])
-            qy = np.float32(lpos[j, 1])
-            qz = np.float32(lpos[j, 2])
+            qx = np.float32(lpos[j, 0] - origin[0])
+            qy = np.float32(lpos[j, 1] - origin[1])
+            qz = np.float32(lpos[j, 2] - origin[2])
             rng = np.float32(lrange[j])
             # (two loops, as for directional lights: each vectorises)
             if blinn:
@@ -343,7 +348,7 @@ def _light_sums(n, fs, blinn, e, shin, lights):
                     lx, ly_, lz, ndl, ok, att = _point_light(
                         fs[_PX, k], fs[_PY, k], fs[_PZ, k], qx, qy, qz, rng, nx, ny, nz)
                     fs[_DIF, k] = -ndl if ok else _F0
-                    fs[_K, k] = att
+                    fs[_K, k] = att if ok else _F0
                     fs[_BASE, k] = _blinn_base(nx, ny, nz, fs[_VX, k], fs[_VY, k],
                                                fs[_VZ, k], lx, ly_, lz)
             else:
@@ -352,7 +357,7 @@ def _light_sums(n, fs, blinn, e, shin, lights):
                     lx, ly_, lz, ndl, ok, att = _point_light(
                         fs[_PX, k], fs[_PY, k], fs[_PZ, k], qx, qy, qz, rng, nx, ny, nz)
                     fs[_DIF, k] = -ndl if ok else _F0
-                    fs[_K, k] = att
+                    fs[_K, k] = att if ok else _F0
                     fs[_BASE, k] = _phong_base(nx, ny, nz, fs[_VX, k], fs[_VY, k],
                                                fs[_VZ, k], lx, ly_, lz, ndl)
         # specular: c ** n, 0 where c <= 0 (1 if n == 0); a whole n by
@@ -440,7 +445,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
     updates for each array. Pixel indices are unsigned (no wraparound test: the loops
     vectorise)."""
     mcolor, mkd, mks, mshin, mmode, mexp, mblinn = mats
-    ortho, back, dray, unproj, ambient, has_point = view
+    ortho, back, dray, unproj, ambient, has_point, eye = view
     fy = float(py)
     codes = mc[ly]
     idrow = ids[ly]
@@ -526,12 +531,12 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                         hz = unproj[0, 2] + unproj[1, 2] * fx + unproj[2, 2] * fy + unproj[3, 2] * z
                         hw = unproj[0, 3] + unproj[1, 3] * fx + unproj[2, 3] * fy + unproj[3, 3] * z
                         iw = 1.0 / hw
-                        fpx[k] = hx * iw
-                        fpy[k] = hy * iw
-                        fpz[k] = hz * iw
+                        fpx[k] = hx * iw - eye[0]  # (relative to the eye: _light_sums)
+                        fpy[k] = hy * iw - eye[1]
+                        fpz[k] = hz * iw - eye[2]
                 blinn = mblinn[code] != 0
                 e = mexp[code]
-                _light_sums(n, fs, blinn, e, mshin[code], lights)
+                _light_sums(n, fs, blinn, e, mshin[code], lights, eye)
                 amb = np.float32(ambient)
                 ia = np.float32(1.0 - ambient)
                 kd = mkd[code]

@@ -110,7 +110,7 @@ def _clear(width, depth, ids, mc, ext):
 @njit(parallel=True, **_OPTS)
 def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
                 mcode, mplanes, lstarts, lbins, seg, ecol, faces, pos, bg, linecol, mcolor, mkd, mks,
-                mshin, mmode, mexp, mblinn, ortho, back, dray, unproj, ambient, has_point,
+                mshin, mmode, mexp, mblinn, ortho, back, dray, unproj, ambient, has_point, eye,
                 ltype, ldir, lpos, lcol, lrange, srgb, printer, lut, thresholds, zbuf, ibuf,
                 cbuf, abuf, ebuf, rowbuf, acc, fs, out, export, depth_full, ids_full, upto):
     """Draw, shade and encode every strip; out is (H, W, 3) uint8, the raster aa times.
@@ -141,7 +141,7 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
         tri = (starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mplanes)
         lin = (lstarts, lbins, seg, ecol)
         scene = (faces, pos, bg, linecol, (mcolor, mkd, mks, mshin, mmode, mexp, mblinn),
-                 (ortho, back, dray, unproj, ambient, has_point),
+                 (ortho, back, dray, unproj, ambient, has_point, eye),
                  (ltype, ldir, lpos, lcol, lrange))
         encoding = (srgb, printer, lut, thresholds)
         buf = (zbuf[t], ibuf[t], cbuf[t], abuf[t], ebuf[t], rowbuf[t], acc[t], fs[t])
