@@ -24,7 +24,6 @@ _PLANE_KIND = {
     shading.PHONG: raster.PLANE_NORMAL, shading.BLINN_PHONG: raster.PLANE_NORMAL,
     shading.HIDDEN_LINE: raster.PLANE_NONE, shading.WIREFRAME: raster.PLANE_NONE,
 }
-_MAX_EXPONENT = 256  # whole shininess up to this is raised by repeated squaring
 ITEMS_PER_TASK = 4096  # vertices or edges per task of a parallel loop
 FACE_TASKS_PER_THREAD = 4  # setup and binning: face chunks per thread
 
@@ -148,18 +147,10 @@ def _light_arrays(geo: Geometry):
 
 
 def _materials(geo: Geometry):
-    """The material table for the deferred pass, with the whole exponents (-1: not
-    whole, or above _MAX_EXPONENT: raised by `**`) and the Blinn flags."""
+    """The material table for the deferred pass, with the whole exponents and the Blinn
+    flags."""
     mblinn = (geo.mmode == shading.BLINN_PHONG).astype(np.int64)
-    return geo.mcolor, geo.mkd, geo.mks, geo.mshin, geo.mmode, _exponents(geo), mblinn
-
-
-def _exponents(geo: Geometry) -> np.ndarray:
-    """Per material row, its shininess if a whole number up to _MAX_EXPONENT (raised by
-    repeated squaring), else -1 (raised by `**`)."""
-    shin = geo.mshin
-    whole = (shin == np.floor(shin)) & (shin >= 0) & (shin <= _MAX_EXPONENT)
-    return np.where(whole, shin, -1).astype(np.int64)
+    return geo.mcolor, geo.mkd, geo.mks, geo.mshin, geo.mmode, geo.mexp, mblinn
 
 
 def _scratch(ws: Workspace) -> np.ndarray:
@@ -213,17 +204,16 @@ def _precomputed_colors(state: FrameState, geo: Geometry, cull_back: bool, ws: W
     if not (geo.mmode == shading.GOURAUD).any():
         return vcol, vcolb, fcol
     lights = _light_arrays(geo)
-    mexp = _exponents(geo)
     fs = _scratch(ws)
-    for k, v0, v1, f0, f1 in geo.spans:
-        mode = geo.mmode[k]
-        mat = (geo.mcolor[k], geo.mkd[k], geo.mks[k], geo.mshin[k], mexp[k])
-        if mode == shading.GOURAUD and v1 > v0:
-            kernel = (shading.vertex_colors if v1 - v0 >= PARALLEL_MIN
-                      else shading.vertex_colors_serial)
-            with numba.parallel_chunksize(ITEMS_PER_TASK // shading.CHUNK):
+    with numba.parallel_chunksize(ITEMS_PER_TASK // shading.CHUNK):  # chunks of vertices
+        for k, v0, v1, f0, f1 in geo.spans:
+            mat = (geo.mcolor[k], geo.mkd[k], geo.mks[k], geo.mshin[k], geo.mexp[k])
+            if geo.mmode[k] == shading.GOURAUD and v1 > v0:
+                kernel = (shading.vertex_colors if v1 - v0 >= PARALLEL_MIN
+                          else shading.vertex_colors_serial)
                 kernel(geo.pos[v0:v1], geo.nrm[v0:v1], *mat, ambient, eye.position,
-                       eye.back, ortho, lights, vcol[v0:v1], vcolb[v0:v1], not cull_back, fs)
+                       eye.back, ortho, lights, vcol[v0:v1], vcolb[v0:v1], not cull_back,
+                       fs)
     return vcol, vcolb, fcol
 
 
@@ -270,7 +260,7 @@ def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, v
         eye = geo.eye
         # a task per 4096 triangles (16 chunks of shading.CHUNK)
         with numba.parallel_chunksize(ITEMS_PER_TASK // shading.CHUNK):
-            shading.flat_planes(ntri, tflag, tmat, tsrc, mflat, _exponents(geo), geo.faces,
+            shading.flat_planes(ntri, tflag, tmat, tsrc, mflat, geo.mexp, geo.faces,
                                 geo.pos, geo.mcolor, geo.mkd, geo.mks, geo.mshin,
                                 float(ambient), eye.position, eye.back,
                                 bool(eye.orthographic), _light_arrays(geo), tpl, _scratch(ws),

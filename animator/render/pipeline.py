@@ -235,6 +235,7 @@ class Geometry:
     mkd: np.ndarray
     mks: np.ndarray
     mshin: np.ndarray
+    mexp: np.ndarray  # (M,) int64 whole shininess, or -1 (_material_table)
     mmode: np.ndarray  # (M,) int64 shading code
     moffset: np.ndarray  # (M,) polygon offset factor (hidden-line faces)
     # per object: (material row, vertex start, vertex end, face start, face end)
@@ -279,9 +280,14 @@ def _lights(state: FrameState):
     return ltype, ldir, lpos, lcol, lrange
 
 
+MAX_EXPONENT = 256  # a whole shininess up to this is raised by repeated squaring
+
+
 def _material_table(objs, modes, aa: int):
     """The material table, a row per object (one row of zeros if there is none):
-    color, diffuse, specular, shininess (>= 0), shading code, polygon offset factor."""
+    color, diffuse, specular, shininess (>= 0), its exponent for the lighting (the
+    shininess if a whole number up to MAX_EXPONENT, raised by repeated squaring; else
+    -1, raised by `**`), shading code, polygon offset factor."""
     n = max(len(objs), 1)
     mats = [o.material for o in objs]
     mcolor = np.zeros((n, 3))
@@ -292,12 +298,14 @@ def _material_table(objs, modes, aa: int):
     mks[: len(mats)] = [float(m.specular) for m in mats]
     mshin = np.zeros(n)
     mshin[: len(mats)] = [max(float(m.shininess), 0.0) for m in mats]
+    whole = (mshin == np.floor(mshin)) & (mshin <= MAX_EXPONENT)
+    mexp = np.where(whole, mshin, -1).astype(np.int64)
     mmode = np.zeros(n, np.int64)
     mmode[: len(mats)] = modes
     # faces pushed back by their depth slope, times the farthest a line pixel's
     # center lies from its edge (half the line width, and a margin)
     moffset = np.where(mmode == HIDDEN_LINE, 0.5 * aa + 1.0, 0.0)
-    return mcolor, mkd, mks, mshin, mmode, moffset
+    return mcolor, mkd, mks, mshin, mexp, mmode, moffset
 
 
 def _same(a, b) -> bool:
@@ -342,7 +350,7 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
     edraw = ws.get("edraw", (ne,), np.int8)
     cull_back = state.cull != "none"
 
-    mcolor, mkd, mks, mshin, mmode, moffset = _material_table(objs, modes, aa)
+    mcolor, mkd, mks, mshin, mexp, mmode, moffset = _material_table(objs, modes, aa)
     linecol = []
     spans = []
     line_color = None if state.line_color is None else np.asarray(state.line_color, np.float64)
@@ -420,6 +428,7 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
         eye=eye, pos=pos, nrm=nrm, clip=clip, vx=vx, vy=vy, vz=vz, viw=viw, vcode=vcode,
         faces=faces, fmat=fmat, edges=edges,
         ecol=ecol, edraw=edraw, linecol=np.array(linecol, dtype=np.float64).reshape(-1, 3),
-        mcolor=mcolor, mkd=mkd, mks=mks, mshin=mshin, mmode=mmode, moffset=moffset,
+        mcolor=mcolor, mkd=mkd, mks=mks, mshin=mshin, mexp=mexp, mmode=mmode,
+        moffset=moffset,
         spans=spans, ltype=ltype, ldir=ldir, lpos=lpos, lcol=lcol, lrange=lrange,
     )

@@ -99,12 +99,7 @@ def _colors(n, fs, color, kd, ks, shininess, e, ambient, lights, eye):
     """I (Phong's specular) of the n points in the scratch rows fs (positions relative
     to the eye), left in _DR.._DB."""
     _light_sums(n, fs, False, e, shininess, lights, eye)
-    amb = np.float32(ambient)
-    ia = np.float32(1.0 - ambient)
-    ks32 = np.float32(ks)
-    cr = np.float32(color[0] * kd)
-    cg = np.float32(color[1] * kd)
-    cb = np.float32(color[2] * kd)
+    cr, cg, cb, ks32, amb, ia = _lit_terms(color[0], color[1], color[2], kd, ks, ambient)
     for k in range(n):
         fs[_DR, k] = _lit(cr, amb, ia, fs[_DR, k], ks32, fs[_SR, k])
         fs[_DG, k] = _lit(cg, amb, ia, fs[_DG, k], ks32, fs[_SG, k])
@@ -240,7 +235,8 @@ def flat_planes(ntri, tflag, tmat, tsrc, mflat, mexp, faces, pos, mcolor, mkd, m
 #
 # The rasterizer leaves, per pixel of a strip, the raster triangle (ids) and what it shows
 # (mc: its material row, -1 for the background), and for phong / blinn-phong triangles
-# the float32 values of their normal planes (att: q0 / w, q1 / w, q2 / w). A row is
+# the float32 values of their normal planes (att: q0 / w, q1 / w, q2 / w), for gouraud
+# triangles those of their color / w. A row is
 # shaded run by run, a run being pixels side by side that show the same thing: a phong /
 # blinn-phong run is lit in chunks of CHUNK pixels, light by light, each step a plain
 # loop over contiguous arrays (they vectorise: unsigned indices or from 0, no calls;
@@ -251,7 +247,6 @@ def flat_planes(ntri, tflag, tmat, tsrc, mflat, mexp, faces, pos, mcolor, mkd, m
 # its rounding is some 1e-7 of a value, far below the 1 / 255 of an output level,
 # wherever the scene is. Rows come out as linear colors in rowbuf (3, width), planar,
 # float64.
-
 
 
 @njit(inline="always")
@@ -420,6 +415,15 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin):
 
 
 @njit(inline="always")
+def _lit_terms(r, g, b, kd, ks, ambient):
+    """The float32 constants of a material's I (color r, g, b): color * kd per channel,
+    ks, ambient and 1 - ambient (for _lit). Scalars, not the color row: a view made per
+    run costs reference counting."""
+    return (np.float32(r * kd), np.float32(g * kd), np.float32(b * kd), np.float32(ks),
+            np.float32(ambient), np.float32(1.0 - ambient))
+
+
+@njit(inline="always")
 def _lit(c, amb, ia, d, ks, s):
     """One channel of I: color * kd (c) lit by diffuse sum d and specular sum s,
     clamped to [0, 1]."""
@@ -537,13 +541,9 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                 blinn = mblinn[code] != 0
                 e = mexp[code]
                 _light_sums(n, fs, blinn, e, mshin[code], lights, eye)
-                amb = np.float32(ambient)
-                ia = np.float32(1.0 - ambient)
-                kd = mkd[code]
-                ks = np.float32(mks[code])
-                cr = np.float32(mcolor[code, 0] * kd)
-                cg = np.float32(mcolor[code, 1] * kd)
-                cb = np.float32(mcolor[code, 2] * kd)
+                cr, cg, cb, ks, amb, ia = _lit_terms(mcolor[code, 0], mcolor[code, 1],
+                                                     mcolor[code, 2], mkd[code], mks[code],
+                                                     ambient)
                 for k in range(n):
                     u = o + np.uint64(k)
                     outr[u] = _lit(cr, amb, ia, dr[k], ks, sr[k])
