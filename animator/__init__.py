@@ -4,7 +4,7 @@ A storyboard (YAML) flows one way: storyboard -> timeline -> frame state ->
 renderer -> encoder. The top-level API is small:
 
     sb = animator.load("storyboards/lecture.yaml")   # a validated Storyboard
-    tl = sb.timeline()                               # tracks, sampling, frame states
+    tl = animator.timeline(sb)                       # tracks, sampling, frame states
     img = animator.render_frame(sb, 1.5)             # (H, W, 3) uint8 at t = 1.5 s
     animator.render_video(sb, "renders/lecture.mp4")
     animator.easing.get("in-out-cubic")(0.25)        # 0.0625
@@ -18,12 +18,12 @@ from typing import Any
 from animator import runtime as _runtime  # noqa: F401
 
 __version__ = "0.1.0"
-__all__ = ["load", "render_frame", "render_video", "easing", "__version__"]
+__all__ = ["load", "timeline", "render_frame", "render_video", "easing", "__version__"]
 
 
 def __getattr__(name: str) -> Any:
     # imported on first use, so `import animator.easing` stays light
-    if name in ("load", "render_frame", "render_video"):
+    if name in ("load", "timeline", "render_frame", "render_video"):
         from animator import api
 
         return getattr(api, name)

@@ -1,8 +1,19 @@
-"""The Python API: load a storyboard, render one frame, render a video."""
+"""The Python API: load a storyboard, compile its timeline, render a frame or a video.
+
+    load(path)                  a validated, immutable Storyboard (plain data)
+    timeline(storyboard)        its compiled Timeline (once per Storyboard)
+    render_frame(sb, t)         the (H, W, 3) uint8 image at t seconds
+    render_video(sb, path)      the video file
+
+This is the top of the flow storyboard -> tweening -> scene -> render -> output: it is
+where the layers meet (the output layer is handed the frames to write, never the
+storyboard).
+"""
 from __future__ import annotations
 
 import os
-import weakref
+from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 from typing import Iterable, Iterator
 
@@ -10,9 +21,10 @@ import numpy as np
 
 from animator.errors import StoryboardError, UsageError
 from animator.storyboard.model import Storyboard
-from animator.timeline import Timeline, TimeLike
+from animator.tweening.compile import timeline
+from animator.tweening.track import Timeline, TimeLike
 
-_timelines: "weakref.WeakKeyDictionary[Storyboard, Timeline]" = weakref.WeakKeyDictionary()
+__all__ = ["load", "timeline", "render_frame", "render_video", "TimelineFrames"]
 
 
 def load(path: str | os.PathLike) -> Storyboard:
@@ -22,20 +34,12 @@ def load(path: str | os.PathLike) -> Storyboard:
     return load_storyboard(path)
 
 
-def timeline_of(storyboard: Storyboard) -> Timeline:
-    """The storyboard's compiled timeline, compiled once per Storyboard object."""
-    timeline = _timelines.get(storyboard)
-    if timeline is None:
-        timeline = _timelines[storyboard] = storyboard.timeline()
-    return timeline
-
-
 def render_frame(storyboard: Storyboard | Timeline, t: TimeLike) -> np.ndarray:
     """The frame at time t (seconds) as an (H, W, 3) uint8 array."""
     from animator.render import render
 
-    timeline = storyboard if isinstance(storyboard, Timeline) else timeline_of(storyboard)
-    return render(timeline.at(t))
+    tl = storyboard if isinstance(storyboard, Timeline) else timeline(storyboard)
+    return render(tl.at(t))
 
 
 def default_output(storyboard: Storyboard) -> Path:
@@ -49,7 +53,7 @@ def check_output(storyboard: Storyboard, out_path: str | os.PathLike | None = No
     A problem with `-o` is the command line's (UsageError); one with output.file or
     output.size is the storyboard's, at its line (StoryboardError).
     """
-    from animator.video import format_problem, size_problem
+    from animator.output.video import format_problem, size_problem
 
     path = Path(out_path) if out_path is not None else default_output(storyboard)
     problem = format_problem(path)
@@ -63,12 +67,51 @@ def check_output(storyboard: Storyboard, out_path: str | os.PathLike | None = No
     return path
 
 
-def frames(timeline: Timeline, indices: Iterable[int]) -> Iterator[np.ndarray]:
+def frames(tl: Timeline, indices: Iterable[int]) -> Iterator[np.ndarray]:
     """Render the frames with these indices, in order."""
     from animator.render import render
 
     for i in indices:
-        yield render(timeline.at(timeline.frame_time(i)))
+        yield render(tl.at(tl.frame_time(i)))
+
+
+@dataclass(frozen=True)
+class TimelineFrames:
+    """A timeline's frames, drawn by the renderer: what the output layer's chunked
+    renders (animator.output.farm) are handed. Plain data: it pickles to workers."""
+
+    timeline: Timeline
+
+    def frames(self, indices: range) -> Iterator[np.ndarray]:
+        return frames(self.timeline, indices)
+
+
+def render_identity(storyboard: Storyboard) -> list[tuple[str, bytes | str]]:
+    """What decides a storyboard's frames besides animator itself, as labelled parts
+    for output.farm.render_key: its text (or, built in code, its compiled timeline)
+    and every mesh's source, file digest and bytes."""
+    import pickle
+
+    parts: list[tuple[str, bytes | str]] = []
+    if storyboard.source_text:
+        parts.append(("storyboard", storyboard.source_text))
+    else:  # built in code: the compiled timeline is all there is
+        parts.append(("timeline", pickle.dumps(timeline(storyboard), protocol=5)))
+
+    def array(a: np.ndarray) -> None:
+        a = np.ascontiguousarray(a)
+        parts.append(("array", f"{a.dtype.str}{a.shape}".encode() + a.tobytes()))
+
+    for name, obj in storyboard.objects.items():
+        parts.append(("object", name))
+        parts.append(("mesh-source", obj.mesh.source))
+        parts.append(("mesh-file-sha256", obj.mesh.digest))
+        array(obj.mesh.vertices)
+        array(obj.mesh.faces)
+        for morph, vertices in sorted(obj.morphs.items()):
+            parts.append(("morph", morph))
+            array(vertices)
+    return parts
 
 
 def render_video(storyboard: Storyboard, out_path: str | os.PathLike | None = None, *,
@@ -79,40 +122,43 @@ def render_video(storyboard: Storyboard, out_path: str | os.PathLike | None = No
     """Render a storyboard (or frames `frame_range` of it) to a video file.
 
     The suffix chooses the format: .mp4, .webm, .gif, or none for a folder of PNG
-    frames named by frame number (animator.video.SUFFIXES).
+    frames named by frame number (animator.output.video.SUFFIXES).
 
     The file appears only when it is complete and decodes to the expected frame
     count; an earlier file at the same path is left as it was on any failure.
     `progress`: None shows a progress bar only on a terminal.
 
-    MP4 is rendered in chunks (animator.farm): one H.264 segment per chunk of
+    MP4 is rendered in chunks (animator.output.farm): one H.264 segment per chunk of
     `chunk_frames` frames, kept in a work folder beside the output until they are
     joined, so a render run again after an interruption renders only the missing
     chunks (`fresh=True` starts over). `workers`: local processes (default 1: this
-    process, kernels on every core, one encoder streaming every chunk); `scheduler`: the address of a Dask distributed scheduler to run
-    the chunks on instead. WebM, GIF and PNG sequences are rendered in one pass, in
-    this process. `manifest=True` also writes `OUTPUT.frames.sha256`: the SHA-256 of
-    every raw frame, one `frame_index sha256` line each.
+    process, kernels on every core, one encoder streaming every chunk); `scheduler`:
+    the address of a Dask distributed scheduler to run the chunks on instead. WebM,
+    GIF and PNG sequences are rendered in one pass, in this process. `manifest=True`
+    also writes `OUTPUT.frames.sha256`: the SHA-256 of every raw frame, one
+    `frame_index sha256` line each.
     """
+    from animator.output.farm import Encoding, frame_digest, render_chunked, write_manifest
+    from animator.output.video import VideoWriter, write_video, writer_for
     from animator.progress import Progress
-    from animator.video import VideoWriter, write_video, writer_for
 
     path = check_output(storyboard, out_path)
-    timeline = timeline_of(storyboard)
-    indices = frame_range if frame_range is not None else range(timeline.frame_count)
+    tl = timeline(storyboard)
+    indices = frame_range if frame_range is not None else range(tl.frame_count)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise UsageError(f"workers must be a positive integer, not {workers!r}")
     if chunk_frames is not None and (isinstance(chunk_frames, bool)
                                      or not isinstance(chunk_frames, int) or chunk_frames < 1):
         raise UsageError(f"chunk frames must be a positive integer, not {chunk_frames!r}")
+    out = storyboard.output
     with Progress(len(indices), enabled=progress if progress is not None else None) as bar:
         if writer_for(path) is VideoWriter:
-            from animator.farm import render_chunked
-
-            digests = render_chunked(storyboard, path, indices, workers=workers,
-                                     scheduler=scheduler, fresh=fresh, manifest=manifest,
-                                     chunk_frames=chunk_frames, progress=bar)
+            encoding = Encoding(size=tuple(out.size), fps=Fraction(out.fps), quality=out.quality)
+            digests = render_chunked(TimelineFrames(tl), render_identity(storyboard), encoding,
+                                     path, indices, workers=workers, scheduler=scheduler,
+                                     fresh=fresh, manifest=manifest, chunk_frames=chunk_frames,
+                                     progress=bar)
         else:  # cannot be joined by stream copy: one pass, here
             if scheduler or (workers or 1) > 1:
                 import warnings
@@ -121,23 +167,18 @@ def render_video(storyboard: Storyboard, out_path: str | os.PathLike | None = No
                               "in this process; --workers and --scheduler apply to MP4 only",
                               stacklevel=2)
             digests = []
-            source = frames(timeline, indices)
+            source = frames(tl, indices)
             if manifest:
-                source = _hashed(source, indices, digests)
-            write_video(source, path, size=storyboard.output.size,
-                        fps=storyboard.output.fps, quality=storyboard.output.quality,
+                source = _hashed(source, indices, digests, frame_digest)
+            write_video(source, path, size=out.size, fps=out.fps, quality=out.quality,
                         expected_frames=len(indices), progress=bar, first_frame=indices.start)
     if manifest:
-        from animator.farm import write_manifest
-
         write_manifest(path, digests)
     return path
 
 
-def _hashed(source: Iterator[np.ndarray], indices: range,
-            digests: list[tuple[int, str]]) -> Iterator[np.ndarray]:
-    from animator.farm import frame_digest
-
+def _hashed(source: Iterator[np.ndarray], indices: range, digests: list[tuple[int, str]],
+            digest) -> Iterator[np.ndarray]:
     for i, frame in zip(indices, source):
-        digests.append((i, frame_digest(frame)))
+        digests.append((i, digest(frame)))
         yield frame

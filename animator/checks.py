@@ -25,7 +25,7 @@ import numpy as np
 
 from animator.errors import Location
 from animator.storyboard.model import Storyboard
-from animator.timeline import Timeline
+from animator.tweening.track import Timeline
 
 #: At most this many frames are sampled for the camera checks.
 MAX_FRAMES = 600
@@ -47,9 +47,9 @@ def check(sb: Storyboard, timeline: Timeline | None = None,
           max_frames: int = MAX_FRAMES) -> list[Finding]:
     """Every authoring warning for the storyboard, in file order."""
     if timeline is None:
-        from animator.api import timeline_of
+        from animator.api import timeline
 
-        timeline = timeline_of(sb)
+        timeline = timeline(sb)
     findings = orientation_turns(sb)
     findings += camera_checks(sb, timeline, max_frames)
     return sorted(findings, key=lambda f: (f.location.line, f.location.col)

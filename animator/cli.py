@@ -21,16 +21,18 @@ from pathlib import Path
 
 from animator.errors import AnimatorError, ExternalFailure, StoryboardError, UsageError
 
-TIME = re.compile(r"^\s*(\d+(?:\.\d*)?|\.\d+)\s*(s|ms|f)?\s*$")
-
-
 def parse_time(text: str, fps: Fraction) -> Fraction:
-    """`1.5s`, `500ms`, `45f` (frames at fps) or a bare number of seconds, exactly."""
-    match = TIME.match(text)
-    if not match:
+    """`1.5s`, `500ms`, `45f` (frames at fps) or a bare number of seconds, exactly (the
+    storyboard's time grammar, animator.storyboard.units.time_from_text)."""
+    from animator.storyboard.units import time_from_text
+
+    try:
+        value = time_from_text(text, fps)
+    except ValueError:
+        value = None
+    if value is None or value < 0:
         raise UsageError(f"--at takes a time like 1.5s, 500ms or 45f, got '{text}'")
-    number, unit = Fraction(match.group(1)), match.group(2) or "s"
-    return {"s": number, "ms": number / 1000, "f": number / fps}[unit]
+    return value
 
 
 LOCATED = re.compile(r"^(?P<where>.+?:\d+:\d+): (?P<what>.*)$", re.DOTALL)
@@ -51,10 +53,10 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
 
 def _authoring_warnings(sb) -> None:
     """The authoring checks (animator.checks), printed as warnings."""
-    from animator.api import timeline_of
+    from animator.api import timeline
     from animator.checks import check
 
-    for finding in check(sb, timeline_of(sb)):
+    for finding in check(sb, timeline(sb)):
         print(finding, file=sys.stderr)
 
 
@@ -80,11 +82,11 @@ def _watching(args: argparse.Namespace, once) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from animator.api import check_output, load, timeline_of
+    from animator.api import check_output, load, timeline
 
     sb = load(args.storyboard)
     check_output(sb)  # what `render` would refuse (an odd size for MP4, say)
-    tl = timeline_of(sb)
+    tl = timeline(sb)
     _authoring_warnings(sb)
     faces = sum(len(o.mesh.faces) for o in sb.objects.values())
     print(f"{args.storyboard}: ok: {float(sb.output.duration):g} s, {tl.frame_count} frames at "
@@ -95,7 +97,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 def _cmd_still(args: argparse.Namespace) -> int:
     from animator.api import load, render_frame
-    from animator.output_files import write_png
+    from animator.output.files import write_png
     from animator.watch import storyboard_files
 
     def once() -> tuple[str, list]:
@@ -111,7 +113,7 @@ def _cmd_still(args: argparse.Namespace) -> int:
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from animator.api import load, render_video, timeline_of
+    from animator.api import load, render_video, timeline
     from animator.frames import parse_frame_range
     from animator.watch import storyboard_files
 
@@ -120,7 +122,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
         frame_range = None
         if args.frames:
             try:
-                frame_range = parse_frame_range(args.frames, timeline_of(sb).frame_count)
+                frame_range = parse_frame_range(args.frames, timeline(sb).frame_count)
             except ValueError as e:
                 raise UsageError(str(e)) from None
         _authoring_warnings(sb)
@@ -158,12 +160,12 @@ def _cmd_sheet(args: argparse.Namespace) -> int:
 
 
 def _cmd_curves(args: argparse.Namespace) -> int:
-    from animator.api import load, timeline_of
+    from animator.api import load, timeline
     from animator.inspect import fps_text, select, seconds
     from animator.plot import default_curves_path, write_curves
 
     sb = load(args.storyboard)
-    tl = timeline_of(sb)
+    tl = timeline(sb)
     names = select(tl, args.track)
     out = Path(args.output) if args.output else default_curves_path(sb.name)
     if out.suffix.lower() not in (".png", ".svg", ".pdf"):
@@ -181,21 +183,21 @@ def _cmd_curves(args: argparse.Namespace) -> int:
 def _cmd_info(args: argparse.Namespace) -> int:
     import json
 
-    from animator.api import load, timeline_of
+    from animator.api import load, timeline
     from animator.inspect import format_info, info_data
 
     sb = load(args.storyboard)
-    data = info_data(sb, timeline_of(sb))
+    data = info_data(sb, timeline(sb))
     print(json.dumps(data, indent=2) if args.json else format_info(data))
     return 0
 
 
 def _cmd_explain(args: argparse.Namespace) -> int:
-    from animator.api import load, timeline_of
+    from animator.api import load, timeline
     from animator.inspect import check_property, explain_data, format_explain
 
     sb = load(args.storyboard)
-    tl = timeline_of(sb)
+    tl = timeline(sb)
     t = _time_within(args.at, sb)
     names = [args.property] if args.property else list(tl.tracks)
     for name in names:
@@ -207,12 +209,12 @@ def _cmd_explain(args: argparse.Namespace) -> int:
 
 
 def _cmd_bake(args: argparse.Namespace) -> int:
-    from animator.api import load, timeline_of
+    from animator.api import load, timeline
     from animator.frames import parse_frame_range
     from animator.inspect import bake, bake_csv, select, write_bake
 
     sb = load(args.storyboard)
-    tl = timeline_of(sb)
+    tl = timeline(sb)
     names = select(tl, args.track)
     frames = None
     if args.frames:
@@ -255,7 +257,7 @@ def _positive(text: str) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from animator.farm import CHUNK_FRAMES
+    from animator.output.farm import CHUNK_FRAMES
 
     parser = argparse.ArgumentParser(
         prog="animator", description="Render keyframe storyboards (YAML) to shaded video.")

@@ -27,9 +27,9 @@ from typing import Any, Iterable
 import numpy as np
 
 from animator.errors import Location, UsageError
-from animator.output_files import atomic_write
+from animator.output.files import atomic_write
 from animator.storyboard.model import Storyboard
-from animator.timeline import Timeline
+from animator.tweening.track import Timeline
 
 CHANNELS = {
     "vector": ("x", "y", "z"), "euler": ("x", "y", "z"), "direction": ("x", "y", "z"),

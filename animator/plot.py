@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from animator.errors import ExternalFailure
-from animator.output_files import atomic_write
-from animator.timeline import Timeline
+from animator.output.files import atomic_write
+from animator.tweening.track import Timeline
 
 #: Samples of the uniform grid over the whole duration (frame times are added to it).
 GRID = 600

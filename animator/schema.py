@@ -18,19 +18,16 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
+from fractions import Fraction
 from typing import Any
 
-SCHEMA_URI = "https://json-schema.org/draft/2020-12/schema"
+from animator import properties
+from animator.properties import (
+    LIGHT_TYPES, MORPH_RESERVED, NAME_PATTERN, RESERVED, SHADINGS, TIME_PATTERN_NONNEGATIVE,
+    Property,
+)
 
-SHADINGS = ["wireframe", "hidden-line", "flat", "gouraud", "phong", "blinn-phong"]
-QUALITIES = ["draft", "good", "best"]
-PROJECTIONS = ["perspective", "orthographic"]
-LIGHT_TYPES = ["directional", "point"]
-ROTATION_ORDERS = ["xyz", "xzy", "yxz", "yzx", "zxy", "zyx"]
-CURVES = ["linear", "smooth", "step", "tcb"]
-LOOPS = ["hold", "cycle", "ping-pong"]
-RESERVED = ["camera", "at", "label", "ease"]
-NAME_PATTERN = "^[A-Za-z][A-Za-z0-9_-]*$"
+SCHEMA_URI = "https://json-schema.org/draft/2020-12/schema"
 # YAML 1.1's booleans, which animator reads as booleans (editors read YAML 1.2)
 YAML11_BOOLEANS = [w for word in ("yes", "no", "on", "off")
                    for w in (word, word.capitalize(), word.upper())]
@@ -91,7 +88,7 @@ def _names(value: dict, description: str) -> dict:
         "anyOf": [
             {"type": "null"},
             {"type": "object",
-             "propertyNames": {"pattern": NAME_PATTERN, "not": {"enum": RESERVED}},
+             "propertyNames": {"pattern": NAME_PATTERN, "not": {"enum": list(RESERVED)}},
              "additionalProperties": value},
         ],
     }
@@ -104,14 +101,80 @@ def _tracks(properties: list[str], who: str) -> dict:
             "additionalProperties": _ref("track")}
 
 
-MATERIAL_PROPERTIES = ["color", "diffuse", "specular", "shininess", "shading"]
-CAMERA_TRACKS = ["position", "look_at", "up", "fov", "near", "far", "height"]
+# color defaults as the contract writes them
+_COLOR_NAMES = {(1.0, 1.0, 1.0): "white", (0.0, 0.0, 0.0): "black"}
+
+
+def _json_default(prop: Property) -> Any:
+    """A property's default as the schema shows it (None: no default shown)."""
+    value = prop.default
+    if value is None:
+        return None
+    if prop.kind == "color":
+        return _COLOR_NAMES.get(tuple(value), list(value))
+    if prop.kind == "scale" and len(set(value)) == 1:
+        value = value[0]
+    if isinstance(value, tuple):
+        return [int(v) if float(v).is_integer() else v for v in value]
+    if isinstance(value, Fraction):
+        return int(value) if value.denominator == 1 else str(value)
+    if isinstance(value, float) and value.is_integer():
+        return int(value)
+    return value
+
+
+def _bounded(prop: Property) -> dict:
+    schema: dict[str, Any] = {"type": "integer" if prop.kind == "integer" else "number"}
+    for bound, open_, closed, opened in ((prop.low, prop.low_open, "minimum", "exclusiveMinimum"),
+                                         (prop.high, prop.high_open, "maximum",
+                                          "exclusiveMaximum")):
+        if bound is not None:
+            schema[opened if open_ else closed] = bound
+    return schema
+
+
+def value_schema(prop: Property) -> dict:
+    """The schema of a value of `prop` (by its kind in animator.properties)."""
+    kind = prop.kind
+    if kind in ("number", "integer"):
+        return _bounded(prop)
+    if kind in ("vector", "euler"):
+        return _ref("nonzero_vector" if prop.nonzero else "vector")
+    if kind == "direction":
+        return _ref("nonzero_vector")
+    if kind in ("scale", "color", "boolean", "orientation", "ease"):
+        return _ref(kind)
+    if kind == "quaternion":
+        return _ref("orientation")
+    if kind == "choice":
+        return _ref("shading") if prop.choices == SHADINGS else {"enum": list(prop.choices)}
+    if kind == "target":
+        return {"anyOf": [_ref("vector"), {"type": "string", "pattern": NAME_PATTERN}]}
+    raise AssertionError(f"{prop.owner}.{prop.name}: {kind} has a schema of its own")
+
+
+def property_schema(prop: Property) -> dict:
+    """The schema of `prop` in a definition: its value's, with its description and
+    default (and null where null means the default)."""
+    schema = dict(value_schema(prop))
+    if prop.nullable:
+        schema = {"anyOf": [schema, {"type": "null"}]}
+    schema["description"] = prop.doc
+    default = _json_default(prop)
+    if default is not None:
+        schema["default"] = default
+    return schema
+
+
+def _definition(owner: str, special: dict[str, dict] | None = None) -> dict[str, dict]:
+    """The schemas of the definable properties of `owner` (special ones as given)."""
+    special = special or {}
+    return {p.name: special[p.name] if p.name in special else property_schema(p)
+            for p in properties.of(owner) if p.definable}
 
 
 def _ease_names() -> list[str]:
-    from animator import easing
-
-    return [n for n in easing.names() if "(" not in n]
+    return [n for n in properties.ease_names() if "(" not in n]
 
 
 def _color_names() -> list[str]:
@@ -171,20 +234,12 @@ def _definitions() -> dict:
                   "a plane in the XZ plane, facing +Y (two triangles)"),
     }
 
-    material = {
-        "color": _with(_ref("color"), "The material's color", "white"),
-        "diffuse": _number("The lecture's reflectivity (above 1 warns)", 0.8, minimum=0),
-        "specular": _number("The second reflectivity, for highlights (above 1 warns)",
-                            0.5, minimum=0),
-        "shininess": _number("The highlight exponent n", 8, minimum=0),
-        "shading": {"description": "Overrides render.shading; null: render.shading",
-                    "anyOf": [_ref("shading"), {"type": "null"}]},
-    }
+    material = _definition("material")
 
     boolean = {"description": "true or false (YAML 1.1's yes, no, on and off work too)",
                "anyOf": [{"type": "boolean"}, {"enum": YAML11_BOOLEANS}]}
 
-    time_pattern = (r"^\s*\+?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?\s*(s|ms|f)?\s*$")
+    time_pattern = TIME_PATTERN_NONNEGATIVE
     ease_functions = (r"^\s*((in|out|in-out)-(back|elastic)|cubic-bezier|steps|linear|spring)"
                       r"\s*\(.*\)\s*$")
     return {
@@ -261,26 +316,12 @@ def _definitions() -> dict:
                                        "frames cannot name it, so it has no tracks)",
                              nullable=True),
         "named_material": _mapping(
-            {**material, "tracks": _tracks(MATERIAL_PROPERTIES, "the material")},
+            {**material, "tracks": _tracks(list(properties.keyable("material")),
+                                           "the material")},
             "A material; several objects may share it, and keying it changes all of them",
             nullable=True),
         "track": _mapping({
-            "curve": _enum(CURVES, "The path through the keys: linear, smooth (never "
-                                   "overshoots its keys), step, or tcb (Kochanek-Bartels)",
-                           "linear"),
-            "pace": {"description": "uniform: constant speed along the curve from the first "
-                                    "key to the last (the keys' eases are then ignored); "
-                                    "null: no pacing",
-                     "anyOf": [{"const": "uniform"}, {"type": "null"}]},
-            "ease": _with(_ref("ease"), "The track's own ease (with pace: uniform)", "linear"),
-            "loop": _enum(LOOPS, "After the last key: hold the value, cycle, or ping-pong",
-                          "hold"),
-            "clamp": _with(_ref("boolean"), "Keep eased values inside the range of the two "
-                                            "keys", False),
-            "tension": _number("Kochanek-Bartels tension (curve: tcb), usually -1..1", 0),
-            "continuity": _number("Kochanek-Bartels continuity (curve: tcb), usually -1..1",
-                                  0),
-            "bias": _number("Kochanek-Bartels bias (curve: tcb), usually -1..1", 0),
+            **_definition("track"),
         }, "Options of one property's track", nullable=True),
     }
 
@@ -293,46 +334,50 @@ def _keyed(schema: dict) -> dict:
         "required": ["value"], "additionalProperties": False}]}
 
 
+_OWNER_NOUNS = {"object": "objects", "light": "lights", "material": "materials",
+                "camera": "the camera"}
+
+
+def _keyed_on(name: str) -> str:
+    """Who has keyable property `name`: 'objects, point lights, the camera'."""
+    who = []
+    for owner, noun in _OWNER_NOUNS.items():
+        try:
+            prop = properties.get(owner, name)
+        except KeyError:
+            continue
+        if not prop.keyable:
+            continue
+        if owner == "light" and prop.light_types is not None:
+            noun = " and ".join(f"{t} lights" for t in prop.light_types)
+        who.append(noun)
+    return ", ".join(who)
+
+
 def _keyframe() -> dict:
-    positive = {"type": "number", "exclusiveMinimum": 0}
-    keyable = {
-        "position": (_ref("vector"), "objects, point lights, the camera"),
-        "rotation": (_ref("vector"), "objects: Euler degrees, each angle tweened on its own"),
-        "orientation": (_ref("orientation"), "objects: slerp along the shortest arc"),
-        "scale": (_ref("scale"), "objects"),
-        "visible": (_ref("boolean"), "objects (switches)"),
-        "morph": ({"type": "object",
-                   "propertyNames": {"pattern": NAME_PATTERN, "not": {"enum": ["value", "ease"]}},
-                   "additionalProperties": _keyed({"type": "number"})},
-                  "objects: morph weights by name, e.g. {squash: 0.7}"),
-        "color": (_ref("color"), "lights and materials (tweened in linear light)"),
-        "intensity": ({"type": "number", "minimum": 0}, "lights"),
-        "direction": (_ref("nonzero_vector"), "directional lights (along the great circle)"),
-        "range": (positive, "point lights"),
-        "diffuse": ({"type": "number", "minimum": 0}, "materials"),
-        "specular": ({"type": "number", "minimum": 0}, "materials"),
-        "shininess": ({"type": "number", "minimum": 0}, "materials"),
-        "shading": (_ref("shading"), "materials (switches)"),
-        "look_at": ({"anyOf": [_ref("vector"), {"type": "string", "pattern": NAME_PATTERN}]},
-                    "the camera: a point or an object's name"),
-        "up": (_ref("nonzero_vector"), "the camera"),
-        "fov": ({"type": "number", "exclusiveMinimum": 0, "exclusiveMaximum": 180},
-                "the camera: vertical degrees"),
-        "near": (positive, "the camera"),
-        "far": (positive, "the camera"),
-        "height": (positive, "the camera: orthographic view height"),
-    }
-    properties: dict[str, Any] = {
+    keyable: dict[str, tuple[dict, str]] = {}
+    for prop in properties.PROPERTIES:
+        if not prop.keyable or prop.name in keyable:
+            continue
+        if prop.name == "morph":
+            schema = {"type": "object",
+                      "propertyNames": {"pattern": NAME_PATTERN,
+                                        "not": {"enum": list(MORPH_RESERVED)}},
+                      "additionalProperties": _keyed({"type": "number"})}
+            keyable["morph"] = (schema, "objects: morph weights by name, e.g. {squash: 0.7}")
+            continue
+        keyable[prop.name] = (value_schema(prop), _keyed_on(prop.name))
+    entries: dict[str, Any] = {
         "ease": _with(_ref("ease"), "The ease of everything keyed in this entity here"),
     }
     for name, (schema, who) in keyable.items():
         keyed = _keyed(schema)
         keyed["description"] = f"Keyable on {who}"
-        properties[name] = keyed
+        entries[name] = keyed
     entity = {"type": "object",
               "description": "An object, light, material or camera: the values its "
                              "properties take at this time",
-              "properties": properties, "additionalProperties": False}
+              "properties": entries, "additionalProperties": False}
     return {
         "type": "object",
         "description": "A key frame: its time, and the values properties take then. A "
@@ -350,125 +395,86 @@ def _keyframe() -> dict:
     }
 
 
-def schema() -> dict:
-    """The JSON Schema of the storyboard format, as a dict."""
-    positive = {"type": "number", "exclusiveMinimum": 0}
-    output = _mapping({
-        "size": {"type": "array", "description": "[width, height] in pixels; MP4 needs both "
-                                                 "even", "default": [640, 480],
-                 "items": {"type": "integer", "minimum": 1, "maximum": 8192},
-                 "minItems": 2, "maxItems": 2},
-        "fps": {"description": "Frames per second, greater than 0 and at most 1000: a number "
-                               "(24, 29.97) or a fraction N/D such as 30000/1001",
-                "default": 30,
-                "anyOf": [{"type": "number", "exclusiveMinimum": 0, "maximum": 1000},
-                          {"type": "string",
-                           "pattern": r"^\s*(\d+\s*/\s*\d+|\+?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?)"
-                                      r"\s*$"}]},
-        "duration": _with(_ref("time"), "The video's length; default: the time of the last "
-                                        "key frame (0 gives one frame)"),
-        "loop": _with(_ref("boolean"), "true leaves out the last frame so the video loops "
-                                       "seamlessly", False),
-        "background": _with(_ref("color"), "The background color", "black"),
-        "file": {"type": "string", "description": "Where `animator render` writes, relative "
-                                                  "to the current directory (no '..', not "
-                                                  "absolute); default renders/<name>.mp4. "
-                                                  "The suffix picks the format: .mp4, .webm, "
-                                                  ".gif, or none for a folder of PNG frames",
-                 "minLength": 1, "pattern": r"^(?![/\\~])(?![A-Za-z]:)(?!.*(^|[/\\])\.\.([/\\]|$))"
-                                            r".*[^/\\]$"},
-        "quality": _enum(QUALITIES, "Encoder settings: draft, good or best", "good"),
-    }, "The video: size, frame rate, duration, looping, background, file, quality",
-        nullable=True)
-    render = _mapping({
-        "shading": _with(_ref("shading"), "How faces are drawn, unless a material says",
-                         "phong"),
-        "ambient": _number("The share of the ambient term f_amb", 0.25, minimum=0, maximum=1),
-        "cull": _enum(["back", "none"], "back: faces seen from behind are not drawn; none: "
-                                        "they are, lit as seen from the eye", "back"),
-        "antialias": {"type": "integer", "minimum": 1, "maximum": 4, "default": 1,
-                      "description": "Supersampling: N x N samples per pixel"},
-        "encoding": _enum(["srgb", "linear"], "srgb: light in linear light and apply the sRGB "
-                                              "curve; linear: the lecture's plain 8-bit "
-                                              "arithmetic", "srgb"),
-        "tone": _enum(["radiometric", "printer"], "printer inverts every final value (black "
-                                                  "= 255)", "radiometric"),
-        "line_color": {"description": "The color of wireframe and hidden-line edges; null: "
-                                      "each material's color",
-                       "anyOf": [_ref("color"), {"type": "null"}]},
-    }, "How frames are drawn", nullable=True)
-    camera = _mapping({
-        "position": _with(_ref("vector"), "Where the camera is", [0, 0, 5]),
-        "look_at": {"description": "A point, or an object's name (its world position)",
-                    "default": [0, 0, 0],
-                    "anyOf": [_ref("vector"), {"type": "string", "pattern": NAME_PATTERN}]},
-        "up": _with(_ref("nonzero_vector"), "Up; when parallel to the view, [0, 0, -1] is used",
-                    [0, 1, 0]),
-        "fov": _number("Vertical field of view in degrees (perspective)", 45,
-                       exclusive_minimum=0, exclusive_maximum=180),
-        "near": _with(positive, "The near plane's distance", 0.1),
-        "far": _with(positive, "The far plane's distance, greater than near", 100),
-        "projection": _enum(PROJECTIONS, "perspective or orthographic (not keyable)",
-                            "perspective"),
-        "height": _with(positive, "The orthographic view height in scene units", 2),
-        "tracks": _tracks(CAMERA_TRACKS, "the camera"),
-    }, "The one camera", nullable=True)
-    light_properties = {
-        "type": _enum(LIGHT_TYPES, "directional or point (not keyable)", "directional"),
-        "direction": _with(_ref("nonzero_vector"), "The way the light travels (directional)",
-                           [1, -1, -1]),
-        "position": _with(_ref("vector"), "Where the light is (point)", [0, 0, 0]),
-        "range": _with(positive, "Falloff 1 / (1 + (d / range)^2) (point)", 10),
-        "color": _with(_ref("color"), "The light's color", "white"),
-        "intensity": _number("Multiplies the color", 1, minimum=0),
-        "tracks": _tracks(["color", "intensity", "direction", "position", "range"], "the light"),
-    }
-    light = {
+def _light() -> dict:
+    """A light: its properties, and for each type the ones it lacks refused."""
+    light_properties = {**_definition("light"),
+                        "tracks": _tracks(list(properties.keyable("light")), "the light")}
+    default_type = properties.get("light", "type").default
+    rules = []
+    for kind in LIGHT_TYPES:
+        lacks = list(properties.light_only(kind))
+        if not lacks:
+            continue
+        test: dict[str, Any] = {"properties": {"type": {"const": kind}}}
+        if kind != default_type:
+            test["required"] = ["type"]
+        rules.append({"if": test, "then": {"properties": {
+            **{name: False for name in lacks},
+            "tracks": {"propertyNames": {"not": {"enum": lacks}}}}}})
+    return {
         "description": "A light; with no lights, one white directional light "
                        "('default-light') travels along [1, -1, -1]",
         "anyOf": [{"type": "null"}, {
             "type": "object", "properties": light_properties, "additionalProperties": False,
-            "if": {"properties": {"type": {"const": "point"}}, "required": ["type"]},
-            "then": {"properties": {"direction": False, "tracks": {
-                "propertyNames": {"not": {"enum": ["direction"]}}}}},
-            "else": {"properties": {"position": False, "range": False, "tracks": {
-                "propertyNames": {"not": {"enum": ["position", "range"]}}}}},
+            "allOf": rules,
         }],
     }
+
+
+def schema() -> dict:
+    """The JSON Schema of the storyboard format, as a dict."""
+    size = properties.get("output", "size")
+    output = _mapping(_definition("output", {
+        "size": {"type": "array", "description": size.doc, "default": list(size.default),
+                 "items": {"type": "integer", "minimum": 1, "maximum": properties.MAX_SIZE},
+                 "minItems": 2, "maxItems": 2},
+        "fps": {"description": properties.get("output", "fps").doc,
+                "default": 30,
+                "anyOf": [{"type": "number", "exclusiveMinimum": 0,
+                           "maximum": properties.MAX_FPS},
+                          {"type": "string",
+                           "pattern": r"^\s*(\d+\s*/\s*\d+|\+?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?)"
+                                      r"\s*$"}]},
+        "duration": _with(_ref("time"), properties.get("output", "duration").doc),
+        "file": {"type": "string",
+                 "description": properties.get("output", "file").doc + ": " + ", ".join(
+                     s or "none for a folder of PNG frames" for s in properties.output_suffixes()),
+                 "minLength": 1, "pattern": r"^(?![/\\~])(?![A-Za-z]:)(?!.*(^|[/\\])\.\.([/\\]|$))"
+                                            r".*[^/\\]$"},
+    }), "The video: size, frame rate, duration, looping, background, file, quality",
+        nullable=True)
+    render = _mapping(_definition("render"), "How frames are drawn", nullable=True)
+    camera = _mapping({**_definition("camera"),
+                       "tracks": _tracks(list(properties.keyable("camera")), "the camera")},
+                      "The one camera", nullable=True)
+    morph_tracks = "|".join(p for p in properties.keyable("object") if p != "morph")
     obj = {
         "type": "object",
         "description": "An object: a mesh with a material, placed by parent x T x R x S",
         "properties": {
-            "mesh": _ref("mesh"),
-            "material": {"description": "A material's name, an inline material, or null "
-                                        "(the default material)",
-                         "anyOf": [{"type": "string", "pattern": NAME_PATTERN},
-                                   _ref("material")]},
-            "position": _with(_ref("vector"), "Position", [0, 0, 0]),
-            "rotation": _with(_ref("vector"), "Euler degrees [x, y, z], applied in "
-                                              "rotation_order (xyz: R = Rz Ry Rx)", [0, 0, 0]),
-            "orientation": _ref("orientation"),
-            "rotation_order": _enum(ROTATION_ORDERS, "The order of the Euler rotations",
-                                    "xyz"),
-            "scale": _with(_ref("scale"), "Scale", 1),
-            "parent": {"type": ["string", "null"], "pattern": NAME_PATTERN,
-                       "description": "Another object's name; null: none"},
-            "visible": _with(_ref("boolean"), "Drawn or not (not inherited)", True),
-            "smooth": {"description": "true (smooth everywhere), false (nothing), or a crease "
-                                      "angle in degrees: which faces share vertex normals",
-                       "default": 30,
-                       "anyOf": [_ref("boolean"),
-                                 {"type": "number", "minimum": 0, "maximum": 180}]},
-            "morphs": {"type": "object", "description": "Morph targets by name: meshes with "
-                                                        "the same vertices in the same order",
-                       "propertyNames": {"pattern": NAME_PATTERN,
-                                         "not": {"enum": ["value", "ease"]}},
-                       "additionalProperties": {
-                           "type": "object", "properties": {"file": {"type": "string"}},
-                           "required": ["file"], "additionalProperties": False}},
+            **_definition("object", {
+                "mesh": _ref("mesh"),
+                "material": {"description": properties.get("object", "material").doc,
+                             "anyOf": [{"type": "string", "pattern": NAME_PATTERN},
+                                       _ref("material")]},
+                "orientation": _ref("orientation"),
+                "parent": {"type": ["string", "null"], "pattern": NAME_PATTERN,
+                           "description": properties.get("object", "parent").doc},
+                "smooth": {"description": properties.get("object", "smooth").doc +
+                           ": which faces share vertex normals", "default": 30,
+                           "anyOf": [_ref("boolean"),
+                                     {"type": "number", "minimum": 0, "maximum": 180}]},
+                "morphs": {"type": "object",
+                           "description": properties.get("object", "morphs").doc,
+                           "propertyNames": {"pattern": NAME_PATTERN,
+                                             "not": {"enum": list(MORPH_RESERVED)}},
+                           "additionalProperties": {
+                               "type": "object", "properties": {"file": {"type": "string"}},
+                               "required": ["file"], "additionalProperties": False}},
+            }),
             "tracks": {"type": "object", "description": "Track options per property",
-                       "propertyNames": {"pattern": r"^(position|rotation|orientation|scale|"
-                                                    r"visible|morph\.[A-Za-z][A-Za-z0-9_-]*)$"},
+                       "propertyNames": {"pattern": rf"^({morph_tracks}|"
+                                                    r"morph\.[A-Za-z][A-Za-z0-9_-]*)$"},
                        "additionalProperties": _ref("track")},
         },
         "required": ["mesh"],
@@ -489,7 +495,7 @@ def schema() -> dict:
             "output": output,
             "render": render,
             "camera": camera,
-            "lights": _names(light, "Lights by name"),
+            "lights": _names(_light(), "Lights by name"),
             "materials": _names(_ref("named_material"), "Materials by name"),
             "objects": _names(obj, "Objects by name"),
             "keyframes": {"description": "The key frames, in time order",
@@ -508,6 +514,6 @@ def schema_text() -> str:
 
 def write_schema(out: str | os.PathLike) -> Path:
     """Write the schema to `out` (the file appears only when complete)."""
-    from animator.output_files import atomic_write
+    from animator.output.files import atomic_write
 
     return atomic_write(out, lambda temp: temp.write_text(schema_text(), encoding="utf-8"))

@@ -292,7 +292,7 @@ def make_sheet(sb: Storyboard, between: int = 0, width: int = DEFAULT_WIDTH) -> 
     """The storyboard sheet as an image, with where each panel is."""
     from PIL import Image, ImageDraw
 
-    from animator.api import render_frame, timeline_of
+    from animator.api import render_frame, timeline
 
     if not 0 <= between <= MAX_BETWEEN:
         raise ValueError(f"between must be 0..{MAX_BETWEEN}, not {between}")
@@ -302,7 +302,7 @@ def make_sheet(sb: Storyboard, between: int = 0, width: int = DEFAULT_WIDTH) -> 
     layout = _layout(sb, shots_, width)
     pw, ph = layout.panel
     small = panel_storyboard(sb, (pw, ph))
-    timeline = timeline_of(small)
+    timeline = timeline(small)
 
     image = Image.new("RGB", (width, layout.height), PAPER)
     draw = ImageDraw.Draw(image)
@@ -378,7 +378,7 @@ def _caption(draw, lines, x: int, y: int) -> None:
 def write_sheet(sb: Storyboard, out: str | os.PathLike, between: int = 0,
                 width: int = DEFAULT_WIDTH) -> Sheet:
     """Make the sheet and write it as PNG (the file appears only when complete)."""
-    from animator.output_files import write_png
+    from animator.output.files import write_png
 
     sheet = make_sheet(sb, between=between, width=width)
     write_png(sheet.image, Path(out))

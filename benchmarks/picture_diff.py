@@ -100,11 +100,11 @@ def _variants() -> dict:
 
 
 def _storyboard_states() -> dict:
-    from animator.api import load, timeline_of
+    from animator.api import load, timeline
 
     states = {}
     for path in sorted((ROOT / "storyboards").glob("*.yaml")):
-        timeline = timeline_of(load(path))
+        timeline = timeline(load(path))
         duration = float(timeline.duration)
         for i in range(5):
             t = round(duration * i / 4, 6)

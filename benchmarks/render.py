@@ -30,6 +30,7 @@ is printed before and after.
 """
 from __future__ import annotations
 
+import animator
 import argparse
 import os
 import platform
@@ -307,12 +308,13 @@ def _animator(args: list[str], cwd: Path, **env) -> tuple[float, int | None, str
 
 def _ffmpeg_command(size, fps, quality: str, raw: Path, out: Path) -> list[str]:
     """The very command VideoWriter runs, reading `raw` instead of its pipe."""
-    from animator.video import QUALITY, VideoWriter, _ffmpeg_exe
+    from animator.output.video import QUALITY, VideoWriter, ffmpeg_exe
 
     stub = types.SimpleNamespace(size=tuple(size), fps=Fraction(fps),
                                  settings=QUALITY[quality], partial_path=out, quality=quality,
-                                 pix_fmt=VideoWriter.pix_fmt)
-    command = VideoWriter._command(stub, _ffmpeg_exe())
+                                 pix_fmt=VideoWriter.pix_fmt, threads=None, x264_params=None,
+                                 force_key_frames=None, muxer=None)
+    command = VideoWriter._command(stub, ffmpeg_exe())
     command[command.index("-i") + 1] = str(raw)
     return command
 
@@ -322,7 +324,7 @@ def end_to_end(tmp: Path, video_runs: int) -> None:
     pipe to one ffmpeg."""
     import animator
     from animator.render import render
-    from animator.video import QUALITY, count_frames
+    from animator.output.video import QUALITY, count_frames
 
     board = tmp / "dense-turning.yaml"
     board.write_text(dense_board(10))
@@ -336,11 +338,11 @@ def end_to_end(tmp: Path, video_runs: int) -> None:
     preset, crf = QUALITY[quality]
     # ffmpeg alone: the same frames, rendered once to a raw file in the pixel format
     # VideoWriter sends (yuv420p, converted as VideoWriter converts them)
-    from animator.video import VideoWriter
-    from animator.yuv import to_yuv420
+    from animator.output.video import VideoWriter
+    from animator.output.yuv import to_yuv420
 
     raw = tmp / "frames.raw"
-    tl = sb.timeline()
+    tl = animator.timeline(sb)
     with open(raw, "wb") as f:
         for i in range(tl.frame_count):
             frame = render(tl.at(tl.frame_time(i)))
@@ -357,8 +359,8 @@ def end_to_end(tmp: Path, video_runs: int) -> None:
     direct_py = (
         "import sys, animator\n"
         "from animator.api import frames\n"
-        "from animator.video import write_video\n"
-        "sb = animator.load(sys.argv[1]); tl = sb.timeline()\n"
+        "from animator.output.video import write_video\n"
+        "sb = animator.load(sys.argv[1]); tl = animator.timeline(sb)\n"
         "write_video(frames(tl, range(tl.frame_count)), sys.argv[2], size=sb.output.size,\n"
         "            fps=sb.output.fps, quality=sb.output.quality,\n"
         "            expected_frames=tl.frame_count)\n")
@@ -385,7 +387,7 @@ def end_to_end(tmp: Path, video_runs: int) -> None:
 
 
 def _timed_render(tmp: Path, board: Path, name: str, *extra: str) -> tuple[float, int]:
-    from animator.video import count_frames
+    from animator.output.video import count_frames
 
     out = tmp / f"{name}.mp4"
     command = [sys.executable, "-m", "animator", "render", str(board), "-o", str(out), "-q",

@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 import animator
-from animator.api import timeline_of
+from animator.api import timeline
 from animator.checks import camera_checks, check, orientation_turns
 from animator.cli import main, warning_line
 from animator.storyboard.loader import loads
@@ -95,7 +95,7 @@ keyframes:
 @pytest.fixture(scope="module")
 def fly_through():
     sb = loads(FLY_THROUGH, "fly.yaml")
-    return sb, camera_checks(sb, timeline_of(sb))
+    return sb, camera_checks(sb, timeline(sb))
 
 
 def test_a_camera_through_an_object_is_named_with_its_frames(fly_through):
@@ -126,7 +126,7 @@ def test_an_object_never_in_view_is_named(fly_through):
 def test_an_object_in_view_somewhere_is_not_named():
     text = FLY_THROUGH.replace("look_at: [0, 0, -60]}", "look_at: [0, 0, 60]}")
     sb = loads(text, "fly.yaml")
-    assert not [f for f in camera_checks(sb, timeline_of(sb)) if "'behind'" in f.message]
+    assert not [f for f in camera_checks(sb, timeline(sb)) if "'behind'" in f.message]
 
 
 def test_a_big_floor_under_the_camera_is_not_cut():
@@ -139,13 +139,13 @@ keyframes:
     camera: {position: [0, 1.5, -6]}
 """
     sb = loads(text, "floor.yaml")
-    assert camera_checks(sb, timeline_of(sb)) == []
+    assert camera_checks(sb, timeline(sb)) == []
 
 
 @pytest.mark.parametrize("name", STORYBOARDS)
 def test_the_shipped_storyboards_have_no_camera_trouble(name):
     sb = animator.load(ROOT / "storyboards" / name)
-    assert camera_checks(sb, timeline_of(sb)) == []
+    assert camera_checks(sb, timeline(sb)) == []
     check(sb)  # and the whole check runs
 
 

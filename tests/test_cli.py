@@ -10,7 +10,7 @@ import pytest
 from PIL import Image
 
 from animator.cli import main
-from animator.video import count_frames
+from animator.output.video import count_frames
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -86,7 +86,7 @@ def test_a_failed_render_leaves_the_earlier_output_byte_identical(board, tmp_pat
     out = tmp_path / "renders" / "small.mp4"
     out.parent.mkdir()
     out.write_bytes(b"an earlier render")
-    import animator.video as video
+    import animator.output.video as video
 
     monkeypatch.setattr(video.imageio_ffmpeg, "get_ffmpeg_exe", lambda: str(tmp_path / "nope"))
     (tmp_path / "nope").write_text("#!/bin/sh\nexit 1\n")

@@ -6,6 +6,7 @@ for any keys.
 """
 from __future__ import annotations
 
+import animator
 import math
 import pickle
 import re
@@ -19,10 +20,10 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from scipy.interpolate import PchipInterpolator
 
-from animator import curves, easing
+from animator.tweening import curves, easing
 from animator.storyboard.loader import loads
 from animator.storyboard.model import Camera, Object, TrackOptions
-from animator.timeline import Track
+from animator.tweening.track import Track
 from builders import mesh, storyboard
 
 F = Fraction
@@ -410,7 +411,7 @@ def test_a_float_just_outside_1e_9_is_not_on_the_key():
 
 def test_frame_300_of_30_fps_lands_on_the_10s_key_even_with_ntsc_rates():
     sb = storyboard([(10, {"camera.fov": (90, "hold")})])
-    tl = sb.timeline()
+    tl = animator.timeline(sb)
     assert tl.value("camera.fov", tl.frame_time(300)) == 90.0
     assert tl.value("camera.fov", tl.frame_time(299)) == 45.0
     text = """
@@ -421,7 +422,7 @@ keyframes:
   - at: 1001s
     camera: {fov: {value: 20, ease: hold}}
 """
-    tl = loads(text, "test.yaml").timeline()
+    tl = animator.timeline(loads(text, "test.yaml"))
     assert tl.frame_time(300) == F(1001, 100)
     assert tl.value("camera.fov", tl.frame_time(300)) == 90.0
     assert tl.value("camera.fov", float(tl.frame_time(300))) == 90.0
@@ -461,7 +462,7 @@ keyframes:
 
 
 def test_a_storyboard_and_the_api_agree():
-    tl = loads(MOTION, "test.yaml").timeline()
+    tl = animator.timeline(loads(MOTION, "test.yaml"))
     # camera.fov: smooth through two keys, retimed by in-out-cubic
     for p in (0.2, 0.5, 0.9):
         u = easing.get("in-out-cubic")(p)
@@ -489,7 +490,7 @@ def test_a_storyboard_and_the_api_agree():
 
 
 def test_sample_shapes_and_vectorised_equals_one_at_a_time():
-    tl = loads(MOTION, "test.yaml").timeline()
+    tl = animator.timeline(loads(MOTION, "test.yaml"))
     times = list(np.linspace(-1, 4, 37)) + [F(1), F(3), F(7, 3)]
     for name, shape in (("ball.position", (3,)), ("sun.color", (3,)), ("clay.shininess", ()),
                         ("camera.fov", ()), ("ball.orientation", (4,)),
@@ -502,9 +503,10 @@ def test_sample_shapes_and_vectorised_equals_one_at_a_time():
 
 @pytest.mark.filterwarnings("ignore:.*pace. uniform")
 def test_timelines_with_every_curve_pickle():
-    tl = loads(MOTION.replace("{curve: smooth}\n      orientation",
-                              "{curve: smooth, pace: uniform, ease: in-sine}\n      orientation"),
-               "test.yaml").timeline()
+    tl = animator.timeline(loads(
+        MOTION.replace("{curve: smooth}\n      orientation",
+                       "{curve: smooth, pace: uniform, ease: in-sine}\n      orientation"),
+        "test.yaml"))
     again = pickle.loads(pickle.dumps(tl))
     t = np.linspace(0, 3, 50)
     for name in ("ball.position", "ball.orientation", "sun.direction", "clay.shininess"):
@@ -528,6 +530,6 @@ def test_storyboards_made_in_code_take_track_options():
                               tracks={"position": TrackOptions(curve="smooth")})}
     sb = storyboard([(2, {"ball.position": (4, 0, 0), "camera.fov": 90})], objects=objects,
                     camera=Camera(tracks={"fov": TrackOptions(curve="step")}))
-    tl = sb.timeline()
+    tl = animator.timeline(sb)
     assert tl.value("ball.position", 0.5)[0] == pytest.approx(4 * 0.15625, abs=1e-15)
     assert tl.value("camera.fov", 1.9) == 45.0 and tl.value("camera.fov", 2) == 90.0

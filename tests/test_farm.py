@@ -11,10 +11,10 @@ from pathlib import Path
 import pytest
 
 import animator
-from animator import farm
+from animator.output import farm
 from animator.cli import main
 from animator.errors import ExternalFailure
-from animator.video import count_frames
+from animator.output.video import count_frames
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -211,7 +211,7 @@ def test_a_resume_without_a_manifest_keeps_every_finished_chunk(board, tmp_path,
 
 def test_a_render_in_this_process_runs_one_encoder_for_all_its_chunks(board, tmp_path,
                                                                      monkeypatch, reference):
-    from animator import video
+    from animator.output import video
 
     started = []
     real_start = video.VideoWriter._start
@@ -246,15 +246,21 @@ def test_missing_chunks_between_finished_ones_are_rendered_in_runs(board, tmp_pa
 
 @pytest.fixture
 def timeline(board):
-    from animator.api import timeline_of
-
-    return timeline_of(animator.load(board))
+    return animator.timeline(animator.load(board))
 
 
-def test_the_frame_count_read_from_a_segment_is_the_decoded_count(timeline, tmp_path):
+@pytest.fixture
+def source(timeline):
+    """The timeline's frames, as api.render_video hands them to the farm."""
+    from animator.api import TimelineFrames
+
+    return TimelineFrames(timeline)
+
+
+def test_the_frame_count_read_from_a_segment_is_the_decoded_count(timeline, source, tmp_path):
     encoding = farm.Encoding(size=(64, 48), fps=timeline.fps, quality="good")
     segment = tmp_path / "seg.mp4"
-    farm.render_segment(timeline, farm.Chunk(0, 3, 10), encoding, segment)
+    farm.render_segment(source, farm.Chunk(0, 3, 10), encoding, segment)
     assert farm._mp4_frame_count(segment) == count_frames(segment) == 7
 
 
@@ -266,12 +272,12 @@ def test_two_local_workers_equal_one(board, tmp_path, reference):
     assert count_frames(out) == FRAMES
 
 
-def test_segments_that_disagree_are_not_joined(timeline, tmp_path):
+def test_segments_that_disagree_are_not_joined(timeline, source, tmp_path):
     small = farm.Encoding(size=(64, 48), fps=timeline.fps, quality="good")
     other = farm.Encoding(size=(64, 48), fps=timeline.fps * 2, quality="good")
     a, b = tmp_path / "a.mp4", tmp_path / "b.mp4"
-    farm.render_segment(timeline, farm.Chunk(0, 0, 3), small, a)
-    farm.render_segment(timeline, farm.Chunk(1, 3, 6), other, b)
+    farm.render_segment(source, farm.Chunk(0, 0, 3), small, a)
+    farm.render_segment(source, farm.Chunk(1, 3, 6), other, b)
     with pytest.raises(ExternalFailure, match="cannot be joined"):
         farm.join_segments([a, b], tmp_path / "joined.mp4", 6)
     assert not (tmp_path / "joined.mp4").exists()
@@ -322,6 +328,8 @@ f 2 3 4
 
 
 def test_the_render_key_covers_mesh_file_bytes_quality_and_the_plan(tmp_path):
+    from animator.api import render_identity
+
     board = tmp_path / "m.yaml"
     board.write_text(BOARD.replace("{icosphere: {subdivisions: 1}}", "{file: tetra.obj}"))
     mesh = tmp_path / "tetra.obj"
@@ -330,7 +338,8 @@ def test_the_render_key_covers_mesh_file_bytes_quality_and_the_plan(tmp_path):
     def key(quality="good", chunk=4):
         sb = animator.load(board)
         encoding = farm.Encoding(size=(64, 48), fps=sb.output.fps, quality=quality)
-        return farm.render_key(sb, encoding, farm.plan_chunks(range(FRAMES), chunk))
+        return farm.render_key(render_identity(sb), encoding,
+                               farm.plan_chunks(range(FRAMES), chunk))
 
     first = key()
     assert key() == first  # the same inputs, the same work folder

@@ -13,7 +13,7 @@ import pytest
 
 import animator
 from animator import easing
-from animator.api import timeline_of
+from animator.api import timeline
 from animator.cli import main
 from animator.inspect import bake, explain_data, info_data
 from animator.storyboard.loader import loads
@@ -52,7 +52,7 @@ keyframes:
 @pytest.fixture(scope="module")
 def known():
     sb = loads(KNOWN, "known.yaml")
-    return sb, timeline_of(sb)
+    return sb, timeline(sb)
 
 
 @pytest.fixture
@@ -98,7 +98,7 @@ def test_info_on_every_storyboard(name, capsys):
     assert main(["info", str(path)]) == 0
     out = capsys.readouterr().out
     sb = animator.load(path)
-    assert f"{timeline_of(sb).frame_count} frames" in out
+    assert f"{timeline(sb).frame_count} frames" in out
     for obj in sb.objects.values():
         assert f"{len(obj.mesh.faces)} triangles" in out
 
@@ -175,7 +175,7 @@ def test_explain_on_every_storyboard(name, capsys):
     half = sb.output.duration / 2
     assert main(["explain", str(path), "--at", f"{float(half)}s"]) == 0
     out = capsys.readouterr().out
-    for track in timeline_of(sb).tracks:
+    for track in timeline(sb).tracks:
         assert f"{track} at " in out
 
 
@@ -200,7 +200,7 @@ def test_bake_csv(known_file, capsys, tmp_path):
                        "sun.color.r", "sun.color.g", "sun.color.b"]
     assert len(rows) == 32
     assert rows[6][:5] == ["5", "0.5", "0.0", "1.5", "0.0"]
-    tl = timeline_of(animator.load(known_file))
+    tl = timeline(animator.load(known_file))
     for row in rows[1:]:  # full precision: the text reads back to the sampled floats
         t = tl.frame_time(int(row[0]))
         assert [float(v) for v in row[2:5]] == list(tl.sample("ball.position", [t])[0])
@@ -237,7 +237,7 @@ def test_bake_bad_arguments_exit_2(known_file, capsys, args, message):
 def test_bake_on_every_storyboard(name, tmp_path):
     path = ROOT / "storyboards" / name
     assert main(["bake", str(path), "-o", str(tmp_path / "s.npz"), "-q"]) == 0
-    tl = timeline_of(animator.load(path))
+    tl = timeline(animator.load(path))
     with np.load(tmp_path / "s.npz", allow_pickle=False) as data:
         assert len(data["frame"]) == tl.frame_count
         assert set(data.files) == {"frame", "time", *tl.tracks}
@@ -258,6 +258,6 @@ keyframes:
   - at: 2s
     ball: {position: [2, 0, 0]}
 """, "paced.yaml")
-    data = explain_data(sb, sb.timeline(), "ball.position", Fraction(1, 2))
+    data = explain_data(sb, animator.timeline(sb), "ball.position", Fraction(1, 2))
     assert data["ease"] == "in-out-sine"
     assert data["u"] == pytest.approx(0.5 - 0.5 * math.cos(math.pi * 0.25))

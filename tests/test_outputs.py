@@ -13,7 +13,7 @@ from PIL import Image
 import animator
 from animator.cli import main
 from animator.errors import ExternalFailure
-from animator.video import (
+from animator.output.video import (
     GifWriter, PngSequenceWriter, VideoWriter, WebmWriter, count_frames, format_problem,
     open_writer, png_folder_problem, size_problem, write_video, writer_for,
 )

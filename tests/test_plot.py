@@ -10,7 +10,7 @@ from PIL import Image
 
 import animator
 from animator import easing
-from animator.api import timeline_of
+from animator.api import timeline
 from animator.cli import main
 from animator.plot import curve_data, figure, sample_times
 from animator.storyboard.loader import loads
@@ -39,7 +39,7 @@ keyframes:
 
 @pytest.fixture(scope="module")
 def moves():
-    return timeline_of(loads(MOVES, "moves.yaml"))
+    return timeline(loads(MOVES, "moves.yaml"))
 
 
 def test_curve_data_is_made_of_timeline_samples(moves):
@@ -128,7 +128,7 @@ def test_curves_command_on_every_storyboard(name, tmp_path):
     assert main(["curves", str(path), "-o", str(out), "-q"]) == 0
     with Image.open(out) as image:
         width, height = image.size
-    tracks = len(timeline_of(animator.load(path)).tracks)
+    tracks = len(timeline(animator.load(path)).tracks)
     assert width == 1100
     assert height >= 100 * (1.5 + 2.1 * max(tracks, 1))  # a row per property
 
@@ -172,7 +172,7 @@ keyframes:
     sun: {direction: [-1, -1, -1]}
     top: {orientation: {value: {axis: [0, 1, 0], angle: 90}, ease: out-elastic}}
 """
-    tl = timeline_of(loads(text, "arc.yaml"))
+    tl = timeline(loads(text, "arc.yaml"))
     assert not curve_data(tl, "sun.direction").overshoot.any()  # it stays on the arc
     spin = curve_data(tl, "top.orientation")
     assert spin.overshoot.any()  # past the key's orientation and back
@@ -195,7 +195,7 @@ keyframes:
 
 
 def test_a_paced_track_marks_its_keys_where_the_motion_passes_them():
-    timeline = loads(PACED, "paced.yaml").timeline()
+    timeline = animator.timeline(loads(PACED, "paced.yaml"))
     curve = curve_data(timeline, "ball.position")
     # the markers sit on the keys' values, at the times the paced motion reaches them
     np.testing.assert_allclose(curve.key_values, [[0, 0, 0], [0, 3, 0], [3, 3, 0], [3, 0, 0]],

@@ -9,7 +9,7 @@ import trimesh
 
 from animator.render import render, render_buffers
 from animator.render.camera import perspective_matrix, view_matrix
-from animator.render.output import srgb_encode
+from animator.render.encode import srgb_encode
 from animator.render.raster import coverage_count, snap_screen
 from animator.scene.state import (
     CameraState, FrameState, LightState, MaterialState, ObjectState,

@@ -4,6 +4,7 @@ small storyboard (and its mesh files) into tmp_path, loads it with `loads`, and
 measures the rendered frame against geometry worked out here."""
 from __future__ import annotations
 
+import animator
 import dataclasses
 import math
 import textwrap
@@ -87,7 +88,7 @@ def _morph_board(tmp_path, extra_morph: str = ""):
 def test_morph_weight_widens_the_silhouette(tmp_path):
     # the target doubles the box's width: at weight w its projected width is (1 + w)
     # units, 16 (1 + w) pixels, and its height stays one unit
-    tl = _morph_board(tmp_path).timeline()
+    tl = animator.timeline(_morph_board(tmp_path))
     for t, w in ((0, 0.0), (0.25, 0.25), (0.5, 0.5), (0.75, 0.75), (1, 1.0)):
         assert tl.value("block.morph.wide", t) == pytest.approx(w)
         b = render_buffers(tl.at(t))
@@ -100,7 +101,7 @@ def test_morph_weight_widens_the_silhouette(tmp_path):
 def test_morph_moves_the_normals_too(tmp_path):
     # the wedge target tilts the front face back: Phong lights it with the blended
     # face's own normal (0, s, 1) / |.|, s = 0.5 w, as the formula says
-    tl = _morph_board(tmp_path).timeline()
+    tl = animator.timeline(_morph_board(tmp_path))
     for t, w in ((1, 0.0), (1.5, 0.5), (2, 1.0)):
         img = render(tl.at(t))
         n = np.array([0.0, 0.5 * w, 1.0])
@@ -175,7 +176,7 @@ objects:
   cube: {{mesh: {{file: {name}}}, material: clay}}
 """)
     assert len(sb.objects["cube"].mesh.vertices) == 8 and len(sb.objects["cube"].mesh.faces) == 12
-    b = render_buffers(sb.timeline().at(0))
+    b = render_buffers(animator.timeline(sb).at(0))
     assert ((b.ids >= 0) == rect(0, 1, 0, 1)).all()
     proj = orthographic_matrix(4.0, 1.0, 0.1, 100.0)
     p = proj @ [0, 0, 1.0 - 5.0, 1]
@@ -189,7 +190,7 @@ objects:
 objects:
   cube: {{mesh: {{file: {name}}}}}
 """)
-    b = render_buffers(sb.timeline().at(0))
+    b = render_buffers(animator.timeline(sb).at(0))
     c = np.arange(64) + 0.5
     cx, cy = np.meshgrid((c - 32) / PX, (32 - c) / PX)
     # circumradius sqrt(2/3), a corner straight up (where the view's up, +Y, points);
@@ -224,7 +225,7 @@ objects:
 """
     if mesh.startswith("icosphere"):
         text = text.replace("mesh: icosphere", "mesh:\n      icosphere")
-    state = board(tmp_path, text).timeline().at(0)
+    state = animator.timeline(board(tmp_path, text)).at(0)
     thing = state.objects[0]
     assert thing.face_edges is not None and thing.face_edges.shape == thing.faces.shape
     derived = face_edges_of(dataclasses.replace(thing, face_edges=None))
@@ -261,7 +262,7 @@ def test_lecture_spheres_are_round_apart_and_in_the_lecture_s_gray_levels():
     from animator.storyboard.loader import load
 
     sb = load(LECTURE)
-    tl = sb.timeline()
+    tl = animator.timeline(sb)
     assert sb.render.cull == "none" and sb.render.encoding == "linear"
     # the walk: one model per stage, stepping at its key; then n = 4 -> 12
     for t, shading in ((0, "wireframe"), (1.9, "wireframe"), (2, "hidden-line"),

@@ -141,20 +141,27 @@ def test_what_the_loader_accepts_the_schema_accepts(validator, what, old, new):
 
 
 def test_the_enums_are_the_loaders():
-    from animator import easing
-    from animator.storyboard import model, objects, sections
+    from animator import easing, properties
+    from animator.storyboard import objects, sections
     from animator.storyboard.meshes import PRIMITIVES
 
     s = schema()
     d = s["$defs"]
-    assert d["shading"]["enum"] == list(model.SHADINGS)
+    assert d["shading"]["enum"] == list(properties.SHADINGS)
     out = s["properties"]["output"]["anyOf"][1]["properties"]
-    assert out["quality"]["enum"] == list(sections.QUALITIES)
+    assert out["quality"]["enum"] == list(properties.QUALITIES)
+    assert set(out) == set(sections.OUTPUT_KEYS)
     cam = s["properties"]["camera"]["anyOf"][1]["properties"]
-    assert cam["projection"]["enum"] == list(sections.PROJECTIONS)
+    assert cam["projection"]["enum"] == list(properties.PROJECTIONS)
+    assert set(cam) == set(sections.CAMERA_KEYS) | {"tracks"}
+    light = s["properties"]["lights"]["anyOf"][1]["additionalProperties"]["anyOf"][1]
+    assert light["properties"]["type"]["enum"] == list(properties.LIGHT_TYPES)
+    assert set(light["properties"]) == set(sections.LIGHT_KEYS) | {"tracks"}
+    material = d["named_material"]["anyOf"][1]["properties"]
+    assert set(material) == set(sections.MATERIAL_KEYS) | {"tracks"}
     track = d["track"]["anyOf"][1]["properties"]
-    assert track["curve"]["enum"] == list(sections.CURVES)
-    assert track["loop"]["enum"] == list(sections.LOOPS)
+    assert track["curve"]["enum"] == list(properties.CURVES)
+    assert track["loop"]["enum"] == list(properties.LOOPS)
     assert set(track) == set(sections.TRACK_KEYS)
     obj = s["properties"]["objects"]["anyOf"][1]["additionalProperties"]["properties"]
     assert set(obj) == set(objects.OBJECT_KEYS)

@@ -2,6 +2,7 @@
 kind of error at its exact line and column."""
 from __future__ import annotations
 
+import animator
 import math
 import textwrap
 import warnings
@@ -231,7 +232,7 @@ def test_every_key_is_read(tmp_path):
     assert keys["camera.look_at"].value == (0, 1, 0)
     assert keys["ball.position"].location.line == 62
     assert sb.keys() == list(second.keys)
-    assert sb.timeline() is not None  # the model is what the timeline expects
+    assert animator.timeline(sb) is not None  # the model is what the timeline expects
 
 
 @pytest.mark.filterwarnings("ignore:.*pace. uniform:UserWarning")
@@ -870,4 +871,4 @@ def test_the_default_light_never_takes_an_authored_name(tmp_path):
             default-light: {position: [0, 0, 0]}
         """))
     assert list(sb.lights) == ["default-light-1"]
-    assert list(sb.timeline().value("default-light.position", 0.5)) == [0.5, 1.0, 1.5]
+    assert list(animator.timeline(sb).value("default-light.position", 0.5)) == [0.5, 1.0, 1.5]

@@ -8,6 +8,7 @@ import warnings
 import numpy as np
 import pytest
 
+import animator
 from animator.errors import StoryboardError, StoryboardWarning
 from animator.storyboard.loader import loads
 from animator.storyboard.model import Camera, Light, Material, TrackOptions
@@ -101,7 +102,7 @@ def test_an_inline_material_has_no_tracks():
 
 
 def test_the_timeline_follows_them():
-    tl = load("""
+    tl = animator.timeline(load("""
         lights:
           sun: {type: directional, direction: [1, 0, 0], tracks: {direction: {curve: smooth}}}
           lamp: {type: point, intensity: 0, tracks: {intensity: {loop: cycle}}}
@@ -116,7 +117,7 @@ def test_the_timeline_follows_them():
             lamp: {intensity: 2}
             clay: {shininess: 40}
             camera: {fov: 20}
-    """).timeline()
+    """))
     smoothstep = 3 * 0.25 ** 2 - 2 * 0.25 ** 3  # two keys, flat ends: an ease in-out
     assert tl.value("clay.shininess", 0.5) == pytest.approx(8 + 32 * smoothstep, abs=1e-12)
     angle = np.radians(90 * smoothstep)  # along the great circle, eased the same way

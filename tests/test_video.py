@@ -1,4 +1,4 @@
-"""animator.video and animator.progress: real MP4 files in tmp_path, decoded again."""
+"""animator.output.video and animator.progress: real MP4 files in tmp_path, decoded again."""
 from __future__ import annotations
 
 import io
@@ -13,10 +13,10 @@ import imageio_ffmpeg
 import numpy as np
 import pytest
 
-from animator import video
+from animator.output import video
 from animator.errors import ExternalFailure
 from animator.progress import Progress
-from animator.video import (
+from animator.output.video import (
     QUALITY,
     FrameFeeder,
     GifWriter,
@@ -329,7 +329,7 @@ def fake_ffmpeg(tmp_path: Path, body: str, monkeypatch) -> None:
         f"{body}\n"
     )
     script.chmod(0o755)
-    monkeypatch.setattr(video, "_ffmpeg_exe", lambda: str(script))
+    monkeypatch.setattr(video, "ffmpeg_exe", lambda: str(script))
 
 
 def assert_untouched(target: Path) -> None:
@@ -369,7 +369,7 @@ def test_ffmpeg_claiming_success_without_a_video(tmp_path: Path, target: Path, m
 
 
 def test_missing_ffmpeg_binary(tmp_path: Path, target: Path, monkeypatch):
-    monkeypatch.setattr(video, "_ffmpeg_exe", lambda: str(tmp_path / "no-such-ffmpeg"))
+    monkeypatch.setattr(video, "ffmpeg_exe", lambda: str(tmp_path / "no-such-ffmpeg"))
     with pytest.raises(ExternalFailure, match="cannot start ffmpeg"):
         VideoWriter(target, size=(W, H), fps=NTSC, expected_frames=1)
     assert_untouched(target)

@@ -79,7 +79,7 @@ def test_a_bad_storyboard_prints_one_line_and_keeps_watching(tmp_path, monkeypat
 
     def action():
         board = animator.load(sb)
-        from animator.output_files import write_png
+        from animator.output.files import write_png
         write_png(animator.render_frame(board, 1), out_png)
         return str(out_png), [sb]
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import subprocess
 
-from animator.yuv import frame_bytes, plane_sizes, to_yuv420
+from animator.output.yuv import frame_bytes, plane_sizes, to_yuv420
 
 KR, KB = 0.2126, 0.0722
 

@@ -13,7 +13,7 @@ import numba
 import numpy as np
 
 from animator.render import lines, raster, shading
-from animator.render.output import SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD
+from animator.render.encode import SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD
 from animator.render.pipeline import PARALLEL_MIN, Geometry, Workspace, gather
 from animator.render.strips import draw_strips
 from animator.scene.state import FrameState

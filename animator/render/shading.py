@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import get_thread_id, njit, prange
 
-from animator.render.output import LUT_SIZE
+from animator.render.encode import LUT_SIZE
 from animator.render.raster import BACK, FRONT
 
 # shading codes (MaterialState.shading)

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from animator import properties
 from animator.scene.mesh import RenderMesh
 from animator.scene.state import CameraState, FrameState, LightState, MaterialState, ObjectState
 
@@ -70,10 +71,33 @@ def world_matrices(template: SceneTemplate, values: dict[str, Any]) -> dict[str,
     return worlds
 
 
+@dataclass(frozen=True)
+class TargetBlend:
+    """A point between two targets (each a point or an object's name) at progress u:
+    what a target tweened between object names is at a time, before the objects'
+    world positions are known (resolve_point turns it into the point)."""
+
+    a: Any
+    b: Any
+    u: float
+
+
 def resolve_point(value: Any, worlds: dict[str, np.ndarray]) -> np.ndarray:
-    """A point, or an object's name meaning its world position."""
+    """A point, an object's name meaning its world position, or a TargetBlend of two."""
+    if isinstance(value, TargetBlend):
+        a = resolve_point(value.a, worlds)
+        b = resolve_point(value.b, worlds)
+        return a + (b - a) * value.u
     if isinstance(value, str):
         return worlds[value][:3, 3].copy()
+    return np.asarray(value, dtype=np.float64)
+
+
+def resolve_target(template: SceneTemplate, values: dict[str, Any], value: Any) -> np.ndarray:
+    """A target's world point, with every property's value at the same time: object
+    names need the objects' world matrices, which are computed only then."""
+    if isinstance(value, (str, TargetBlend)):
+        return resolve_point(value, world_matrices(template, values))
     return np.asarray(value, dtype=np.float64)
 
 
@@ -95,24 +119,13 @@ def _object_state(obj: ObjectTemplate, values: dict[str, Any], world: np.ndarray
     )
 
 
-def build_frame_state(template: SceneTemplate, values: dict[str, Any],
-                      look_at: np.ndarray | None = None) -> FrameState:
-    """The FrameState for one time, from the value of every property at that time.
-
-    `look_at` is the camera's target point when the timeline has already resolved
-    it (a tween between object names); otherwise values["camera.look_at"] is used.
-    """
+def build_frame_state(template: SceneTemplate, values: dict[str, Any]) -> FrameState:
+    """The FrameState for one time, from the value of every property at that time
+    (camera.look_at may name objects: it is resolved here, with the world matrices)."""
     worlds = world_matrices(template, values)
-    materials = {
-        name: MaterialState(
-            color=np.asarray(values[f"{name}.color"], dtype=np.float64),
-            diffuse=float(values[f"{name}.diffuse"]),
-            specular=float(values[f"{name}.specular"]),
-            shininess=float(values[f"{name}.shininess"]),
-            shading=str(values[f"{name}.shading"]),
-        )
-        for name in template.materials
-    }
+    materials = {name: MaterialState(**{
+        p.name: _state_value(p, values[f"{name}.{p.name}"]) for p in _MATERIAL_FIELDS})
+        for name in template.materials}
     objects = []
     for obj in template.objects:
         world = worlds[obj.name]
@@ -120,18 +133,12 @@ def build_frame_state(template: SceneTemplate, values: dict[str, Any],
             continue  # hidden, or scaled to nothing
         objects.append(_object_state(obj, values, world, materials))
     lights = tuple(
-        LightState(
-            type=kind,
-            direction=_unit(np.asarray(values[f"{name}.direction"], dtype=np.float64)),
-            position=np.asarray(values[f"{name}.position"], dtype=np.float64),
-            color=np.asarray(values[f"{name}.color"], dtype=np.float64),
-            intensity=float(values[f"{name}.intensity"]),
-            range=float(values[f"{name}.range"]),
-        )
+        LightState(type=kind, **{p.name: _state_value(p, values[f"{name}.{p.name}"])
+                                 for p in _LIGHT_FIELDS if p.name != "type"})
         for name, kind in template.lights
     )
     position = np.asarray(values["camera.position"], dtype=np.float64)
-    target = look_at if look_at is not None else resolve_point(values["camera.look_at"], worlds)
+    target = resolve_point(values["camera.look_at"], worlds)
     if np.linalg.norm(target - position) < 1e-12:  # looking at itself: keep looking down -Z
         target = position + np.array([0.0, 0.0, -1.0])
     near = max(float(values["camera.near"]), 1e-6)
@@ -149,6 +156,25 @@ def build_frame_state(template: SceneTemplate, values: dict[str, Any],
         tone=template.tone, line_color=template.line_color, camera=camera,
         lights=lights, objects=tuple(objects),
     )
+
+
+_MATERIAL_FIELDS = properties.state_fields("material")
+_LIGHT_FIELDS = properties.state_fields("light")
+
+
+def _state_value(prop: properties.Property, value: Any) -> Any:
+    """A property's value as a frame state holds it: floats, float64 arrays (unit
+    vectors for directions), strings."""
+    kind = prop.tween_kind
+    if kind == "number":
+        return float(value)
+    if kind == "direction":
+        return _unit(np.asarray(value, dtype=np.float64))
+    if kind in ("vector", "color", "euler"):
+        return np.asarray(value, dtype=np.float64)
+    if prop.kind == "choice":
+        return str(value)
+    return value
 
 
 def _unit(v: np.ndarray) -> np.ndarray:

@@ -7,9 +7,12 @@ by intensity. Only visible objects appear.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, make_dataclass
+from typing import Any
 
 import numpy as np
+
+from animator import properties
 
 
 @dataclass(frozen=True)
@@ -24,23 +27,32 @@ class CameraState:
     height: float  # orthographic view height in scene units
 
 
-@dataclass(frozen=True)
-class LightState:
-    type: str  # directional | point
-    direction: np.ndarray  # (3,) unit, the way the light travels (directional)
-    position: np.ndarray  # (3,) world (point)
-    color: np.ndarray  # (3,) working space
-    intensity: float
-    range: float
+def _state(name: str, owner: str, doc: str) -> type:
+    """A frozen dataclass with a field per value of `owner` a frame state holds
+    (animator.properties.state_fields), each defaulting to the property's default,
+    so a keyable light or material property added there is a field here."""
+    fields = []
+    for prop in properties.state_fields(owner):
+        default = prop.default
+        if isinstance(default, tuple):
+            fields.append((prop.name, Any, field(
+                default_factory=lambda d=default: np.array(d, dtype=np.float64))))
+        else:
+            fields.append((prop.name, Any, field(default=default)))
+    cls = make_dataclass(name, fields, frozen=True,
+                         namespace={"__module__": __name__, "__doc__": doc})
+    cls.__qualname__ = name
+    return cls
 
 
-@dataclass(frozen=True)
-class MaterialState:
-    color: np.ndarray  # (3,) working space
-    diffuse: float
-    specular: float
-    shininess: float
-    shading: str  # wireframe | hidden-line | flat | gouraud | phong | blinn-phong
+#: One light: type (directional | point), direction ((3,) unit, the way the light
+#: travels), position ((3,) world), color ((3,) working space, not yet multiplied by
+#: intensity), intensity, range, and every other light property of animator.properties.
+LightState = _state("LightState", "light", "One light of a frame.")
+#: One material: color ((3,) working space), diffuse, specular, shininess, shading
+#: (wireframe | hidden-line | flat | gouraud | phong | blinn-phong), and every other
+#: material property of animator.properties.
+MaterialState = _state("MaterialState", "material", "One material of a frame.")
 
 
 @dataclass(frozen=True, eq=False)

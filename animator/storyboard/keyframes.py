@@ -10,30 +10,24 @@ from __future__ import annotations
 from dataclasses import dataclass
 from fractions import Fraction
 
+from animator import properties
 from animator.storyboard import units
 from animator.storyboard.context import Context
 from animator.storyboard.eases import ease as read_ease
 from animator.storyboard.model import Camera, Key, Keyframe, Light, Material
 from animator.storyboard.names import article, one_of, suggestion
-from animator.storyboard.objects import KEYABLE as OBJECT_KEYABLE, ObjectDraft, object_value
+from animator.storyboard.objects import ObjectDraft, object_value
 from animator.storyboard.reader import check_keys
 from animator.storyboard.sections import (
-    CAMERA_KEYS, LIGHT_KEYS, MATERIAL_KEYS, camera_value, light_value, material_value,
-    wrong_light_key,
+    CAMERA_KEYS, LIGHT_KEYS, camera_value, light_value, material_value, wrong_light_key,
 )
 from animator.storyboard.units import fail, is_null
 from animator.storyboard.yaml_source import Map, Node, Seq, kind_name
 
-KEYFRAME_KEYS = ("at", "label", "ease")
-CAMERA_KEYABLE = ("position", "look_at", "up", "fov", "near", "far", "height")
-LIGHT_KEYABLE = ("color", "intensity", "direction", "position", "range")
-MATERIAL_KEYABLE = MATERIAL_KEYS
-NOT_KEYABLE = {
-    "object": ("mesh", "material", "rotation_order", "parent", "smooth", "morphs", "tracks"),
-    "light": ("type",),
-    "material": (),
-    "camera": ("projection",),
-}
+KEYFRAME_KEYS = properties.KEYFRAME_KEYS
+#: entity kind -> the keys of its definition that key frames cannot key
+NOT_KEYABLE = {kind: properties.not_keyable(kind) + (("tracks",) if kind == "object" else ())
+               for kind in ("object", "light", "material", "camera")}
 
 
 @dataclass
@@ -165,14 +159,8 @@ class _Reader:
         return keys
 
     def keyable(self, name: str, kind: str) -> tuple[str, ...]:
-        if kind == "object":
-            return OBJECT_KEYABLE
-        if kind == "light":
-            light = self.scene.lights[name]
-            return tuple(p for p in LIGHT_KEYABLE if not wrong_light_key(light.type, p, name))
-        if kind == "material":
-            return MATERIAL_KEYABLE
-        return CAMERA_KEYABLE
+        light_type = self.scene.lights[name].type if kind == "light" else None
+        return properties.keyable(kind, light_type)
 
     def check_properties(self, name: str, kind: str, node: Map, here: str,
                          keyable: tuple[str, ...]) -> None:

@@ -1,103 +1,77 @@
 """The plain, immutable data that a validated storyboard becomes.
 
-The loader (animator.storyboard.loader) builds these from YAML; everything downstream
-(timeline, scene, renderer) reads only these. Defaults here are the contract's
+The loader (animator.storyboard.loader) builds these from YAML; the timeline
+(animator.timeline(storyboard), animator.tweening.compile) reads only these: a
+Storyboard is plain data and compiles nothing itself. Defaults here are the contract's
 defaults (STORYBOARD.md, version 1). Colors are kept as written: sRGB in 0..1 (the
 timeline linearises them when `render.encoding` is `srgb`). Vectors are tuples of
 floats; angles are degrees; times are exact Fractions of a second.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, make_dataclass
 from fractions import Fraction
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from animator import properties
 from animator.errors import Location
-
-if TYPE_CHECKING:
-    from animator.timeline import Timeline
 
 Vec3 = tuple[float, float, float]
 Color = tuple[float, float, float]
 Quaternion = tuple[float, float, float, float]  # (w, x, y, z), unit length
 
-SHADINGS = ("wireframe", "hidden-line", "flat", "gouraud", "phong", "blinn-phong")
 
 
-@dataclass(frozen=True)
-class Output:
-    size: tuple[int, int] = (640, 480)
-    fps: Fraction = Fraction(30)
-    duration: Fraction = Fraction(0)  # defaults to the time of the last key frame
-    loop: bool = False
-    background: Color = (0.0, 0.0, 0.0)
-    file: str | None = None  # None: renders/<storyboard name>.mp4
-    quality: str = "good"  # draft | good | best
+def _model(name: str, owner: str, doc: str, *, first: tuple = (), last: tuple = (),
+           required: tuple[str, ...] = (), defaults: dict[str, Any] | None = None,
+           eq: bool = True) -> type:
+    """A frozen dataclass with a field per definable property of `owner` (in the
+    order of animator.properties, each with the property's default), so a property
+    added there is a field here. `first`/`last`: (name, type[, field]) around them;
+    `required`: properties without a default; `defaults`: another default."""
+    fields: list[tuple] = list(first)
+    for prop in properties.of(owner):
+        if not prop.definable:
+            continue
+        if prop.name in required:
+            fields.append((prop.name, Any))
+            continue
+        default = (defaults or {}).get(prop.name, prop.default)
+        fields.append((prop.name, Any, default if isinstance(default, type(field()))
+                       else field(default=default)))
+    fields.extend(last)
+    cls = make_dataclass(name, fields, frozen=True, eq=eq,
+                         namespace={"__module__": __name__, "__doc__": doc})
+    cls.__qualname__ = name
+    return cls
 
 
-@dataclass(frozen=True)
-class RenderSettings:
-    shading: str = "phong"
-    ambient: float = 0.25
-    cull: str = "back"  # back | none
-    antialias: int = 1  # 1..4
-    encoding: str = "srgb"  # srgb | linear
-    tone: str = "radiometric"  # radiometric | printer
-    line_color: Color | None = None  # None: the material's color
+_TRACKS = ("tracks", dict, field(default_factory=dict))  # property -> TrackOptions
 
-
-@dataclass(frozen=True)
-class TrackOptions:
-    """Per-property options from an entity's `tracks:` mapping (objects, lights,
-    materials and the camera each have one)."""
-
-    curve: str = "linear"  # linear | smooth | step | tcb
-    pace: str | None = None  # None | "uniform"
-    ease: str = "linear"  # the track's own ease (used with pace: uniform)
-    loop: str = "hold"  # hold | cycle | ping-pong
-    clamp: bool = False
-    tension: float = 0.0
-    continuity: float = 0.0
-    bias: float = 0.0
-    location: Location | None = None
-
-
-@dataclass(frozen=True)
-class Camera:
-    position: Vec3 = (0.0, 0.0, 5.0)
-    look_at: Vec3 | str = (0.0, 0.0, 0.0)  # a point, or an object's name
-    up: Vec3 = (0.0, 1.0, 0.0)
-    fov: float = 45.0
-    near: float = 0.1
-    far: float = 100.0
-    projection: str = "perspective"  # perspective | orthographic
-    height: float = 2.0
-    tracks: dict[str, TrackOptions] = field(default_factory=dict)  # property -> options
-
-
-@dataclass(frozen=True)
-class Light:
-    name: str
-    type: str = "directional"  # directional | point
-    direction: Vec3 = (1.0, -1.0, -1.0)  # the way the light travels; not normalised
-    position: Vec3 = (0.0, 0.0, 0.0)
-    range: float = 10.0
-    color: Color = (1.0, 1.0, 1.0)
-    intensity: float = 1.0
-    tracks: dict[str, TrackOptions] = field(default_factory=dict)  # property -> options
-
-
-@dataclass(frozen=True)
-class Material:
-    name: str
-    color: Color = (1.0, 1.0, 1.0)
-    diffuse: float = 0.8
-    specular: float = 0.5
-    shininess: float = 8.0
-    shading: str | None = None  # None: render.shading
-    tracks: dict[str, TrackOptions] = field(default_factory=dict)  # property -> options
+#: The video: size, fps (a Fraction), duration (a Fraction: the time of the last key
+#: frame unless written), loop, background (sRGB), file (None: renders/NAME.mp4),
+#: quality.
+Output = _model("Output", "output", "output: the video's size, rate, length and file.",
+                defaults={"duration": Fraction(0)})
+#: How frames are drawn: shading, ambient, cull, antialias, encoding, tone, line_color
+#: (None: each material's color).
+RenderSettings = _model("RenderSettings", "render", "render: how frames are drawn.")
+#: Per-property options from an entity's `tracks:` mapping (objects, lights,
+#: materials and the camera each have one); `location`: where they are written.
+TrackOptions = _model("TrackOptions", "track", "The options of one property's track.",
+                      last=(("location", Any, field(default=None)),))
+#: The camera: position, look_at (a point or an object's name), up, fov (vertical
+#: degrees), near, far, projection, height (orthographic), and its tracks.
+Camera = _model("Camera", "camera", "The camera.", last=(_TRACKS,))
+#: A light: its name, type and the properties of animator.properties (direction is
+#: the way the light travels, not normalised), and its tracks.
+Light = _model("Light", "light", "A light.", first=(("name", str),), last=(_TRACKS,))
+#: A material: its name, color (sRGB), diffuse, specular, shininess, shading (None:
+#: render.shading) and the rest of animator.properties, and its tracks.
+Material = _model("Material", "material", "A material.", first=(("name", str),),
+                  last=(_TRACKS,))
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,21 +84,14 @@ class Mesh:
     digest: str = ""  # sha256 of the file bytes for mesh files, "" for primitives
 
 
-@dataclass(frozen=True)
-class Object:
-    name: str
-    mesh: Mesh
-    material: str  # a key of Storyboard.materials (inline ones are named "<object>.material")
-    position: Vec3 = (0.0, 0.0, 0.0)
-    rotation: Vec3 | None = None  # Euler degrees; None when `orientation` is used
-    orientation: Quaternion | None = None
-    rotation_order: str = "xyz"
-    scale: Vec3 = (1.0, 1.0, 1.0)
-    parent: str | None = None
-    visible: bool = True
-    smooth: float = 30.0  # crease angle in degrees: true -> 180, false -> 0
-    morphs: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (N, 3) vertices
-    tracks: dict[str, TrackOptions] = field(default_factory=dict)  # property -> options
+#: An object: its name, mesh (a Mesh), material (a key of Storyboard.materials; inline
+#: ones are named "<object>.material"), transform (rotation: Euler degrees, None when
+#: `orientation`, a unit (w, x, y, z), is used), parent, visible, smooth (the crease
+#: angle in degrees: true -> 180, false -> 0), morphs (name -> (N, 3) vertices) and
+#: tracks.
+Object = _model("Object", "object", "An object.", first=(("name", str),), last=(_TRACKS,),
+                required=("mesh", "material"),
+                defaults={"rotation": None, "morphs": field(default_factory=dict)})
 
 
 @dataclass(frozen=True)
@@ -181,9 +148,3 @@ class Storyboard:
     def keys(self) -> list[Key]:
         """Every key of every key frame, in time order."""
         return [k for kf in self.keyframes for k in kf.keys]
-
-    def timeline(self) -> "Timeline":
-        """Compile the key frames into a Timeline of tracks."""
-        from animator.timeline import compile_timeline
-
-        return compile_timeline(self)

@@ -5,8 +5,9 @@ import difflib
 import re
 from typing import Iterable
 
-NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_-]*$")
-RESERVED = ("camera", "at", "label", "ease")
+from animator.properties import NAME_PATTERN, RESERVED
+
+NAME_RE = re.compile(NAME_PATTERN)
 
 
 def suggestion(word: str, options: Iterable[str]) -> str:

@@ -8,8 +8,8 @@ rotation form and returns the Objects ordered parents first.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from itertools import permutations
 
+from animator import properties
 from animator.errors import Location
 from animator.storyboard import units
 from animator.storyboard.context import Context
@@ -17,17 +17,15 @@ from animator.storyboard.meshes import mesh_from_node
 from animator.storyboard.model import Material, Object, TrackOptions
 from animator.storyboard.names import article, NAME_RE, one_of, suggestion
 from animator.storyboard.reader import check_keys, mapping
-from animator.storyboard.sections import (  # noqa: F401  (TRACK_KEYS etc. re-exported)
-    CURVES, LOOPS, TRACK_KEYS, read_material, read_tracks, track_options,
-)
+from animator.storyboard.sections import read_material, read_tracks
+from animator.storyboard.values import read_value
 from animator.storyboard.units import fail, is_null
 from animator.storyboard.yaml_source import Map, Node, Scalar, kind_name
 
-OBJECT_KEYS = ("mesh", "material", "position", "rotation", "orientation", "rotation_order",
-               "scale", "parent", "visible", "smooth", "morphs", "tracks")
-ROTATION_ORDERS = tuple("".join(p) for p in permutations("xyz"))
-KEYABLE = ("position", "rotation", "orientation", "scale", "visible", "morph")
-MORPH_RESERVED = ("value", "ease")
+OBJECT_KEYS = properties.keys("object") + ("tracks",)
+ROTATION_ORDERS = properties.ROTATION_ORDERS
+KEYABLE = properties.keyable("object")
+MORPH_RESERVED = properties.MORPH_RESERVED
 
 
 @dataclass
@@ -59,17 +57,7 @@ class ObjectDraft:
 
 def object_value(prop: str, node: Node, what: str):
     """One keyable object property's value (definition and key frames)."""
-    if prop == "position":
-        return units.vec3(node, what)
-    if prop == "rotation":
-        return units.vec3(node, what)
-    if prop == "orientation":
-        return units.orientation(node, what)
-    if prop == "scale":
-        return units.scale(node, what)
-    if prop == "visible":
-        return units.boolean(node, what)
-    raise AssertionError(prop)
+    return read_value(properties.get("object", prop), node, what)
 
 
 def _value(node: Map, key: str, what: str) -> Node:

@@ -3,35 +3,29 @@ from __future__ import annotations
 
 from fractions import Fraction
 
+from animator import properties
 from animator.errors import Location
+from animator.properties import LIGHT_TYPES, MAX_SIZE
 from animator.storyboard import units
 from animator.storyboard.context import Context
 from animator.storyboard.eases import ease as read_ease
 from animator.storyboard.model import (
-    SHADINGS, Camera, Light, Material, Output, RenderSettings, TrackOptions,
+    Camera, Light, Material, Output, RenderSettings, TrackOptions,
 )
 from animator.storyboard.names import one_of, suggestion
 from animator.storyboard.paths import check_output_file
 from animator.storyboard.reader import check_keys, mapping
 from animator.storyboard.units import fail, is_null, written_null
+from animator.storyboard.values import look_at, read_value  # noqa: F401 (look_at re-exported)
 from animator.storyboard.yaml_source import Map, Node, Scalar, Seq, render
 
-MAX_SIZE = 8192
-QUALITIES = ("draft", "good", "best")
-PROJECTIONS = ("perspective", "orthographic")
-LIGHT_TYPES = ("directional", "point")
-
-OUTPUT_KEYS = ("size", "fps", "duration", "loop", "background", "file", "quality")
-RENDER_KEYS = ("shading", "ambient", "cull", "antialias", "encoding", "tone", "line_color")
-CAMERA_KEYS = ("position", "look_at", "up", "fov", "near", "far", "projection", "height")
-LIGHT_KEYS = ("type", "direction", "position", "range", "color", "intensity")
-MATERIAL_KEYS = ("color", "diffuse", "specular", "shininess", "shading")
-POINT_ONLY = ("position", "range")
-DIRECTIONAL_ONLY = ("direction",)
-CAMERA_TRACKS = tuple(k for k in CAMERA_KEYS if k != "projection")  # the keyable ones
-TRACK_KEYS = ("curve", "pace", "ease", "loop", "clamp", "tension", "continuity", "bias")
-CURVES = ("linear", "smooth", "step", "tcb")
-LOOPS = ("hold", "cycle", "ping-pong")
+OUTPUT_KEYS = properties.keys("output")
+RENDER_KEYS = properties.keys("render")
+CAMERA_KEYS = properties.keys("camera")
+LIGHT_KEYS = properties.keys("light")
+MATERIAL_KEYS = properties.keys("material")
+CAMERA_TRACKS = properties.keyable("camera")
+TRACK_KEYS = properties.keys("track")
 
 
 def _value(node: Map, key: str, what: str) -> Node | None:
@@ -66,7 +60,7 @@ def read_output(node: Node | None, ctx: Context) -> tuple[Output, Node | None]:
             raise fail(v, problem)
         fields["file"] = text
     if (v := _value(out, "quality", "output.quality")) is not None:
-        fields["quality"] = units.choice(v, "output.quality", QUALITIES)
+        fields["quality"] = read_value(properties.get("output", "quality"), v, "output.quality")
     duration = _value(out, "duration", "output.duration")
     return Output(**fields), duration
 
@@ -104,52 +98,23 @@ def read_render(node: Node | None, ctx: Context) -> RenderSettings:
     r = mapping(node, "render", loc=where(node, ctx), example="{shading: phong}")
     check_keys(r, "render", RENDER_KEYS)
     fields: dict = {}
-    if (v := _value(r, "shading", "render.shading")) is not None:
-        fields["shading"] = units.choice(v, "render.shading", SHADINGS)
-    if (v := _value(r, "ambient", "render.ambient")) is not None:
-        fields["ambient"] = units.number(v, "render.ambient", low=0, high=1)
-    if (v := _value(r, "cull", "render.cull")) is not None:
-        fields["cull"] = units.choice(v, "render.cull", ("back", "none"))
-    if (v := _value(r, "antialias", "render.antialias")) is not None:
-        fields["antialias"] = units.integer(v, "render.antialias (the supersampling factor)",
-                                            1, 4)
-    if (v := _value(r, "encoding", "render.encoding")) is not None:
-        fields["encoding"] = units.choice(v, "render.encoding", ("srgb", "linear"))
-    if (v := _value(r, "tone", "render.tone")) is not None:
-        fields["tone"] = units.choice(v, "render.tone", ("radiometric", "printer"))
-    if "line_color" in r and not written_null(r.get("line_color")):
-        fields["line_color"] = units.color(r.get("line_color"), "render.line_color")
+    for prop in properties.of("render"):
+        what = f"render.{prop.name}"
+        if prop.name == "line_color":
+            if prop.name in r and not written_null(r.get(prop.name)):
+                fields[prop.name] = units.color(r.get(prop.name), what)
+        elif (v := _value(r, prop.name, what)) is not None:
+            if prop.name == "antialias":
+                what += " (the supersampling factor)"
+            fields[prop.name] = read_value(prop, v, what)
     return RenderSettings(**fields)
 
 
 # ---------------------------------------------------------------- camera
 
-def look_at(node: Node, what: str) -> tuple[float, float, float] | str:
-    """A point, or an object's name (checked by the caller)."""
-    if isinstance(node, Scalar) and node.kind == "str":
-        return node.text
-    if not isinstance(node, Seq):
-        raise fail(node, f"{what} must be a point [x, y, z] or an object's name, "
-                         f"got {render(node)}")
-    return units.vec3(node, what)
-
-
 def camera_value(prop: str, node: Node, what: str):
     """One camera property's value (used by the definition and by key frames)."""
-    if prop == "position":
-        return units.vec3(node, what)
-    if prop == "look_at":
-        return look_at(node, what)
-    if prop == "up":
-        return units.vec3(node, what, nonzero=True)
-    if prop == "fov":
-        return units.number(node, what, low=0, high=180, low_open=True, high_open=True,
-                            unit="degrees")
-    if prop in ("near", "far", "height"):
-        return units.number(node, what, low=0, low_open=True)
-    if prop == "projection":
-        return units.choice(node, what, PROJECTIONS)
-    raise AssertionError(prop)
+    return read_value(properties.get("camera", prop), node, what)
 
 
 def read_camera(node: Node | None, ctx: Context) -> Camera:
@@ -179,28 +144,30 @@ def read_camera(node: Node | None, ctx: Context) -> Camera:
 # ---------------------------------------------------------------- lights
 
 def light_value(prop: str, node: Node, what: str):
-    if prop == "color":
-        return units.color(node, what)
-    if prop == "intensity":
-        return units.number(node, what, low=0)
-    if prop == "direction":
-        return units.vec3(node, what, nonzero=True)
-    if prop == "position":
-        return units.vec3(node, what)
-    if prop == "range":
-        return units.number(node, what, low=0, low_open=True)
-    raise AssertionError(prop)
+    return read_value(properties.get("light", prop), node, what)
 
 
 def wrong_light_key(kind: str, prop: str, name: str) -> str | None:
     """Why `prop` does not belong to a light of type `kind`, or None."""
-    if kind == "directional" and prop in POINT_ONLY:
-        return (f"light '{name}' is directional, so it has no {prop}; {prop} is for "
-                "point lights (type: point)")
-    if kind == "point" and prop in DIRECTIONAL_ONLY:
+    if prop not in properties.keys("light") or properties.get("light", prop).has_light_type(kind):
+        return None
+    types = properties.light_types_with(prop)
+    if prop == "direction" and kind == "point":
         return (f"light '{name}' is a point light, so it has no direction (it shines "
-                "every way); direction is for directional lights")
-    return None
+                f"every way); direction is for {_lights_of(types)}")
+    return (f"light '{name}' is {_light_noun(kind)}, so it has no {prop}; {prop} is for "
+            f"{_lights_of(types)}")
+
+
+def _light_noun(kind: str) -> str:
+    return {"directional": "directional", "point": "a point light"}.get(kind, f"a {kind} light")
+
+
+def _lights_of(types: tuple[str, ...]) -> str:
+    """'point lights (type: point)', 'directional lights'."""
+    if types == ("point",):
+        return "point lights (type: point)"
+    return " and ".join(f"{t} lights" for t in types)
 
 
 def read_light(name: str, node: Node | None, ctx: Context, loc) -> Light:
@@ -212,12 +179,15 @@ def read_light(name: str, node: Node | None, ctx: Context, loc) -> Light:
         kind = units.choice(v, f"{what} type", LIGHT_TYPES)
     fields: dict = {"type": kind}
     if "tracks" in light:
-        keyable = [p for p in LIGHT_KEYS[1:] if not wrong_light_key(kind, p, name)]
+        keyable = properties.keyable("light", kind)
         fields["tracks"] = read_tracks(
             light.get("tracks"), f"{what} tracks", f"light '{name}'", keyable,
             light.key_loc("tracks"), ctx,
-            problem=lambda p: wrong_light_key(kind, p, name) or _not_keyable(p, ("type",)))
-    for prop in LIGHT_KEYS[1:]:
+            problem=lambda p: wrong_light_key(kind, p, name) or _not_keyable(
+                p, properties.not_keyable("light")))
+    for prop in LIGHT_KEYS:
+        if prop == "type":
+            continue
         if prop not in light:
             continue
         problem = wrong_light_key(kind, prop, name)
@@ -241,19 +211,7 @@ def read_lights(node: Node | None, ctx: Context) -> dict[str, Light]:
 # ---------------------------------------------------------------- materials
 
 def material_value(prop: str, node: Node, what: str, ctx: Context | None = None):
-    if prop == "color":
-        return units.color(node, what)
-    if prop in ("diffuse", "specular"):
-        value = units.number(node, what, low=0)
-        if value > 1 and ctx is not None:
-            ctx.warn(node.loc, f"{what} is {node.text}: reflectivities above 1 reflect "
-                               "more light than arrives")
-        return value
-    if prop == "shininess":
-        return units.number(node, what, low=0)
-    if prop == "shading":
-        return units.choice(node, what, SHADINGS)
-    raise AssertionError(prop)
+    return read_value(properties.get("material", prop), node, what, ctx)
 
 
 def read_material(name: str, node: Node | None, ctx: Context, loc, what: str,
@@ -275,7 +233,7 @@ def read_material(name: str, node: Node | None, ctx: Context, loc, what: str,
             continue
         if prop == "color":
             fields[prop] = material_value(prop, mat.get(prop), f"{what} color", ctx)
-        elif prop == "shading" and is_null(mat.get(prop)):
+        elif properties.get("material", prop).nullable and is_null(mat.get(prop)):
             fields[prop] = None  # explicitly: use render.shading
         elif (v := _value(mat, prop, f"{what} {prop}")) is not None:
             fields[prop] = material_value(prop, v, f"{what} {prop}", ctx)
@@ -325,27 +283,18 @@ def track_options(node: Node | None, what: str, loc: Location, ctx: Context) -> 
     for key in TRACK_KEYS:
         if key not in opts:
             continue
-        v = opts.get(key)
-        if key == "pace":
-            if is_null(v):
-                fields["pace"] = None
-            else:
-                fields["pace"] = units.choice(v, f"{what} pace", ("uniform",))
+        prop = properties.get("track", key)
+        if prop.nullable and is_null(opts.get(key)):
+            fields[key] = None
             continue
         v = _value(opts, key, f"{what} {key}")
-        if key == "curve":
-            fields[key] = units.choice(v, f"{what} curve", CURVES)
-        elif key == "ease":
+        if prop.kind == "ease":
             fields[key] = read_ease(v, f"{what} ease")
-        elif key == "loop":
-            fields[key] = units.choice(v, f"{what} loop", LOOPS)
-        elif key == "clamp":
-            fields[key] = units.boolean(v, f"{what} clamp")
         else:
-            fields[key] = units.number(v, f"{what} {key}")
-            if not -1 <= fields[key] <= 1:
-                ctx.warn(v.loc, f"{what} {key} is {v.text}; Kochanek-Bartels parameters "
-                                "are usually in -1..1")
+            fields[key] = read_value(prop, v, f"{what} {key}")
+        if key in ("tension", "continuity", "bias") and not -1 <= fields[key] <= 1:
+            ctx.warn(v.loc, f"{what} {key} is {v.text}; Kochanek-Bartels parameters "
+                            "are usually in -1..1")
     if fields.get("curve", "linear") != "tcb":
         for key in ("tension", "continuity", "bias"):
             if key in opts:

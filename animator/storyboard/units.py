@@ -14,6 +14,7 @@ from fractions import Fraction
 from typing import Iterable
 
 from animator.errors import Location, StoryboardError
+from animator.properties import MAX_FPS, TIME_PATTERN
 from animator.storyboard.css_colors import CSS_COLORS
 from animator.storyboard.names import one_of, suggestion
 from animator.storyboard.yaml_source import Map, Node, Scalar, Seq, kind_name, \
@@ -21,9 +22,7 @@ from animator.storyboard.yaml_source import Map, Node, Scalar, Seq, kind_name, \
 
 Vec3 = tuple[float, float, float]
 
-MAX_FPS = 1000
-_TIME = re.compile(r"^\s*(?P<num>[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?)\s*"
-                   r"(?P<unit>s|ms|f)?\s*$")
+_TIME = re.compile(TIME_PATTERN)
 _FRACTION = re.compile(r"^\s*(\d+)\s*/\s*(\d+)\s*$")
 _HEX = re.compile(r"^#(?:[0-9a-fA-F]{3}|[0-9a-fA-F]{6})$")
 
@@ -261,25 +260,43 @@ def fps(node: Node, what: str = "output.fps") -> Fraction:
     return value
 
 
+TIME_FORMS = "a number of seconds or a string like '1.5s', '500ms' or '45f' (frames)"
+
+
+def time_from_text(text: str, frame_rate: Fraction) -> Fraction:
+    """A time written as text ('1.5s', '500ms', '45f', '2'), in exact seconds.
+
+    The one time grammar (animator.properties.TIME_PATTERN), for storyboards and the
+    command line. Raises ValueError('form') when the text is not a time, and
+    ValueError('too large') for an exponent beyond +-1000; the sign is kept."""
+    m = _TIME.match(text)
+    if not m:
+        raise ValueError("form")
+    if abs(int(re.split(r"[eE]", m.group("num") + "e0")[1])) > 1000:
+        raise ValueError("too large")
+    value = Fraction(m.group("num"))
+    unit = m.group("unit") or "s"
+    if unit == "ms":
+        value /= 1000
+    elif unit == "f":
+        value /= frame_rate
+    return value
+
+
 def time(node: Node, what: str, frame_rate: Fraction) -> Fraction:
     """A time in exact seconds: a bare number is seconds; '1.5s', '500ms', '45f'."""
-    forms = "a number of seconds or a string like '1.5s', '500ms' or '45f' (frames)"
     if isinstance(node, Scalar) and node.kind == "number":
         value = exact(node, what)
     elif isinstance(node, Scalar) and node.kind == "str":
-        m = _TIME.match(node.text)
-        if not m:
-            raise fail(node, f"{what} must be a time: {forms}; got '{node.text}'")
-        if abs(int(re.split(r"[eE]", m.group("num") + "e0")[1])) > 1000:
-            raise fail(node, f"{what} is too large, got '{node.text}'")
-        value = Fraction(m.group("num"))
-        unit = m.group("unit") or "s"
-        if unit == "ms":
-            value /= 1000
-        elif unit == "f":
-            value /= frame_rate
+        try:
+            value = time_from_text(node.text, frame_rate)
+        except ValueError as error:
+            if str(error) == "too large":
+                raise fail(node, f"{what} is too large, got '{node.text}'") from None
+            raise fail(node, f"{what} must be a time: {TIME_FORMS}; got '{node.text}'") \
+                from None
     else:
-        raise fail(node, f"{what} must be a time: {forms}; got {kind_name(node)}")
+        raise fail(node, f"{what} must be a time: {TIME_FORMS}; got {kind_name(node)}")
     if value < 0:
         raise fail(node, f"{what} must not be negative, got {time_text(node)}")
     return value

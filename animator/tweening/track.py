@@ -35,47 +35,20 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from animator import curves
-from animator.scene.build import (
-    ObjectTemplate, SceneTemplate, build_frame_state, resolve_point, world_matrices,
-)
-from animator.scene.color import linear_to_srgb, srgb_to_linear
-from animator.scene.mesh import build_render_mesh
+from animator.properties import CONTINUOUS
+from animator.scene.build import SceneTemplate, TargetBlend, build_frame_state, resolve_target
+from animator.scene.color import linear_to_srgb
 from animator.scene.state import FrameState
-from animator.storyboard.model import Storyboard, TrackOptions
+from animator.storyboard.model import TrackOptions
+from animator.tweening import curves
 
 TimeLike = Fraction | int | float
 SNAP = Fraction(1, 10**9)  # a float this close to a key is on it
 FLOAT_SNAP = 1e-9
 
-# property -> (value kind, lower bound, upper bound): the bounds physics demands
-OBJECT_PROPERTIES = {
-    "position": ("vector", None, None), "rotation": ("euler", None, None),
-    "orientation": ("quaternion", None, None), "scale": ("vector", None, None),
-    "visible": ("discrete", None, None),
-}
-LIGHT_PROPERTIES = {
-    "color": ("color", 0.0, None), "intensity": ("number", 0.0, None),
-    "direction": ("direction", None, None), "position": ("vector", None, None),
-    "range": ("number", 1e-9, None),
-}
-MATERIAL_PROPERTIES = {
-    "color": ("color", 0.0, None), "diffuse": ("number", 0.0, None),
-    "specular": ("number", 0.0, None), "shininess": ("number", 0.0, None),
-    "shading": ("discrete", None, None),
-}
-CAMERA_PROPERTIES = {
-    "position": ("vector", None, None), "look_at": ("target", None, None),
-    "up": ("vector", None, None), "fov": ("number", 1e-6, 180.0 - 1e-6),
-    "near": ("number", 1e-6, None), "far": ("number", 1e-6, None),
-    "height": ("number", 1e-9, None), "projection": ("discrete", None, None),
-}
-MORPH = ("number", None, None)
-
-
 @lru_cache(maxsize=512)
 def _ease(spec: str, duration: float):
-    from animator import easing
+    from animator.tweening import easing
 
     return easing.get(spec, duration=duration)
 
@@ -87,9 +60,6 @@ def exact_time(t: TimeLike) -> Fraction:
     if isinstance(t, (int, np.integer)):
         return Fraction(int(t))
     return Fraction(float(t))
-
-
-CONTINUOUS = ("number", "vector", "euler", "color", "quaternion", "direction")
 
 
 @dataclass(frozen=True, eq=False)
@@ -338,19 +308,21 @@ class Track:
             out[between] = np.clip(out[between], low, high)
         return out, hit
 
-    def value_at(self, t: TimeLike, points: dict[str, np.ndarray] | None = None) -> Any:
-        """The track's value at time t (in working space)."""
+    def value_at(self, t: TimeLike) -> Any:
+        """The track's value at time t (in working space).
+
+        A camera.look_at keyed with object names gives a name, a point, or (between
+        two keys) a scene.build.TargetBlend of the two: object names are resolved
+        to world positions only where the frame state is built (scene.build)."""
         if self.curve is None:  # camera.look_at keyed with object names
-            if points is None:
-                raise ValueError("camera.look_at needs the objects' world positions")
             k0, k1, _, u = self.segment(t)
-            a = resolve_point(self.values[k0], points)
+            a = self.values[k0]
             if k0 == k1:
                 return a
-            b = resolve_point(self.values[k1], points)
+            b = self.values[k1]
             if self.options.curve == "step":
                 return a if u < 1.0 else b
-            return curves.lerp(a, b, u)
+            return TargetBlend(a, b, u)
         values, _ = self.evaluate([t])
         value = values[0]
         if self._kind == "discrete":
@@ -397,32 +369,27 @@ class Timeline:
         return list(track.times) if track else []
 
     def values_at(self, t: TimeLike) -> dict[str, Any]:
-        """Every property's value at time t, in working space."""
+        """Every property's value at time t, in working space (a target keyed with
+        object names stays a name or a TargetBlend: see Track.value_at)."""
         values = dict(self.base)
-        pending = []
         for name, track in self.tracks.items():
-            if track.kind == "target":
-                pending.append(track)
-            else:
-                values[name] = track.value_at(t)
-        if pending or isinstance(values.get("camera.look_at"), str):
-            worlds = world_matrices(self.scene, values)
-            points = {n: w[:3, 3] for n, w in worlds.items()}
-            for track in pending:
-                values[track.target] = track.value_at(t, {n: m for n, m in worlds.items()})
-            if isinstance(values["camera.look_at"], str):
-                values["camera.look_at"] = points[values["camera.look_at"]].copy()
+            values[name] = track.value_at(t)
         return values
 
     def at(self, t: TimeLike) -> FrameState:
         """The whole frame state at time t, ready for the renderer."""
         return build_frame_state(self.scene, self.values_at(t))
 
+    def _target_point(self, name: str, t: TimeLike) -> np.ndarray:
+        """A target property's world point at time t (object names resolved)."""
+        values = self.values_at(t)
+        return resolve_target(self.scene, values, values[name])
+
     def value(self, name: str, t: TimeLike) -> Any:
         """One property at time t, as a storyboard writes it (colors in sRGB)."""
         self._check(name)
-        if name == "camera.look_at":
-            return self.values_at(t)[name]
+        if self.kinds[name] == "target":
+            return self._target_point(name, t)
         if name not in self.tracks:
             return self._shown(name)
         value = self.sample(name, [t])[0]
@@ -443,9 +410,9 @@ class Timeline:
         times = times if isinstance(times, np.ndarray) else list(times)
         kind = self.kinds[name]
         track = self.tracks.get(name)
-        if name == "camera.look_at" and (track is None or track.curve is None):
-            rows = [np.asarray(self.values_at(t)[name], dtype=np.float64) for t in times]
-            return np.array(rows).reshape(len(rows), 3)
+        if kind == "target" and (track is None or track.curve is None):
+            rows = [self._target_point(name, t) for t in times]
+            return np.array(rows, dtype=np.float64).reshape(len(rows), 3)
         if track is None:
             value = self._shown(name)
             if kind == "discrete":
@@ -465,138 +432,3 @@ class Timeline:
         return values[:, 0] if kind == "number" else values
 
 
-# --- compiling a storyboard ------------------------------------------------------
-def _working_color(color, encoding: str) -> np.ndarray:
-    c = np.asarray(color, dtype=np.float64)
-    return srgb_to_linear(c) if encoding == "srgb" else c
-
-
-def _prepare(kind: str, value: Any, encoding: str) -> Any:
-    """A key's value as the timeline keeps it."""
-    if kind == "color":
-        return _working_color(value, encoding)
-    if kind == "direction":  # directions are kept (and sampled) as unit vectors
-        return curves.unit(np.asarray(value, dtype=np.float64))
-    if kind in ("vector", "euler", "quaternion"):
-        return np.asarray(value, dtype=np.float64)
-    if kind == "number":
-        return float(value)
-    if kind == "target":
-        return value if isinstance(value, str) else np.asarray(value, dtype=np.float64)
-    return value
-
-
-def _base_values(sb: Storyboard) -> tuple[dict[str, Any], dict[str, str], dict[str, tuple]]:
-    """Every property's defined value, its kind, and its physical bounds."""
-    enc = sb.render.encoding
-    base: dict[str, Any] = {}
-    kinds: dict[str, str] = {}
-    bounds: dict[str, tuple] = {}
-
-    def put(name: str, spec: tuple, value: Any) -> None:
-        kinds[name], bounds[name] = spec[0], spec[1:]
-        base[name] = _prepare(spec[0], value, enc)
-
-    for o in sb.objects.values():
-        put(f"{o.name}.position", OBJECT_PROPERTIES["position"], o.position)
-        if o.orientation is not None or any(k.target == f"{o.name}.orientation" for k in sb.keys()):
-            put(f"{o.name}.orientation", OBJECT_PROPERTIES["orientation"],
-                o.orientation if o.orientation is not None else (1.0, 0.0, 0.0, 0.0))
-        else:
-            put(f"{o.name}.rotation", OBJECT_PROPERTIES["rotation"], o.rotation or (0.0, 0.0, 0.0))
-        put(f"{o.name}.scale", OBJECT_PROPERTIES["scale"], o.scale)
-        put(f"{o.name}.visible", OBJECT_PROPERTIES["visible"], bool(o.visible))
-        for m in o.morphs:
-            put(f"{o.name}.morph.{m}", MORPH, 0.0)
-    for light in sb.lights.values():
-        for prop, spec in LIGHT_PROPERTIES.items():
-            put(f"{light.name}.{prop}", spec, getattr(light, prop))
-    for mat in sb.materials.values():
-        for prop, spec in MATERIAL_PROPERTIES.items():
-            value = getattr(mat, prop)
-            if prop == "shading" and value is None:
-                value = sb.render.shading
-            put(f"{mat.name}.{prop}", spec, value)
-    for prop, spec in CAMERA_PROPERTIES.items():
-        put(f"camera.{prop}", spec, getattr(sb.camera, prop))
-    return base, kinds, bounds
-
-
-def _options(sb: Storyboard, target: str) -> TrackOptions:
-    """The `tracks:` options of the entity's definition for this property."""
-    entity, _, prop = target.partition(".")
-    if entity == "camera":
-        holder = sb.camera
-    else:
-        holder = sb.objects.get(entity) or sb.lights.get(entity) or sb.materials.get(entity)
-    tracks = getattr(holder, "tracks", None) or {}
-    return tracks.get(prop, TrackOptions())
-
-
-def _written_colors(sb: Storyboard) -> dict[str, Any]:
-    """Every color property's defined value as the storyboard writes it."""
-    written = {f"{light.name}.color": light.color for light in sb.lights.values()}
-    written.update({f"{m.name}.color": m.color for m in sb.materials.values()})
-    return written
-
-
-def _scene_template(sb: Storyboard) -> SceneTemplate:
-    enc = sb.render.encoding
-    objects = []
-    for o in sb.objects.values():
-        rm = build_render_mesh(o.mesh.vertices, o.mesh.faces, o.smooth)
-        topo = np.asarray(o.mesh.vertices, dtype=np.float64)
-        objects.append(ObjectTemplate(
-            name=o.name, parent=o.parent, rotation_order=o.rotation_order,
-            uses_orientation=f"{o.name}.orientation" in _orientation_names(sb),
-            material=o.material, topo_vertices=topo,
-            morph_deltas={m: np.asarray(v, dtype=np.float64) - topo for m, v in o.morphs.items()},
-            render_mesh=rm, base_positions=rm.positions(topo), base_normals=rm.normals(topo),
-        ))
-    return SceneTemplate(
-        size=tuple(sb.output.size), background=_working_color(sb.output.background, enc),
-        ambient=sb.render.ambient, cull=sb.render.cull, antialias=sb.render.antialias,
-        encoding=enc, tone=sb.render.tone,
-        line_color=None if sb.render.line_color is None else _working_color(sb.render.line_color, enc),
-        objects=tuple(objects),
-        lights=tuple((light.name, light.type) for light in sb.lights.values()),
-        materials=tuple(sb.materials),
-    )
-
-
-def _orientation_names(sb: Storyboard) -> set[str]:
-    names = {f"{o.name}.orientation" for o in sb.objects.values() if o.orientation is not None}
-    names |= {k.target for k in sb.keys() if k.target.endswith(".orientation")}
-    return names
-
-
-def compile_timeline(sb: Storyboard) -> Timeline:
-    """Build one track per keyed property from a validated storyboard."""
-    base, kinds, bounds = _base_values(sb)
-    keyed: dict[str, list] = {}
-    for key in sb.keys():  # key frames are in time order; stable within a time
-        keyed.setdefault(key.target, []).append(key)
-    written = _written_colors(sb)
-    tracks = {}
-    for target, keys in keyed.items():
-        kind = kinds[target]
-        times, values, eases, shown = [], [], [], []
-        if keys[0].time > 0:  # the implicit key at 0: the property's defined value
-            times.append(Fraction(0))
-            values.append(base[target])
-            eases.append("linear")
-            shown.append(written.get(target))
-        for key in keys:
-            times.append(key.time)
-            values.append(_prepare(kind, key.value, sb.render.encoding))
-            eases.append(key.ease)
-            shown.append(key.value)
-        tracks[target] = Track(
-            target=target, kind=kind, times=tuple(times), values=tuple(values),
-            eases=tuple(eases), options=_options(sb, target), bounds=bounds[target],
-            written=tuple(shown) if kind == "color" else None,
-        )
-    return Timeline(
-        name=sb.name, fps=sb.output.fps, duration=sb.output.duration, loop=sb.output.loop,
-        base=base, kinds=kinds, tracks=tracks, scene=_scene_template(sb), written=written,
-    )

@@ -31,7 +31,10 @@ scheduler (``scheduler=ADDRESS``: one thread per worker process; a worker gets t
 pickled Timeline and its chunk, and sends the segment back as bytes; a chunk whose
 worker dies is run again on another worker).
 
-A worker needs nothing but the compiled Timeline (plain data, it pickles) and a Chunk.
+A worker needs nothing but a FrameSource (api.TimelineFrames: the compiled Timeline,
+plain data that pickles, and how to draw its frames) and a Chunk. This module renders
+nothing itself and knows no storyboard: the caller (animator.api.render_video) hands it
+the frames' source and the bytes that identify the render (:func:`render_key`).
 """
 from __future__ import annotations
 
@@ -45,7 +48,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 from fractions import Fraction
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable, Iterable, Sequence
+from typing import TYPE_CHECKING, Callable, Iterable, Iterator, Protocol, Sequence
 
 from animator.errors import ExternalFailure, UsageError
 
@@ -53,13 +56,19 @@ if TYPE_CHECKING:
     import numpy as np
 
     from animator.progress import Progress
-    from animator.storyboard.model import Storyboard
-    from animator.timeline import Timeline
+
+
+class FrameSource(Protocol):
+    """What renders a chunk's frames: picklable (it goes to worker processes)."""
+
+    def frames(self, indices: range) -> Iterator[np.ndarray]:
+        """The frames with these indices, in order, as (H, W, 3) uint8 arrays."""
 
 __all__ = [
     "CHUNK_FRAMES",
     "Chunk",
     "Encoding",
+    "FrameSource",
     "frame_digest",
     "join_segments",
     "manifest_path",
@@ -141,7 +150,7 @@ def frame_digest(frame: np.ndarray) -> str:
 
 def _package_digest() -> str:
     """The sha256 of animator's own .py files: a changed renderer is a changed render."""
-    root = Path(__file__).resolve().parent
+    root = Path(__file__).resolve().parents[1]
     h = hashlib.sha256()
     for path in sorted(root.rglob("*.py")):
         h.update(path.relative_to(root).as_posix().encode())
@@ -149,20 +158,12 @@ def _package_digest() -> str:
     return h.hexdigest()
 
 
-def _array_digest(h, array: np.ndarray) -> None:
-    import numpy as np
-
-    a = np.ascontiguousarray(array)
-    h.update(f"{a.dtype.str}{a.shape}".encode())
-    h.update(a.tobytes())
-
-
-def render_key(storyboard: Storyboard, encoding: Encoding, chunks: Sequence[Chunk]) -> str:
-    """A hash of everything that decides a chunked render's segments."""
-    import pickle
-
+def render_key(identity: Iterable[tuple[str, bytes | str]], encoding: Encoding,
+               chunks: Sequence[Chunk]) -> str:
+    """A hash of everything that decides a chunked render's segments: animator's
+    version and source, the render's `identity` (labelled parts: the storyboard's text,
+    its meshes' bytes; animator.api.render_identity), the encoding and the plan."""
     import animator
-    from animator.api import timeline_of
 
     h = hashlib.sha256()
 
@@ -173,19 +174,8 @@ def render_key(storyboard: Storyboard, encoding: Encoding, chunks: Sequence[Chun
 
     part("animator", animator.__version__)
     part("package", _package_digest())
-    if storyboard.source_text:
-        part("storyboard", storyboard.source_text)
-    else:  # built in code: the compiled timeline is all there is
-        part("timeline", pickle.dumps(timeline_of(storyboard), protocol=5))
-    for name, obj in storyboard.objects.items():
-        part("object", name)
-        part("mesh-source", obj.mesh.source)
-        part("mesh-file-sha256", obj.mesh.digest)
-        _array_digest(h, obj.mesh.vertices)
-        _array_digest(h, obj.mesh.faces)
-        for morph, vertices in sorted(obj.morphs.items()):
-            part("morph", morph)
-            _array_digest(h, vertices)
+    for label, data in identity:
+        part(label, data)
     part("encoding", json.dumps({"size": list(encoding.size), "fps": str(encoding.fps),
                                  "quality": encoding.quality}))
     part("plan", json.dumps([[c.start, c.stop] for c in chunks]))
@@ -206,7 +196,7 @@ def manifest_path(out_path: str | os.PathLike) -> Path:
 
 def write_manifest(out_path: str | os.PathLike, digests: Iterable[tuple[int, str]]) -> Path:
     """Write ``frame_index sha256`` lines beside the output (atomically)."""
-    from animator.output_files import atomic_write
+    from animator.output.files import atomic_write
 
     text = "".join(f"{i} {d}\n" for i, d in digests)
     return atomic_write(manifest_path(out_path), lambda temp: temp.write_text(text))
@@ -215,19 +205,12 @@ def write_manifest(out_path: str | os.PathLike, digests: Iterable[tuple[int, str
 # -- one chunk -------------------------------------------------------------------------
 
 def _segment_writer(path: Path, encoding: Encoding, frames: int, x264_threads: int):
-    from animator.video import VideoWriter
+    """The MP4 writer with the segment's settings: closed GOPs, bounded threads."""
+    from animator.output.video import VideoWriter
 
-    class SegmentWriter(VideoWriter):
-        """The MP4 writer with the segment's settings: closed GOPs, bounded threads."""
-
-        def _command(self, exe: str) -> list[str]:
-            command = super()._command(exe)
-            at = command.index("-crf") + 2
-            command[at:at] = ["-threads", str(x264_threads), "-x264-params", "open-gop=0"]
-            return command
-
-    return SegmentWriter(path, size=encoding.size, fps=encoding.fps,
-                         quality=encoding.quality, expected_frames=frames)
+    return VideoWriter(path, size=encoding.size, fps=encoding.fps, quality=encoding.quality,
+                       expected_frames=frames, threads=x264_threads,
+                       x264_params="open-gop=0")
 
 
 def _test_hook(chunk: Chunk) -> None:
@@ -245,7 +228,7 @@ def _test_hook(chunk: Chunk) -> None:
         os._exit(17)  # as a crashed machine would: no cleanup, no reply
 
 
-def render_segment(timeline: Timeline, chunk: Chunk, encoding: Encoding, segment: Path,
+def render_segment(source: FrameSource, chunk: Chunk, encoding: Encoding, segment: Path,
                    *, x264_threads: int = 1, hash_frames: bool = True,
                    progress: Callable[[int], None] | None = None) -> list[str]:
     """Render ``chunk`` to the H.264 segment ``segment`` and its frames' digests beside it.
@@ -254,12 +237,10 @@ def render_segment(timeline: Timeline, chunk: Chunk, encoding: Encoding, segment
     first; the segment takes its name only when it is complete and decodes to the
     chunk's frame count. Returns the digests.
     """
-    from animator.api import frames
-
     _test_hook(chunk)
     digests = []
     with _segment_writer(segment, encoding, len(chunk.frames), x264_threads) as writer:
-        for frame in frames(timeline, chunk.frames):
+        for frame in source.frames(chunk.frames):
             writer.write(frame)
             digests.append(frame_digest(frame) if hash_frames else NO_DIGEST)
             if progress is not None:
@@ -268,7 +249,7 @@ def render_segment(timeline: Timeline, chunk: Chunk, encoding: Encoding, segment
     return digests
 
 
-def render_segment_bytes(timeline: Timeline, chunk: Chunk, encoding: Encoding,
+def render_segment_bytes(source: FrameSource, chunk: Chunk, encoding: Encoding,
                          hash_frames: bool = True) -> tuple[int, bytes, list[str]]:
     """For a remote worker: the chunk's segment as bytes, and its frames' digests.
 
@@ -280,7 +261,7 @@ def render_segment_bytes(timeline: Timeline, chunk: Chunk, encoding: Encoding,
     numba.set_num_threads(1)
     with tempfile.TemporaryDirectory(prefix="animator-chunk-") as tmp:
         segment = Path(tmp) / f"{chunk.name}.mp4"
-        digests = render_segment(timeline, chunk, encoding, segment, x264_threads=1,
+        digests = render_segment(source, chunk, encoding, segment, x264_threads=1,
                                  hash_frames=hash_frames)
         return chunk.index, segment.read_bytes(), digests
 
@@ -288,63 +269,26 @@ def render_segment_bytes(timeline: Timeline, chunk: Chunk, encoding: Encoding,
 # -- a run of chunks through one encoder (this process) ----------------------------------
 
 def _stream_writer(work: Path, run: Sequence[Chunk], encoding: Encoding):
-    """One ffmpeg for a run of consecutive chunks: its segment muxer cuts the stream
-    into one MP4 per chunk, each starting on a forced IDR frame (closed GOPs), and
-    appends each segment's name to a list file once the segment is complete."""
-    from animator.video import VideoWriter
+    """One ffmpeg for a run of consecutive chunks (video.SegmentStreamWriter)."""
+    from animator.output.video import SegmentStreamWriter
 
-    length = len(run[0].frames)  # every chunk of a run but its last has this length
-    cuts = [c.start - run[0].start for c in run[1:]]
-
-    class StreamWriter(VideoWriter):
-        def _command(self, exe: str) -> list[str]:
-            command = super()._command(exe)
-            at = command.index("-crf") + 2
-            command[at:at] = ["-x264-params", "open-gop=0",
-                              "-force_key_frames", f"expr:eq(mod(n,{length}),0)"]
-            out = command.index("-movflags")
-            command[out:] = [
-                "-f", "segment", "-segment_format", "mp4", "-reset_timestamps", "1",
-                *(["-segment_frames", ",".join(map(str, cuts))] if cuts else
-                  ["-segment_time", "100000000"]),
-                "-segment_list", str(self.partial_path), "-segment_list_type", "flat",
-                "-segment_start_number", str(run[0].index),
-                str(work / ".partial-seg-%04d.mp4"),
-            ]
-            return command
-
-        def completed(self) -> list[str]:
-            """The names of the segments ffmpeg has finished, in order."""
-            try:
-                return self.partial_path.read_text().split()
-            except OSError:
-                return []
-
-        def close(self) -> None:
-            """Wait for ffmpeg to finish the last segment (the caller checks them)."""
-            if self._finished:
-                return
-            try:
-                self._end_encoder(f"the segments in {work}")
-            except BaseException:
-                self.abort()
-                raise
-            self._finished = True
-
-    listing = work / f"segments-{run[0].index:04d}.txt"
-    return StreamWriter(listing, size=encoding.size, fps=encoding.fps,
-                        quality=encoding.quality, expected_frames=sum(len(c.frames) for c in run))
+    return SegmentStreamWriter(
+        work / f"segments-{run[0].index:04d}.txt", size=encoding.size, fps=encoding.fps,
+        quality=encoding.quality, expected_frames=sum(len(c.frames) for c in run),
+        cuts=[c.start - run[0].start for c in run[1:]],
+        # every chunk of a run but its last has the first one's length
+        chunk_frames=len(run[0].frames), pattern=str(work / ".partial-seg-%04d.mp4"),
+        first_number=run[0].index)
 
 
-def _render_run(timeline: Timeline, run: Sequence[Chunk], encoding: Encoding, work: Path,
+def _render_run(source: FrameSource, run: Sequence[Chunk], encoding: Encoding, work: Path,
                 hash_frames: bool, progress: Callable[[int], None] | None) -> dict[int, list[str]]:
     """Render consecutive chunks here, through one encoder, kernels on every core.
 
     The encoder never waits for a new process between chunks. Each segment ffmpeg
     lists as complete gets its digest file, then its chunk's name; a render
     interrupted at any point keeps those and loses only the chunk it was in."""
-    from animator.api import frames
-    from animator.video import FrameFeeder
+    from animator.output.video import FrameFeeder
 
     digests: dict[int, list[str]] = {c.index: [] for c in run}
     finished: dict[int, list[str]] = {}
@@ -370,7 +314,7 @@ def _render_run(timeline: Timeline, run: Sequence[Chunk], encoding: Encoding, wo
         with FrameFeeder(writer) as feeder:  # the next frame renders while this one is sent
             for chunk in run:
                 _test_hook(chunk)
-                for frame in frames(timeline, chunk.frames):
+                for frame in source.frames(chunk.frames):
                     feeder.put(frame)
                     digests[chunk.index].append(frame_digest(frame) if hash_frames
                                                 else NO_DIGEST)
@@ -405,22 +349,22 @@ def _runs(todo: Sequence[Chunk]) -> list[list[Chunk]]:
     return runs
 
 
-# Local worker processes: the timeline is sent once, when each process starts.
-_worker_timeline: Timeline | None = None
+# Local worker processes: the frame source is sent once, when each process starts.
+_worker_source: FrameSource | None = None
 
 
-def _init_local_worker(timeline: Timeline) -> None:
-    global _worker_timeline
+def _init_local_worker(source: FrameSource) -> None:
+    global _worker_source
     import numba
 
     numba.set_num_threads(1)
-    _worker_timeline = timeline
+    _worker_source = source
 
 
 def _local_worker_task(chunk: Chunk, encoding: Encoding, segment: str,
                        x264_threads: int, hash_frames: bool) -> tuple[int, list[str]]:
-    assert _worker_timeline is not None
-    return chunk.index, render_segment(_worker_timeline, chunk, encoding, Path(segment),
+    assert _worker_source is not None
+    return chunk.index, render_segment(_worker_source, chunk, encoding, Path(segment),
                                        x264_threads=x264_threads, hash_frames=hash_frames)
 
 
@@ -447,7 +391,7 @@ def _finished_digests(work: Path, chunk: Chunk, need: bool = False) -> list[str]
 
 
 def _write_digests(segment: Path, digests: Sequence[str]) -> None:
-    from animator.output_files import atomic_write
+    from animator.output.files import atomic_write
 
     text = "".join(f"{d}\n" for d in digests)
     atomic_write(segment.with_suffix(".sha256"), lambda temp: temp.write_text(text))
@@ -455,7 +399,7 @@ def _write_digests(segment: Path, digests: Sequence[str]) -> None:
 
 def _open_work_folder(work: Path, key: str, chunks: Sequence[Chunk], encoding: Encoding,
                       fresh: bool) -> None:
-    from animator.output_files import atomic_write
+    from animator.output.files import atomic_write
 
     if fresh and work.exists():
         shutil.rmtree(work)
@@ -499,9 +443,9 @@ def stream_parameters(path: str | os.PathLike) -> dict[str, str]:
     the video stream (without the bit rate, which varies) and the SPS/PPS bytes."""
     import re
 
-    from animator.video import _ffmpeg_exe
+    from animator.output.video import ffmpeg_exe
 
-    result = subprocess.run([_ffmpeg_exe(), "-hide_banner", "-nostdin", "-i", os.fspath(path)],
+    result = subprocess.run([ffmpeg_exe(), "-hide_banner", "-nostdin", "-i", os.fspath(path)],
                             stdin=subprocess.DEVNULL, capture_output=True)
     lines = [line.strip() for line in result.stderr.decode("utf-8", "replace").splitlines()
              if "Video:" in line]
@@ -521,7 +465,7 @@ def join_segments(segments: Sequence[Path], out_path: Path, expected_frames: int
     Their stream parameters must agree; the joined file must decode to
     ``expected_frames``. A temporary file beside the target takes its name at the end.
     """
-    from animator.video import _ffmpeg_exe, _last_line, count_frames
+    from animator.output.video import count_frames, ffmpeg_exe, last_line
 
     # one ffmpeg probe per segment, run side by side (each is mostly ffmpeg's start-up)
     with ThreadPoolExecutor(max_workers=min(len(segments), 2 * usable_cores())) as pool:
@@ -538,7 +482,7 @@ def join_segments(segments: Sequence[Path], out_path: Path, expected_frames: int
     listing = work / "concat.txt"
     listing.write_text("".join(f"file '{s.name}'\n" for s in segments))
     partial = out_path.with_name(f".{out_path.stem}.partial-{os.getpid()}{out_path.suffix}")
-    command = [_ffmpeg_exe(), "-hide_banner", "-nostdin", "-loglevel", "error", "-y",
+    command = [ffmpeg_exe(), "-hide_banner", "-nostdin", "-loglevel", "error", "-y",
                "-f", "concat", "-safe", "0", "-i", str(listing),
                "-map", "0:v:0", "-c", "copy", "-movflags", "+faststart",
                "-f", "mp4", str(partial)]
@@ -548,7 +492,7 @@ def join_segments(segments: Sequence[Path], out_path: Path, expected_frames: int
             raise ExternalFailure(
                 f"ffmpeg could not join the segments into {out_path} (exit code "
                 f"{result.returncode}): "
-                f"{_last_line(result.stderr.decode('utf-8', 'replace').splitlines())}")
+                f"{last_line(result.stderr.decode('utf-8', 'replace').splitlines())}")
         decoded = count_frames(partial)
         if decoded != expected_frames:
             raise ExternalFailure(f"the joined {out_path} decodes to {decoded} frames, not "
@@ -572,15 +516,15 @@ def usable_cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _render_here(timeline, todo, encoding, work, hash_frames,
+def _render_here(source, todo, encoding, work, hash_frames,
                  progress) -> dict[int, list[str]]:
     done = {}
     for run in _runs(todo):
-        done.update(_render_run(timeline, run, encoding, work, hash_frames, progress))
+        done.update(_render_run(source, run, encoding, work, hash_frames, progress))
     return done
 
 
-def _render_local(timeline, todo, encoding, work, workers, hash_frames, progress) -> dict[int, list[str]]:
+def _render_local(source, todo, encoding, work, workers, hash_frames, progress) -> dict[int, list[str]]:
     import multiprocessing
     from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
@@ -590,7 +534,8 @@ def _render_local(timeline, todo, encoding, work, workers, hash_frames, progress
     done = {}
     # spawn, not fork: numba's thread pool and ffmpeg's pipes do not survive a fork.
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_init_local_worker, initargs=(timeline,))
+                               initializer=_init_local_worker, initargs=(source,))
+    futures: list = []
     try:
         futures = [pool.submit(_local_worker_task, c, encoding, str(_segment_path(work, c)),
                                x264_threads, hash_frames) for c in todo]
@@ -610,21 +555,21 @@ def _render_local(timeline, todo, encoding, work, workers, hash_frames, progress
     except BaseException:
         for future in futures:
             future.cancel()
-        for proc in list(getattr(pool, "_processes", {}).values()):
-            proc.terminate()  # ours, by handle; their encoders die with their pipes
+        for proc in multiprocessing.active_children():
+            proc.terminate()  # the pool's workers; their encoders die with their pipes
         pool.shutdown(wait=True, cancel_futures=True)
         raise
     pool.shutdown(wait=True)
     return done
 
 
-def _render_dask(timeline, todo, encoding, work, scheduler, hash_frames, progress) -> dict[int, list[str]]:
+def _render_dask(source, todo, encoding, work, scheduler, hash_frames, progress) -> dict[int, list[str]]:
     try:
         from distributed import Client, as_completed
     except ImportError:
         raise UsageError("--scheduler needs Dask distributed: pip install 'animator[cluster]'") \
             from None
-    from animator.output_files import atomic_write
+    from animator.output.files import atomic_write
 
     done = {}
     try:
@@ -632,8 +577,8 @@ def _render_dask(timeline, todo, encoding, work, scheduler, hash_frames, progres
     except (OSError, TimeoutError) as err:
         raise ExternalFailure(f"cannot reach the Dask scheduler at {scheduler}: {err}") from None
     with client:
-        remote_timeline = client.scatter(timeline, broadcast=True, hash=False)
-        futures = [client.submit(render_segment_bytes, remote_timeline, c, encoding,
+        remote_source = client.scatter(source, broadcast=True, hash=False)
+        futures = [client.submit(render_segment_bytes, remote_source, c, encoding,
                                  hash_frames, key=f"animator-{work.name}-{c.name}", pure=False,
                                  retries=DASK_RETRIES) for c in todo]
         try:
@@ -660,25 +605,22 @@ def _render_dask(timeline, todo, encoding, work, scheduler, hash_frames, progres
     return done
 
 
-def render_chunked(storyboard: Storyboard, out_path: Path, frames: range, *,
+def render_chunked(source: FrameSource, identity: Iterable[tuple[str, bytes | str]],
+                   encoding: Encoding, out_path: Path, frames: range, *,
                    workers: int | None = None, scheduler: str | None = None,
                    fresh: bool = False, chunk_frames: int | None = None,
                    manifest: bool = False,
                    progress: Progress | None = None) -> list[tuple[int, str]]:
-    """Render frames ``frames`` of ``storyboard`` to the MP4 ``out_path`` in chunks.
+    """Render frames ``frames`` of ``source`` to the MP4 ``out_path`` in chunks.
 
+    ``identity``: what decides the frames besides animator itself (render_key).
     ``workers``: None or 1 renders here (kernels on every core, one encoder for each
     run of consecutive chunks); N > 1 in N local processes. Returns ``(frame index,
     sha256 of its raw frame)`` for every frame, in order; the digests are NO_DIGEST
     unless ``manifest`` (hashing every frame costs about 2 ms a 720p frame).
     """
-    from animator.api import timeline_of
-
-    timeline = timeline_of(storyboard)
-    out = storyboard.output
-    encoding = Encoding(size=tuple(out.size), fps=Fraction(out.fps), quality=out.quality)
     chunks = plan_chunks(frames, chunk_frames or CHUNK_FRAMES)
-    key = render_key(storyboard, encoding, chunks)
+    key = render_key(identity, encoding, chunks)
     work = work_folder(out_path, key)
     _open_work_folder(work, key, chunks, encoding, fresh)
 
@@ -696,15 +638,15 @@ def render_chunked(storyboard: Storyboard, out_path: Path, frames: range, *,
     try:
         if todo:
             if scheduler:
-                digests.update(_render_dask(timeline, todo, encoding, work, scheduler,
+                digests.update(_render_dask(source, todo, encoding, work, scheduler,
                                             manifest, step))
             else:
                 n = min(workers or 1, len(todo))
                 if n <= 1:
-                    digests.update(_render_here(timeline, todo, encoding, work, manifest,
+                    digests.update(_render_here(source, todo, encoding, work, manifest,
                                                 step))
                 else:
-                    digests.update(_render_local(timeline, todo, encoding, work, n,
+                    digests.update(_render_local(source, todo, encoding, work, n,
                                                  manifest, step))
         join_segments([_segment_path(work, c) for c in chunks], out_path, len(frames))
     except BaseException:

@@ -39,7 +39,7 @@ import numpy as np
 
 from animator.errors import ExternalFailure
 from animator.runtime import kernel_lock
-from animator.yuv import to_yuv420
+from animator.output.yuv import to_yuv420
 
 if TYPE_CHECKING:
     from animator.progress import Progress
@@ -47,6 +47,9 @@ if TYPE_CHECKING:
 __all__ = [
     "QUALITY",
     "SUFFIXES",
+    "SegmentStreamWriter",
+    "ffmpeg_exe",
+    "last_line",
     "FrameFeeder",
     "FrameWriter",
     "GifWriter",
@@ -99,7 +102,7 @@ _MP4_TAGS = [
 _STDERR_LINES_KEPT = 20
 
 
-def _ffmpeg_exe() -> str:
+def ffmpeg_exe() -> str:
     """The ffmpeg binary imageio-ffmpeg provides (or IMAGEIO_FFMPEG_EXE)."""
     try:
         return imageio_ffmpeg.get_ffmpeg_exe()
@@ -170,7 +173,7 @@ def _remove(path: Path) -> None:
         pass  # Nothing better to do; the original error is the one to report.
 
 
-def _last_line(lines: Iterable[str]) -> str:
+def last_line(lines: Iterable[str]) -> str:
     for line in reversed(list(lines)):
         if line.strip():
             return line.strip()
@@ -354,7 +357,18 @@ class VideoWriter(_AllOrNothing):
         quality: str = "good",
         *,
         expected_frames: int,
+        x264_params: str | None = None,
+        threads: int | None = None,
+        force_key_frames: str | None = None,
+        muxer: list[str] | None = None,
     ) -> None:
+        """`x264_params` (e.g. "open-gop=0"), `threads` (x264's), `force_key_frames` (an
+        ffmpeg expression) and `muxer` (the output's ffmpeg options and target, in place
+        of a faststart MP4 at the temporary path) are for chunked renders (output.farm)."""
+        self.x264_params = x264_params
+        self.threads = threads
+        self.force_key_frames = force_key_frames
+        self.muxer = muxer
         self.path = Path(path)
         self.size = _check_size(size)
         problem = self.size_problem(self.size)
@@ -389,9 +403,12 @@ class VideoWriter(_AllOrNothing):
             "-an",
             "-vf", _YUV_FILTER,
             "-c:v", "libx264", "-preset", self.settings.preset, "-crf", str(self.settings.crf),
+            *(["-threads", str(self.threads)] if self.threads else []),
+            *(["-x264-params", self.x264_params] if self.x264_params else []),
+            *(["-force_key_frames", self.force_key_frames] if self.force_key_frames else []),
             *_MP4_TAGS,
-            "-movflags", "+faststart",
-            "-f", "mp4", str(self.partial_path),
+            *(self.muxer if self.muxer is not None else
+              ["-movflags", "+faststart", "-f", "mp4", str(self.partial_path)]),
         ]
 
     def _start(self) -> None:
@@ -410,7 +427,7 @@ class VideoWriter(_AllOrNothing):
             raise ExternalFailure(
                 f"cannot write in {self.path.parent}: {err.strerror or err}"
             ) from None
-        command = self._command(_ffmpeg_exe())
+        command = self._command(ffmpeg_exe())
         # Its own process group: a Ctrl-C in the terminal reaches only us, and we
         # decide what happens to ffmpeg (it is killed and its output removed).
         if os.name == "posix":
@@ -440,7 +457,7 @@ class VideoWriter(_AllOrNothing):
     def _fail(self, what: str) -> ExternalFailure:
         """Clean up and build the one-line error; ffmpeg's last word is included."""
         self.abort()
-        return ExternalFailure(f"{what}: {_last_line(self._stderr)}")
+        return ExternalFailure(f"{what}: {last_line(self._stderr)}")
 
     def write(self, frame: np.ndarray) -> None:
         """Send one (h, w, 3) uint8 RGB frame to ffmpeg (as yuv420p, or as it is for rgb24)."""
@@ -480,7 +497,7 @@ class VideoWriter(_AllOrNothing):
             self._reader.join(timeout=5)
         return code
 
-    def _end_encoder(self, what: str) -> None:
+    def end_encoder(self, what: str) -> None:
         """Every expected frame written: tell ffmpeg there are no more and wait for it to
         exit 0 (else raise, naming `what` it was writing)."""
         proc = self._proc
@@ -506,7 +523,7 @@ class VideoWriter(_AllOrNothing):
         if self._finished:
             return
         try:
-            self._end_encoder(str(self.path))
+            self.end_encoder(str(self.path))
             try:
                 decoded = count_frames(self.partial_path)
             except ExternalFailure as err:
@@ -554,6 +571,50 @@ class VideoWriter(_AllOrNothing):
                 proc.stderr.close()
         _remove(self.partial_path)
 
+
+
+class SegmentStreamWriter(VideoWriter):
+    """One ffmpeg for a run of consecutive chunks of a chunked MP4 render: its segment
+    muxer cuts the stream into one MP4 per chunk (`cuts`: the frame numbers, counted
+    from the run's first, where a new segment starts; each on a forced IDR frame,
+    closed GOPs), named `pattern` % number from `first_number`, and appends each
+    segment's name to the list file (the writer's temporary path) once the segment is
+    complete. `close` waits for the last segment; checking and naming the segments is
+    the caller's (output.farm)."""
+
+    def __init__(self, listing: str | os.PathLike[str], size: tuple[int, int],
+                 fps: Fraction | int, quality: str, *, expected_frames: int,
+                 cuts: list[int], chunk_frames: int, pattern: str, first_number: int,
+                 ) -> None:
+        self._listing_partial = _partial_path(Path(listing))
+        muxer = [
+            "-f", "segment", "-segment_format", "mp4", "-reset_timestamps", "1",
+            *(["-segment_frames", ",".join(map(str, cuts))] if cuts else
+              ["-segment_time", "100000000"]),
+            "-segment_list", str(self._listing_partial), "-segment_list_type", "flat",
+            "-segment_start_number", str(first_number), pattern,
+        ]
+        super().__init__(listing, size, fps, quality, expected_frames=expected_frames,
+                         x264_params="open-gop=0",
+                         force_key_frames=f"expr:eq(mod(n,{chunk_frames}),0)", muxer=muxer)
+
+    def completed(self) -> list[str]:
+        """The names of the segments ffmpeg has finished, in order."""
+        try:
+            return self.partial_path.read_text().split()
+        except OSError:
+            return []
+
+    def close(self) -> None:
+        """Wait for ffmpeg to finish the last segment (the caller checks them)."""
+        if self._finished:
+            return
+        try:
+            self.end_encoder(f"the segments of {self.path}")
+        except BaseException:
+            self.abort()
+            raise
+        self._finished = True
 
 
 class WebmSettings(NamedTuple):
@@ -867,7 +928,8 @@ SUFFIXES: dict[str, type] = {
     PngSequenceWriter.suffix: PngSequenceWriter,
 }
 
-_WHAT_TO_WRITE = ".mp4, .webm, .gif, or a folder (no suffix) for PNG frames"
+_WHAT_TO_WRITE = (", ".join(s for s in SUFFIXES if s)
+                  + ", or a folder (no suffix) for PNG frames")
 
 
 def format_problem(path: str | os.PathLike[str]) -> str | None:
@@ -956,7 +1018,7 @@ def count_frames(path: str | os.PathLike[str]) -> int:
     decoded; without the deblocking filter, which changes pixels, not the count, and
     takes 40 % of the decoding time of an H.264 file)."""
     command = [
-        _ffmpeg_exe(), "-hide_banner", "-nostdin", "-loglevel", "error",
+        ffmpeg_exe(), "-hide_banner", "-nostdin", "-loglevel", "error",
         "-skip_loop_filter", "all",
         "-i", os.fspath(path), "-map", "0:v:0",
         "-fps_mode", "passthrough",  # count what is in the file, no CFR dup/drop
@@ -970,7 +1032,7 @@ def count_frames(path: str | os.PathLike[str]) -> int:
     if result.returncode != 0:
         raise ExternalFailure(
             f"ffmpeg cannot decode {os.fspath(path)} (exit code {result.returncode}): "
-            f"{_last_line(stderr)}"
+            f"{last_line(stderr)}"
         )
     frames = None
     for line in result.stdout.decode("utf-8", "replace").splitlines():

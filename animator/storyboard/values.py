@@ -1,0 +1,53 @@
+"""One property's value, read by its entry in animator.properties.
+
+`read_value(prop, node, what)` reads what a definition or a key frame writes for a
+property (its kind, bounds and choices are the table's), so the sections, objects and
+key frames read every property the same way, with the same messages.
+"""
+from __future__ import annotations
+
+from animator.properties import Property
+from animator.storyboard import units
+from animator.storyboard.context import Context
+from animator.storyboard.units import fail
+from animator.storyboard.yaml_source import Node, Scalar, Seq, render
+
+
+def look_at(node: Node, what: str) -> tuple[float, float, float] | str:
+    """A point, or an object's name (checked by the caller)."""
+    if isinstance(node, Scalar) and node.kind == "str":
+        return node.text
+    if not isinstance(node, Seq):
+        raise fail(node, f"{what} must be a point [x, y, z] or an object's name, "
+                         f"got {render(node)}")
+    return units.vec3(node, what)
+
+
+def read_value(prop: Property, node: Node, what: str, ctx: Context | None = None):
+    """The value `node` writes for `prop` (a float, a tuple, a str, a bool)."""
+    kind = prop.kind
+    if kind == "number":
+        value = units.number(node, what, low=prop.low, high=prop.high,
+                             low_open=prop.low_open, high_open=prop.high_open, unit=prop.unit)
+        if prop.warn_above is not None and value > prop.warn_above and ctx is not None:
+            ctx.warn(node.loc, f"{what} is {node.text}: {prop.warn_text}")
+        return value
+    if kind == "integer":
+        return units.integer(node, what, prop.low, prop.high)  # type: ignore[arg-type]
+    if kind in ("vector", "euler"):
+        return units.vec3(node, what, nonzero=prop.nonzero)
+    if kind == "direction":
+        return units.vec3(node, what, nonzero=True)
+    if kind == "scale":
+        return units.scale(node, what)
+    if kind == "quaternion":
+        return units.orientation(node, what)
+    if kind == "color":
+        return units.color(node, what)
+    if kind == "choice":
+        return units.choice(node, what, prop.choices)
+    if kind == "boolean":
+        return units.boolean(node, what)
+    if kind == "target":
+        return look_at(node, what)
+    raise AssertionError(f"{prop.owner}.{prop.name} ({kind}) is read by its own code")

@@ -1,0 +1,188 @@
+"""Compiling a storyboard: Storyboard -> Timeline (one Track per keyed property).
+
+`timeline(storyboard)` is what `animator.timeline` is: it compiles a Storyboard once
+(the result is kept while the Storyboard lives) and returns the Timeline, plain data
+that samples any time and pickles for workers. The value kinds and physical bounds of
+every property come from animator.properties; the static scene (render meshes,
+parents, render settings) becomes the Timeline's SceneTemplate.
+"""
+from __future__ import annotations
+
+import weakref
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+
+from animator import properties
+from animator.scene.build import ObjectTemplate, SceneTemplate
+from animator.scene.color import srgb_to_linear
+from animator.scene.mesh import build_render_mesh
+from animator.storyboard.model import Storyboard, TrackOptions
+from animator.tweening import curves
+from animator.tweening.track import Timeline, Track
+
+_compiled: "weakref.WeakKeyDictionary[Storyboard, Timeline]" = weakref.WeakKeyDictionary()
+
+
+def timeline(storyboard: Storyboard) -> Timeline:
+    """The storyboard's compiled Timeline, compiled once per Storyboard object."""
+    found = _compiled.get(storyboard)
+    if found is None:
+        found = _compiled[storyboard] = compile_timeline(storyboard)
+    return found
+
+
+def _working_color(color, encoding: str) -> np.ndarray:
+    c = np.asarray(color, dtype=np.float64)
+    return srgb_to_linear(c) if encoding == "srgb" else c
+
+
+def _prepare(kind: str, value: Any, encoding: str) -> Any:
+    """A key's value as the timeline keeps it."""
+    if kind == "color":
+        return _working_color(value, encoding)
+    if kind == "direction":  # directions are kept (and sampled) as unit vectors
+        return curves.unit(np.asarray(value, dtype=np.float64))
+    if kind in ("vector", "euler", "quaternion"):
+        return np.asarray(value, dtype=np.float64)
+    if kind == "number":
+        return float(value)
+    if kind == "target":
+        return value if isinstance(value, str) else np.asarray(value, dtype=np.float64)
+    return value
+
+
+def _tracked(owner: str) -> tuple[properties.Property, ...]:
+    """The properties of `owner` the timeline keeps a value of: the keyable ones, and
+    (for the camera) its projection, which the frame state reads."""
+    return tuple(p for p in properties.of(owner) if p.tween_kind is not None and p.definable
+                 and (p.keyable or owner == "camera"))
+
+
+def _base_values(sb: Storyboard) -> tuple[dict[str, Any], dict[str, str], dict[str, tuple]]:
+    """Every property's defined value, its tween kind, and its physical bounds."""
+    enc = sb.render.encoding
+    base: dict[str, Any] = {}
+    kinds: dict[str, str] = {}
+    bounds: dict[str, tuple] = {}
+
+    def put(name: str, prop: properties.Property, value: Any) -> None:
+        kinds[name], bounds[name] = prop.tween_kind, prop.bounds
+        base[name] = _prepare(prop.tween_kind, value, enc)
+
+    keyed = {k.target for k in sb.keys()}
+    for o in sb.objects.values():
+        for prop in _tracked("object"):
+            name = f"{o.name}.{prop.name}"
+            if prop.name == "orientation":
+                if o.orientation is not None or name in keyed:
+                    put(name, prop, o.orientation if o.orientation is not None
+                        else (1.0, 0.0, 0.0, 0.0))
+            elif prop.name == "rotation":
+                if not (o.orientation is not None or f"{o.name}.orientation" in keyed):
+                    put(name, prop, o.rotation or prop.default)
+            else:
+                put(name, prop, getattr(o, prop.name))
+        morph = properties.get("object", "morph")
+        for m in o.morphs:
+            put(f"{o.name}.morph.{m}", morph, morph.default)
+    for light in sb.lights.values():
+        for prop in _tracked("light"):
+            put(f"{light.name}.{prop.name}", prop, getattr(light, prop.name))
+    for mat in sb.materials.values():
+        for prop in _tracked("material"):
+            value = getattr(mat, prop.name)
+            if prop.name == "shading" and value is None:
+                value = sb.render.shading
+            put(f"{mat.name}.{prop.name}", prop, value)
+    for prop in _tracked("camera"):
+        put(f"camera.{prop.name}", prop, getattr(sb.camera, prop.name))
+    return base, kinds, bounds
+
+
+def _options(sb: Storyboard, target: str) -> TrackOptions:
+    """The `tracks:` options of the entity's definition for this property."""
+    entity, _, prop = target.partition(".")
+    if entity == "camera":
+        holder = sb.camera
+    else:
+        holder = sb.objects.get(entity) or sb.lights.get(entity) or sb.materials.get(entity)
+    tracks = getattr(holder, "tracks", None) or {}
+    return tracks.get(prop, TrackOptions())
+
+
+def _written_colors(sb: Storyboard, kinds: dict[str, str]) -> dict[str, Any]:
+    """Every color property's defined value as the storyboard writes it (sRGB)."""
+    written = {}
+    for name, kind in kinds.items():
+        if kind != "color":
+            continue
+        entity, _, prop = name.partition(".")
+        holder = sb.lights.get(entity) or sb.materials.get(entity)
+        if holder is not None:
+            written[name] = getattr(holder, prop)
+    return written
+
+
+def _scene_template(sb: Storyboard) -> SceneTemplate:
+    enc = sb.render.encoding
+    orientations = _orientation_names(sb)
+    objects = []
+    for o in sb.objects.values():
+        rm = build_render_mesh(o.mesh.vertices, o.mesh.faces, o.smooth)
+        topo = np.asarray(o.mesh.vertices, dtype=np.float64)
+        objects.append(ObjectTemplate(
+            name=o.name, parent=o.parent, rotation_order=o.rotation_order,
+            uses_orientation=f"{o.name}.orientation" in orientations,
+            material=o.material, topo_vertices=topo,
+            morph_deltas={m: np.asarray(v, dtype=np.float64) - topo for m, v in o.morphs.items()},
+            render_mesh=rm, base_positions=rm.positions(topo), base_normals=rm.normals(topo),
+        ))
+    return SceneTemplate(
+        size=tuple(sb.output.size), background=_working_color(sb.output.background, enc),
+        ambient=sb.render.ambient, cull=sb.render.cull, antialias=sb.render.antialias,
+        encoding=enc, tone=sb.render.tone,
+        line_color=None if sb.render.line_color is None else _working_color(sb.render.line_color, enc),
+        objects=tuple(objects),
+        lights=tuple((light.name, light.type) for light in sb.lights.values()),
+        materials=tuple(sb.materials),
+    )
+
+
+def _orientation_names(sb: Storyboard) -> set[str]:
+    names = {f"{o.name}.orientation" for o in sb.objects.values() if o.orientation is not None}
+    names |= {k.target for k in sb.keys() if k.target.endswith(".orientation")}
+    return names
+
+
+def compile_timeline(sb: Storyboard) -> Timeline:
+    """Build one track per keyed property from a validated storyboard."""
+    base, kinds, bounds = _base_values(sb)
+    keyed: dict[str, list] = {}
+    for key in sb.keys():  # key frames are in time order; stable within a time
+        keyed.setdefault(key.target, []).append(key)
+    written = _written_colors(sb, kinds)
+    tracks = {}
+    for target, keys in keyed.items():
+        kind = kinds[target]
+        times, values, eases, shown = [], [], [], []
+        if keys[0].time > 0:  # the implicit key at 0: the property's defined value
+            times.append(Fraction(0))
+            values.append(base[target])
+            eases.append("linear")
+            shown.append(written.get(target))
+        for key in keys:
+            times.append(key.time)
+            values.append(_prepare(kind, key.value, sb.render.encoding))
+            eases.append(key.ease)
+            shown.append(key.value)
+        tracks[target] = Track(
+            target=target, kind=kind, times=tuple(times), values=tuple(values),
+            eases=tuple(eases), options=_options(sb, target), bounds=bounds[target],
+            written=tuple(shown) if kind == "color" else None,
+        )
+    return Timeline(
+        name=sb.name, fps=sb.output.fps, duration=sb.output.duration, loop=sb.output.loop,
+        base=base, kinds=kinds, tracks=tracks, scene=_scene_template(sb), written=written,
+    )
