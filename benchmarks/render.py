@@ -30,7 +30,6 @@ is printed before and after.
 """
 from __future__ import annotations
 
-import animator
 import argparse
 import os
 import platform

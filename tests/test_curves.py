@@ -6,7 +6,6 @@ for any keys.
 """
 from __future__ import annotations
 
-import animator
 import math
 import pickle
 import re
@@ -20,6 +19,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from scipy.interpolate import PchipInterpolator
 
+import animator
 from animator.tweening import curves, easing
 from animator.storyboard.loader import loads
 from animator.storyboard.model import Camera, Object, TrackOptions

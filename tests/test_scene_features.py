@@ -4,7 +4,6 @@ small storyboard (and its mesh files) into tmp_path, loads it with `loads`, and
 measures the rendered frame against geometry worked out here."""
 from __future__ import annotations
 
-import animator
 import dataclasses
 import math
 import textwrap
@@ -13,6 +12,7 @@ import numpy as np
 import pytest
 import trimesh
 
+import animator
 from animator.errors import StoryboardError
 from animator.render import render, render_buffers
 from animator.render.camera import orthographic_matrix

@@ -2,7 +2,6 @@
 kind of error at its exact line and column."""
 from __future__ import annotations
 
-import animator
 import math
 import textwrap
 import warnings
@@ -11,6 +10,7 @@ from fractions import Fraction
 import pytest
 from hypothesis import given, settings, strategies as st
 
+import animator
 from animator.errors import Location, StoryboardError, StoryboardWarning
 from animator.storyboard import load
 from animator.storyboard.model import (

@@ -1,11 +1,11 @@
 """The timeline's rules: implicit keys at 0, arriving eases, cuts, holds, exact time."""
-import animator
 import pickle
 from fractions import Fraction
 
 import numpy as np
 import pytest
 
+import animator
 from animator.scene.color import srgb_to_linear
 from animator.storyboard.model import Camera, Light, Object
 from builders import mesh, storyboard
