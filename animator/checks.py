@@ -47,9 +47,9 @@ def check(sb: Storyboard, timeline: Timeline | None = None,
           max_frames: int = MAX_FRAMES) -> list[Finding]:
     """Every authoring warning for the storyboard, in file order."""
     if timeline is None:
-        from animator.api import timeline
+        from animator.api import timeline as compile_timeline
 
-        timeline = timeline(sb)
+        timeline = compile_timeline(sb)
     findings = orientation_turns(sb)
     findings += camera_checks(sb, timeline, max_frames)
     return sorted(findings, key=lambda f: (f.location.line, f.location.col)

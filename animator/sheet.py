@@ -292,7 +292,7 @@ def make_sheet(sb: Storyboard, between: int = 0, width: int = DEFAULT_WIDTH) -> 
     """The storyboard sheet as an image, with where each panel is."""
     from PIL import Image, ImageDraw
 
-    from animator.api import render_frame, timeline
+    from animator.api import render_frame, timeline as compile_timeline
 
     if not 0 <= between <= MAX_BETWEEN:
         raise ValueError(f"between must be 0..{MAX_BETWEEN}, not {between}")
@@ -302,7 +302,7 @@ def make_sheet(sb: Storyboard, between: int = 0, width: int = DEFAULT_WIDTH) -> 
     layout = _layout(sb, shots_, width)
     pw, ph = layout.panel
     small = panel_storyboard(sb, (pw, ph))
-    timeline = timeline(small)
+    timeline = compile_timeline(small)
 
     image = Image.new("RGB", (width, layout.height), PAPER)
     draw = ImageDraw.Draw(image)

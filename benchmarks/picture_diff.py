@@ -100,11 +100,11 @@ def _variants() -> dict:
 
 
 def _storyboard_states() -> dict:
-    from animator.api import load, timeline
+    from animator.api import load, timeline as compile_timeline
 
     states = {}
     for path in sorted((ROOT / "storyboards").glob("*.yaml")):
-        timeline = timeline(load(path))
+        timeline = compile_timeline(load(path))
         duration = float(timeline.duration)
         for i in range(5):
             t = round(duration * i / 4, 6)

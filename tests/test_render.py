@@ -10,6 +10,7 @@ import trimesh
 from animator.render import render, render_buffers
 from animator.render.camera import perspective_matrix, view_matrix
 from animator.render.encode import srgb_encode
+from animator.render.pipeline import light_table, material_table
 from animator.render.raster import coverage_count, snap_screen
 from animator.scene.state import (
     CameraState, FrameState, LightState, MaterialState, ObjectState,
@@ -193,16 +194,11 @@ def test_gouraud_vertex_colors_are_the_formula_at_each_vertex(shininess):
     mat = material("gouraud", color=(1.0, 0.5, 0.25), diffuse=0.8, specular=0.6,
                    shininess=shininess)
     eye = np.array([0.3, 0.2, 4.0])
-    arrays = (np.array([0, 1]), np.array([li.direction for li in lights]),
-              np.array([li.position for li in lights]),
-              np.array([li.color * li.intensity for li in lights]),
-              np.array([li.range for li in lights]))
     front, back = np.zeros((nv, 3)), np.zeros((nv, 3))
     fs = np.zeros((numba.config.NUMBA_NUM_THREADS, shading.NSCRATCH, shading.CHUNK),
                   np.float32)
-    whole = int(shininess) if shininess == int(shininess) else -1
-    shading.vertex_colors(pos, nrm, mat.color, mat.diffuse, mat.specular, shininess, whole,
-                          0.25, eye, np.array([0.0, 0.0, 1.0]), False, arrays, front, back,
+    shading.vertex_colors(pos, nrm, material_table([mat], 1)[0], 0.25, eye,
+                          np.array([0.0, 0.0, 1.0]), False, light_table(lights), front, back,
                           True, fs)
     for i in range(nv):
         assert front[i] == pytest.approx(formula(pos[i], nrm[i], eye, mat, lights, 0.25),
@@ -221,14 +217,14 @@ def test_a_point_light_of_no_range_on_a_vertex_lights_nothing():
 
     pos = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
     nrm = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
-    arrays = (np.array([1, 0]), np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -1.0]]),
-              np.zeros((2, 3)), np.ones((2, 3)), np.array([0.0, 10.0]))
+    lights = [point_light((0.0, 0.0, 0.0), range_=0.0), directional((0.0, 0.0, -1.0))]
     out = np.zeros((2, 3))
     fs = np.zeros((numba.config.NUMBA_NUM_THREADS, shading.NSCRATCH, shading.CHUNK),
                   np.float32)
-    shading.vertex_colors_serial(pos, nrm, np.ones(3), 0.8, 0.0, 8.0, 8, 0.25,
+    mat = material("gouraud", color=(1.0, 1.0, 1.0), diffuse=0.8, specular=0.0, shininess=8.0)
+    shading.vertex_colors_serial(pos, nrm, material_table([mat], 1)[0], 0.25,
                                  np.array([0.0, 0.0, 3.0]), np.array([0.0, 0.0, 1.0]),
-                                 False, arrays, out, out, False, fs)
+                                 False, light_table(lights), out, out, False, fs)
     assert out == pytest.approx(np.full((2, 3), 0.8))  # the directional light alone
 
 

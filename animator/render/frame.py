@@ -112,8 +112,8 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
         draw_strips(
             aa, S, tri.starts, tri.bins, tri.tX, tri.tY, tri.tflag, tri.tzp, tri.trow,
             tri.tpl, tri.tmat, tri.tsrc, *_raster_codes(geo, tri), lstarts, lbins, seg, geo.ecol, geo.faces,
-            geo.pos, np.asarray(state.background, dtype=np.float64), linecol, *_materials(geo),
-            *_view(state, geo, sw, sh), *_light_arrays(geo),
+            geo.pos, np.asarray(state.background, dtype=np.float64), linecol, geo.mats,
+            *_view(state, geo, sw, sh), geo.lights,
             state.encoding == "srgb", state.tone == "printer", SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD,
             ws.get("zbuf", (pool, S, pad), np.float64),
             ws.get("ibuf", (pool, S, pad), np.int32),
@@ -140,17 +140,6 @@ def _raster_codes(geo: Geometry, tri: Triangles):
     mcode = np.where(geo.mmode == shading.HIDDEN_LINE, -1, np.arange(len(geo.mmode)))
     planes = (tri.mkind == raster.PLANE_NORMAL) | (tri.mkind == raster.PLANE_COLOR)
     return mcode.astype(np.int32), planes.astype(np.int8)
-
-
-def _light_arrays(geo: Geometry):
-    return geo.ltype, geo.ldir, geo.lpos, geo.lcol, geo.lrange
-
-
-def _materials(geo: Geometry):
-    """The material table for the deferred pass, with the whole exponents and the Blinn
-    flags."""
-    mblinn = (geo.mmode == shading.BLINN_PHONG).astype(np.int64)
-    return geo.mcolor, geo.mkd, geo.mks, geo.mshin, geo.mmode, geo.mexp, mblinn
 
 
 def _scratch(ws: Workspace) -> np.ndarray:
@@ -187,7 +176,7 @@ def _view(state: FrameState, geo: Geometry, sw: int, sh: int):
         dray[1] = near_point(1.0, 0.0) - p00
         dray[2] = near_point(0.0, 1.0) - p00
     return (bool(eye.orthographic), eye.back, np.ascontiguousarray(dray), unproj,
-            float(state.ambient), bool((geo.ltype == shading.POINT).any()), eye.position)
+            float(state.ambient), geo.has_point, eye.position)
 
 
 def _precomputed_colors(state: FrameState, geo: Geometry, cull_back: bool, ws: Workspace):
@@ -203,16 +192,14 @@ def _precomputed_colors(state: FrameState, geo: Geometry, cull_back: bool, ws: W
     fcol = ws.get("fcol", (1, 3), np.float64)  # unused: flat colors are lit after culling
     if not (geo.mmode == shading.GOURAUD).any():
         return vcol, vcolb, fcol
-    lights = _light_arrays(geo)
     fs = _scratch(ws)
     with numba.parallel_chunksize(ITEMS_PER_TASK // shading.CHUNK):  # chunks of vertices
         for k, v0, v1, f0, f1 in geo.spans:
-            mat = (geo.mcolor[k], geo.mkd[k], geo.mks[k], geo.mshin[k], geo.mexp[k])
             if geo.mmode[k] == shading.GOURAUD and v1 > v0:
                 kernel = (shading.vertex_colors if v1 - v0 >= PARALLEL_MIN
                           else shading.vertex_colors_serial)
-                kernel(geo.pos[v0:v1], geo.nrm[v0:v1], *mat, ambient, eye.position,
-                       eye.back, ortho, lights, vcol[v0:v1], vcolb[v0:v1], not cull_back,
+                kernel(geo.pos[v0:v1], geo.nrm[v0:v1], geo.mats[k], ambient, eye.position,
+                       eye.back, ortho, geo.lights, vcol[v0:v1], vcolb[v0:v1], not cull_back,
                        fs)
     return vcol, vcolb, fcol
 
@@ -236,14 +223,15 @@ def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, v
     # chunks of faces (the rows; the last row is for the clipped pieces) x strips
     counts = ws.get("counts", (FACE_TASKS_PER_THREAD * nthreads + 1, nstrips), np.int64)
     bufs = buffers(nface)
-    raster.setup_faces(geo.faces, geo.fmat, mkind, geo.moffset, geo.vx, geo.vy, geo.vz,
+    moffset = np.ascontiguousarray(geo.mats[:, shading.M_OFFSET])
+    raster.setup_faces(geo.faces, geo.fmat, mkind, moffset, geo.vx, geo.vy, geo.vz,
                        geo.viw, geo.vcode, geo.nrm, vcol, vcolb, fcol, sh, S, cull_back,
                        *bufs, counts)
     todo = np.flatnonzero(bufs[0] == raster.NEEDS_CLIP)
     npieces = 0
     if todo.size:
         bufs = buffers(nface + raster.MAX_PIECES * todo.size, keep=nface)
-        npieces = raster.clip_faces(todo, geo.faces, geo.fmat, mkind, geo.moffset, geo.clip,
+        npieces = raster.clip_faces(todo, geo.faces, geo.fmat, mkind, moffset, geo.clip,
                                     G, sw, sh, S, cull_back, geo.nrm, vcol, vcolb, fcol,
                                     nface, *bufs, counts)
     else:
@@ -260,10 +248,9 @@ def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, v
         eye = geo.eye
         # a task per 4096 triangles (16 chunks of shading.CHUNK)
         with numba.parallel_chunksize(ITEMS_PER_TASK // shading.CHUNK):
-            shading.flat_planes(ntri, tflag, tmat, tsrc, mflat, geo.mexp, geo.faces,
-                                geo.pos, geo.mcolor, geo.mkd, geo.mks, geo.mshin,
+            shading.flat_planes(ntri, tflag, tmat, tsrc, mflat, geo.mats, geo.faces, geo.pos,
                                 float(ambient), eye.position, eye.back,
-                                bool(eye.orthographic), _light_arrays(geo), tpl, _scratch(ws),
+                                bool(eye.orthographic), geo.lights, tpl, _scratch(ws),
                                 ws.get("fsel", (_pool(), shading.CHUNK), np.int64))
     return Triangles(tflag=tflag, tX=tX, tY=tY, tzp=tzp, trow=trow, tpl=tpl, tmat=tmat,
                      tsrc=tsrc, nface=nface, ntri=ntri, starts=starts, bins=bins,

@@ -21,7 +21,8 @@ from numba import njit, prange
 from animator.render.camera import Eye, eye_for
 from animator.render.raster import guard_band, project_vertex
 from animator.render.shading import (
-    DIRECTIONAL, HIDDEN_LINE, POINT, SHADING_CODES, WIREFRAME, face_cross,
+    BLINN_PHONG, HIDDEN_LINE, L_TYPE, LIGHT_CODES, LIGHT_COLUMNS, LIGHT_WIDTH, M_COLOR, M_MODE,
+    MATERIAL_COLUMNS, MATERIAL_WIDTH, MAX_EXPONENT, POINT, SHADING_CODES, WIREFRAME, face_cross,
 )
 from animator.scene.state import FrameState, ObjectState
 
@@ -230,22 +231,12 @@ class Geometry:
     ecol: np.ndarray  # (E,) int32, line color row per edge
     edraw: np.ndarray  # (E,) int8, 1: draw the edge, 0: culled (its faces all face away)
     linecol: np.ndarray  # (K, 3) float64
-    # material table, one row per object
-    mcolor: np.ndarray  # (M, 3)
-    mkd: np.ndarray
-    mks: np.ndarray
-    mshin: np.ndarray
-    mexp: np.ndarray  # (M,) int64 whole shininess, or -1 (_material_table)
-    mmode: np.ndarray  # (M,) int64 shading code
-    moffset: np.ndarray  # (M,) polygon offset factor (hidden-line faces)
+    mats: np.ndarray  # (M, K) the material table, one row per object (material_table)
+    mmode: np.ndarray  # (M,) int64 its shading codes
     # per object: (material row, vertex start, vertex end, face start, face end)
     spans: list[tuple[int, int, int, int, int]]
-    # lights
-    ltype: np.ndarray  # (L,) int64
-    ldir: np.ndarray  # (L, 3) unit travel direction
-    lpos: np.ndarray  # (L, 3)
-    lcol: np.ndarray  # (L, 3) color * intensity
-    lrange: np.ndarray  # (L,)
+    lights: np.ndarray  # (L, K) the light table (light_table)
+    has_point: bool  # a point light among them
 
 
 def _normal_matrices(m3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -262,50 +253,67 @@ def _normal_matrices(m3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(inv.transpose(0, 2, 1)), det
 
 
-def _lights(state: FrameState):
-    n = len(state.lights)
-    ltype = np.zeros(n, np.int64)
-    ldir = np.zeros((n, 3))
-    lpos = np.zeros((n, 3))
-    lcol = np.zeros((n, 3))
-    lrange = np.zeros(n)
-    for j, light in enumerate(state.lights):
-        ltype[j] = POINT if light.type == "point" else DIRECTIONAL
-        d = np.asarray(light.direction, dtype=np.float64)
-        norm = np.linalg.norm(d)
-        ldir[j] = d / norm if norm > 0 else 0.0
-        lpos[j] = light.position
-        lcol[j] = np.asarray(light.color, dtype=np.float64) * float(light.intensity)
-        lrange[j] = float(light.range)
-    return ltype, ldir, lpos, lcol, lrange
+def _fill(table: np.ndarray, columns: tuple[tuple[str, int], ...], row: int, state,
+          values: dict) -> None:
+    """Row `row` of a renderer table: each column the state's field of its name, or
+    what `values` works out for that name (a function of the state)."""
+    at = 0
+    for name, width in columns:
+        value = values[name](state) if name in values else getattr(state, name)
+        table[row, at:at + width] = value
+        at += width
 
 
-MAX_EXPONENT = 256  # a whole shininess up to this is raised by repeated squaring
+def _unit_or_zero(d) -> np.ndarray:
+    d = np.asarray(d, dtype=np.float64)
+    norm = np.linalg.norm(d)
+    return d / norm if norm > 0 else np.zeros(3)
 
 
-def _material_table(objs, modes, aa: int):
+#: The light table's worked-out columns (the rest are LightState's fields as they are).
+LIGHT_VALUES = {
+    "type": lambda light: LIGHT_CODES[light.type],
+    "direction": lambda light: _unit_or_zero(light.direction),
+    "color": lambda light: np.asarray(light.color, dtype=np.float64) * float(light.intensity),
+}
+
+
+def light_table(lights) -> np.ndarray:
+    """A frame's lights (LightStates) as one float64 row each (shading.LIGHT_COLUMNS)."""
+    table = np.zeros((len(lights), LIGHT_WIDTH))
+    for j, light in enumerate(lights):
+        _fill(table, LIGHT_COLUMNS, j, light, LIGHT_VALUES)
+    return table
+
+
+def _exponent(shininess: float) -> int:
+    """The shininess as a whole exponent (raised by repeated squaring) if it is one up
+    to MAX_EXPONENT, else -1 (raised by `**`)."""
+    return int(shininess) if shininess == math.floor(shininess) and shininess <= MAX_EXPONENT \
+        else -1
+
+
+def material_table(materials, aa: int) -> np.ndarray:
     """The material table, a row per object (one row of zeros if there is none):
-    color, diffuse, specular, shininess (>= 0), its exponent for the lighting (the
-    shininess if a whole number up to MAX_EXPONENT, raised by repeated squaring; else
-    -1, raised by `**`), shading code, polygon offset factor."""
-    n = max(len(objs), 1)
-    mats = [o.material for o in objs]
-    mcolor = np.zeros((n, 3))
-    mcolor[: len(mats)] = np.array([m.color for m in mats], np.float64).reshape(-1, 3)
-    mkd = np.zeros(n)
-    mkd[: len(mats)] = [float(m.diffuse) for m in mats]
-    mks = np.zeros(n)
-    mks[: len(mats)] = [float(m.specular) for m in mats]
-    mshin = np.zeros(n)
-    mshin[: len(mats)] = [max(float(m.shininess), 0.0) for m in mats]
-    whole = (mshin == np.floor(mshin)) & (mshin <= MAX_EXPONENT)
-    mexp = np.where(whole, mshin, -1).astype(np.int64)
-    mmode = np.zeros(n, np.int64)
-    mmode[: len(mats)] = modes
-    # faces pushed back by their depth slope, times the farthest a line pixel's
-    # center lies from its edge (half the line width, and a margin)
-    moffset = np.where(mmode == HIDDEN_LINE, 0.5 * aa + 1.0, 0.0)
-    return mcolor, mkd, mks, mshin, mexp, mmode, moffset
+    shading.MATERIAL_COLUMNS, from each object's MaterialState (`materials`, in the
+    objects' order; aa: the antialias factor); the shininess kept >= 0,
+    its whole exponent, the shading code, the polygon offset factor (hidden-line faces
+    are pushed back by their depth slope, times the farthest a line pixel's center lies
+    from its edge: half the line width, and a margin), 1 for blinn-phong."""
+    def mode(m):
+        return SHADING_CODES[m.shading]
+
+    values = {
+        "shininess": lambda m: max(float(m.shininess), 0.0),
+        "exponent": lambda m: _exponent(max(float(m.shininess), 0.0)),
+        "mode": mode,
+        "offset": lambda m: 0.5 * aa + 1.0 if mode(m) == HIDDEN_LINE else 0.0,
+        "blinn": lambda m: 1.0 if mode(m) == BLINN_PHONG else 0.0,
+    }
+    table = np.zeros((max(len(materials), 1), MATERIAL_WIDTH))
+    for k, material in enumerate(materials):
+        _fill(table, MATERIAL_COLUMNS, k, material, values)
+    return table
 
 
 def _same(a, b) -> bool:
@@ -328,7 +336,7 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
         if o.material.shading not in SHADING_CODES:
             raise ValueError(f"object {o.name!r}: unknown shading {o.material.shading!r}")
     for light in state.lights:
-        if light.type not in ("directional", "point"):
+        if light.type not in LIGHT_CODES:
             raise ValueError(f"unknown light type {light.type!r}")
     modes = [SHADING_CODES[o.material.shading] for o in objs]
     nv = sum(len(o.vertices) for o in objs)
@@ -350,7 +358,7 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
     edraw = ws.get("edraw", (ne,), np.int8)
     cull_back = state.cull != "none"
 
-    mcolor, mkd, mks, mshin, mexp, mmode, moffset = _material_table(objs, modes, aa)
+    mats = material_table([o.material for o in objs], aa)
     linecol = []
     spans = []
     line_color = None if state.line_color is None else np.asarray(state.line_color, np.float64)
@@ -416,19 +424,19 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
             else:
                 edraw[eo:eo + len(es)] = 1
             eo += len(es)
-            linecol.append(line_color if line_color is not None else mcolor[k].copy())
+            linecol.append(line_color if line_color is not None
+                           else mats[k, M_COLOR:M_COLOR + 3].copy())
         slots[k] = slot
         spans.append((k, vo, vo + n, f0, fo))
         vo += n
     memo.update(generation=ws.generation, size=(width, height), view_proj=view_proj.copy(),
                 slots=slots, worlds=worlds)
 
-    ltype, ldir, lpos, lcol, lrange = _lights(state)
+    lights = light_table(state.lights)
     return Geometry(
         eye=eye, pos=pos, nrm=nrm, clip=clip, vx=vx, vy=vy, vz=vz, viw=viw, vcode=vcode,
         faces=faces, fmat=fmat, edges=edges,
         ecol=ecol, edraw=edraw, linecol=np.array(linecol, dtype=np.float64).reshape(-1, 3),
-        mcolor=mcolor, mkd=mkd, mks=mks, mshin=mshin, mexp=mexp, mmode=mmode,
-        moffset=moffset,
-        spans=spans, ltype=ltype, ldir=ldir, lpos=lpos, lcol=lcol, lrange=lrange,
+        mats=mats, mmode=mats[:, M_MODE].astype(np.int64), spans=spans, lights=lights,
+        has_point=bool((lights[:, L_TYPE] == POINT).any()),
     )

@@ -20,17 +20,63 @@ from __future__ import annotations
 import numpy as np
 from numba import get_thread_id, njit, prange
 
+from animator import properties
 from animator.render.encode import LUT_SIZE
 from animator.render.raster import BACK, FRONT
 
-# shading codes (MaterialState.shading)
+# shading codes (MaterialState.shading: one of animator.properties.SHADINGS)
 FLAT, GOURAUD, PHONG, BLINN_PHONG, HIDDEN_LINE, WIREFRAME = 0, 1, 2, 3, 4, 5
 SHADING_CODES = {
     "flat": FLAT, "gouraud": GOURAUD, "phong": PHONG, "blinn-phong": BLINN_PHONG,
     "hidden-line": HIDDEN_LINE, "wireframe": WIREFRAME,
 }
-# light types
+# light type codes (LightState.type: one of animator.properties.LIGHT_TYPES)
 DIRECTIONAL, POINT = 0, 1
+LIGHT_CODES = {"directional": DIRECTIONAL, "point": POINT}
+assert set(SHADING_CODES) == set(properties.SHADINGS)
+assert set(LIGHT_CODES) == set(properties.LIGHT_TYPES)
+
+
+def _layout(columns: tuple[tuple[str, int], ...]) -> tuple[dict[str, int], int]:
+    """The first column of each (name, width) in order, and the table's width."""
+    first, at = {}, 0
+    for name, width in columns:
+        first[name] = at
+        at += width
+    return first, at
+
+
+# The renderer's tables: the frame's lights and materials, one float64 row each
+# (pipeline.light_table, pipeline.material_table). A column named after a field of the
+# frame state's LightState / MaterialState holds that field (pipeline copies it, or
+# works it out where pipeline.LIGHT_VALUES / MATERIAL_VALUES say); the kernels read
+# the columns by the constants below. A new light or material column is a line in its
+# table here, its constant, and its use.
+LIGHT_COLUMNS = (
+    ("type", 1),  # the type code (DIRECTIONAL, POINT)
+    ("direction", 3),  # the unit travel direction (directional)
+    ("position", 3),  # (point)
+    ("color", 3),  # color times intensity
+    ("range", 1),  # (point)
+)
+MATERIAL_COLUMNS = (
+    ("color", 3),
+    ("diffuse", 1),
+    ("specular", 1),
+    ("shininess", 1),  # >= 0
+    ("exponent", 1),  # the whole shininess (<= MAX_EXPONENT: repeated squaring), or -1
+    ("mode", 1),  # the shading code
+    ("offset", 1),  # polygon offset factor (hidden-line faces)
+    ("blinn", 1),  # 1 for blinn-phong
+)
+_L, LIGHT_WIDTH = _layout(LIGHT_COLUMNS)
+_M, MATERIAL_WIDTH = _layout(MATERIAL_COLUMNS)
+L_TYPE, L_DIR, L_POS, L_COLOR, L_RANGE = (
+    _L["type"], _L["direction"], _L["position"], _L["color"], _L["range"])
+M_COLOR, M_DIFFUSE, M_SPECULAR, M_SHININESS, M_EXPONENT, M_MODE, M_OFFSET, M_BLINN = (
+    _M["color"], _M["diffuse"], _M["specular"], _M["shininess"], _M["exponent"], _M["mode"],
+    _M["offset"], _M["blinn"])
+MAX_EXPONENT = 256  # a whole shininess up to this is raised by repeated squaring
 
 _OPTS = dict(cache=True, error_model="numpy")
 
@@ -68,8 +114,8 @@ def _eye_rows(n, fs, back, ortho):
 
 
 @njit(inline="always")
-def _vertex_chunk(c, pos, nrm, color, kd, ks, shininess, e, ambient, eye, back, ortho,
-                  lights, out_front, out_back, both, fs):
+def _vertex_chunk(c, pos, nrm, mat, ambient, eye, back, ortho, lights, out_front, out_back,
+                  both, fs):
     """Gouraud colors of vertices c CHUNK .. (c + 1) CHUNK - 1, lit together in the
     scratch rows fs as the deferred pass lights a chunk of pixels."""
     v0 = c * CHUNK
@@ -83,23 +129,25 @@ def _vertex_chunk(c, pos, nrm, color, kd, ks, shininess, e, ambient, eye, back, 
         fs[_NY, k] = np.float32(nrm[i, 1])
         fs[_NZ, k] = np.float32(nrm[i, 2])
     _eye_rows(n, fs, back, ortho)
-    _colors(n, fs, color, kd, ks, shininess, e, ambient, lights, eye)
+    _colors(n, fs, mat, ambient, lights, eye)
     _vertex_out(n, v0, fs, out_front)
     if both:
         for k in range(n):
             fs[_NX, k] = -fs[_NX, k]
             fs[_NY, k] = -fs[_NY, k]
             fs[_NZ, k] = -fs[_NZ, k]
-        _colors(n, fs, color, kd, ks, shininess, e, ambient, lights, eye)
+        _colors(n, fs, mat, ambient, lights, eye)
         _vertex_out(n, v0, fs, out_back)
 
 
 @njit(inline="always")
-def _colors(n, fs, color, kd, ks, shininess, e, ambient, lights, eye):
+def _colors(n, fs, mat, ambient, lights, eye):
     """I (Phong's specular) of the n points in the scratch rows fs (positions relative
-    to the eye), left in _DR.._DB."""
-    _light_sums(n, fs, False, e, shininess, lights, eye)
-    cr, cg, cb, ks32, amb, ia = _lit_terms(color[0], color[1], color[2], kd, ks, ambient)
+    to the eye) for material row `mat` (a row of the material table), left in
+    _DR.._DB."""
+    _light_sums(n, fs, False, np.int64(mat[M_EXPONENT]), mat[M_SHININESS], lights, eye)
+    cr, cg, cb, ks32, amb, ia = _lit_terms(mat[M_COLOR], mat[M_COLOR + 1], mat[M_COLOR + 2],
+                                           mat[M_DIFFUSE], mat[M_SPECULAR], ambient)
     for k in range(n):
         fs[_DR, k] = _lit(cr, amb, ia, fs[_DR, k], ks32, fs[_SR, k])
         fs[_DG, k] = _lit(cg, amb, ia, fs[_DG, k], ks32, fs[_SG, k])
@@ -116,22 +164,23 @@ def _vertex_out(n, v0, fs, out):
 
 
 @njit(parallel=True, **_OPTS)
-def vertex_colors(pos, nrm, color, kd, ks, shininess, e, ambient, eye, back, ortho,
-                  lights, out_front, out_back, both, fs):
+def vertex_colors(pos, nrm, mat, ambient, eye, back, ortho, lights, out_front, out_back,
+                  both, fs):
     """Gouraud: I at each vertex, with its normal (and, if `both`, the flipped one),
-    CHUNK vertices at a time in float32 (as the deferred pass lights pixels); e: the
-    whole shininess or -1; fs: per-thread scratch (threads, NSCRATCH, CHUNK)."""
+    CHUNK vertices at a time in float32 (as the deferred pass lights pixels); mat: the
+    object's row of the material table; lights: the light table; fs: per-thread
+    scratch (threads, NSCRATCH, CHUNK)."""
     for c in prange((pos.shape[0] + CHUNK - 1) // CHUNK):
-        _vertex_chunk(c, pos, nrm, color, kd, ks, shininess, e, ambient, eye, back, ortho,
-                      lights, out_front, out_back, both, fs[get_thread_id()])
+        _vertex_chunk(c, pos, nrm, mat, ambient, eye, back, ortho, lights, out_front,
+                      out_back, both, fs[get_thread_id()])
 
 
 @njit(**_OPTS)
-def vertex_colors_serial(pos, nrm, color, kd, ks, shininess, e, ambient, eye, back, ortho,
-                         lights, out_front, out_back, both, fs):
+def vertex_colors_serial(pos, nrm, mat, ambient, eye, back, ortho, lights, out_front,
+                         out_back, both, fs):
     for c in range((pos.shape[0] + CHUNK - 1) // CHUNK):
-        _vertex_chunk(c, pos, nrm, color, kd, ks, shininess, e, ambient, eye, back, ortho,
-                      lights, out_front, out_back, both, fs[0])
+        _vertex_chunk(c, pos, nrm, mat, ambient, eye, back, ortho, lights, out_front,
+                      out_back, both, fs[0])
 
 
 @njit(inline="always")
@@ -163,8 +212,8 @@ def _drawn(flag):
 
 
 @njit(inline="always")
-def _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mexp, faces, pos, mcolor, mkd, mks,
-                mshin, ambient, eye, back, ortho, lights, tpl, fs, sel):
+def _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, back,
+                ortho, lights, tpl, fs, sel):
     """Flat colors of the raster triangles drawn among c CHUNK .. (c + 1) CHUNK - 1,
     run by run of one material, lit together in the scratch rows fs (sel: the
     triangles of the run); a face of no area is black."""
@@ -207,7 +256,7 @@ def _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mexp, faces, pos, mcolor, mkd
             fs[_NX, k] = nx * s
             fs[_NY, k] = ny * s
             fs[_NZ, k] = nz * s
-        _colors(n, fs, mcolor[m], mkd[m], mks[m], mshin[m], mexp[m], ambient, lights, eye)
+        _colors(n, fs, mats[m], ambient, lights, eye)
         for k in range(n):
             t = np.uint64(sel[k])
             has = fs[_AREA, k] > _F0
@@ -217,18 +266,18 @@ def _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mexp, faces, pos, mcolor, mkd
 
 
 @njit(parallel=True, **_OPTS)
-def flat_planes(ntri, tflag, tmat, tsrc, mflat, mexp, faces, pos, mcolor, mkd, mks, mshin,
-                ambient, eye, back, ortho, lights, tpl, fs, sel):
+def flat_planes(ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, back, ortho,
+                lights, tpl, fs, sel):
     """Flat: the lit color of each kept raster triangle's source face (its constant
     plane, raster.py), once per triangle drawn: the face normal turned toward the eye,
     V from the centroid; a face seen from behind (cull: none) is lit as seen. CHUNK
-    triangles at a time in float32, as the deferred pass lights pixels; mexp: the
-    whole shininess of each material or -1; fs, sel: per-thread scratch (the float32
-    rows; the triangles lit together)."""
+    triangles at a time in float32, as the deferred pass lights pixels; mats, lights:
+    the material and light tables; fs, sel: per-thread scratch (the float32 rows; the
+    triangles lit together)."""
     for c in prange((ntri + CHUNK - 1) // CHUNK):
         t = get_thread_id()
-        _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mexp, faces, pos, mcolor, mkd, mks,
-                    mshin, ambient, eye, back, ortho, lights, tpl, fs[t], sel[t])
+        _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, back,
+                    ortho, lights, tpl, fs[t], sel[t])
 
 
 # ---------------------------------------------------------------- the deferred pass
@@ -306,15 +355,14 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin):
     origin), sum_j k_j C_j diffuse_j into _DR.._DB and
     sum_j k_j C_j specular_j into _SR.._SB. blinn: N.H, not R.V; e: the whole
     shininess shin (-1 if not whole: raised by `**`). Each step is one loop over the
-    chunk without a test inside (so it vectorises)."""
-    ltype, ldir, lpos, lcol, lrange = lights
+    chunk without a test inside (so it vectorises). lights: the light table."""
     shin32 = np.float32(shin)
-    for j in range(ltype.shape[0]):
+    for j in range(lights.shape[0]):
         # the diffuse factor -N.L and the specular base (R.V or N.H) of light j
-        if ltype[j] == DIRECTIONAL:
-            lx = np.float32(ldir[j, 0])
-            ly_ = np.float32(ldir[j, 1])
-            lz = np.float32(ldir[j, 2])
+        if lights[j, L_TYPE] == DIRECTIONAL:
+            lx = np.float32(lights[j, L_DIR])
+            ly_ = np.float32(lights[j, L_DIR + 1])
+            lz = np.float32(lights[j, L_DIR + 2])
             # (two loops, not a test in one: each vectorises)
             if blinn:
                 for k in range(n):
@@ -332,10 +380,10 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin):
                                                fs[_VZ, k], lx, ly_, lz, ndl)
                     fs[_K, k] = _F1
         else:
-            qx = np.float32(lpos[j, 0] - origin[0])
-            qy = np.float32(lpos[j, 1] - origin[1])
-            qz = np.float32(lpos[j, 2] - origin[2])
-            rng = np.float32(lrange[j])
+            qx = np.float32(lights[j, L_POS] - origin[0])
+            qy = np.float32(lights[j, L_POS + 1] - origin[1])
+            qz = np.float32(lights[j, L_POS + 2] - origin[2])
+            rng = np.float32(lights[j, L_RANGE])
             # (two loops, as for directional lights: each vectorises)
             if blinn:
                 for k in range(n):
@@ -375,9 +423,9 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin):
             for k in range(n):
                 c = fs[_BASE, k]
                 fs[_RES, k] = c ** shin32 if c > _F0 else (_F1 if shin == 0.0 else _F0)
-        cr = np.float32(lcol[j, 0])
-        cg = np.float32(lcol[j, 1])
-        cb = np.float32(lcol[j, 2])
+        cr = np.float32(lights[j, L_COLOR])
+        cg = np.float32(lights[j, L_COLOR + 1])
+        cb = np.float32(lights[j, L_COLOR + 2])
         if j == 0:  # (two loops, not a test in one: each vectorises)
             for k in range(n):
                 dif = fs[_DIF, k]
@@ -404,7 +452,7 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin):
                 fs[_SR, k] += kk * cr * spec
                 fs[_SG, k] += kk * cg * spec
                 fs[_SB, k] += kk * cb * spec
-    if ltype.shape[0] == 0:
+    if lights.shape[0] == 0:
         for k in range(n):
             fs[_DR, k] = _F0
             fs[_DG, k] = _F0
@@ -448,7 +496,6 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
     per run or per chunk (or a call taking arrays) costs two atomic reference-count
     updates for each array. Pixel indices are unsigned (no wraparound test: the loops
     vectorise)."""
-    mcolor, mkd, mks, mshin, mmode, mexp, mblinn = mats
     ortho, back, dray, unproj, ambient, has_point, eye = view
     fy = float(py)
     codes = mc[ly]
@@ -479,7 +526,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                 outr[u] = qr
                 outg[u] = qg
                 outb[u] = qb
-        elif mmode[code] == PHONG or mmode[code] == BLINN_PHONG:
+        elif mats[code, M_MODE] == PHONG or mats[code, M_MODE] == BLINN_PHONG:
             # lit in chunks of CHUNK pixels, light by light (the scratch rows fs)
             for x0 in range(x, x1, CHUNK):
                 n = min(CHUNK, x1 - x0)
@@ -538,18 +585,18 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                         fpx[k] = hx * iw - eye[0]  # (relative to the eye: _light_sums)
                         fpy[k] = hy * iw - eye[1]
                         fpz[k] = hz * iw - eye[2]
-                blinn = mblinn[code] != 0
-                e = mexp[code]
-                _light_sums(n, fs, blinn, e, mshin[code], lights, eye)
-                cr, cg, cb, ks, amb, ia = _lit_terms(mcolor[code, 0], mcolor[code, 1],
-                                                     mcolor[code, 2], mkd[code], mks[code],
-                                                     ambient)
+                blinn = mats[code, M_BLINN] != 0.0
+                e = np.int64(mats[code, M_EXPONENT])
+                _light_sums(n, fs, blinn, e, mats[code, M_SHININESS], lights, eye)
+                cr, cg, cb, ks, amb, ia = _lit_terms(
+                    mats[code, M_COLOR], mats[code, M_COLOR + 1], mats[code, M_COLOR + 2],
+                    mats[code, M_DIFFUSE], mats[code, M_SPECULAR], ambient)
                 for k in range(n):
                     u = o + np.uint64(k)
                     outr[u] = _lit(cr, amb, ia, dr[k], ks, sr[k])
                     outg[u] = _lit(cg, amb, ia, dg[k], ks, sg[k])
                     outb[u] = _lit(cb, amb, ia, db[k], ks, sb[k])
-        elif mmode[code] == FLAT:
+        elif mats[code, M_MODE] == FLAT:
             # a flat triangle's planes are constant (A = B = 0, 1 / w = 1): its color
             for k in range(n):
                 u = o + np.uint64(k)

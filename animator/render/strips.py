@@ -109,12 +109,13 @@ def _clear(width, depth, ids, mc, ext):
 
 @njit(parallel=True, **_OPTS)
 def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
-                mcode, mplanes, lstarts, lbins, seg, ecol, faces, pos, bg, linecol, mcolor, mkd, mks,
-                mshin, mmode, mexp, mblinn, ortho, back, dray, unproj, ambient, has_point, eye,
-                ltype, ldir, lpos, lcol, lrange, srgb, printer, lut, thresholds, zbuf, ibuf,
-                cbuf, abuf, ebuf, rowbuf, acc, fs, out, export, depth_full, ids_full, upto):
+                mcode, mplanes, lstarts, lbins, seg, ecol, faces, pos, bg, linecol, mats,
+                ortho, back, dray, unproj, ambient, has_point, eye, lights, srgb, printer, lut,
+                thresholds, zbuf, ibuf, cbuf, abuf, ebuf, rowbuf, acc, fs, out, export,
+                depth_full, ids_full, upto):
     """Draw, shade and encode every strip; out is (H, W, 3) uint8, the raster aa times.
-    upto < 3 stops each strip early, for benchmarks (frame.draw).
+    upto < 3 stops each strip early, for benchmarks (frame.draw). mats, lights: the
+    material and light tables (shading.MATERIAL_COLUMNS, LIGHT_COLUMNS).
 
     (A flat argument list: the parallel loop takes arrays, not tuples of them.)"""
     nstrips = starts.shape[0] - 1
@@ -140,9 +141,8 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
         t = get_thread_id()
         tri = (starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mplanes)
         lin = (lstarts, lbins, seg, ecol)
-        scene = (faces, pos, bg, linecol, (mcolor, mkd, mks, mshin, mmode, mexp, mblinn),
-                 (ortho, back, dray, unproj, ambient, has_point, eye),
-                 (ltype, ldir, lpos, lcol, lrange))
+        scene = (faces, pos, bg, linecol, mats,
+                 (ortho, back, dray, unproj, ambient, has_point, eye), lights)
         encoding = (srgb, printer, lut, thresholds)
         buf = (zbuf[t], ibuf[t], cbuf[t], abuf[t], ebuf[t], rowbuf[t], acc[t], fs[t])
         strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export,
