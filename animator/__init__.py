@@ -17,7 +17,7 @@ from typing import Any
 # numpy is first imported; animator.runtime sets them and imports nothing heavy.
 from animator import runtime as _runtime  # noqa: F401
 
-__version__ = "0.1.0"
+from animator.version import __version__  # noqa: E402
 __all__ = ["load", "timeline", "render_frame", "render_video", "easing", "__version__"]
 
 

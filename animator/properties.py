@@ -24,11 +24,15 @@ value is written and read:
   time, fps, size, string, ease, special
                     read by the loader's own code for that key
 
+Eases and output formats are registered where they are implemented
+(animator.tweening.easing.names(), animator.output.video.SUFFIXES), so that adding one
+is a change in that one file.
+
 This module imports nothing of animator: everything else may import it.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, make_dataclass
 from fractions import Fraction
 from typing import Any
 
@@ -66,21 +70,6 @@ TIME_UNITS = ("s", "ms", "f")
 TIME_PATTERN = rf"^\s*(?P<num>[-+]?{TIME_DIGITS})\s*(?P<unit>s|ms|f)?\s*$"
 #: Times as the JSON Schema admits them: never negative (no leading '-').
 TIME_PATTERN_NONNEGATIVE = rf"^\s*\+?{TIME_DIGITS}\s*(?:s|ms|f)?\s*$"
-
-
-def ease_names() -> list[str]:
-    """The named eases (animator.tweening.easing keeps the set: an ease is one file)."""
-    from animator.tweening import easing
-
-    return easing.names()
-
-
-def output_suffixes() -> tuple[str, ...]:
-    """The output formats' suffixes ("" is a folder of PNG frames); animator.output.video
-    keeps the writers, one class each."""
-    from animator.output import video
-
-    return tuple(video.SUFFIXES)
 
 
 # ---------------------------------------------------------------- properties
@@ -327,3 +316,36 @@ def state_fields(owner: str) -> tuple[Property, ...]:
     """What a frame state's light or material holds: its keyable values (a light's
     type too), in the table's order."""
     return tuple(p for p in of(owner) if p.keyable or (owner == "light" and p.name == "type"))
+
+
+def record(name: str, owner: str, module: str, doc: str, *, first: tuple = (),
+           last: tuple = (), required: tuple[str, ...] = (),
+           defaults: dict[str, Any] | None = None, only: tuple[Property, ...] | None = None,
+           arrays: bool = False) -> type:
+    """A frozen dataclass named `name` (of module `module`, so it pickles) with a field
+    per definable property of `owner` (or per property of `only`), in the table's order,
+    each defaulting to the property's default: a property added to the table is a field
+    of every record built from it. `first` / `last`: (name, type[, field]) before and
+    after them; `required`: fields without a default; `defaults`: other defaults (a
+    value or a dataclasses.field); `arrays`: tuple defaults become float64 arrays."""
+    fields: list[tuple] = list(first)
+    props = only if only is not None else tuple(p for p in of(owner) if p.definable)
+    for prop in props:
+        if prop.name in required:
+            fields.append((prop.name, Any))
+            continue
+        default = (defaults or {}).get(prop.name, prop.default)
+        if isinstance(default, type(field())):
+            fields.append((prop.name, Any, default))
+        elif arrays and isinstance(default, tuple):
+            import numpy as np
+
+            fields.append((prop.name, Any, field(
+                default_factory=lambda d=default: np.array(d, dtype=np.float64))))
+        else:
+            fields.append((prop.name, Any, field(default=default)))
+    fields.extend(last)
+    cls = make_dataclass(name, fields, frozen=True,
+                         namespace={"__module__": module, "__doc__": doc})
+    cls.__qualname__ = name
+    return cls

@@ -174,7 +174,15 @@ def _definition(owner: str, special: dict[str, dict] | None = None) -> dict[str,
 
 
 def _ease_names() -> list[str]:
-    return [n for n in properties.ease_names() if "(" not in n]
+    from animator.tweening import easing
+
+    return [n for n in easing.names() if "(" not in n]
+
+
+def _suffixes() -> list[str]:
+    from animator.output.video import SUFFIXES
+
+    return list(SUFFIXES)
 
 
 def _color_names() -> list[str]:
@@ -438,7 +446,7 @@ def schema() -> dict:
         "duration": _with(_ref("time"), properties.get("output", "duration").doc),
         "file": {"type": "string",
                  "description": properties.get("output", "file").doc + ": " + ", ".join(
-                     s or "none for a folder of PNG frames" for s in properties.output_suffixes()),
+                     s or "none for a folder of PNG frames" for s in _suffixes()),
                  "minLength": 1, "pattern": r"^(?![/\\~])(?![A-Za-z]:)(?!.*(^|[/\\])\.\.([/\\]|$))"
                                             r".*[^/\\]$"},
     }), "The video: size, frame rate, duration, looping, background, file, quality",

@@ -163,7 +163,7 @@ def render_key(identity: Iterable[tuple[str, bytes | str]], encoding: Encoding,
     """A hash of everything that decides a chunked render's segments: animator's
     version and source, the render's `identity` (labelled parts: the storyboard's text,
     its meshes' bytes; animator.api.render_identity), the encoding and the plan."""
-    import animator
+    from animator.version import __version__
 
     h = hashlib.sha256()
 
@@ -172,7 +172,7 @@ def render_key(identity: Iterable[tuple[str, bytes | str]], encoding: Encoding,
         h.update(f"{label}:{len(data)}:".encode())
         h.update(data)
 
-    part("animator", animator.__version__)
+    part("animator", __version__)
     part("package", _package_digest())
     for label, data in identity:
         part(label, data)

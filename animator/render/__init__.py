@@ -19,6 +19,7 @@ camera.py holds the view and projection matrices.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -28,7 +29,9 @@ runtime.choose()  # the threading layer, before any kernel runs
 
 from animator.render.frame import draw  # noqa: E402
 from animator.render.pipeline import Workspace, workspace
-from animator.scene.state import FrameState
+
+if TYPE_CHECKING:
+    from animator.scene.state import FrameState
 
 __all__ = ["render", "render_buffers", "RenderBuffers"]
 

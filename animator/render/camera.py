@@ -7,10 +7,12 @@ the top; NDC x = -1 is the left edge of column 0, NDC y = +1 the top edge of row
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from animator.scene.state import CameraState
+if TYPE_CHECKING:
+    from animator.scene.state import CameraState
 
 # Up used when camera.up is parallel to the view direction (the storyboard's rule).
 FALLBACK_UP = np.array([0.0, 0.0, -1.0])

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
@@ -16,7 +17,9 @@ from animator.render import lines, raster, shading
 from animator.render.encode import SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD
 from animator.render.pipeline import PARALLEL_MIN, Geometry, Workspace, gather
 from animator.render.strips import draw_strips
-from animator.scene.state import FrameState
+
+if TYPE_CHECKING:
+    from animator.scene.state import FrameState
 
 # shading mode -> the kind of screen planes its raster triangles carry
 _PLANE_KIND = {

@@ -14,6 +14,7 @@ import math
 import threading
 import weakref
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit, prange
@@ -24,7 +25,9 @@ from animator.render.shading import (
     BLINN_PHONG, HIDDEN_LINE, L_TYPE, LIGHT_CODES, LIGHT_COLUMNS, LIGHT_WIDTH, M_COLOR, M_MODE,
     MATERIAL_COLUMNS, MATERIAL_WIDTH, MAX_EXPONENT, POINT, SHADING_CODES, WIREFRAME, face_cross,
 )
-from animator.scene.state import FrameState, ObjectState
+
+if TYPE_CHECKING:
+    from animator.scene.state import FrameState, ObjectState
 
 _OPTS = dict(cache=True, error_model="numpy")
 

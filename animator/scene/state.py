@@ -7,8 +7,7 @@ by intensity. Only visible objects appear.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, make_dataclass
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -28,21 +27,11 @@ class CameraState:
 
 
 def _state(name: str, owner: str, doc: str) -> type:
-    """A frozen dataclass with a field per value of `owner` a frame state holds
-    (animator.properties.state_fields), each defaulting to the property's default,
-    so a keyable light or material property added there is a field here."""
-    fields = []
-    for prop in properties.state_fields(owner):
-        default = prop.default
-        if isinstance(default, tuple):
-            fields.append((prop.name, Any, field(
-                default_factory=lambda d=default: np.array(d, dtype=np.float64))))
-        else:
-            fields.append((prop.name, Any, field(default=default)))
-    cls = make_dataclass(name, fields, frozen=True,
-                         namespace={"__module__": __name__, "__doc__": doc})
-    cls.__qualname__ = name
-    return cls
+    """A frozen dataclass of this module with a field per value of `owner` a frame
+    state holds (animator.properties.state_fields), each defaulting to the property's
+    default, so a keyable light or material property added there is a field here."""
+    return properties.record(name, owner, __name__, doc, only=properties.state_fields(owner),
+                             arrays=True)
 
 
 #: One light: type (directional | point), direction ((3,) unit, the way the light

@@ -9,7 +9,7 @@ from animator.storyboard.yaml_source import Node, Scalar, kind_name
 
 def check_spec(spec: str) -> str | None:
     """None if animator.easing accepts `spec`, else its message."""
-    from animator import easing  # imported late: the loader must not depend on it at import
+    from animator.tweening import easing  # imported late: the loader need not load it
 
     try:
         with warnings.catch_warnings():

@@ -9,7 +9,7 @@ floats; angles are degrees; times are exact Fractions of a second.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, make_dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
 
@@ -17,6 +17,7 @@ import numpy as np
 
 from animator import properties
 from animator.errors import Location
+from animator.tweening.options import TrackOptions  # noqa: F401 (the model's, re-exported)
 
 Vec3 = tuple[float, float, float]
 Color = tuple[float, float, float]
@@ -24,28 +25,10 @@ Quaternion = tuple[float, float, float, float]  # (w, x, y, z), unit length
 
 
 
-def _model(name: str, owner: str, doc: str, *, first: tuple = (), last: tuple = (),
-           required: tuple[str, ...] = (), defaults: dict[str, Any] | None = None,
-           eq: bool = True) -> type:
-    """A frozen dataclass with a field per definable property of `owner` (in the
-    order of animator.properties, each with the property's default), so a property
-    added there is a field here. `first`/`last`: (name, type[, field]) around them;
-    `required`: properties without a default; `defaults`: another default."""
-    fields: list[tuple] = list(first)
-    for prop in properties.of(owner):
-        if not prop.definable:
-            continue
-        if prop.name in required:
-            fields.append((prop.name, Any))
-            continue
-        default = (defaults or {}).get(prop.name, prop.default)
-        fields.append((prop.name, Any, default if isinstance(default, type(field()))
-                       else field(default=default)))
-    fields.extend(last)
-    cls = make_dataclass(name, fields, frozen=True, eq=eq,
-                         namespace={"__module__": __name__, "__doc__": doc})
-    cls.__qualname__ = name
-    return cls
+def _model(name: str, owner: str, doc: str, **options: Any) -> type:
+    """A frozen dataclass of this module with a field per definable property of
+    `owner` (animator.properties.record)."""
+    return properties.record(name, owner, __name__, doc, **options)
 
 
 _TRACKS = ("tracks", dict, field(default_factory=dict))  # property -> TrackOptions
@@ -58,10 +41,6 @@ Output = _model("Output", "output", "output: the video's size, rate, length and 
 #: How frames are drawn: shading, ambient, cull, antialias, encoding, tone, line_color
 #: (None: each material's color).
 RenderSettings = _model("RenderSettings", "render", "render: how frames are drawn.")
-#: Per-property options from an entity's `tracks:` mapping (objects, lights,
-#: materials and the camera each have one); `location`: where they are written.
-TrackOptions = _model("TrackOptions", "track", "The options of one property's track.",
-                      last=(("location", Any, field(default=None)),))
 #: The camera: position, look_at (a point or an object's name), up, fov (vertical
 #: degrees), near, far, projection, height (orthographic), and its tracks.
 Camera = _model("Camera", "camera", "The camera.", last=(_TRACKS,))

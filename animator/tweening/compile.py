@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import weakref
 from fractions import Fraction
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -18,9 +18,12 @@ from animator import properties
 from animator.scene.build import ObjectTemplate, SceneTemplate
 from animator.scene.color import srgb_to_linear
 from animator.scene.mesh import build_render_mesh
-from animator.storyboard.model import Storyboard, TrackOptions
 from animator.tweening import curves
+from animator.tweening.options import TrackOptions
 from animator.tweening.track import Timeline, Track
+
+if TYPE_CHECKING:
+    from animator.storyboard.model import Storyboard
 
 _compiled: "weakref.WeakKeyDictionary[Storyboard, Timeline]" = weakref.WeakKeyDictionary()
 

@@ -39,8 +39,8 @@ from animator.properties import CONTINUOUS
 from animator.scene.build import SceneTemplate, TargetBlend, build_frame_state, resolve_target
 from animator.scene.color import linear_to_srgb
 from animator.scene.state import FrameState
-from animator.storyboard.model import TrackOptions
 from animator.tweening import curves
+from animator.tweening.options import TrackOptions
 
 TimeLike = Fraction | int | float
 SNAP = Fraction(1, 10**9)  # a float this close to a key is on it
