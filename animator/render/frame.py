@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 import numba
 import numpy as np
 
+from animator import properties
 from animator.render import lines, raster, shading
 from animator.render.encode import SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD
 from animator.render.pipeline import PARALLEL_MIN, Geometry, Workspace, gather
@@ -72,11 +73,11 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
     width, height = int(state.size[0]), int(state.size[1])
     if width < 1 or height < 1:
         raise ValueError(f"frame size must be positive, not {state.size}")
-    for key, value, allowed in (("cull", state.cull, ("back", "none")),
-                                ("encoding", state.encoding, ("srgb", "linear")),
-                                ("tone", state.tone, ("radiometric", "printer")),
+    for key, value, allowed in (("cull", state.cull, properties.CULLS),
+                                ("encoding", state.encoding, properties.ENCODINGS),
+                                ("tone", state.tone, properties.TONES),
                                 ("projection", state.camera.projection,
-                                 ("perspective", "orthographic"))):
+                                 properties.PROJECTIONS)):
         if value not in allowed:
             raise ValueError(f"{key} must be one of {', '.join(allowed)}, not {value!r}")
     aa = min(max(int(state.antialias), 1), 4)
