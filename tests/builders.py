@@ -1,15 +1,132 @@
-"""Small storyboards built in code, for tests that should not depend on YAML."""
+"""Builders shared by the tests.
+
+- `small_board(**overrides)`: the small storyboard most tests start from, as YAML text;
+- `storyboard(...)` and `mesh(...)`: Storyboards built in code, for tests that should not
+  depend on YAML.
+"""
 from __future__ import annotations
 
+import json
+import textwrap
 from fractions import Fraction
+from typing import Any
 
 import numpy as np
 import trimesh
+import yaml
 
 from animator.errors import Location
 from animator.storyboard.model import (
     Camera, Key, Keyframe, Light, Material, Mesh, Object, Output, RenderSettings, Storyboard,
 )
+
+# ---------------------------------------------------------------- the small storyboard
+
+
+class Yaml(str):
+    """YAML text written into `small_board`'s output as it is: a one-line text after its
+    key, a block (dedented, then indented two spaces) under it."""
+
+
+#: The small storyboard's sections, in the order `small_board` writes them (None: left out).
+SMALL_BOARD: dict[str, Any] = {
+    "version": 1,
+    "title": None,
+    "output": {"size": [64, 48], "fps": 10, "duration": "1s"},
+    "render": None,
+    "camera": {"position": [0, 0, 4]},
+    "lights": None,
+    "materials": None,
+    "objects": {"ball": {"mesh": {"icosphere": {"subdivisions": 1}},
+                         "material": {"color": "tomato"}}},
+    "keyframes": [{"at": "0s"}, {"at": "1s", "ball": {"position": [1, 0, 0]}}],
+}
+_ENTRY_SECTIONS = ("lights", "materials", "objects")  # one line per named entry
+
+
+def small_board(**overrides: Any) -> str:
+    """The small storyboard as YAML text: a tomato ball moving 1 unit right in 1 s, 64x48
+    at 10 fps (11 frames). With no overrides its lines are, exactly:
+
+        1  version: 1
+        2  output: {size: [64, 48], fps: 10, duration: 1s}
+        3  camera: {position: [0, 0, 4]}
+        4  objects:
+        5    ball: {mesh: {icosphere: {subdivisions: 1}}, material: {color: tomato}}
+        6  keyframes:
+        7    - at: 0s
+        8    - at: 1s
+        9      ball: {position: [1, 0, 0]}
+
+    Each keyword names a top-level section (see SMALL_BOARD; other names are written
+    after them, in the order given). Its value:
+      None        leaves the section out;
+      a dict      is merged into the default section (if there is one), recursively:
+                  its keys replace or add to the default's, a key whose value is None
+                  is removed;
+      Yaml(text)  is written as it is;
+      anything else (a list, a number, a string) replaces the section.
+    Lines stay predictable, so tests can assert errors' line numbers: one line per
+    section, except lights, materials and objects (a line per entry under the section's
+    name) and keyframes (a line `- at: ...` per key frame, then a line per other key).
+    Values are written in YAML's flow style; a string is written plain, or in double
+    quotes where plain YAML would read it as something else (e.g. "#ff0000").
+    """
+    sections = dict(SMALL_BOARD)
+    for name, value in overrides.items():
+        sections[name] = _merged(sections.get(name), value)
+    lines = []
+    for name, value in sections.items():
+        if value is None:
+            continue
+        if isinstance(value, Yaml) and "\n" in value.strip("\n"):
+            body = textwrap.dedent(value).strip("\n")
+            lines += [f"{name}:"] + [f"  {line}" if line else line for line in body.splitlines()]
+        elif name in _ENTRY_SECTIONS and isinstance(value, dict):
+            lines += [f"{name}:"] + [f"  {k}: {_flow(v)}" for k, v in value.items()]
+        elif name == "keyframes" and isinstance(value, list):
+            lines.append(f"{name}:")
+            for key_frame in value:
+                for i, (k, v) in enumerate(key_frame.items()):
+                    lines.append(f"{'  - ' if i == 0 else '    '}{k}: {_flow(v)}")
+        else:
+            lines.append(f"{name}: {_flow(value)}")
+    return "\n".join(lines) + "\n"
+
+
+def _merged(default: Any, override: Any) -> Any:
+    """`override` merged into `default` as small_board's docstring says."""
+    if not isinstance(override, dict):
+        return override
+    merged = dict(default) if isinstance(default, dict) else {}
+    for key, value in override.items():
+        if value is None:
+            merged.pop(key, None)
+        else:
+            merged[key] = _merged(merged.get(key), value)
+    return merged
+
+
+def _flow(value: Any) -> str:
+    """`value` in YAML's flow style, on one line."""
+    if isinstance(value, Yaml):
+        return str(value)
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k}: {_flow(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_flow(v) for v in value) + "]"
+    if value is None or isinstance(value, bool):
+        return {None: "null", True: "true", False: "false"}[value]
+    if isinstance(value, str):
+        try:
+            plain = yaml.safe_load(f"{{k: {value}}}") == {"k": value}
+        except yaml.YAMLError:
+            plain = False
+        return value if plain else json.dumps(value)
+    return str(value)
+
+
+# ---------------------------------------------------------------- storyboards in code
 
 HERE = Location("test.yaml", 1, 1)
 
@@ -40,3 +157,4 @@ def storyboard(keyframes=(), objects=None, lights=None, materials=None, camera=N
                       render=render or RenderSettings(), camera=camera or Camera(),
                       lights=lights, materials=materials, objects=objects,
                       keyframes=tuple(frames))
+

@@ -11,20 +11,12 @@ from PIL import Image
 
 from animator.cli import main
 from animator.output.video import count_frames
+from builders import small_board
 
 ROOT = Path(__file__).resolve().parent.parent
 
-SMALL = """\
-version: 1
-output: {size: [64, 48], fps: 10, duration: 1s}
-camera: {position: [0, 0, 4]}
-objects:
-  ball: {mesh: {icosphere: {subdivisions: 1}}, material: {color: tomato}}
-keyframes:
-  - at: 0s
-  - at: 1s
-    ball: {position: [1, 0, 0]}
-"""
+# the builder's small storyboard as it is: its docstring lists the lines the errors below name
+SMALL = small_board()
 
 
 @pytest.fixture

@@ -15,21 +15,15 @@ from animator.output import farm
 from animator.cli import main
 from animator.errors import ExternalFailure
 from animator.output.video import count_frames
+from builders import small_board
 
 ROOT = Path(__file__).resolve().parent.parent
 
 # 3 s at 10 fps: 31 frames; with --chunk-frames 4, 8 chunks (the last of 3 frames).
-BOARD = """\
-version: 1
-output: {size: [64, 48], fps: 10, duration: 3s}
-camera: {position: [0, 0, 4]}
-objects:
-  ball: {mesh: {icosphere: {subdivisions: 1}}, material: {color: tomato}}
-keyframes:
-  - at: 0s
-  - at: 3s
-    ball: {position: [1, 0.5, 0], rotation: [0, 90, 0]}
-"""
+BOARD = small_board(
+    output={"duration": "3s"},
+    keyframes=[{"at": "0s"},
+               {"at": "3s", "ball": {"position": [1, 0.5, 0], "rotation": [0, 90, 0]}}])
 FRAMES = 31
 CHUNK = ["--chunk-frames", "4"]
 CHUNKS = 8

@@ -17,36 +17,30 @@ from animator.api import timeline
 from animator.cli import main
 from animator.inspect import bake, explain_data, info_data
 from animator.storyboard.loader import loads
+from builders import Yaml, small_board
 
 ROOT = Path(__file__).resolve().parent.parent
 STORYBOARDS = sorted(p.name for p in (ROOT / "storyboards").glob("*.yaml"))
 
-# line numbers matter below: keep this text as it is
-KNOWN = """\
-version: 1
-title: known
-output: {size: [64, 48], fps: 10, duration: 3s}
-lights:
-  sun: {type: directional, color: white}
-objects:
-  ball:
-    mesh: {icosphere: {subdivisions: 1}}
-    position: [0, 2, 0]
-    tracks:
-      rotation: {loop: cycle}
-  box: {mesh: box, parent: ball, visible: false}
-keyframes:
-  - at: 1s
-    label: down
-    ball: {position: {value: [0, 0, 0], ease: in-quad}, rotation: [0, 90, 0]}
-  - at: 2s
-    ease: out-cubic
-    ball: {position: [4, 0, 0]}
-    sun: {color: "#ff0000"}
-  - at: 2s
-    label: cut
-    ball: {position: [4, 1, 0]}
-"""
+# line numbers matter below: small_board writes a line per key (its docstring), so line 9
+# is the ball's `position: [0, 2, 0]`, 16 and 19 the ball's keys at 1 s and 2 s
+KNOWN = small_board(
+    title="known", output={"duration": "3s"}, camera=None,
+    lights={"sun": {"type": "directional", "color": "white"}},
+    objects=Yaml("""
+        ball:
+          mesh: {icosphere: {subdivisions: 1}}
+          position: [0, 2, 0]
+          tracks:
+            rotation: {loop: cycle}
+        box: {mesh: box, parent: ball, visible: false}
+        """),
+    keyframes=[{"at": "1s", "label": "down",
+                "ball": {"position": {"value": [0, 0, 0], "ease": "in-quad"},
+                         "rotation": [0, 90, 0]}},
+               {"at": "2s", "ease": "out-cubic", "ball": {"position": [4, 0, 0]},
+                "sun": {"color": "#ff0000"}},
+               {"at": "2s", "label": "cut", "ball": {"position": [4, 1, 0]}}])
 
 
 @pytest.fixture(scope="module")

@@ -17,21 +17,12 @@ from animator.output.video import (
     GifWriter, PngSequenceWriter, VideoWriter, WebmWriter, count_frames, format_problem,
     open_writer, png_folder_problem, size_problem, write_video, writer_for,
 )
+from builders import small_board
 
 ROOT = Path(__file__).resolve().parent.parent
 STORYBOARDS = sorted(p.name for p in (ROOT / "storyboards").glob("*.yaml"))
 
-SMALL = """\
-version: 1
-output: {size: [65, 47], fps: 10, duration: 1s, background: "#203040"}
-camera: {position: [0, 0, 4]}
-objects:
-  ball: {mesh: {icosphere: {subdivisions: 1}}, material: {color: tomato}}
-keyframes:
-  - at: 0s
-  - at: 1s
-    ball: {position: [1, 0, 0]}
-"""
+SMALL = small_board(output={"size": [65, 47], "background": "#203040"})
 
 
 @pytest.fixture

@@ -14,27 +14,21 @@ from animator.api import timeline
 from animator.cli import main
 from animator.plot import curve_data, figure, sample_times
 from animator.storyboard.loader import loads
+from builders import small_board
 
 pytest.importorskip("matplotlib")
 
 ROOT = Path(__file__).resolve().parent.parent
 STORYBOARDS = sorted(p.name for p in (ROOT / "storyboards").glob("*.yaml"))
 
-MOVES = """\
-version: 1
-output: {size: [64, 48], fps: 10}
-objects:
-  ball: {mesh: {icosphere: {subdivisions: 1}}, material: clay, position: [0, 0, 0]}
-materials:
-  clay: {color: tomato, shininess: 4}
-keyframes:
-  - at: 2s
-    ball: {position: [4, 0, 0]}
-  - at: 3s
-    ball: {position: {value: [4, 2, 0], ease: out-back}}
-    clay: {shininess: {value: 20, ease: hold}}
-  - at: 4s
-"""
+MOVES = small_board(
+    output={"duration": None}, camera=None,
+    materials={"clay": {"color": "tomato", "shininess": 4}},
+    objects={"ball": {"material": "clay", "position": [0, 0, 0]}},
+    keyframes=[{"at": "2s", "ball": {"position": [4, 0, 0]}},
+               {"at": "3s", "ball": {"position": {"value": [4, 2, 0], "ease": "out-back"}},
+                "clay": {"shininess": {"value": 20, "ease": "hold"}}},
+               {"at": "4s"}])
 
 
 @pytest.fixture(scope="module")

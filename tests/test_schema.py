@@ -12,6 +12,7 @@ from animator.cli import main
 from animator.errors import StoryboardError
 from animator.schema import schema, schema_text
 from animator.storyboard.loader import loads
+from builders import small_board
 
 jsonschema = pytest.importorskip("jsonschema")
 
@@ -20,20 +21,10 @@ STORYBOARDS = sorted((ROOT / "storyboards").glob("*.yaml"))
 COMMITTED = ROOT / "docs" / "storyboard.schema.json"
 MODELINE = re.compile(r"^# yaml-language-server: \$schema=(\S+)$")
 
-BASE = """\
-version: 1
-output: {size: [64, 48], fps: 10}
-lights:
-  sun: {type: directional, direction: [1, -1, -1]}
-materials:
-  clay: {color: tomato}
-objects:
-  ball: {mesh: {icosphere: {subdivisions: 1}}, material: clay}
-keyframes:
-  - at: 0s
-  - at: 1s
-    ball: {position: [1, 0, 0]}
-"""
+BASE = small_board(
+    output={"duration": None}, camera=None,
+    lights={"sun": {"type": "directional", "direction": [1, -1, -1]}},
+    materials={"clay": {"color": "tomato"}}, objects={"ball": {"material": "clay"}})
 
 
 @pytest.fixture(scope="module")

@@ -13,29 +13,18 @@ import animator
 from animator.cli import main
 from animator.sheet import FADE, PAPER, changes, make_sheet, panel_storyboard, shots
 from animator.storyboard.loader import loads
+from builders import small_board
 
 ROOT = Path(__file__).resolve().parent.parent
 STORYBOARDS = sorted(p.name for p in (ROOT / "storyboards").glob("*.yaml"))
 
-SMALL = """\
-version: 1
-title: A small test
-output: {size: [64, 48], fps: 10}
-camera: {position: [0, 0, 4]}
-objects:
-  ball: {mesh: {icosphere: {subdivisions: 1}}, material: {color: tomato}}
-keyframes:
-  - at: 0s
-    label: at rest
-  - at: 1s
-    label: to the right
-    ball: {position: {value: [1, 0, 0], ease: out-back}}
-  - at: 2s
-    label: up and bigger
-    ease: in-out-sine
-    ball: {position: [1, 1, 0], scale: 1.5}
-    camera: {fov: 40}
-"""
+SMALL = small_board(
+    title="A small test", output={"duration": None},
+    keyframes=[{"at": "0s", "label": "at rest"},
+               {"at": "1s", "label": "to the right",
+                "ball": {"position": {"value": [1, 0, 0], "ease": "out-back"}}},
+               {"at": "2s", "label": "up and bigger", "ease": "in-out-sine",
+                "ball": {"position": [1, 1, 0], "scale": 1.5}, "camera": {"fov": 40}}])
 
 
 def ten_keys() -> str:

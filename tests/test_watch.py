@@ -12,15 +12,11 @@ from PIL import Image
 import animator
 from animator.cli import main
 from animator.watch import signature, watch
+from builders import small_board
 
-GOOD = """\
-output: {size: [32, 24], fps: 10}
-objects:
-  ball: {mesh: {icosphere: {subdivisions: 1}}, material: {color: tomato}}
-keyframes:
-  - at: 1s
-    ball: {position: [1, 0, 0]}
-"""
+GOOD = small_board(  # its line 6 is the key frame's `ball: {position: [1, 0, 0]}`
+    version=None, camera=None, output={"size": [32, 24], "duration": None},
+    keyframes=[{"at": "1s", "ball": {"position": [1, 0, 0]}}])
 
 
 def touch(path: Path, text: str, tick: int) -> None:
