@@ -12,6 +12,7 @@ Scenes (Phong, antialias 1, white material diffuse 0.8 specular 0.5 shininess 8,
 
 `build_scenes()` returns {name: FrameState} for other scripts; `sphere_frame()` builds
 one sphere scene of any subdivision, size and shading.
+The states are made with the tests' FrameState builders (tests/builders.py).
 """
 from __future__ import annotations
 
@@ -27,44 +28,37 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(1, str(ROOT / "tests"))  # tests/builders.py: the FrameState builders
 
-from animator.scene.state import (  # noqa: E402
-    CameraState, FrameState, LightState, MaterialState, ObjectState,
-)
+from animator.scene.state import CameraState, FrameState, MaterialState, ObjectState  # noqa: E402
+from builders import camera, directional, frame, material, obj  # noqa: E402
 
-MATERIAL = MaterialState(color=np.ones(3), diffuse=0.8, specular=0.5, shininess=8.0,
-                         shading="phong")
-LIGHT = LightState(type="directional", direction=np.array([1.0, -1.0, -1.0]) / np.sqrt(3.0),
-                   position=np.zeros(3), color=np.ones(3), intensity=1.0, range=10.0)
+MATERIAL = material("phong", specular=0.5)
+LIGHT = directional((1, -1, -1))
 
 
 def _camera(z: float) -> CameraState:
-    return CameraState(position=np.array([0.0, 0.0, z]), target=np.zeros(3),
-                       up=np.array([0.0, 1.0, 0.0]), fov=45.0, near=0.1, far=100.0,
-                       projection="perspective", height=2.0)
+    """The scenes' camera: at (0, 0, z) looking at the origin."""
+    return camera(position=(0, 0, z))
 
 
 @lru_cache(maxsize=None)
-def _icosphere(subdivisions: int, radius: float):
-    mesh = trimesh.creation.icosphere(subdivisions=subdivisions, radius=radius)
-    return (np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces, np.int32),
-            np.asarray(mesh.vertex_normals, np.float64), np.asarray(mesh.edges_unique, np.int32))
+def _icosphere(subdivisions: int, radius: float) -> trimesh.Trimesh:
+    return trimesh.creation.icosphere(subdivisions=subdivisions, radius=radius)
 
 
 def _sphere(name: str, subdivisions: int, radius: float, at=(0.0, 0.0, 0.0),
             material: MaterialState = MATERIAL) -> ObjectState:
-    vertices, faces, normals, edges = _icosphere(subdivisions, radius)
     world = np.eye(4)
     world[:3, 3] = at
-    return ObjectState(name=name, world=world, vertices=vertices, faces=faces,
-                       vertex_normals=normals, edges=edges, material=material)
+    return obj(_icosphere(subdivisions, radius), material, world=world, name=name)
 
 
-def _frame(size, camera, objects) -> FrameState:
-    return FrameState(size=size, background=np.zeros(3), ambient=0.25, cull="back",
-                      antialias=1, encoding="srgb", tone="radiometric", line_color=None,
-                      camera=camera, lights=(LIGHT,), objects=tuple(objects))
+def _frame(size, camera: CameraState, objects) -> FrameState:
+    """The scenes' frame: sRGB, ambient 0.25, back faces culled, LIGHT."""
+    return frame(objects, size=size, cam=camera, lights=(LIGHT,), encoding="srgb")
 
 
 def sphere_frame(subdivisions: int = 6, size=(1280, 720), shading: str = "phong") -> FrameState:

@@ -1,8 +1,10 @@
-"""Builders shared by the tests.
+"""Builders shared by the tests (and benchmarks/frame_scenes.py).
 
 - `small_board(**overrides)`: the small storyboard most tests start from, as YAML text;
 - `storyboard(...)` and `mesh(...)`: Storyboards built in code, for tests that should not
-  depend on YAML.
+  depend on YAML;
+- `material`, `camera`, `directional`, `point_light`, `obj`, `frame`: FrameStates and their
+  parts, for tests (and benchmarks) that drive the renderer without a storyboard.
 """
 from __future__ import annotations
 
@@ -16,6 +18,9 @@ import trimesh
 import yaml
 
 from animator.errors import Location
+from animator.scene.state import (
+    CameraState, FrameState, LightState, MaterialState, ObjectState,
+)
 from animator.storyboard.model import (
     Camera, Key, Keyframe, Light, Material, Mesh, Object, Output, RenderSettings, Storyboard,
 )
@@ -158,3 +163,70 @@ def storyboard(keyframes=(), objects=None, lights=None, materials=None, camera=N
                       lights=lights, materials=materials, objects=objects,
                       keyframes=tuple(frames))
 
+
+# ---------------------------------------------------------------- FrameStates
+
+
+def material(shading: str = "flat", color=(1.0, 1.0, 1.0), diffuse: float = 0.8,
+             specular: float = 0.0, shininess: float = 8.0) -> MaterialState:
+    """A material; white, matte and flat unless told otherwise."""
+    return MaterialState(color=np.array(color, float), diffuse=diffuse, specular=specular,
+                         shininess=shininess, shading=shading)
+
+
+def camera(position=(0, 0, 3), target=(0, 0, 0), up=(0, 1, 0), fov: float = 45.0,
+           near: float = 0.1, far: float = 100.0, projection: str = "perspective",
+           height: float = 2.0) -> CameraState:
+    """A camera; by default 3 units up +Z looking at the origin, vertical fov 45."""
+    return CameraState(position=np.array(position, float), target=np.array(target, float),
+                       up=np.array(up, float), fov=fov, near=near, far=far,
+                       projection=projection, height=height)
+
+
+def directional(direction, color=(1, 1, 1), intensity: float = 1.0) -> LightState:
+    """A directional light travelling along `direction` (normalised here)."""
+    d = np.array(direction, float)
+    return LightState(type="directional", direction=d / np.linalg.norm(d),
+                      position=np.zeros(3), color=np.array(color, float),
+                      intensity=intensity, range=10.0)
+
+
+def point_light(position, range_: float = 10.0, color=(1, 1, 1),
+                intensity: float = 1.0) -> LightState:
+    """A point light at `position`."""
+    return LightState(type="point", direction=np.array([0.0, -1.0, 0.0]),
+                      position=np.array(position, float), color=np.array(color, float),
+                      intensity=intensity, range=range_)
+
+
+def obj(mesh: trimesh.Trimesh, mat: MaterialState, world=None, split: bool = False,
+        edges=None, name: str = "thing") -> ObjectState:
+    """An ObjectState; split=True gives every face its own vertices (sharp creases)."""
+    world = np.eye(4) if world is None else np.asarray(world, float)
+    topo_edges = mesh.edges_unique if edges is None else edges
+    if split:
+        v = mesh.vertices[mesh.faces].reshape(-1, 3)
+        f = np.arange(len(v)).reshape(-1, 3)
+        n = np.repeat(mesh.face_normals, 3, axis=0)
+        first = np.zeros(len(mesh.vertices), int)
+        first[mesh.faces.ravel()[::-1]] = np.arange(len(v))[::-1]
+        e = first[topo_edges]
+    else:
+        v, f, n, e = mesh.vertices, mesh.faces, mesh.vertex_normals, topo_edges
+    return ObjectState(name=name, world=world, vertices=np.asarray(v, float),
+                       faces=np.asarray(f, np.int32), vertex_normals=np.asarray(n, float),
+                       edges=np.asarray(e, np.int32).reshape(-1, 2), material=mat)
+
+
+def frame(objects, size=(64, 48), lights=None, cam: CameraState | None = None,
+          **kw: Any) -> FrameState:
+    """A FrameState of `objects`: linear encoding, ambient 0.25, back faces culled, one
+    directional light along (1, -1, -1) and `camera()` unless told otherwise (`kw`
+    replaces any other field)."""
+    args = dict(size=size, background=np.zeros(3), ambient=0.25, cull="back", antialias=1,
+                encoding="linear", tone="radiometric", line_color=None,
+                camera=cam or camera(),
+                lights=tuple(lights) if lights is not None else (directional((1, -1, -1)),),
+                objects=tuple(objects))
+    args.update(kw)
+    return FrameState(**args)

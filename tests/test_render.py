@@ -1,4 +1,5 @@
-"""The renderer against mathematics: FrameStates built here, values computed here."""
+"""The renderer against mathematics: FrameStates built here (with tests/builders.py),
+values computed here."""
 from __future__ import annotations
 
 import math
@@ -11,36 +12,10 @@ from animator.render import render, render_buffers
 from animator.render.camera import perspective_matrix, view_matrix
 from animator.render.encode import srgb_encode
 from animator.render.raster import coverage_count, snap_screen
-from animator.scene.state import (
-    CameraState, FrameState, LightState, MaterialState, ObjectState,
-)
+from animator.scene.state import ObjectState
+from builders import camera, directional, frame, material, obj, point_light
 
 # ---------------------------------------------------------------- helpers
-
-
-def material(shading="flat", color=(1.0, 1.0, 1.0), diffuse=0.8, specular=0.0, shininess=8.0):
-    return MaterialState(color=np.array(color, float), diffuse=diffuse, specular=specular,
-                         shininess=shininess, shading=shading)
-
-
-def camera(position=(0, 0, 3), target=(0, 0, 0), up=(0, 1, 0), fov=45.0, near=0.1, far=100.0,
-           projection="perspective", height=2.0):
-    return CameraState(position=np.array(position, float), target=np.array(target, float),
-                       up=np.array(up, float), fov=fov, near=near, far=far,
-                       projection=projection, height=height)
-
-
-def directional(direction, color=(1, 1, 1), intensity=1.0):
-    d = np.array(direction, float)
-    return LightState(type="directional", direction=d / np.linalg.norm(d),
-                      position=np.zeros(3), color=np.array(color, float),
-                      intensity=intensity, range=10.0)
-
-
-def point_light(position, range_=10.0, color=(1, 1, 1), intensity=1.0):
-    return LightState(type="point", direction=np.array([0.0, -1.0, 0.0]),
-                      position=np.array(position, float), color=np.array(color, float),
-                      intensity=intensity, range=range_)
 
 
 def feature_edges(mesh):
@@ -48,34 +23,6 @@ def feature_edges(mesh):
     sharp = mesh.face_adjacency_edges[mesh.face_adjacency_angles > 1e-6]
     boundary = mesh.edges_sorted[trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1)]
     return np.vstack([np.sort(sharp, axis=1), boundary.reshape(-1, 2)])
-
-
-def obj(mesh, mat, world=None, split=False, edges=None, name="thing"):
-    """An ObjectState; split=True gives every face its own vertices (sharp creases)."""
-    world = np.eye(4) if world is None else np.asarray(world, float)
-    topo_edges = mesh.edges_unique if edges is None else edges
-    if split:
-        v = mesh.vertices[mesh.faces].reshape(-1, 3)
-        f = np.arange(len(v)).reshape(-1, 3)
-        n = np.repeat(mesh.face_normals, 3, axis=0)
-        first = np.zeros(len(mesh.vertices), int)
-        first[mesh.faces.ravel()[::-1]] = np.arange(len(v))[::-1]
-        e = first[topo_edges]
-    else:
-        v, f, n, e = mesh.vertices, mesh.faces, mesh.vertex_normals, topo_edges
-    return ObjectState(name=name, world=world, vertices=np.asarray(v, float),
-                       faces=np.asarray(f, np.int32), vertex_normals=np.asarray(n, float),
-                       edges=np.asarray(e, np.int32).reshape(-1, 2), material=mat)
-
-
-def frame(objects, size=(64, 48), lights=None, cam=None, **kw):
-    args = dict(size=size, background=np.zeros(3), ambient=0.25, cull="back", antialias=1,
-                encoding="linear", tone="radiometric", line_color=None,
-                camera=cam or camera(),
-                lights=tuple(lights) if lights is not None else (directional((1, -1, -1)),),
-                objects=tuple(objects))
-    args.update(kw)
-    return FrameState(**args)
 
 
 def quad(x0, x1, y0, y1, z=0.0):
