@@ -149,6 +149,7 @@ def test_the_shipped_storyboards_have_no_camera_trouble(name):
     check(sb)  # and the whole check runs
 
 
+@pytest.mark.video
 def test_validate_and_render_print_them_and_still_succeed(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "fly.yaml").write_text(FLY_THROUGH)

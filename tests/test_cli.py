@@ -24,6 +24,7 @@ def board(write_board):
     return write_board(SMALL)
 
 
+@pytest.mark.video
 def test_render_writes_an_mp4_with_the_frame_count_the_storyboard_implies(board, tmp_path):
     assert main(["render", str(board), "--quiet"]) == 0
     out = tmp_path / "renders" / "small.mp4"
@@ -36,6 +37,7 @@ def test_render_writes_an_mp4_with_the_frame_count_the_storyboard_implies(board,
     assert sum(1 for _ in reader) == 11
 
 
+@pytest.mark.video
 def test_frames_a_to_b_renders_part(board, tmp_path):
     assert main(["render", str(board), "-o", "part.mp4", "--frames", "2:5", "-q"]) == 0
     assert count_frames(tmp_path / "part.mp4") == 3

@@ -79,6 +79,7 @@ def test_the_plan_cuts_the_frames_into_consecutive_chunks():
         farm.plan_chunks(range(0, 10), 0)
 
 
+@pytest.mark.video
 def test_a_chunked_render_joins_to_the_frames_of_a_one_pass_render(board, tmp_path, reference):
     # GIF is rendered in one pass; its raw frames are the same as the MP4's chunks.
     assert main(["render", str(board), "-o", "one.gif", "--manifest", "-q"]) == 0
@@ -90,6 +91,7 @@ def test_a_chunked_render_joins_to_the_frames_of_a_one_pass_render(board, tmp_pa
     assert not any(p.name.startswith(".") for p in tmp_path.iterdir())
 
 
+@pytest.mark.video
 def test_killed_midway_and_resumed_equals_an_uninterrupted_render(board, tmp_path, reference,
                                                                   calls):
     out = tmp_path / "out.mp4"
@@ -139,6 +141,7 @@ def _interrupted(board, out, monkeypatch, *extra) -> Path:
     return work
 
 
+@pytest.mark.video
 def test_a_changed_storyboard_reuses_no_segment(board, tmp_path, monkeypatch, calls, reference):
     out = tmp_path / "out.mp4"
     old = _interrupted(board, out, monkeypatch)
@@ -155,6 +158,7 @@ def test_a_changed_storyboard_reuses_no_segment(board, tmp_path, monkeypatch, ca
     assert len(new) == FRAMES and new != reference
 
 
+@pytest.mark.video
 def test_unchanged_resume_renders_nothing_and_fresh_renders_everything(board, tmp_path,
                                                                       monkeypatch, calls,
                                                                       reference):
@@ -176,6 +180,7 @@ def test_unchanged_resume_renders_nothing_and_fresh_renders_everything(board, tm
     assert work_folders(tmp_path, "out.mp4") == []
 
 
+@pytest.mark.video
 def test_a_manifest_after_a_render_without_one_renders_the_unhashed_chunks_again(
         board, tmp_path, monkeypatch, calls, reference):
     # Without --manifest no frame is hashed (2 ms a 720p frame); the digest files say
@@ -191,6 +196,7 @@ def test_a_manifest_after_a_render_without_one_renders_the_unhashed_chunks_again
     assert manifest(out) == reference
 
 
+@pytest.mark.video
 def test_a_resume_without_a_manifest_keeps_every_finished_chunk(board, tmp_path, monkeypatch,
                                                                 calls):
     out = tmp_path / "out.mp4"
@@ -203,6 +209,7 @@ def test_a_resume_without_a_manifest_keeps_every_finished_chunk(board, tmp_path,
     assert not farm.manifest_path(out).exists()
 
 
+@pytest.mark.video
 def test_a_render_in_this_process_runs_one_encoder_for_all_its_chunks(board, tmp_path,
                                                                      monkeypatch, reference):
     from animator.output import video
@@ -222,6 +229,7 @@ def test_a_render_in_this_process_runs_one_encoder_for_all_its_chunks(board, tmp
     assert manifest(out) == reference
 
 
+@pytest.mark.video
 def test_missing_chunks_between_finished_ones_are_rendered_in_runs(board, tmp_path,
                                                                    monkeypatch, calls,
                                                                    reference):
@@ -251,6 +259,7 @@ def source(timeline):
     return TimelineFrames(timeline)
 
 
+@pytest.mark.video
 def test_the_frame_count_read_from_a_segment_is_the_decoded_count(timeline, source, tmp_path):
     encoding = farm.Encoding(size=(64, 48), fps=timeline.fps, quality="good")
     segment = tmp_path / "seg.mp4"
@@ -258,6 +267,7 @@ def test_the_frame_count_read_from_a_segment_is_the_decoded_count(timeline, sour
     assert farm._mp4_frame_count(segment) == count_frames(segment) == 7
 
 
+@pytest.mark.video
 def test_two_local_workers_equal_one(board, tmp_path, reference):
     out = tmp_path / "two.mp4"
     assert main(["render", str(board), "-o", str(out), "--workers", "2", *CHUNK,
@@ -266,6 +276,7 @@ def test_two_local_workers_equal_one(board, tmp_path, reference):
     assert count_frames(out) == FRAMES
 
 
+@pytest.mark.video
 def test_segments_that_disagree_are_not_joined(timeline, source, tmp_path):
     small = farm.Encoding(size=(64, 48), fps=timeline.fps, quality="good")
     other = farm.Encoding(size=(64, 48), fps=timeline.fps * 2, quality="good")
@@ -285,6 +296,7 @@ def _cluster():
                                     dashboard_address=None)
 
 
+@pytest.mark.video
 def test_a_local_cluster_of_two_workers_equals_the_local_render(board, tmp_path, reference):
     with _cluster() as cluster:
         out = tmp_path / "dask.mp4"
@@ -295,6 +307,7 @@ def test_a_local_cluster_of_two_workers_equals_the_local_render(board, tmp_path,
     assert work_folders(tmp_path, "dask.mp4") == []
 
 
+@pytest.mark.video
 def test_a_worker_dying_midway_still_yields_the_complete_identical_video(
         board, tmp_path, reference, monkeypatch):
     marker = tmp_path / "died"
@@ -343,6 +356,7 @@ def test_the_render_key_covers_mesh_file_bytes_quality_and_the_plan(tmp_path):
     assert farm.work_folder(tmp_path / "o.mp4", first).name == f".o.mp4.chunks-{first[:16]}"
 
 
+@pytest.mark.video
 def test_a_part_of_the_storyboard_is_chunked_by_its_own_frame_numbers(board, tmp_path,
                                                                        reference):
     assert main(["render", str(board), "-o", "part.mp4", "--frames", "5:14", *CHUNK,
@@ -351,6 +365,7 @@ def test_a_part_of_the_storyboard_is_chunked_by_its_own_frame_numbers(board, tmp
     assert count_frames(tmp_path / "part.mp4") == 9
 
 
+@pytest.mark.video
 def test_a_local_worker_dying_keeps_the_finished_segments_for_the_next_run(
         board, tmp_path, reference, monkeypatch, capsys):
     monkeypatch.setenv(farm._DIE_HOOK, f"3:{tmp_path / 'died'}")  # read by the workers

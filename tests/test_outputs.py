@@ -47,6 +47,7 @@ def decode(path: Path, size: tuple[int, int]) -> np.ndarray:
 
 # -- GIF ------------------------------------------------------------------------------
 
+@pytest.mark.video
 def test_a_gif_decodes_to_every_frame_and_loops(board, tmp_path):
     assert main(["render", str(board), "-o", "small.gif", "-q"]) == 0
     out = tmp_path / "small.gif"
@@ -62,6 +63,7 @@ def test_a_gif_decodes_to_every_frame_and_loops(board, tmp_path):
     assert sum(durations) == 1100  # 11 frames of 1/10 s
 
 
+@pytest.mark.video
 def test_a_gif_looks_like_the_frames(board, tmp_path):
     sb = animator.load(board)
     assert main(["render", str(board), "-o", "g.gif", "-q", "--frames", "5:6"]) == 0
@@ -72,6 +74,7 @@ def test_a_gif_looks_like_the_frames(board, tmp_path):
 
 # -- WebM -----------------------------------------------------------------------------
 
+@pytest.mark.video
 def test_a_webm_is_vp9_and_decodes_to_every_frame(board, tmp_path):
     assert main(["render", str(board), "-o", "small.webm", "-q"]) == 0
     out = tmp_path / "small.webm"
@@ -83,6 +86,7 @@ def test_a_webm_is_vp9_and_decodes_to_every_frame(board, tmp_path):
     assert np.abs(frames[-1].astype(int) - expected).mean() < 6
 
 
+@pytest.mark.video
 def test_ffmpeg_has_the_vp9_encoder():
     encoders = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-encoders"],
                               capture_output=True, text=True).stdout
@@ -145,7 +149,8 @@ def test_an_interrupted_sequence_leaves_nothing(tmp_path):
 
 # -- every format, every storyboard ---------------------------------------------------
 
-@pytest.mark.parametrize("suffix", [".gif", ".webm", ""])
+@pytest.mark.parametrize("suffix", [pytest.param(".gif", marks=pytest.mark.video),
+                                    pytest.param(".webm", marks=pytest.mark.video), ""])
 @pytest.mark.parametrize("name", STORYBOARDS)
 def test_every_storyboard_renders_to_every_format(name, suffix, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
@@ -192,6 +197,7 @@ def test_unknown_suffix_exits_2_and_odd_mp4_names_the_size(board, capsys):
     assert "64x46 or 66x48" in capsys.readouterr().err
 
 
+@pytest.mark.video
 def test_output_file_in_the_storyboard_picks_the_format_too(board, tmp_path):
     board.write_text(SMALL.replace("duration: 1s", "duration: 1s, file: out/anim.gif"))
     assert main(["render", str(board), "-q"]) == 0

@@ -104,6 +104,7 @@ def colors_mp4(tmp_path_factory) -> Path:
 # -- the encoded file ------------------------------------------------------------------
 
 
+@pytest.mark.video
 def test_solid_colors_decode_to_the_same_frames(colors_mp4: Path):
     frames = decode_rgb(colors_mp4)
     assert len(frames) == len(COLORS)
@@ -114,6 +115,7 @@ def test_solid_colors_decode_to_the_same_frames(colors_mp4: Path):
         assert np.abs(got - rgb).max() <= 3, (name, got)
 
 
+@pytest.mark.video
 def test_conversion_uses_the_bt709_matrix(colors_mp4: Path):
     # The stored code values match the BT.709 formulas and are far from BT.601 ones
     # (for green, Y' is 173 in 709 and 145 in 601): it converted, not just tagged.
@@ -132,6 +134,7 @@ def test_conversion_uses_the_bt709_matrix(colors_mp4: Path):
             assert err > 15, (name, err)
 
 
+@pytest.mark.video
 def test_stream_is_tagged_bt709_tv_range(colors_mp4: Path):
     info = subprocess.run(
         [ffmpeg(), "-hide_banner", "-i", str(colors_mp4)], capture_output=True, text=True
@@ -143,6 +146,7 @@ def test_stream_is_tagged_bt709_tv_range(colors_mp4: Path):
     assert f"{W}x{H}" in stream
 
 
+@pytest.mark.video
 def test_ntsc_rate_is_kept_exactly(colors_mp4: Path):
     # Every packet lasts exactly 1001/30000 s in the file's own time base.
     out = subprocess.run(
@@ -160,6 +164,7 @@ def test_ntsc_rate_is_kept_exactly(colors_mp4: Path):
     assert secs == pytest.approx(len(COLORS) * 1001 / 30000, abs=1e-3)
 
 
+@pytest.mark.video
 @pytest.mark.parametrize("quality", sorted(QUALITY))
 def test_every_quality_writes_a_valid_file(tmp_path: Path, quality: str):
     path = tmp_path / f"{quality}.mp4"
@@ -177,6 +182,7 @@ def test_good_is_at_least_veryfast_crf23():
     assert QUALITY["best"].crf <= good.crf <= QUALITY["draft"].crf
 
 
+@pytest.mark.video
 def test_non_contiguous_frames_are_accepted(tmp_path: Path):
     big = solid((0, 0, 255), w=2 * W, h=H)
     frame = big[:, ::2]  # a strided view
@@ -189,6 +195,7 @@ def test_non_contiguous_frames_are_accepted(tmp_path: Path):
         assert np.abs(got.reshape(-1, 3).mean(axis=0) - (0, 0, 255)).max() <= 3
 
 
+@pytest.mark.video
 def test_mp4_frames_go_down_the_pipe_from_one_reused_yuv_buffer(tmp_path: Path):
     # Each frame is converted to yuv420p once, into the writer's own buffer, and that
     # buffer is what ffmpeg reads: no further copy, and no new buffer per frame.
@@ -217,6 +224,7 @@ def test_mp4_frames_go_down_the_pipe_from_one_reused_yuv_buffer(tmp_path: Path):
     assert buffers[0] is buffers[1]
 
 
+@pytest.mark.video
 def test_gif_frames_are_piped_as_rgb_without_a_copy(tmp_path: Path):
     frame = solid((9, 9, 9))
     shared = []
@@ -237,6 +245,7 @@ def test_gif_frames_are_piped_as_rgb_without_a_copy(tmp_path: Path):
     assert shared and all(shared)
 
 
+@pytest.mark.video
 def test_missing_parent_folders_are_created(tmp_path: Path):
     path = tmp_path / "a" / "b" / "out.mp4"
     write_video([solid((10, 20, 30))], path, size=(W, H), fps=NTSC, expected_frames=1)
@@ -244,6 +253,7 @@ def test_missing_parent_folders_are_created(tmp_path: Path):
     assert leftovers(path.parent) == []
 
 
+@pytest.mark.video
 def test_write_video_updates_progress(tmp_path: Path):
     stream = io.StringIO()
     with Progress(4, enabled=True, stream=stream) as progress:
@@ -274,6 +284,7 @@ def test_odd_size_is_refused_not_padded(tmp_path: Path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.video
 def test_wrong_frame_shape_or_dtype_names_the_expected_shape(tmp_path: Path):
     path = tmp_path / "shape.mp4"
     with pytest.raises(ValueError, match=r"\(48, 64, 3\) uint8"):
@@ -300,6 +311,7 @@ def test_bad_arguments_raise_value_error(tmp_path: Path, kwargs, match):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.video
 def test_open_writer_dispatches_on_suffix(tmp_path: Path):
     with pytest.raises(ValueError, match=r"\.mp4"):
         open_writer(tmp_path / "x.avi", size=(W, H), fps=NTSC, expected_frames=1)
@@ -360,6 +372,7 @@ def test_ffmpeg_failing_at_the_end(tmp_path: Path, target: Path, monkeypatch):
     assert_untouched(target)
 
 
+@pytest.mark.video
 def test_ffmpeg_claiming_success_without_a_video(tmp_path: Path, target: Path, monkeypatch):
     fake_ffmpeg(tmp_path, "cat >/dev/null; exit 0", monkeypatch)
     with pytest.raises(ExternalFailure, match="does not decode"):
@@ -393,6 +406,7 @@ def test_parent_that_is_a_file(tmp_path: Path):
         VideoWriter(tmp_path / "file" / "out.mp4", size=(W, H), fps=NTSC, expected_frames=1)
 
 
+@pytest.mark.video
 def test_fewer_frames_than_expected(tmp_path: Path, target: Path):
     with pytest.raises(ExternalFailure, match="only 2 of 5 frames"):
         write_video([solid((0, 0, 0))] * 2, target, size=(W, H), fps=NTSC,
@@ -406,6 +420,7 @@ def test_fewer_frames_than_expected(tmp_path: Path, target: Path):
     assert leftovers(tmp_path) == []
 
 
+@pytest.mark.video
 def test_more_frames_than_expected(tmp_path: Path, target: Path):
     with pytest.raises(ValueError, match="more frames than the 2 expected"):
         write_video([solid((0, 0, 0))] * 3, target, size=(W, H), fps=NTSC,
@@ -413,6 +428,7 @@ def test_more_frames_than_expected(tmp_path: Path, target: Path):
     assert_untouched(target)
 
 
+@pytest.mark.video
 @pytest.mark.parametrize("error", [RuntimeError("renderer broke"), KeyboardInterrupt()])
 def test_exception_in_the_body_propagates_and_leaves_nothing(tmp_path: Path, error):
     path = tmp_path / "out.mp4"
@@ -427,6 +443,7 @@ def test_exception_in_the_body_propagates_and_leaves_nothing(tmp_path: Path, err
     assert leftovers(tmp_path) == []
 
 
+@pytest.mark.video
 def test_exception_in_the_body_keeps_an_existing_target(target: Path):
     with pytest.raises(RuntimeError):
         with VideoWriter(target, size=(W, H), fps=NTSC, expected_frames=3) as writer:
@@ -435,6 +452,7 @@ def test_exception_in_the_body_keeps_an_existing_target(target: Path):
     assert_untouched(target)
 
 
+@pytest.mark.video
 def test_success_replaces_an_existing_target(target: Path):
     write_video([solid((0, 0, 0))], target, size=(W, H), fps=NTSC, expected_frames=1)
     assert target.read_bytes() != b"the previous render"
@@ -507,6 +525,7 @@ def test_write_video_through_the_feeder_keeps_ffmpegs_error(tmp_path: Path, targ
     assert_untouched(target)
 
 
+@pytest.mark.video
 def test_count_frames_of_a_non_video(tmp_path: Path):
     junk = tmp_path / "junk.mp4"
     junk.write_bytes(b"not a video")

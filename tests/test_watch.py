@@ -125,7 +125,7 @@ def test_mesh_files_are_watched_as_well(tmp_path):
 @pytest.mark.parametrize("command,output", [
     (["still", "s.yaml", "--at", "1s", "-o", "still.png"], "still.png"),
     (["sheet", "s.yaml", "--width", "320", "-o", "sheet.png"], "sheet.png"),
-    (["render", "s.yaml", "-o", "anim.gif"], "anim.gif"),
+    pytest.param(["render", "s.yaml", "-o", "anim.gif"], "anim.gif", marks=pytest.mark.video),
 ])
 def test_watch_commands_redo_their_output_and_exit_130_on_ctrl_c(
         command, output, tmp_path, monkeypatch, capsys):

@@ -68,6 +68,7 @@ def test_the_buffer_is_reused_when_it_fits():
     assert to_yuv420(np.zeros((4, 8, 3), np.uint8), out) is not out
 
 
+@pytest.mark.video
 def test_ffmpeg_reads_the_planes_as_we_lay_them_out():
     # ffmpeg's own yuv420p -> rgb24 of our planes gives back the picture (odd size too)
     w, h = 33, 17
