@@ -1,10 +1,34 @@
 """Fixtures shared by the test modules."""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Callable
 
 import pytest
+
+# ffmpeg for the tests not marked `video`: fails, saying why
+_NO_FFMPEG = """#!/bin/sh
+echo "this test runs ffmpeg: mark it @pytest.mark.video (tests/conftest.py)" >&2
+exit 1
+"""
+
+
+@pytest.fixture(scope="session")
+def _no_ffmpeg(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("no-ffmpeg") / "ffmpeg"
+    path.write_text(_NO_FFMPEG)
+    path.chmod(0o755)
+    return path
+
+
+@pytest.fixture(autouse=True)
+def _ffmpeg_only_in_video_tests(request, monkeypatch) -> None:
+    """Outside tests marked `video`, imageio-ffmpeg's ffmpeg (IMAGEIO_FFMPEG_EXE) is a
+    script that fails: a test that runs ffmpeg unmarked fails rather than quietly
+    slowing `pytest -m "not video"`. Tests that put in their own fake ffmpeg still can."""
+    if os.name == "posix" and request.node.get_closest_marker("video") is None:
+        monkeypatch.setenv("IMAGEIO_FFMPEG_EXE", str(request.getfixturevalue("_no_ffmpeg")))
 
 
 @pytest.fixture
