@@ -11,20 +11,12 @@ from PIL import Image
 
 from animator.cli import main
 from animator.output.video import count_frames
+from builders import small_board
 
 ROOT = Path(__file__).resolve().parent.parent
 
-SMALL = """\
-version: 1
-output: {size: [64, 48], fps: 10, duration: 1s}
-camera: {position: [0, 0, 4]}
-objects:
-  ball: {mesh: {icosphere: {subdivisions: 1}}, material: {color: tomato}}
-keyframes:
-  - at: 0s
-  - at: 1s
-    ball: {position: [1, 0, 0]}
-"""
+# the builder's small storyboard as it is: its docstring lists the lines the errors below name
+SMALL = small_board()
 
 
 @pytest.fixture
@@ -32,6 +24,7 @@ def board(write_board):
     return write_board(SMALL)
 
 
+@pytest.mark.video
 def test_render_writes_an_mp4_with_the_frame_count_the_storyboard_implies(board, tmp_path):
     assert main(["render", str(board), "--quiet"]) == 0
     out = tmp_path / "renders" / "small.mp4"
@@ -44,6 +37,7 @@ def test_render_writes_an_mp4_with_the_frame_count_the_storyboard_implies(board,
     assert sum(1 for _ in reader) == 11
 
 
+@pytest.mark.video
 def test_frames_a_to_b_renders_part(board, tmp_path):
     assert main(["render", str(board), "-o", "part.mp4", "--frames", "2:5", "-q"]) == 0
     assert count_frames(tmp_path / "part.mp4") == 3

@@ -12,15 +12,11 @@ from PIL import Image
 import animator
 from animator.cli import main
 from animator.watch import signature, watch
+from builders import small_board
 
-GOOD = """\
-output: {size: [32, 24], fps: 10}
-objects:
-  ball: {mesh: {icosphere: {subdivisions: 1}}, material: {color: tomato}}
-keyframes:
-  - at: 1s
-    ball: {position: [1, 0, 0]}
-"""
+GOOD = small_board(  # its line 6 is the key frame's `ball: {position: [1, 0, 0]}`
+    version=None, camera=None, output={"size": [32, 24], "duration": None},
+    keyframes=[{"at": "1s", "ball": {"position": [1, 0, 0]}}])
 
 
 def touch(path: Path, text: str, tick: int) -> None:
@@ -129,7 +125,7 @@ def test_mesh_files_are_watched_as_well(tmp_path):
 @pytest.mark.parametrize("command,output", [
     (["still", "s.yaml", "--at", "1s", "-o", "still.png"], "still.png"),
     (["sheet", "s.yaml", "--width", "320", "-o", "sheet.png"], "sheet.png"),
-    (["render", "s.yaml", "-o", "anim.gif"], "anim.gif"),
+    pytest.param(["render", "s.yaml", "-o", "anim.gif"], "anim.gif", marks=pytest.mark.video),
 ])
 def test_watch_commands_redo_their_output_and_exit_130_on_ctrl_c(
         command, output, tmp_path, monkeypatch, capsys):
