@@ -194,11 +194,16 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 def _cmd_explain(args: argparse.Namespace) -> int:
     from animator.api import load, timeline
-    from animator.inspect import check_property, explain_data, format_explain
+    from animator.inspect import (
+        check_property, explain_data, explain_light_data, format_explain, format_explain_light,
+    )
 
     sb = load(args.storyboard)
     tl = timeline(sb)
     t = _time_within(args.at, sb)
+    if args.property in sb.lights:  # a light: its values, its cone, its shadow maps
+        print(format_explain_light(explain_light_data(sb, tl, args.property, t)))
+        return 0
     names = [args.property] if args.property else list(tl.tracks)
     for name in names:
         check_property(tl, name)
@@ -341,7 +346,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "the ease, the curve and the value.")
     p.add_argument("storyboard")
     p.add_argument("property", nargs="?",
-                   help="e.g. ball.position (default: every animated property)")
+                   help="e.g. ball.position (default: every animated property), or a "
+                        "light's name: its cone and shadow settings")
     p.add_argument("--at", required=True, help="time: 1.25s, 500ms, 45f")
     p.set_defaults(run=_cmd_explain)
 

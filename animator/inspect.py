@@ -208,6 +208,7 @@ def info_data(sb: Storyboard, timeline: Timeline) -> dict:
             "name": o.name, "mesh": o.mesh.source, "triangles": int(len(o.mesh.faces)),
             "vertices": int(len(o.mesh.vertices)), "material": o.material,
             "parent": o.parent, "visible": bool(o.visible),
+            "cast_shadows": bool(o.cast_shadows), "receive_shadows": bool(o.receive_shadows),
         })
     tracks = []
     eases: list[str] = []
@@ -234,12 +235,29 @@ def info_data(sb: Storyboard, timeline: Timeline) -> dict:
         "last_frame_time": seconds(timeline.frame_time(frames - 1)),
         "size": list(out.size), "loop": bool(out.loop),
         "objects": objects, "triangles": sum(o["triangles"] for o in objects),
-        "lights": [{"name": light.name, "type": light.type} for light in sb.lights.values()],
+        "lights": [_light_info(light) for light in sb.lights.values()],
+        "shadows": {"map_size": sb.render.shadows.map_size,
+                    "softness": sb.render.shadows.softness},
         "materials": [m for m in sb.materials],
         "keyframes": len(sb.keyframes),
         "tracks": tracks, "keys": sum(t["keys"] for t in tracks),
         "eases": eases, "curves": curves,
     }
+
+
+def _light_info(light) -> dict:
+    info = {"name": light.name, "type": light.type, "shadows": bool(light.shadows)}
+    if light.type == "spot":
+        info.update(inner_angle=light.inner_angle, outer_angle=light.outer_angle)
+    return info
+
+
+def _light_text(light: dict) -> str:
+    """'sun (directional, shadows)', 'lamp (spot 12-30°)'."""
+    kind = light["type"]
+    if kind == "spot":
+        kind += f" {number(light['inner_angle'])}-{number(light['outer_angle'])}°"
+    return f"{light['name']} ({kind}{', shadows' if light['shadows'] else ''})"
 
 
 def _table(rows: list[list[str]], indent: str = "    ") -> list[str]:
@@ -264,11 +282,19 @@ def format_info(data: dict) -> str:
             extra.append(f"parent {o['parent']}")
         if not o["visible"]:
             extra.append("hidden")
+        if not o.get("cast_shadows", True):
+            extra.append("casts no shadow")
+        if not o.get("receive_shadows", True):
+            extra.append("receives no shadow")
         rows.append([o["name"], f"{o['triangles']} triangles", o["mesh"],
                      f"material {o['material']}", ", ".join(extra)])
     lines += _table(rows)
-    lights = ", ".join(f"{light['name']} ({light['type']})" for light in data["lights"])
+    lights = ", ".join(_light_text(light) for light in data["lights"])
     lines.append(f"  lights     {lights or 'none'}")
+    if any(light["shadows"] for light in data["lights"]):
+        sh = data["shadows"]
+        lines.append(f"  shadows    maps of {sh['map_size']} texels a side, softness "
+                     f"{number(sh['softness'])} (render.shadows)")
     lines.append(f"  key frames {data['keyframes']}")
     lines.append(f"  tracks     {len(data['tracks'])} animated properties, {data['keys']} keys")
     rows = []
@@ -385,6 +411,88 @@ def format_explain(data: dict) -> str:
     lines.append(f"  curve {curve}{extra}" + ("" if data["loop"] == "hold"
                                               else f", loop {data['loop']}"))
     lines.append(f"  value {show_value(kind, data['value'])}")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------- a light
+
+def explain_light_data(sb: Storyboard, timeline: Timeline, name: str, t: Fraction) -> dict:
+    """What `animator explain FILE LIGHT` says of a light at a time: its values, its
+    cone (a spot), its shadow maps and their filter and bias."""
+    from animator.render import shadows, visibility
+
+    from animator import properties
+
+    light = sb.lights[name]
+    values = {p: timeline.value(f"{name}.{p}", t) for p in properties.keyable("light",
+                                                                            light.type)}
+    keyed = [p for p in values if f"{name}.{p}" in timeline.tracks]
+    data: dict = {"light": name, "type": light.type, "time": t, "fps": timeline.fps,
+                  "values": values, "keyed": keyed, "kinds": {
+                      p: timeline.kinds[f"{name}.{p}"] for p in values},
+                  "defined_at": sb.where(f"lights.{name}")}
+    settings = sb.render.shadows
+    soft = float(settings.softness)
+    size = int(settings.map_size)
+    if light.type == "directional":
+        maps = (f"an orthographic map of {size} x {size} texels looking along the light, "
+                "fitted every frame to the shadow casters as the light sees them, clipped "
+                "to what the camera sees of the receivers")
+    elif light.type == "spot" and float(values["outer_angle"]) <= shadows.SPOT_SINGLE_MAX:
+        half = math.degrees(math.atan(math.tan(math.radians(float(values["outer_angle"])))
+                                      / (1.0 - shadows._padding(size, soft))))
+        maps = (f"a perspective map of {size} x {size} texels along the spot's axis over its "
+                f"outer cone ({number(2 * half)}° across, the filter's margin included)")
+    else:
+        face = max(size // 2, 16)
+        maps = (f"a cube map of six {face} x {face} faces around the light (each 90° and the "
+                "filter's margin, so the faces meet without seams)")
+    data["maps"] = maps
+    data["filter"] = ("hard edges: the one texel under the point" if soft == 0 else
+                      f"percentage-closer: the share of a box {number(2 * soft)} texels "
+                      f"wide around the point that sees the light")
+    data["bias"] = (f"each texel compared with the receiver's own plane there, less "
+                    f"{number(visibility.BIAS_TEXELS)} + "
+                    f"{number(visibility.BIAS_SLOPE * (soft + 1))} tan(theta) texels "
+                    f"(theta between the surface's normal and the light; tan at most "
+                    f"{number(visibility.TAN_MAX)})")
+    data["settings"] = {"map_size": size, "softness": soft}
+    return data
+
+
+def format_explain_light(data: dict) -> str:
+    v, kinds = data["values"], data["kinds"]
+    name, t, fps = data["light"], data["time"], data["fps"]
+    lines = [f"light {name} ({data['type']}) at {seconds(t)} ({frame_text(t, fps)} at "
+             f"{fps_text(fps)} fps)" + (f", defined at {data['defined_at']}"
+                                        if data["defined_at"] else "")]
+    keyed = set(data["keyed"])
+
+    def shown(prop: str) -> str:
+        return show_value(kinds[prop], v[prop]) + (" (keyed)" if prop in keyed else "")
+
+    if "position" in v:
+        lines.append(f"  position  {shown('position')}, range {shown('range')}: falls off "
+                     "as 1 / (1 + (d / range)^2)")
+    if "direction" in v:
+        lines.append(f"  direction {shown('direction')}"
+                     + (" (its cone's axis)" if data["type"] == "spot" else " (the way it travels)"))
+    lines.append(f"  color     {shown('color')} times intensity {shown('intensity')}")
+    if data["type"] == "spot":
+        inner, outer = float(v["inner_angle"]), float(v["outer_angle"])
+        lines.append(f"  cone      full light within {number(inner)}° of its axis (inner_angle"
+                     f"{', keyed' if 'inner_angle' in keyed else ''}), none beyond "
+                     f"{number(outer)}° (outer_angle{', keyed' if 'outer_angle' in keyed else ''})"
+                     "; between them s^2, s = (cos a - cos outer) / (cos inner - cos outer): "
+                     "glTF's spot cone")
+    if not v["shadows"]:
+        lines.append(f"  shadows   off{' (keyed)' if 'shadows' in keyed else ''}")
+        return "\n".join(lines)
+    sh = data["settings"]
+    lines.append(f"  shadows   on{' (keyed)' if 'shadows' in keyed else ''}: {data['maps']}")
+    lines.append(f"  filter    {data['filter']} (render.shadows softness "
+                 f"{number(sh['softness'])})")
+    lines.append(f"  bias      {data['bias']}")
     return "\n".join(lines)
 
 

@@ -7,9 +7,9 @@ materials have their fields from them, and the CLI and messages list them. Addin
 keyable property is a line here; the renderer's use of it (render/shading.py) and a
 test are the rest.
 
-A `Property` belongs to an owner: `output`, `render`, `camera`, `light`, `material`,
-`object` or `track` (the options of one property's track). Its `kind` says how the
-value is written and read:
+A `Property` belongs to an owner: `output`, `render`, `render.shadows` (the keys of
+`render.shadows: {...}`), `camera`, `light`, `material`, `object` or `track` (the
+options of one property's track). Its `kind` says how the value is written and read:
 
   number, integer   a number, within its bounds (`low`/`high`, open or closed)
   vector            [x, y, z] (`nonzero`: not [0, 0, 0])
@@ -39,7 +39,7 @@ from typing import Any
 # ---------------------------------------------------------------- enums
 
 SHADINGS = ("wireframe", "hidden-line", "flat", "gouraud", "phong", "blinn-phong")
-LIGHT_TYPES = ("directional", "point")
+LIGHT_TYPES = ("directional", "point", "spot")
 CURVES = ("linear", "smooth", "step", "tcb")
 LOOPS = ("hold", "cycle", "ping-pong")
 PACES = ("uniform",)
@@ -182,6 +182,15 @@ PROPERTIES: tuple[Property, ...] = (
     _p("render", "line_color", "color", None,
        "The color of wireframe and hidden-line edges; null: each material's color",
        nullable=True),
+    _p("render", "shadows", "special", None,
+       "Shadow maps for the lights with shadows: true: {map_size, softness}"),
+    # render.shadows
+    _p("render.shadows", "map_size", "integer", 2048,
+       "Texels along each side of a shadow map (a point light's cube: half as many per "
+       "face), 64 to 8192", low=64, high=8192),
+    _p("render.shadows", "softness", "number", 1.0,
+       "The percentage-closer filter's radius in shadow-map texels (0: hard edges), 0 to 8",
+       low=0, high=8),
     # camera
     _p("camera", "position", "vector", (0.0, 0.0, 5.0), "Where the camera is", **_ADD),
     _p("camera", "look_at", "target", (0.0, 0.0, 0.0),
@@ -199,16 +208,26 @@ PROPERTIES: tuple[Property, ...] = (
     _p("camera", "height", "number", 2.0, "The orthographic view height in scene units",
        low=0, low_open=True, **_ADD),
     # lights
-    _p("light", "type", "choice", "directional", "directional or point (not keyable)",
+    _p("light", "type", "choice", "directional", "directional, point or spot (not keyable)",
        choices=LIGHT_TYPES),
     _p("light", "direction", "direction", (1.0, -1.0, -1.0),
-       "The way the light travels", light_types=("directional",), **_KEY),
+       "The way the light travels (a spot: the axis of its cone)",
+       light_types=("directional", "spot"), **_KEY),
     _p("light", "position", "vector", (0.0, 0.0, 0.0), "Where the light is",
-       light_types=("point",), **_ADD),
+       light_types=("point", "spot"), **_ADD),
     _p("light", "range", "number", 10.0, "Falloff 1 / (1 + (d / range)^2)",
-       low=0, low_open=True, light_types=("point",), **_ADD),
+       low=0, low_open=True, light_types=("point", "spot"), **_ADD),
+    _p("light", "inner_angle", "number", 0.0,
+       "The spot's half-angle of full intensity in degrees, below outer_angle",
+       low=0, high=90, high_open=True, unit="degrees", light_types=("spot",), **_ADD),
+    _p("light", "outer_angle", "number", 45.0,
+       "The spot's cone: its half-angle in degrees, no light beyond it",
+       low=0, high=90, low_open=True, unit="degrees", light_types=("spot",), **_ADD),
     _p("light", "color", "color", (1.0, 1.0, 1.0), "The light's color", low=0, **_KEY),
     _p("light", "intensity", "number", 1.0, "Multiplies the color", low=0, **_ADD),
+    _p("light", "shadows", "boolean", False,
+       "Objects between the light and a surface shadow it (a shadow map; switches when "
+       "keyed)", **_KEY),
     # materials
     _p("material", "color", "color", (1.0, 1.0, 1.0), "The material's color", low=0,
        **_KEY),
@@ -221,6 +240,10 @@ PROPERTIES: tuple[Property, ...] = (
     _p("material", "shading", "choice", None,
        "Overrides render.shading; null: render.shading (switches when keyed)",
        choices=SHADINGS, nullable=True, **_KEY),
+    _p("material", "emission", "color", (0.0, 0.0, 0.0),
+       "Light the surface gives off itself, unlit and unshadowed", low=0, **_KEY),
+    _p("material", "emission_strength", "number", 1.0, "Multiplies the emission", low=0,
+       **_ADD),
     # objects
     _p("object", "mesh", "special", None,
        "A primitive's name, a primitive with parameters, or {file: path}"),
@@ -239,6 +262,10 @@ PROPERTIES: tuple[Property, ...] = (
     _p("object", "parent", "special", None, "Another object's name; null: none"),
     _p("object", "visible", "boolean", True, "Drawn or not (not inherited; switches)",
        **_KEY),
+    _p("object", "cast_shadows", "boolean", True,
+       "Shadows lights with shadows (not inherited; switches)", **_KEY),
+    _p("object", "receive_shadows", "boolean", True,
+       "Darkened by shadows (not inherited; switches)", **_KEY),
     _p("object", "smooth", "special", 30.0,
        "true (smooth everywhere), false (nothing), or a crease angle in degrees"),
     _p("object", "morphs", "special", None,
@@ -264,7 +291,8 @@ PROPERTIES: tuple[Property, ...] = (
     _p("track", "bias", "number", 0.0, "Kochanek-Bartels bias (curve: tcb), usually -1..1"),
 )
 
-OWNERS = ("output", "render", "camera", "light", "material", "object", "track")
+OWNERS = ("output", "render", "render.shadows", "camera", "light", "material", "object",
+          "track")
 _BY_KEY = {(p.owner, p.name): p for p in PROPERTIES}
 assert len(_BY_KEY) == len(PROPERTIES), "a property is written twice"
 

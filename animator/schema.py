@@ -451,7 +451,10 @@ def schema() -> dict:
                                             r".*[^/\\]$"},
     }), "The video: size, frame rate, duration, looping, background, file, quality",
         nullable=True)
-    render = _mapping(_definition("render"), "How frames are drawn", nullable=True)
+    shadows = properties.get("render", "shadows")
+    render = _mapping(_definition("render", {
+        "shadows": _mapping(_definition("render.shadows"), shadows.doc),
+    }), "How frames are drawn", nullable=True)
     camera = _mapping({**_definition("camera"),
                        "tracks": _tracks(list(properties.keyable("camera")), "the camera")},
                       "The one camera", nullable=True)

@@ -10,6 +10,14 @@ Scenes (Phong, antialias 1, white material diffuse 0.8 specular 0.5 shininess 8,
   crowd       100 icospheres subdivisions 2, radius 0.4, on a 10 x 10 grid spaced 1.0 in
               the XY plane centered on the origin, camera at (0, 0, 12), 1280x720
 
+Shadow scenes (`shadow_scenes()`, each with and without shadows):
+  dense-floor   the dense sphere on an 8 x 8 floor (its top at y = -1), camera at
+                (0, 1.2, 3.6) looking at (0, -0.3, 0); the light along (1, -1, -1) with
+                shadows
+  crowd-spot    the crowd before a 14 x 14 backdrop at z = -1.2; the light along
+                (1, -1, -1) and a spot at (2, 3, 9) toward (0, 0, -1.2), outer angle 35,
+                inner 25, range 20, with shadows
+
 `build_scenes()` returns {name: FrameState} for other scripts; `sphere_frame()` builds
 one sphere scene of any subdivision, size and shading.
 The states are made with the tests' FrameState builders (tests/builders.py).
@@ -33,7 +41,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(1, str(ROOT / "tests"))  # tests/builders.py: the FrameState builders
 
 from animator.scene.state import CameraState, FrameState, MaterialState, ObjectState  # noqa: E402
-from builders import camera, directional, frame, material, obj  # noqa: E402
+from builders import camera, directional, frame, material, obj, spot_light  # noqa: E402
 
 MATERIAL = material("phong", specular=0.5)
 LIGHT = directional((1, -1, -1))
@@ -75,6 +83,35 @@ def turned(state: FrameState, angle_deg: float) -> FrameState:
     rot[0, 0], rot[0, 2], rot[2, 0], rot[2, 2] = np.cos(a), np.sin(a), -np.sin(a), np.cos(a)
     objs = tuple(dataclasses.replace(o, world=o.world @ rot) for o in state.objects)
     return dataclasses.replace(state, objects=objs)
+
+
+def _plane(half: float, normal_axis: int, at: float) -> trimesh.Trimesh:
+    """A square of side 2 half, facing +Y (normal_axis 1) or +Z (2), at that coordinate."""
+    if normal_axis == 1:
+        v = [[-half, at, -half], [-half, at, half], [half, at, half], [half, at, -half]]
+    else:
+        v = [[-half, -half, at], [half, -half, at], [half, half, at], [-half, half, at]]
+    return trimesh.Trimesh(np.array(v, float), np.array([[0, 1, 2], [0, 2, 3]]),
+                           process=False)
+
+
+def shadow_scenes(shadows: bool) -> dict[str, FrameState]:
+    """The shadow benchmark scenes, their lights with or without shadows."""
+    sun = dataclasses.replace(LIGHT, shadows=shadows)
+    floor = obj(_plane(4.0, 1, -1.0), MATERIAL, name="floor")
+    dense = _sphere("ball", 6, 1.0)
+    look = camera(position=(0.0, 1.2, 3.6), target=(0.0, -0.3, 0.0))
+    crowd = [_sphere(f"ball{i}{j}", 2, 0.4, (i - 4.5, j - 4.5, 0.0))
+             for j in range(10) for i in range(10)]
+    backdrop = obj(_plane(7.0, 2, -1.2), MATERIAL, name="backdrop")
+    spot = spot_light((2.0, 3.0, 9.0), (-2.0, -3.0, -10.2), inner=25.0, outer=35.0,
+                      range_=20.0, shadows=shadows)
+    return {
+        "dense-floor": frame([floor, dense], size=(1280, 720), cam=look, lights=(sun,),
+                             encoding="srgb"),
+        "crowd-spot": frame(crowd + [backdrop], size=(1280, 720), cam=_camera(12.0),
+                            lights=(LIGHT, spot), encoding="srgb"),
+    }
 
 
 def build_scenes() -> dict[str, FrameState]:

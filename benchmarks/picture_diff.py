@@ -29,12 +29,19 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _render_all(states_file: str, out_file: str) -> None:
-    """In the child process: render every pickled state with the animator on sys.path."""
+    """In the child process: render every pickled state with the animator on sys.path
+    (a state that animator cannot draw, one using what it does not have yet, is left
+    out)."""
     from animator.render import render
 
     with open(states_file, "rb") as f:
         states = pickle.load(f)
-    images = {name: render(state) for name, state in states.items()}
+    images = {}
+    for name, state in states.items():
+        try:
+            images[name] = render(state)
+        except ValueError as error:  # e.g. a light type it does not know
+            print(f"{name}: not drawn: {error}", file=sys.stderr)
     np.savez_compressed(out_file, **images)
 
 
@@ -151,6 +158,9 @@ def main(argv=None) -> int:
     worst = 0
     print(f"{'scene':34s} {'max':>4s} {'>1 level':>9s} {'=1 level':>9s}   (against {args.rev})")
     for name in states:
+        if name not in theirs:
+            print(f"{name:34s} new: {args.rev} cannot draw it")
+            continue
         a, b = ours[name].astype(np.int16), theirs[name].astype(np.int16)
         if a.shape != b.shape:
             print(f"{name:34s} shape {a.shape} vs {b.shape}")

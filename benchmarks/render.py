@@ -20,6 +20,10 @@ Prints, for this machine (core count, numba threads and threading layer, load):
   kernel compiled) and second run (cached);
 - memory: peak RSS of the animator process (ffmpeg not counted) rendering 31 and 301
   frames at 1280x720, and 31 frames at 1920x1080 (`--workers 1`: drawn in that process);
+- shadows: the shadow scenes of benchmarks/frame_scenes.py (the dense sphere on a floor
+  under a directional light with shadows; the crowd before a backdrop under a spot
+  with shadows), ms per frame beside the same scene without shadows, their ratio
+  (goal: at most 1.6), and the shadow-map pass alone;
 - scaling: ms per frame for icosphere subdivisions 3..7 and for 640x360 .. 3840x2160;
 - the same 10 s render in this process (`--workers 1`, the default), on 2 local
   worker processes (`--workers 2`) and on a LocalCluster of 2 single-threaded Dask
@@ -252,6 +256,50 @@ def baseline(runs: int, medians: dict[str, float]) -> None:
         print(f"{name:<15}{medians[name]:>9.2f}{ms:>13.2f}{medians[name] / ms:>15.2f}")
 
 
+# ---------------------------------------------------------------- shadows
+
+
+def shadow_figures(runs: int) -> None:
+    """Each shadow scene with and without shadows, drawn in turn (so that a change in
+    the machine's load hits both alike), and the shadow-map pass alone (frame.draw's
+    `shadows` stage)."""
+    from animator.render import render
+    from animator.render.frame import draw
+    from animator.render.pipeline import workspace
+    from frame_scenes import shadow_scenes
+
+    shadowed, plain = shadow_scenes(True), shadow_scenes(False)
+    print()
+    print(f"Shadows (1280x720, Phong, map 2048, softness 1; median of {runs} after a "
+          "warm-up, the two drawn in turn)")
+    print(f"{'scene':<14}{'faces':>8}{'no shadows ms':>15}{'shadows ms':>12}{'ratio':>8}"
+          f"{'map pass ms':>13}   (goal: ratio <= 1.6, map included)")
+    for name in shadowed:
+        with_maps, without = shadowed[name], plain[name]
+        render(with_maps)
+        render(without)
+        a, b = [], []
+        for _ in range(runs):
+            t0 = time.perf_counter()
+            render(without)
+            t1 = time.perf_counter()
+            render(with_maps)
+            t2 = time.perf_counter()
+            a.append(t1 - t0)
+            b.append(t2 - t1)
+        ws = workspace()
+        maps = []
+        for _ in range(runs):
+            times: dict[str, float] = {}
+            draw(with_maps, ws, times=times)
+            maps.append(times["shadows"])
+        faces = sum(len(o.faces) for o in with_maps.objects)
+        ms_a, ms_b = 1e3 * statistics.median(a), 1e3 * statistics.median(b)
+        ratio = statistics.median(y / x for x, y in zip(a, b))
+        print(f"{name:<14}{faces:>8}{ms_a:>15.2f}{ms_b:>12.2f}{ratio:>8.2f}"
+              f"{1e3 * statistics.median(maps):>13.2f}")
+
+
 # ---------------------------------------------------------------- scaling
 
 
@@ -471,10 +519,17 @@ def main() -> None:
     parser.add_argument("--skip-scaling", action="store_true")
     parser.add_argument("--skip-farm", action="store_true",
                         help="no chunked renders on 1 and 2 workers and a LocalCluster")
+    parser.add_argument("--only-shadows", action="store_true",
+                        help="only the shadow figures")
     args = parser.parse_args()
     t_start = time.perf_counter()
     header()
+    if args.only_shadows:
+        shadow_figures(args.runs)
+        print(f"\n{_load()}; the whole run took {time.perf_counter() - t_start:.0f} s")
+        return
     medians = frame_figures(args.runs)
+    shadow_figures(args.runs)
     shading_models(args.runs)
     baseline(args.runs, medians)
     with tempfile.TemporaryDirectory(prefix="animator-bench-") as name:

@@ -2,9 +2,13 @@
 # Parents: a moon orbits a planet that orbits a star. Each object turns about its
 # own origin and carries its children with it (world = parent x local), so the
 # moon's circling loops come from two simple spins, the year's and the planet's
-# day, neither of which knows about the other. The star is a point light at
-# the centre (no mesh: a surface around a point light faces away from it and would
-# get only the ambient share); its light falls off as 1 / (1 + (d / range)^2).
+# day, neither of which knows about the other. The star is a point light inside a
+# sphere that glows (emission: light the surface gives off itself, unlit; the
+# sphere's surface faces away from the light inside it). The light falls off as
+# 1 / (1 + (d / range)^2) and casts shadows (a cube map around it): the star's
+# sphere does not cast, or it would hide its own light, but the moon's shadow
+# crosses the planet each time the moon passes between it and the star, and the
+# planet eclipses the moon half a month later.
 version: 1
 title: A planet with a moon, round a star
 output:
@@ -20,11 +24,18 @@ camera:
   look_at: [0, 0, 0]
   fov: 45
 lights:
-  star_light: {type: point, position: [0, 0, 0], range: 8, intensity: 1.5, color: "#fff4d6"}
+  star_light: {type: point, position: [0, 0, 0], range: 8, intensity: 1.5, color: "#fff4d6",
+               shadows: true}
 materials:
   rock: {color: "#5a8bd6", specular: 0.3, shininess: 16}
   dust: {color: "#b0aaa0", specular: 0.1}
+  glow: {color: "#fff4d6", diffuse: 0, specular: 0, emission: "#ffd98a", emission_strength: 1}
 objects:
+  star:
+    mesh: {icosphere: {subdivisions: 3, radius: 0.7}}
+    material: glow
+    cast_shadows: false
+    receive_shadows: false
   orbit: {mesh: {icosphere: {subdivisions: 1, radius: 0.01}}, material: dust, visible: false}
   planet:
     mesh: {icosphere: {subdivisions: 3, radius: 0.5}}

@@ -3,8 +3,9 @@
 - `small_board(**overrides)`: the small storyboard most tests start from, as YAML text;
 - `storyboard(...)` and `mesh(...)`: Storyboards built in code, for tests that should not
   depend on YAML;
-- `material`, `camera`, `directional`, `point_light`, `obj`, `frame`: FrameStates and their
-  parts, for tests (and benchmarks) that drive the renderer without a storyboard.
+- `material`, `camera`, `directional`, `point_light`, `spot_light`, `obj`, `frame`:
+  FrameStates and their parts, for tests (and benchmarks) that drive the renderer
+  without a storyboard.
 """
 from __future__ import annotations
 
@@ -168,10 +169,13 @@ def storyboard(keyframes=(), objects=None, lights=None, materials=None, camera=N
 
 
 def material(shading: str = "flat", color=(1.0, 1.0, 1.0), diffuse: float = 0.8,
-             specular: float = 0.0, shininess: float = 8.0) -> MaterialState:
-    """A material; white, matte and flat unless told otherwise."""
+             specular: float = 0.0, shininess: float = 8.0, emission=(0.0, 0.0, 0.0),
+             emission_strength: float = 1.0) -> MaterialState:
+    """A material; white, matte, flat and not emissive unless told otherwise."""
     return MaterialState(color=np.array(color, float), diffuse=diffuse, specular=specular,
-                         shininess=shininess, shading=shading)
+                         shininess=shininess, shading=shading,
+                         emission=np.array(emission, float),
+                         emission_strength=emission_strength)
 
 
 def camera(position=(0, 0, 3), target=(0, 0, 0), up=(0, 1, 0), fov: float = 45.0,
@@ -183,20 +187,33 @@ def camera(position=(0, 0, 3), target=(0, 0, 0), up=(0, 1, 0), fov: float = 45.0
                        projection=projection, height=height)
 
 
-def directional(direction, color=(1, 1, 1), intensity: float = 1.0) -> LightState:
+def directional(direction, color=(1, 1, 1), intensity: float = 1.0,
+                shadows: bool = False) -> LightState:
     """A directional light travelling along `direction` (normalised here)."""
     d = np.array(direction, float)
     return LightState(type="directional", direction=d / np.linalg.norm(d),
                       position=np.zeros(3), color=np.array(color, float),
-                      intensity=intensity, range=10.0)
+                      intensity=intensity, range=10.0, shadows=shadows)
 
 
 def point_light(position, range_: float = 10.0, color=(1, 1, 1),
-                intensity: float = 1.0) -> LightState:
+                intensity: float = 1.0, shadows: bool = False) -> LightState:
     """A point light at `position`."""
     return LightState(type="point", direction=np.array([0.0, -1.0, 0.0]),
                       position=np.array(position, float), color=np.array(color, float),
-                      intensity=intensity, range=range_)
+                      intensity=intensity, range=range_, shadows=shadows)
+
+
+def spot_light(position, direction, inner: float = 0.0, outer: float = 45.0,
+               range_: float = 10.0, color=(1, 1, 1), intensity: float = 1.0,
+               shadows: bool = False) -> LightState:
+    """A spot light at `position` pointing along `direction` (normalised here), its cone
+    of half-angles `inner` (full intensity) and `outer` (nothing beyond) in degrees."""
+    d = np.array(direction, float)
+    return LightState(type="spot", direction=d / np.linalg.norm(d),
+                      position=np.array(position, float), color=np.array(color, float),
+                      intensity=intensity, range=range_, inner_angle=inner,
+                      outer_angle=outer, shadows=shadows)
 
 
 def obj(mesh: trimesh.Trimesh, mat: MaterialState, world=None, split: bool = False,

@@ -255,3 +255,49 @@ keyframes:
     data = explain_data(sb, animator.timeline(sb), "ball.position", Fraction(1, 2))
     assert data["ease"] == "in-out-sine"
     assert data["u"] == pytest.approx(0.5 - 0.5 * math.cos(math.pi * 0.25))
+
+
+# -- lights: cones and shadows --------------------------------------------------------
+
+LIT = small_board(
+    lights={"lamp": {"type": "spot", "position": [0, 3, 0], "direction": [0, -1, 0],
+                     "inner_angle": 10, "outer_angle": 30, "shadows": True},
+            "sun": {"direction": [1, -1, 0], "shadows": True},
+            "bulb": {"type": "point", "position": [1, 1, 1]}},
+    render={"shadows": {"map_size": 1024, "softness": 2}},
+    objects={"ball": {"cast_shadows": False}},
+    keyframes=[{"at": "0s"}, {"at": "1s", "lamp": {"outer_angle": 20}}])
+
+
+def test_info_names_the_cones_and_the_shadows():
+    sb = loads(LIT, "lit.yaml")
+    data = info_data(sb, timeline(sb))
+    assert data["lights"][0] == {"name": "lamp", "type": "spot", "shadows": True,
+                                 "inner_angle": 10.0, "outer_angle": 30.0}
+    assert data["shadows"] == {"map_size": 1024, "softness": 2.0}
+    assert data["objects"][0]["cast_shadows"] is False
+    from animator.inspect import format_info
+
+    text = format_info(data)
+    assert "lamp (spot 10-30°, shadows), sun (directional, shadows), bulb (point)" in text
+    assert "shadows    maps of 1024 texels a side, softness 2 (render.shadows)" in text
+    assert "casts no shadow" in text
+
+
+def test_explain_shows_a_lights_cone_and_shadow_settings(tmp_path, capsys):
+    path = tmp_path / "lit.yaml"
+    path.write_text(LIT)
+    assert main(["explain", str(path), "lamp", "--at", "0.5s"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("light lamp (spot) at 0.5 s (frame 5 at 10 fps), defined at ")
+    assert "full light within 10° of its axis (inner_angle), none beyond 25° (outer_angle, " \
+           "keyed)" in out
+    assert "shadows   on: a perspective map of 1024 x 1024 texels along the spot's axis" in out
+    assert "filter    percentage-closer: the share of a box 4 texels wide" in out
+    assert "bias      each texel compared with the receiver's own plane" in out
+    assert main(["explain", str(path), "sun", "--at", "0s"]) == 0
+    assert "an orthographic map of 1024 x 1024 texels looking along the light, fitted " \
+           "every frame" in capsys.readouterr().out
+    assert main(["explain", str(path), "bulb", "--at", "0s"]) == 0
+    out = capsys.readouterr().out
+    assert "shadows   off" in out and "range 10" in out

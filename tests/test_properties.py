@@ -18,7 +18,8 @@ from animator.storyboard.model import Light, Material
 
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "storyboard.md"
 #: docs/storyboard.md's section where an owner's properties are described
-SECTIONS = {"output": "## output", "render": "## render", "camera": "## camera",
+SECTIONS = {"output": "## output", "render": "## render", "render.shadows": "## render",
+            "camera": "## camera",
             "light": "## lights", "material": "## materials", "object": "## objects",
             "track": "## Curves and tracks"}
 
@@ -55,9 +56,15 @@ def test_bounds_keep_open_ends_inside():
 
 
 def test_light_types_decide_what_a_light_has():
-    assert properties.keyable("light", "point") == ("position", "range", "color", "intensity")
-    assert properties.keyable("light", "directional") == ("direction", "color", "intensity")
-    assert properties.light_only("point") == ("direction",)
+    assert properties.keyable("light", "point") == ("position", "range", "color", "intensity",
+                                                    "shadows")
+    assert properties.keyable("light", "directional") == ("direction", "color", "intensity",
+                                                          "shadows")
+    assert properties.keyable("light", "spot") == (
+        "direction", "position", "range", "inner_angle", "outer_angle", "color", "intensity",
+        "shadows")
+    assert properties.light_only("point") == ("direction", "inner_angle", "outer_angle")
+    assert properties.light_only("spot") == ()
 
 
 def test_the_models_and_the_frame_state_have_a_field_per_property():

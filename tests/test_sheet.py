@@ -84,6 +84,23 @@ def test_a_key_frames_panel_is_render_frame_at_the_panel_size(small, sheet):
     assert not np.array_equal(first, last)
 
 
+def test_a_sheet_of_shadows_and_cones_names_their_keys_and_draws_them():
+    sb = loads(small_board(
+        lights={"lamp": {"type": "spot", "position": [0, 3, 1], "direction": [0, -1, -0.3],
+                         "shadows": True}},
+        render={"shadows": {"map_size": 256}},
+        keyframes=[{"at": "0s"}, {"at": "1s", "lamp": {"outer_angle": 20, "shadows": False},
+                                  "ball": {"cast_shadows": False}}]), "lit.yaml")
+    sheet = make_sheet(sb, width=480)
+    assert "lamp: outer_angle, shadows" in sheet.panels[1].caption
+    assert "ball: cast_shadows" in sheet.panels[1].caption
+    at_panel_size = panel_storyboard(sb, sheet.panel_size)
+    for panel in sheet.panels:
+        x, y, w, h = panel.box
+        np.testing.assert_array_equal(sheet.image[y:y + h, x:x + w],
+                                      animator.render_frame(at_panel_size, panel.time))
+
+
 def test_a_modified_copy_renders_the_same_frame_smaller(small):
     copy = replace(small, output=replace(small.output, size=(32, 24)))
     assert animator.render_frame(copy, 1).shape == (24, 32, 3)

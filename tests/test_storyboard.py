@@ -616,7 +616,7 @@ def test_frame_size_message_and_limit(tmp_path):
     ("camera: {position: [0, 0, x]}", 1, 27, "is not a number"),
     ("camera: {up: [0, 0, 0]}", 1, 14, "camera up [0, 0, 0] must not be zero"),
     ("lights: {sun: {direction: [0, 0, 0]}}", 1, 27, "must not be zero"),
-    ("lights: {sun: {type: spot}}", 1, 22, "'directional' or 'point'"),
+    ("lights: {sun: {type: laser}}", 1, 22, "'directional', 'point' or 'spot'"),
     ("lights: {sun: {type: point, range: 0}}", 1, 36, "greater than 0"),
     ("lights: {sun: {intensity: -1}}", 1, 27, "at least 0"),
     ("lights: {sun: {range: 3}}", 1, 16, "is directional, so it has no range"),

@@ -6,7 +6,12 @@
 One frame (frame.draw), stage by stage, each a numba kernel (see the modules):
   pipeline.gather      objects -> world positions, normals, clip coordinates, screen
                        positions (raster.project_vertex), faces, edges
-  shading.*_colors     Gouraud vertex colors, flat face colors (only where used)
+  shadows.prepare      only with a light with shadows: each such light's depth maps,
+                       drawn from the light by the same setup, clipping, binning and
+                       coverage (raster.depth_strip), and the tables the shading looks
+                       them up in (visibility.py)
+  shading.*_colors     Gouraud vertex colors, flat face colors (only where used; split
+                       into each shadowed light's share on a shadow receiver)
   raster.setup/clip    reject, clip (near plane + guard band), cull, set up (depth and
                        shading planes), bin to row strips
   lines.*              wireframe / hidden-line edges: clip, project, bin to row strips

@@ -14,7 +14,7 @@ import numba
 import numpy as np
 
 from animator import properties
-from animator.render import lines, raster, shading
+from animator.render import lines, raster, shading, shadows
 from animator.render.encode import SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD
 from animator.render.pipeline import PARALLEL_MIN, Geometry, Workspace, gather
 from animator.render.strips import draw_strips
@@ -66,7 +66,8 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
 
     For benchmarks: `upto` stops the strip pass early (1: raster and lines only,
     2: and shading, 3: and encoding: the picture), and `times`, a dict, gets the seconds
-    of the stages before it (gather, colors, setup, lines) and of the strip pass.
+    of the stages before it (gather, shadows: the shadow maps, colors, setup, lines) and
+    of the strip pass.
     """
     clock = time.perf_counter if times is not None else None
     t0 = clock() if clock else 0.0
@@ -91,12 +92,23 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
     # one task, not a half of the frame fixed in advance.
     with numba.parallel_chunksize(ITEMS_PER_TASK):
         geo = gather(state, sw, sh, aa, ws)
-        t1 = clock() if clock else 0.0
-        vcol, vcolb, fcol = _precomputed_colors(state, geo, cull_back, ws)
+    t1 = clock() if clock else 0.0
+    # the shadow maps (none, and no work, without a light with shadows)
+    stables = shadows.prepare(state, geo, ws)
+    mextra, nextra = _extras(geo, stables)
+    t1s = clock() if clock else 0.0
+    with numba.parallel_chunksize(ITEMS_PER_TASK):
+        vcol, vcolb, fcol, vext, vextb = _precomputed_colors(state, geo, cull_back, ws,
+                                                             stables, mextra, nextra)
         t2 = clock() if clock else 0.0
     with numba.parallel_chunksize(1):
         tri = _triangles(geo, sw, sh, S, cull_back, vcol, vcolb, fcol, nthreads, ws,
-                         float(state.ambient))
+                         float(state.ambient), stables, mextra, nextra, vext, vextb)
+        if stables[2].shape[0]:  # each triangle's face normal, for the shadow lookups
+            tnrm = ws.get("tnrm", (max(tri.ntri, 1), 3), np.float32)
+            shading.face_normals(tri.ntri, tri.tflag, tri.tsrc, geo.faces, geo.pos,
+                                 geo.eye.back, tnrm)
+            stables = stables[:4] + (tnrm,)
     t3 = clock() if clock else 0.0
     with numba.parallel_chunksize(ITEMS_PER_TASK):
         lstarts, lbins, seg = _lines(geo, sw, sh, aa, S, tri.starts.shape[0] - 1, ws)
@@ -115,14 +127,15 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
     with numba.parallel_chunksize(1):
         draw_strips(
             aa, S, tri.starts, tri.bins, tri.tX, tri.tY, tri.tflag, tri.tzp, tri.trow,
-            tri.tpl, tri.tmat, tri.tsrc, *_raster_codes(geo, tri), lstarts, lbins, seg, geo.ecol, geo.faces,
+            tri.tpl, tri.tmat, tri.tsrc, *_raster_codes(geo, tri), mextra, lstarts, lbins, seg,
+            geo.ecol, geo.faces,
             geo.pos, np.asarray(state.background, dtype=np.float64), linecol, geo.mats,
-            *_view(state, geo, sw, sh), geo.lights,
+            *_view(state, geo, sw, sh), geo.lights, *stables,
             state.encoding == "srgb", state.tone == "printer", SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD,
             ws.get("zbuf", (pool, S, pad), np.float64),
             ws.get("ibuf", (pool, S, pad), np.int32),
             ws.get("cbuf", (pool, S, pad), np.int32),
-            ws.get("abuf", (pool, 3, S, pad), np.float32),
+            ws.get("abuf", (pool, 3 + nextra, S, pad), np.float32),
             ws.get("ebuf", (pool, S, 2), np.int64),
             ws.get("rowbuf", (pool, 3, sw), np.float64),
             ws.get("acc", (pool, 3, width), np.float64),
@@ -130,8 +143,8 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
             image, export, depth, ids, upto)
     if times is not None:
         t5 = clock()
-        for key, dt in (("gather", t1 - t0), ("colors", t2 - t1), ("setup", t3 - t2),
-                        ("lines", t4 - t3), ("strips", t5 - t4)):
+        for key, dt in (("gather", t1 - t0), ("shadows", t1s - t1), ("colors", t2 - t1s),
+                        ("setup", t3 - t2), ("lines", t4 - t3), ("strips", t5 - t4)):
             times[key] = times.get(key, 0.0) + dt
     return Drawn(image=image, depth=depth, ids=ids, geo=geo, tri=tri)
 
@@ -183,10 +196,26 @@ def _view(state: FrameState, geo: Geometry, sw: int, sh: int):
             float(state.ambient), geo.has_point, eye.position)
 
 
-def _precomputed_colors(state: FrameState, geo: Geometry, cull_back: bool, ws: Workspace):
+def _extras(geo: Geometry, stables) -> tuple[np.ndarray, int]:
+    """The extra planes (raster.py) of each material row, and how many the frame has:
+    on a flat or gouraud shadow receiver, each shadow slot's share of the color (three
+    channels a slot)."""
+    mextra = np.zeros((geo.mats.shape[0], 2), np.int64)
+    nslots = stables[2].shape[0]
+    if not nslots:
+        return mextra, 0
+    split = (geo.mats[:, shading.M_RECEIVE] != 0.0) & (
+        (geo.mmode == shading.FLAT) | (geo.mmode == shading.GOURAUD))
+    mextra[split, 1] = 3 * nslots
+    return mextra, (3 * nslots if split.any() else 0)
+
+
+def _precomputed_colors(state: FrameState, geo: Geometry, cull_back: bool, ws: Workspace,
+                        stables, mextra: np.ndarray, nextra: int):
     """Gouraud vertex colors (front, and flipped for back faces when they are drawn), for
-    the objects that use them; the rest of the rows stay unset. (Flat face colors are
-    lit after culling: shading.flat_planes.)"""
+    the objects that use them; the rest of the rows stay unset; on a shadow receiver
+    split into the unshadowed part and each shadowed light's share (the extra columns
+    vext, vextb). (Flat face colors are lit after culling: shading.flat_planes.)"""
     eye = geo.eye
     ortho = bool(eye.orthographic)
     ambient = float(state.ambient)
@@ -194,22 +223,34 @@ def _precomputed_colors(state: FrameState, geo: Geometry, cull_back: bool, ws: W
     vcol = ws.get("vcol", (nv, 3), np.float64)
     vcolb = vcol if cull_back else ws.get("vcolb", (nv, 3), np.float64)
     fcol = ws.get("fcol", (1, 3), np.float64)  # unused: flat colors are lit after culling
+    if nextra:
+        vext = ws.get("vext", (nv, nextra), np.float64)
+        vextb = vext if cull_back else ws.get("vextb", (nv, nextra), np.float64)
+    else:
+        vext = vextb = ws.get("vext_none", (1, 1), np.float64)
     if not (geo.mmode == shading.GOURAUD).any():
-        return vcol, vcolb, fcol
+        return vcol, vcolb, fcol, vext, vextb
     fs = _scratch(ws)
     with numba.parallel_chunksize(ITEMS_PER_TASK // shading.CHUNK):  # chunks of vertices
         for k, v0, v1, f0, f1 in geo.spans:
             if geo.mmode[k] == shading.GOURAUD and v1 > v0:
+                if mextra[k, 1]:
+                    shading.vertex_colors_split(
+                        geo.pos[v0:v1], geo.nrm[v0:v1], geo.mats[k], ambient, eye.position,
+                        eye.back, ortho, geo.lights, vcol[v0:v1], vcolb[v0:v1], vext[v0:v1],
+                        vextb[v0:v1], mextra[k, 0], not cull_back, fs, stables)
+                    continue
                 kernel = (shading.vertex_colors if v1 - v0 >= PARALLEL_MIN
                           else shading.vertex_colors_serial)
                 kernel(geo.pos[v0:v1], geo.nrm[v0:v1], geo.mats[k], ambient, eye.position,
                        eye.back, ortho, geo.lights, vcol[v0:v1], vcolb[v0:v1], not cull_back,
                        fs)
-    return vcol, vcolb, fcol
+    return vcol, vcolb, fcol, vext, vextb
 
 
 def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, vcolb, fcol,
-               nthreads: int, ws: Workspace, ambient: float) -> Triangles:
+               nthreads: int, ws: Workspace, ambient: float, stables, mextra: np.ndarray,
+               nextra: int, vext, vextb) -> Triangles:
     """Reject, clip, project, cull and set up the frame's faces; bin them to strips."""
     G = raster.guard_band(sw, sh)
     nface = geo.faces.shape[0]
@@ -221,7 +262,7 @@ def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, v
                 ws.get("tY", (cap, 3), np.int32, keep),
                 ws.get("tzp", (cap, 3), np.float64, keep),
                 ws.get("trow", (cap, 2), np.int64, keep),
-                ws.get("tpl", (cap, raster.NPLANE), np.float64, keep),
+                ws.get("tpl", (cap, raster.NPLANE + 3 * nextra), np.float64, keep),
                 ws.get("tmat", (cap,), np.int32, keep), ws.get("tsrc", (cap,), np.int32, keep))
 
     # chunks of faces (the rows; the last row is for the clipped pieces) x strips
@@ -230,14 +271,14 @@ def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, v
     moffset = np.ascontiguousarray(geo.mats[:, shading.M_OFFSET])
     raster.setup_faces(geo.faces, geo.fmat, mkind, moffset, geo.vx, geo.vy, geo.vz,
                        geo.viw, geo.vcode, geo.nrm, vcol, vcolb, fcol, sh, S, cull_back,
-                       *bufs, counts)
+                       *bufs, counts, mextra, vext, vextb)
     todo = np.flatnonzero(bufs[0] == raster.NEEDS_CLIP)
     npieces = 0
     if todo.size:
         bufs = buffers(nface + raster.MAX_PIECES * todo.size, keep=nface)
         npieces = raster.clip_faces(todo, geo.faces, geo.fmat, mkind, moffset, geo.clip,
                                     G, sw, sh, S, cull_back, geo.nrm, vcol, vcolb, fcol,
-                                    nface, *bufs, counts)
+                                    nface, *bufs, counts, mextra, vext, vextb)
     else:
         counts[-1] = 0
     ntri = nface + npieces
@@ -255,7 +296,8 @@ def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, v
             shading.flat_planes(ntri, tflag, tmat, tsrc, mflat, geo.mats, geo.faces, geo.pos,
                                 float(ambient), eye.position, eye.back,
                                 bool(eye.orthographic), geo.lights, tpl, _scratch(ws),
-                                ws.get("fsel", (_pool(), shading.CHUNK), np.int64))
+                                ws.get("fsel", (_pool(), shading.CHUNK), np.int64),
+                                *stables, mextra)
     return Triangles(tflag=tflag, tX=tX, tY=tY, tzp=tzp, trow=trow, tpl=tpl, tmat=tmat,
                      tsrc=tsrc, nface=nface, ntri=ntri, starts=starts, bins=bins,
                      mkind=mkind)

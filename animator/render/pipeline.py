@@ -23,7 +23,8 @@ from animator.render.camera import Eye, eye_for
 from animator.render.raster import guard_band, project_vertex
 from animator.render.shading import (
     BLINN_PHONG, HIDDEN_LINE, L_TYPE, LIGHT_CODES, LIGHT_COLUMNS, LIGHT_WIDTH, M_COLOR, M_MODE,
-    MATERIAL_COLUMNS, MATERIAL_WIDTH, MAX_EXPONENT, POINT, SHADING_CODES, WIREFRAME, face_cross,
+    MATERIAL_COLUMNS, MATERIAL_WIDTH, MAX_EXPONENT, POINT, SHADING_CODES, SPOT, WIREFRAME,
+    face_cross,
 )
 
 if TYPE_CHECKING:
@@ -239,7 +240,7 @@ class Geometry:
     # per object: (material row, vertex start, vertex end, face start, face end)
     spans: list[tuple[int, int, int, int, int]]
     lights: np.ndarray  # (L, K) the light table (light_table)
-    has_point: bool  # a point light among them
+    has_point: bool  # a point or spot light among them (the shading needs P)
 
 
 def _normal_matrices(m3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -273,11 +274,24 @@ def _unit_or_zero(d) -> np.ndarray:
     return d / norm if norm > 0 else np.zeros(3)
 
 
+def _cone(light) -> tuple[float, float]:
+    """A spot's cos outer_angle and 1 / (cos inner_angle - cos outer_angle) (an outer
+    angle not above the inner one, which only a tween between keys can reach, gives
+    a hard edge at the outer angle)."""
+    outer = math.radians(min(max(float(light.outer_angle), 0.0), 90.0))
+    inner = math.radians(min(max(float(light.inner_angle), 0.0), 90.0))
+    span = math.cos(inner) - math.cos(outer)
+    return math.cos(outer), 1.0 / span if span > 1e-9 else 1e9
+
+
 #: The light table's worked-out columns (the rest are LightState's fields as they are).
 LIGHT_VALUES = {
     "type": lambda light: LIGHT_CODES[light.type],
     "direction": lambda light: _unit_or_zero(light.direction),
     "color": lambda light: np.asarray(light.color, dtype=np.float64) * float(light.intensity),
+    "cone_cos": lambda light: _cone(light)[0],
+    "cone_scale": lambda light: _cone(light)[1],
+    "shadow": lambda light: -1.0,  # the shadow pass sets the lights it draws maps for
 }
 
 
@@ -312,6 +326,9 @@ def material_table(materials, aa: int) -> np.ndarray:
         "mode": mode,
         "offset": lambda m: 0.5 * aa + 1.0 if mode(m) == HIDDEN_LINE else 0.0,
         "blinn": lambda m: 1.0 if mode(m) == BLINN_PHONG else 0.0,
+        "emission": lambda m: np.asarray(m.emission, dtype=np.float64) * float(
+            m.emission_strength),
+        "receive": lambda m: 0.0,  # the shadow pass sets the rows that receive shadows
     }
     table = np.zeros((max(len(materials), 1), MATERIAL_WIDTH))
     for k, material in enumerate(materials):
@@ -441,5 +458,5 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
         faces=faces, fmat=fmat, edges=edges,
         ecol=ecol, edraw=edraw, linecol=np.array(linecol, dtype=np.float64).reshape(-1, 3),
         mats=mats, mmode=mats[:, M_MODE].astype(np.int64), spans=spans, lights=lights,
-        has_point=bool((lights[:, L_TYPE] == POINT).any()),
+        has_point=bool(((lights[:, L_TYPE] == POINT) | (lights[:, L_TYPE] == SPOT)).any()),
     )

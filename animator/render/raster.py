@@ -35,6 +35,20 @@ lit only for the triangles kept). Interpolation is perspective-correct:
 q = (q / w) / (1 / w); for gouraud, shading.shade_row takes a pixel's 1 / w from its
 depth (1 / w is affine in z_ndc), so that plane is not stored.
 
+Extra planes: a frame may carry more per-vertex attributes than those three (today:
+each shadowed light's share of a shadow receiver's gouraud color, shading.py; the
+same mechanism serves any other attribute a material needs per pixel). They are the
+columns of a per-vertex array `vext` (`vextb`: as seen from behind), and a material
+row m's triangles carry attributes mextra[m, 0] .. mextra[m, 0] + mextra[m, 1] - 1 of
+them: extra attribute a is the plane tpl[r, NPLANE + 3 a : NPLANE + 3 a + 3] (q / w,
+set up like the color planes; flat's constant shares are filled in by
+shading.flat_planes instead), and the rasterizer writes its float32 value per pixel to
+att[3 + a] for the materials whose planes it writes. A frame without extra attributes
+has tpl rows of NPLANE and att rows of 3, as it always had.
+
+`depth_strip` is the depth-only pass of the shadow maps (shadows.py): the same
+triangles, coverage and depth planes, nearest depth kept, nothing else.
+
 Raster triangle r < F is source face r itself; clipped pieces follow, each knowing its
 source face (`tsrc`).
 """
@@ -226,12 +240,26 @@ def _is_back(X0, Y0, X1, Y1, X2, Y2):
     return (Y2 - Y1) * (X0 - X1) - (X2 - X1) * (Y0 - Y1) < 0
 
 
+@njit(inline="always")
+def _extra_planes(r, first, count, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, e0, e1, e2,
+                  tpl):
+    """The planes of extra attributes first .. first + count - 1 of raster triangle r,
+    from its corners' values e0..e2 (rows of vext, or their mixes) over w."""
+    area = (Y2 - Y1) * (X0 - X1) - (X2 - X1) * (Y0 - Y1)
+    inv = 1.0 / float(area)
+    for k in range(count):
+        a = first + k
+        _plane(r, NPLANE + 3 * a, e0[a] * iw0, e1[a] * iw1, e2[a] * iw2,
+               X0, Y0, X1, Y1, X2, Y2, inv, tpl)
+
+
 @njit(parallel=True, **_OPTS)
 def setup_faces(faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, nrm, vcol, vcolb,
                 fcol, height, S, cull_back, tflag, tX, tY, tzp, trow, tpl, tmat, tsrc,
-                counts):
+                counts, mextra, vext, vextb):
     """Flag every face (SKIP / FRONT / BACK / NEEDS_CLIP), set up the kept ones, and
-    count per chunk of faces (counts' rows) the kept ones of each strip (its columns)."""
+    count per chunk of faces (counts' rows) the kept ones of each strip (its columns).
+    mextra, vext, vextb: the extra planes (see the module's docstring)."""
     nchunks = counts.shape[0] - 1  # the last row is the clipped pieces'
     nf = faces.shape[0]
     for c in prange(nchunks):
@@ -272,6 +300,10 @@ def setup_faces(faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, nrm, vcol, 
             if fl != SKIP:
                 tmat[f] = m
                 tsrc[f] = f
+                if mextra[m, 1] > 0 and kind == PLANE_COLOR:
+                    ext = vextb if back else vext
+                    _extra_planes(f, mextra[m, 0], mextra[m, 1], X0, Y0, X1, Y1, X2, Y2,
+                                  viw[i0], viw[i1], viw[i2], ext[i0], ext[i1], ext[i2], tpl)
                 if trow[f, 0] <= trow[f, 1]:
                     for s in range(trow[f, 0] // S, trow[f, 1] // S + 1):
                         counts[c, s] += 1
@@ -302,10 +334,19 @@ def _mixed(kind, f, cb, c, faces, nrm, vcol, vcolb, fcol, back):
             b0 * p0[2] + b1 * p1[2] + b2 * p2[2])
 
 
+@njit(inline="always")
+def _mixed_extra(f, cb, c, faces, ext, out):
+    """The extra attributes of clipped corner c (barycentrics cb[c, 4:7] in face f)."""
+    b0, b1, b2 = cb[c, 4], cb[c, 5], cb[c, 6]
+    i0, i1, i2 = faces[f, 0], faces[f, 1], faces[f, 2]
+    for a in range(ext.shape[1]):
+        out[a] = b0 * ext[i0, a] + b1 * ext[i1, a] + b2 * ext[i2, a]
+
+
 @njit(**_OPTS)
 def clip_faces(todo, faces, fmat, mkind, moffset, clip, G, width, height, S, cull_back,
                nrm, vcol, vcolb, fcol, first, tflag, tX, tY, tzp, trow, tpl, tmat, tsrc,
-               counts):
+               counts, mextra, vext, vextb):
     """Clip the faces listed in `todo`; append the pieces as raster triangles first...
 
     Returns the number of pieces written; counts' last row gets their strips.
@@ -313,6 +354,9 @@ def clip_faces(todo, faces, fmat, mkind, moffset, clip, G, width, height, S, cul
     nmax = 3 + 5 + 1
     pv = np.empty((nmax, 7))  # x, y, z, w, b0, b1, b2
     qv = np.empty((nmax, 7))
+    e0 = np.empty(vext.shape[1])
+    e1 = np.empty(vext.shape[1])
+    e2 = np.empty(vext.shape[1])
     last = counts.shape[0] - 1
     for s in range(counts.shape[1]):
         counts[last, s] = 0
@@ -387,6 +431,13 @@ def clip_faces(todo, faces, fmat, mkind, moffset, clip, G, width, height, S, cul
             tflag[r] = fl
             tmat[r] = mat
             tsrc[r] = f
+            if mextra[mat, 1] > 0 and kind == PLANE_COLOR:
+                ext = vextb if back else vext
+                _mixed_extra(f, pv, 0, faces, ext, e0)
+                _mixed_extra(f, pv, c, faces, ext, e1)
+                _mixed_extra(f, pv, c + 1, faces, ext, e2)
+                _extra_planes(r, mextra[mat, 0], mextra[mat, 1], X0, Y0, X1, Y1, X2, Y2,
+                              qv[0, 3], qv[c, 3], qv[c + 1, 3], e0, e1, e2, tpl)
             if trow[r, 0] <= trow[r, 1]:
                 for s in range(trow[r, 0] // S, trow[r, 1] // S + 1):
                     counts[last, s] += 1
@@ -551,14 +602,15 @@ def _solve_row(e, i0, i1, i2, py, c0, c1):
 
 @njit(inline="always")
 def raster_strip(k0, k1, bins, tmat, mcode, mplanes, tX, tY, tflag, tzp, trow, tpl, ys0,
-                 ys1, width, depth, ids, mc, att, ext):
+                 ys1, width, depth, ids, mc, att, ext, mextra):
     """Draw the rows in [ys0, ys1) of raster triangles bins[k0:k1] into the strip's
     depth, ids and mc (the code a triangle shows: mcode of its material row, -1 for the
     background; row 0 is screen row ys0) and, for the materials with mplanes set, the
     float32 values of their first three planes into att: the normal planes of phong and
     blinn-phong (what the lighting reads), color / w of gouraud (shading.shade_row
     divides by 1 / w, from the depth; it reads the colors of flat triangles back from
-    tpl). Widens each row's written extent ext[row] = (first, last column).
+    tpl), and the extra planes of mextra (att[3 + a]). Widens each row's written
+    extent ext[row] = (first, last column).
 
     One loop over the triangles, every array access inline in it: helpers that take
     arrays would reference-count them at each call. Unsigned indices, no row views:
@@ -568,6 +620,8 @@ def raster_strip(k0, k1, bins, tmat, mcode, mplanes, tX, tY, tflag, tzp, trow, t
         m = np.uint64(tmat[r])
         code = mcode[m]
         planes = mplanes[m]
+        xfirst = mextra[m, 0]
+        xcount = mextra[m, 1] if planes else 0
         X0, X1, X2 = np.int64(tX[r, 0]), np.int64(tX[r, 1]), np.int64(tX[r, 2])
         Y0, Y1, Y2 = np.int64(tY[r, 0]), np.int64(tY[r, 1]), np.int64(tY[r, 2])
         y0 = max(trow[r, 0], ys0)
@@ -599,21 +653,73 @@ def raster_strip(k0, k1, bins, tmat, mcode, mplanes, tX, tY, tflag, tzp, trow, t
                 q1 = tpl[r, 3] + tpl[r, 5] * fy
                 q2 = tpl[r, 6] + tpl[r, 8] * fy
                 a0, a1, a2 = tpl[r, 1], tpl[r, 4], tpl[r, 7]
-            for px in range(lo, hi + 1):
-                u = np.uint64(px)
-                z = zrow + dzx * px
-                if z < depth[v, u]:
-                    depth[v, u] = z
-                    ids[v, u] = r
-                    mc[v, u] = code
-                    if planes:
+            if xcount == 0:
+                for px in range(lo, hi + 1):
+                    u = np.uint64(px)
+                    z = zrow + dzx * px
+                    if z < depth[v, u]:
+                        depth[v, u] = z
+                        ids[v, u] = r
+                        mc[v, u] = code
+                        if planes:
+                            att[0, v, u] = np.float32(q0 + a0 * px)
+                            att[1, v, u] = np.float32(q1 + a1 * px)
+                            att[2, v, u] = np.float32(q2 + a2 * px)
+            else:
+                for px in range(lo, hi + 1):
+                    u = np.uint64(px)
+                    z = zrow + dzx * px
+                    if z < depth[v, u]:
+                        depth[v, u] = z
+                        ids[v, u] = r
+                        mc[v, u] = code
                         att[0, v, u] = np.float32(q0 + a0 * px)
                         att[1, v, u] = np.float32(q1 + a1 * px)
                         att[2, v, u] = np.float32(q2 + a2 * px)
+                        for k in range(xcount):
+                            col = NPLANE + 3 * (xfirst + k)
+                            att[3 + xfirst + k, v, u] = np.float32(
+                                tpl[r, col] + tpl[r, col + 2] * float(py)
+                                + tpl[r, col + 1] * px)
             if lo < ext[v, 0]:
                 ext[v, 0] = lo
             if hi > ext[v, 1]:
                 ext[v, 1] = hi
+
+
+@njit(inline="always")
+def depth_strip(k0, k1, bins, tX, tY, tflag, tzp, trow, ys0, ys1, width, depth):
+    """Draw the rows in [ys0, ys1) of raster triangles bins[k0:k1] into `depth` (the
+    whole map: row py is depth[py]), keeping the nearest (smallest) float32 depth:
+    raster_strip's coverage and depth planes, and nothing else."""
+    for k in range(k0, k1):
+        r = np.uint64(bins[k])
+        X0, X1, X2 = np.int64(tX[r, 0]), np.int64(tX[r, 1]), np.int64(tX[r, 2])
+        Y0, Y1, Y2 = np.int64(tY[r, 0]), np.int64(tY[r, 1]), np.int64(tY[r, 2])
+        y0 = max(trow[r, 0], ys0)
+        y1 = min(trow[r, 1], ys1 - 1)
+        c0 = max(-((HALF - min(X0, min(X1, X2))) // SUBPIXEL), 0)
+        c1 = min((max(X0, max(X1, X2)) - HALF) // SUBPIXEL, width - 1)
+        if c0 > c1 or y0 > y1:
+            continue
+        e = _edges(X0, Y0, X1, Y1, X2, Y2, tflag[r] == BACK)
+        zc, dzx, dzy = tzp[r, 0], tzp[r, 1], tzp[r, 2]
+        small = c1 - c0 < SMALL
+        i0 = 1.0 / float(e[0]) if e[0] != 0 else 0.0
+        i1 = 1.0 / float(e[3]) if e[3] != 0 else 0.0
+        i2 = 1.0 / float(e[6]) if e[6] != 0 else 0.0
+        for py in range(y0, y1 + 1):
+            if small:
+                lo, hi = _scan_row(e, py, c0, c1)
+            else:
+                lo, hi = _solve_row(e, i0, i1, i2, py, c0, c1)
+            if lo > hi:
+                continue
+            zrow = zc + dzy * py
+            v = np.uint64(py)
+            for px in range(lo, hi + 1):
+                u = np.uint64(px)
+                depth[v, u] = min(depth[v, u], np.float32(zrow + dzx * px))
 
 
 @njit(**_OPTS)

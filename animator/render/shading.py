@@ -10,10 +10,18 @@ light j with color C_j (intensity folded in) and unit travel direction L_j:
         + ks * sum_j k_j C_j specular_j,     clamped to [0, 1] per channel
 
 k_j = 1 for a directional light, 1 / (1 + (d / range)^2) for a point light at distance
-d. `flat` evaluates it once per face (face normal, V from the centroid), `gouraud` at
-the vertices, `phong` / `blinn-phong` per pixel. Orthographic views use one V.
-(Flat: `flat_planes`, for the raster triangles kept after culling; Gouraud:
-`vertex_colors`; per pixel: the deferred pass below.)
+d, and for a spot that times s^2, s = clamp((cos a - cos outer) / (cos inner - cos
+outer), 0, 1), a the angle between the spot's axis and the way its light reaches the
+point (glTF KHR_lights_punctual's cone). A light with shadows multiplies diffuse_j and
+specular_j by v_j in [0, 1], the share of its shadow-map filter that sees the point
+lit (render/shadows.py); the material's emission * emission_strength is added, unlit,
+before the clamp. `flat` evaluates I once per face (face normal, V from the centroid),
+`gouraud` at the vertices, `phong` / `blinn-phong` per pixel. Orthographic views use
+one V. (Flat: `flat_planes`, for the raster triangles kept after culling; Gouraud:
+`vertex_colors`; per pixel: the deferred pass below.) On a shadowed surface flat and
+gouraud keep each shadowed light's share apart (`flat_planes`, `vertex_colors_split`:
+the unshadowed part and each share unclamped), and the deferred pass adds the shares
+times their per-pixel v_j, then clamps: a shadow's edge crosses a face cleanly.
 """
 from __future__ import annotations
 
@@ -22,7 +30,8 @@ from numba import get_thread_id, njit, prange
 
 from animator import properties
 from animator.render.encode import LUT_SIZE
-from animator.render.raster import BACK, FRONT
+from animator.render.raster import BACK, FRONT, NPLANE
+from animator.render.visibility import SL_LIGHT, no_shadows, visibility
 
 # shading codes (MaterialState.shading: one of animator.properties.SHADINGS)
 FLAT, GOURAUD, PHONG, BLINN_PHONG, HIDDEN_LINE, WIREFRAME = 0, 1, 2, 3, 4, 5
@@ -31,8 +40,8 @@ SHADING_CODES = {
     "hidden-line": HIDDEN_LINE, "wireframe": WIREFRAME,
 }
 # light type codes (LightState.type: one of animator.properties.LIGHT_TYPES)
-DIRECTIONAL, POINT = 0, 1
-LIGHT_CODES = {"directional": DIRECTIONAL, "point": POINT}
+DIRECTIONAL, POINT, SPOT = 0, 1, 2
+LIGHT_CODES = {"directional": DIRECTIONAL, "point": POINT, "spot": SPOT}
 assert set(SHADING_CODES) == set(properties.SHADINGS)
 assert set(LIGHT_CODES) == set(properties.LIGHT_TYPES)
 
@@ -53,11 +62,14 @@ def _layout(columns: tuple[tuple[str, int], ...]) -> tuple[dict[str, int], int]:
 # the columns by the constants below. A new light or material column is a line in its
 # table here, its constant, and its use.
 LIGHT_COLUMNS = (
-    ("type", 1),  # the type code (DIRECTIONAL, POINT)
-    ("direction", 3),  # the unit travel direction (directional)
-    ("position", 3),  # (point)
+    ("type", 1),  # the type code (DIRECTIONAL, POINT, SPOT)
+    ("direction", 3),  # the unit travel direction (directional; a spot's axis)
+    ("position", 3),  # (point, spot)
     ("color", 3),  # color times intensity
-    ("range", 1),  # (point)
+    ("range", 1),  # (point, spot)
+    ("cone_cos", 1),  # cos outer_angle (spot)
+    ("cone_scale", 1),  # 1 / (cos inner_angle - cos outer_angle) (spot)
+    ("shadow", 1),  # its row of the frame's shadow slots (shadows.py), -1: none
 )
 MATERIAL_COLUMNS = (
     ("color", 3),
@@ -68,14 +80,18 @@ MATERIAL_COLUMNS = (
     ("mode", 1),  # the shading code
     ("offset", 1),  # polygon offset factor (hidden-line faces)
     ("blinn", 1),  # 1 for blinn-phong
+    ("emission", 3),  # emission times emission_strength
+    ("receive", 1),  # 1: the row's pixels take the shadow maps' visibility (shadows.py)
 )
 _L, LIGHT_WIDTH = _layout(LIGHT_COLUMNS)
 _M, MATERIAL_WIDTH = _layout(MATERIAL_COLUMNS)
-L_TYPE, L_DIR, L_POS, L_COLOR, L_RANGE = (
-    _L["type"], _L["direction"], _L["position"], _L["color"], _L["range"])
+L_TYPE, L_DIR, L_POS, L_COLOR, L_RANGE, L_CONE_COS, L_CONE_SCALE, L_SHADOW = (
+    _L["type"], _L["direction"], _L["position"], _L["color"], _L["range"], _L["cone_cos"],
+    _L["cone_scale"], _L["shadow"])
 M_COLOR, M_DIFFUSE, M_SPECULAR, M_SHININESS, M_EXPONENT, M_MODE, M_OFFSET, M_BLINN = (
     _M["color"], _M["diffuse"], _M["specular"], _M["shininess"], _M["exponent"], _M["mode"],
     _M["offset"], _M["blinn"])
+M_EMISSION, M_RECEIVE = _M["emission"], _M["receive"]
 MAX_EXPONENT = 256  # a whole shininess up to this is raised by repeated squaring
 
 _OPTS = dict(cache=True, error_model="numpy")
@@ -88,7 +104,9 @@ _NX, _NY, _NZ, _VX, _VY, _VZ, _PX, _PY, _PZ = 0, 1, 2, 3, 4, 5, 6, 7, 8
 _DR, _DG, _DB, _SR, _SG, _SB = 9, 10, 11, 12, 13, 14
 _DIF, _BASE, _RES, _K = 15, 16, 17, 18
 _AREA = 19  # flat_planes: 1 where the face has an area
-NSCRATCH = 20
+_VIS = 20  # a shadowed light's visibility (visibility_rows)
+_FNX, _FNY, _FNZ = 21, 22, 23  # the face normal of a pixel's triangle (visibility_rows)
+NSCRATCH = 24
 
 _F0 = np.float32(0.0)
 _F1 = np.float32(1.0)
@@ -114,12 +132,8 @@ def _eye_rows(n, fs, back, ortho):
 
 
 @njit(inline="always")
-def _vertex_chunk(c, pos, nrm, mat, ambient, eye, back, ortho, lights, out_front, out_back,
-                  both, fs):
-    """Gouraud colors of vertices c CHUNK .. (c + 1) CHUNK - 1, lit together in the
-    scratch rows fs as the deferred pass lights a chunk of pixels."""
-    v0 = c * CHUNK
-    n = min(CHUNK, pos.shape[0] - v0)
+def _vertex_rows(n, v0, pos, nrm, eye, back, ortho, fs):
+    """P - eye, N and V of vertices v0 .. v0 + n - 1 into the scratch rows fs."""
     for k in range(n):
         i = np.uint64(v0 + k)
         fs[_PX, k] = np.float32(pos[i, 0] - eye[0])  # (relative to the eye: _light_sums)
@@ -129,29 +143,105 @@ def _vertex_chunk(c, pos, nrm, mat, ambient, eye, back, ortho, lights, out_front
         fs[_NY, k] = np.float32(nrm[i, 1])
         fs[_NZ, k] = np.float32(nrm[i, 2])
     _eye_rows(n, fs, back, ortho)
-    _colors(n, fs, mat, ambient, lights, eye)
+
+
+@njit(inline="always")
+def _flip_normals(n, fs):
+    for k in range(n):
+        fs[_NX, k] = -fs[_NX, k]
+        fs[_NY, k] = -fs[_NY, k]
+        fs[_NZ, k] = -fs[_NZ, k]
+
+
+@njit(inline="always")
+def _vertex_chunk(c, pos, nrm, mat, ambient, eye, back, ortho, lights, out_front, out_back,
+                  both, fs, sh):
+    """Gouraud colors of vertices c CHUNK .. (c + 1) CHUNK - 1, lit together in the
+    scratch rows fs as the deferred pass lights a chunk of pixels."""
+    v0 = c * CHUNK
+    n = min(CHUNK, pos.shape[0] - v0)
+    _vertex_rows(n, v0, pos, nrm, eye, back, ortho, fs)
+    _colors(n, fs, mat, ambient, lights, eye, sh)
     _vertex_out(n, v0, fs, out_front)
     if both:
-        for k in range(n):
-            fs[_NX, k] = -fs[_NX, k]
-            fs[_NY, k] = -fs[_NY, k]
-            fs[_NZ, k] = -fs[_NZ, k]
-        _colors(n, fs, mat, ambient, lights, eye)
+        _flip_normals(n, fs)
+        _colors(n, fs, mat, ambient, lights, eye, sh)
         _vertex_out(n, v0, fs, out_back)
 
 
 @njit(inline="always")
-def _colors(n, fs, mat, ambient, lights, eye):
+def _colors(n, fs, mat, ambient, lights, eye, sh):
     """I (Phong's specular) of the n points in the scratch rows fs (positions relative
     to the eye) for material row `mat` (a row of the material table), left in
     _DR.._DB."""
-    _light_sums(n, fs, False, np.int64(mat[M_EXPONENT]), mat[M_SHININESS], lights, eye)
+    _light_sums(n, fs, False, np.int64(mat[M_EXPONENT]), mat[M_SHININESS], lights, eye,
+                ALL_LIGHTS, sh)
     cr, cg, cb, ks32, amb, ia = _lit_terms(mat[M_COLOR], mat[M_COLOR + 1], mat[M_COLOR + 2],
                                            mat[M_DIFFUSE], mat[M_SPECULAR], ambient)
+    er, eg, eb = _emission_terms(mat[M_EMISSION], mat[M_EMISSION + 1], mat[M_EMISSION + 2])
     for k in range(n):
-        fs[_DR, k] = _lit(cr, amb, ia, fs[_DR, k], ks32, fs[_SR, k])
-        fs[_DG, k] = _lit(cg, amb, ia, fs[_DG, k], ks32, fs[_SG, k])
-        fs[_DB, k] = _lit(cb, amb, ia, fs[_DB, k], ks32, fs[_SB, k])
+        fs[_DR, k] = _lit(cr, amb, ia, fs[_DR, k], ks32, fs[_SR, k], er)
+        fs[_DG, k] = _lit(cg, amb, ia, fs[_DG, k], ks32, fs[_SG, k], eg)
+        fs[_DB, k] = _lit(cb, amb, ia, fs[_DB, k], ks32, fs[_SB, k], eb)
+
+
+@njit(inline="always")
+def _share(n, fs, mat, ambient, lights, eye, sh, sel):
+    """Unclamped parts of I of the n points in the scratch rows fs, into _DR.._DB: with
+    sel UNSHADOWED what no shadow darkens, color kd (ambient + (1 - ambient) D) + ks S
+    + emission, over the lights without shadows; with sel a light's row, that light's
+    share color kd (1 - ambient) D_j + ks S_j."""
+    _light_sums(n, fs, False, np.int64(mat[M_EXPONENT]), mat[M_SHININESS], lights, eye,
+                sel, sh)
+    cr, cg, cb, ks, amb, ia = _lit_terms(mat[M_COLOR], mat[M_COLOR + 1], mat[M_COLOR + 2],
+                                         mat[M_DIFFUSE], mat[M_SPECULAR], ambient)
+    if sel == UNSHADOWED:
+        er, eg, eb = _emission_terms(mat[M_EMISSION], mat[M_EMISSION + 1],
+                                     mat[M_EMISSION + 2])
+        for k in range(n):
+            fs[_DR, k] = cr * (amb + ia * fs[_DR, k]) + ks * fs[_SR, k] + er
+            fs[_DG, k] = cg * (amb + ia * fs[_DG, k]) + ks * fs[_SG, k] + eg
+            fs[_DB, k] = cb * (amb + ia * fs[_DB, k]) + ks * fs[_SB, k] + eb
+    else:
+        for k in range(n):
+            fs[_DR, k] = cr * ia * fs[_DR, k] + ks * fs[_SR, k]
+            fs[_DG, k] = cg * ia * fs[_DG, k] + ks * fs[_SG, k]
+            fs[_DB, k] = cb * ia * fs[_DB, k] + ks * fs[_SB, k]
+
+
+@njit(inline="always")
+def _split_out(n, v0, fs, mat, ambient, lights, eye, sh, out, ext, xfirst):
+    """A shadow receiver's gouraud colors, split: each shadowed light's share into
+    ext[:, xfirst + 3 s + channel] (s its shadow slot), the rest into out."""
+    slots = sh[2]
+    for s in range(slots.shape[0]):
+        _share(n, fs, mat, ambient, lights, eye, sh, np.int64(slots[s, SL_LIGHT]))
+        col = xfirst + 3 * s
+        for k in range(n):
+            i = np.uint64(v0 + k)
+            ext[i, col] = fs[_DR, k]
+            ext[i, col + 1] = fs[_DG, k]
+            ext[i, col + 2] = fs[_DB, k]
+    _share(n, fs, mat, ambient, lights, eye, sh, UNSHADOWED)
+    _vertex_out(n, v0, fs, out)
+
+
+@njit(parallel=True, **_OPTS)
+def vertex_colors_split(pos, nrm, mat, ambient, eye, back, ortho, lights, out_front,
+                        out_back, ext_front, ext_back, xfirst, both, fs, sh):
+    """Gouraud on a shadow receiver: at each vertex (and, if `both`, with the flipped
+    normal) the part of I no shadow darkens into out_*, and each shadowed light's share
+    into ext_* from column xfirst on, three columns a shadow slot (_split_out); all
+    unclamped: the deferred pass weighs the shares by their visibility and clamps."""
+    for c in prange((pos.shape[0] + CHUNK - 1) // CHUNK):
+        f = fs[get_thread_id()]
+        v0 = c * CHUNK
+        n = min(CHUNK, pos.shape[0] - v0)
+        _vertex_rows(n, v0, pos, nrm, eye, back, ortho, f)
+        _split_out(n, v0, f, mat, ambient, lights, eye, sh, out_front, ext_front, xfirst)
+        if both:
+            _flip_normals(n, f)
+            _split_out(n, v0, f, mat, ambient, lights, eye, sh, out_back, ext_back, xfirst)
 
 
 @njit(inline="always")
@@ -170,17 +260,19 @@ def vertex_colors(pos, nrm, mat, ambient, eye, back, ortho, lights, out_front, o
     CHUNK vertices at a time in float32 (as the deferred pass lights pixels); mat: the
     object's row of the material table; lights: the light table; fs: per-thread
     scratch (threads, NSCRATCH, CHUNK)."""
+    sh = no_shadows()
     for c in prange((pos.shape[0] + CHUNK - 1) // CHUNK):
         _vertex_chunk(c, pos, nrm, mat, ambient, eye, back, ortho, lights, out_front,
-                      out_back, both, fs[get_thread_id()])
+                      out_back, both, fs[get_thread_id()], sh)
 
 
 @njit(**_OPTS)
 def vertex_colors_serial(pos, nrm, mat, ambient, eye, back, ortho, lights, out_front,
                          out_back, both, fs):
+    sh = no_shadows()
     for c in range((pos.shape[0] + CHUNK - 1) // CHUNK):
         _vertex_chunk(c, pos, nrm, mat, ambient, eye, back, ortho, lights, out_front,
-                      out_back, both, fs[0])
+                      out_back, both, fs[0], sh)
 
 
 @njit(inline="always")
@@ -213,10 +305,13 @@ def _drawn(flag):
 
 @njit(inline="always")
 def _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, back,
-                ortho, lights, tpl, fs, sel):
+                ortho, lights, tpl, fs, sel, sh, mextra):
     """Flat colors of the raster triangles drawn among c CHUNK .. (c + 1) CHUNK - 1,
     run by run of one material, lit together in the scratch rows fs (sel: the
-    triangles of the run); a face of no area is black."""
+    triangles of the run); a face of no area is black. On a shadow receiver (the
+    material row's `receive`, with shadow slots in sh) the colors are split as
+    _split_out splits a vertex's: the unshadowed part in the constant planes, each
+    shadowed light's share in the row's extra planes (mextra)."""
     r = c * CHUNK
     r1 = min(r + CHUNK, ntri)
     while r < r1:
@@ -256,7 +351,22 @@ def _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, ey
             fs[_NX, k] = nx * s
             fs[_NY, k] = ny * s
             fs[_NZ, k] = nz * s
-        _colors(n, fs, mats[m], ambient, lights, eye)
+        slots = sh[2]
+        if mats[m, M_RECEIVE] != 0.0 and slots.shape[0] > 0:
+            for s in range(slots.shape[0]):
+                _share(n, fs, mats[m], ambient, lights, eye, sh,
+                       np.int64(slots[s, SL_LIGHT]))
+                col = NPLANE + 3 * (mextra[m, 0] + 3 * s)
+                for k in range(n):
+                    t = np.uint64(sel[k])
+                    has = fs[_AREA, k] > _F0
+                    for ch in range(3):
+                        tpl[t, col + 3 * ch] = fs[_DR + ch, k] if has else 0.0
+                        tpl[t, col + 3 * ch + 1] = 0.0
+                        tpl[t, col + 3 * ch + 2] = 0.0
+            _share(n, fs, mats[m], ambient, lights, eye, sh, UNSHADOWED)
+        else:
+            _colors(n, fs, mats[m], ambient, lights, eye, sh)
         for k in range(n):
             t = np.uint64(sel[k])
             has = fs[_AREA, k] > _F0
@@ -267,17 +377,19 @@ def _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, ey
 
 @njit(parallel=True, **_OPTS)
 def flat_planes(ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, back, ortho,
-                lights, tpl, fs, sel):
+                lights, tpl, fs, sel, smaps, sdata, slots, soft, tnrm, mextra):
     """Flat: the lit color of each kept raster triangle's source face (its constant
     plane, raster.py), once per triangle drawn: the face normal turned toward the eye,
     V from the centroid; a face seen from behind (cull: none) is lit as seen. CHUNK
     triangles at a time in float32, as the deferred pass lights pixels; mats, lights:
     the material and light tables; fs, sel: per-thread scratch (the float32 rows; the
-    triangles lit together)."""
+    triangles lit together); smaps, sdata, slots, soft: the shadow tables
+    (visibility.py), mextra: each material row's extra planes (raster.py)."""
+    sh = (smaps, sdata, slots, soft, tnrm)
     for c in prange((ntri + CHUNK - 1) // CHUNK):
         t = get_thread_id()
         _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, back,
-                    ortho, lights, tpl, fs[t], sel[t])
+                    ortho, lights, tpl, fs[t], sel[t], sh, mextra)
 
 
 # ---------------------------------------------------------------- the deferred pass
@@ -347,17 +459,60 @@ def _phong_base(nx, ny, nz, vx, vy, vz, lx, ly, lz, ndl):
 
 
 @njit(inline="always")
-def _light_sums(n, fs, blinn, e, shin, lights, origin):
+def visibility_rows(n, fs, slot, sh):
+    """v_j of shadow slot `slot`'s light at the n points of the scratch rows fs (P -
+    eye, the face normals _FNX.._FNZ) into _VIS; 1 where the light does not reach
+    anyway (_DIF or _K not above 0: facing away, outside a spot's cone)."""
+    for k in range(n):
+        if fs[_DIF, k] > _F0 and fs[_K, k] > _F0:
+            fs[_VIS, k] = np.float32(visibility(
+                slot, np.float64(fs[_PX, k]), np.float64(fs[_PY, k]), np.float64(fs[_PZ, k]),
+                np.float64(fs[_FNX, k]), np.float64(fs[_FNY, k]), np.float64(fs[_FNZ, k]),
+                sh))
+        else:
+            fs[_VIS, k] = _F1
+
+
+@njit(parallel=True, **_OPTS)
+def face_normals(ntri, tflag, tsrc, faces, pos, back, out):
+    """The unit normal of each drawn raster triangle's source face, turned around for
+    one seen from behind (`back` for a face of no area): what a shadow map holds of
+    it (visibility.py compares with its plane)."""
+    for r in prange(ntri):
+        if _drawn(tflag[r]):
+            nx, ny, nz = _fallback_normal(r, tflag, tsrc, faces, pos, back)
+            out[r, 0] = np.float32(nx)
+            out[r, 1] = np.float32(ny)
+            out[r, 2] = np.float32(nz)
+
+
+# which lights _light_sums sums (its `sel`; a light's row number picks that light alone)
+ALL_LIGHTS = -1  # every light, as if none had shadows
+ALL_SHADOWED = -2  # every light, a shadowed one's terms times its visibility
+UNSHADOWED = -3  # the lights without shadows only
+
+
+@njit(inline="always")
+def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh):
     """The light sums of n points, light by light, over the float32 scratch rows fs
     (CHUNK wide): from unit normals N (_NX.._NZ), unit V (_VX.._VZ) and, for point
-    lights, positions P relative to `origin` (_PX.._PZ: P - origin, the eye's position,
-    so that float32 keeps its precision however far the scene is from the world's
-    origin), sum_j k_j C_j diffuse_j into _DR.._DB and
+    and spot lights (and shadows), positions P relative to `origin` (_PX.._PZ: P -
+    origin, the eye's position, so that float32 keeps its precision however far the
+    scene is from the world's origin), sum_j k_j C_j diffuse_j into _DR.._DB and
     sum_j k_j C_j specular_j into _SR.._SB. blinn: N.H, not R.V; e: the whole
-    shininess shin (-1 if not whole: raised by `**`). Each step is one loop over the
-    chunk without a test inside (so it vectorises). lights: the light table."""
+    shininess shin (-1 if not whole: raised by `**`). sel: the lights summed
+    (ALL_LIGHTS, ALL_SHADOWED: a shadowed light's terms times its visibility v_j,
+    shadows.visibility_rows with the shadow maps `sh`; UNSHADOWED; or one light's
+    row). Each step is one loop over the chunk without a test inside (so it
+    vectorises). lights: the light table."""
     shin32 = np.float32(shin)
+    first = True
     for j in range(lights.shape[0]):
+        shadowed = lights[j, L_SHADOW] >= 0.0
+        if sel >= 0 and j != sel:
+            continue
+        if sel == UNSHADOWED and shadowed:
+            continue
         # the diffuse factor -N.L and the specular base (R.V or N.H) of light j
         if lights[j, L_TYPE] == DIRECTIONAL:
             lx = np.float32(lights[j, L_DIR])
@@ -379,6 +534,28 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin):
                     fs[_BASE, k] = _phong_base(nx, ny, nz, fs[_VX, k], fs[_VY, k],
                                                fs[_VZ, k], lx, ly_, lz, ndl)
                     fs[_K, k] = _F1
+        elif lights[j, L_TYPE] == SPOT:
+            qx = np.float32(lights[j, L_POS] - origin[0])
+            qy = np.float32(lights[j, L_POS + 1] - origin[1])
+            qz = np.float32(lights[j, L_POS + 2] - origin[2])
+            rng = np.float32(lights[j, L_RANGE])
+            ax = np.float32(lights[j, L_DIR])
+            ay = np.float32(lights[j, L_DIR + 1])
+            az = np.float32(lights[j, L_DIR + 2])
+            cc = np.float32(lights[j, L_CONE_COS])
+            cs = np.float32(lights[j, L_CONE_SCALE])
+            for k in range(n):
+                nx, ny, nz = fs[_NX, k], fs[_NY, k], fs[_NZ, k]
+                lx, ly_, lz, ndl, ok, att = _point_light(
+                    fs[_PX, k], fs[_PY, k], fs[_PZ, k], qx, qy, qz, rng, nx, ny, nz)
+                # the cone: s^2, s the cosine of the angle from the axis, rescaled
+                c = min(max((lx * ax + ly_ * ay + lz * az - cc) * cs, _F0), _F1)
+                fs[_DIF, k] = -ndl if ok else _F0
+                fs[_K, k] = att * c * c if ok else _F0
+                fs[_BASE, k] = (_blinn_base(nx, ny, nz, fs[_VX, k], fs[_VY, k], fs[_VZ, k],
+                                            lx, ly_, lz) if blinn else
+                                _phong_base(nx, ny, nz, fs[_VX, k], fs[_VY, k], fs[_VZ, k],
+                                            lx, ly_, lz, ndl))
         else:
             qx = np.float32(lights[j, L_POS] - origin[0])
             qy = np.float32(lights[j, L_POS + 1] - origin[1])
@@ -423,10 +600,15 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin):
             for k in range(n):
                 c = fs[_BASE, k]
                 fs[_RES, k] = c ** shin32 if c > _F0 else (_F1 if shin == 0.0 else _F0)
+        if sel == ALL_SHADOWED and shadowed:
+            # the share of the light that reaches each point: folded into k_j
+            visibility_rows(n, fs, np.int64(lights[j, L_SHADOW]), sh)
+            for k in range(n):
+                fs[_K, k] *= fs[_VIS, k]
         cr = np.float32(lights[j, L_COLOR])
         cg = np.float32(lights[j, L_COLOR + 1])
         cb = np.float32(lights[j, L_COLOR + 2])
-        if j == 0:  # (two loops, not a test in one: each vectorises)
+        if first:  # (two loops, not a test in one: each vectorises)
             for k in range(n):
                 dif = fs[_DIF, k]
                 lit = dif > _F0
@@ -439,6 +621,7 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin):
                 fs[_SR, k] = kk * cr * spec
                 fs[_SG, k] = kk * cg * spec
                 fs[_SB, k] = kk * cb * spec
+            first = False
         else:
             for k in range(n):
                 dif = fs[_DIF, k]
@@ -452,7 +635,7 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin):
                 fs[_SR, k] += kk * cr * spec
                 fs[_SG, k] += kk * cg * spec
                 fs[_SB, k] += kk * cb * spec
-    if lights.shape[0] == 0:
+    if first:
         for k in range(n):
             fs[_DR, k] = _F0
             fs[_DG, k] = _F0
@@ -472,10 +655,27 @@ def _lit_terms(r, g, b, kd, ks, ambient):
 
 
 @njit(inline="always")
-def _lit(c, amb, ia, d, ks, s):
-    """One channel of I: color * kd (c) lit by diffuse sum d and specular sum s,
-    clamped to [0, 1]."""
-    return min(max(c * (amb + ia * d) + ks * s, _F0), _F1)
+def _emission_terms(r, g, b):
+    """The material's emission times its strength (the table's column), float32."""
+    return np.float32(r), np.float32(g), np.float32(b)
+
+
+@njit(inline="always")
+def _lit(c, amb, ia, d, ks, s, em):
+    """One channel of I: color * kd (c) lit by diffuse sum d and specular sum s, plus
+    the emission em, clamped to [0, 1]."""
+    return min(max(c * (amb + ia * d) + ks * s + em, _F0), _F1)
+
+
+@njit(inline="always")
+def _pixel_point(unproj, fx, fy, z, eye):
+    """The world point of pixel (fx, fy) at depth z_ndc, relative to the eye."""
+    hx = unproj[0, 0] + unproj[1, 0] * fx + unproj[2, 0] * fy + unproj[3, 0] * z
+    hy = unproj[0, 1] + unproj[1, 1] * fx + unproj[2, 1] * fy + unproj[3, 1] * z
+    hz = unproj[0, 2] + unproj[1, 2] * fx + unproj[2, 2] * fy + unproj[3, 2] * z
+    hw = unproj[0, 3] + unproj[1, 3] * fx + unproj[2, 3] * fy + unproj[3, 3] * z
+    iw = 1.0 / hw
+    return hx * iw - eye[0], hy * iw - eye[1], hz * iw - eye[2]
 
 
 @njit(inline="always")
@@ -487,10 +687,13 @@ def _plane_at(tpl, r, slot, fy, px):
 
 @njit(**_OPTS)
 def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, linecol, tflag,
-              tsrc, faces, pos, mats, view, lights):
+              tsrc, faces, pos, mats, view, lights, sh, mextra):
     """Linear colors of pixels xlo..xhi of supersampled row py (strip row ly) into
     rowbuf[:, xlo:xhi + 1]. mc: per pixel, the material row shown, -1 the background,
-    <= -2 a line color (-2 - k).
+    <= -2 a line color (-2 - k). sh: the shadow tables (visibility.py); on a shadow
+    receiver's pixels each shadowed light counts by its visibility there (phong /
+    blinn-phong: in _light_sums; flat, gouraud: the shares in the extra planes of
+    mextra, raster.py).
 
     One function for the whole row, its views of the buffers made once: a view made
     per run or per chunk (or a call taking arrays) costs two atomic reference-count
@@ -508,6 +711,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
     fpx, fpy, fpz = fs[_PX], fs[_PY], fs[_PZ]
     dr, dg, db = fs[_DR], fs[_DG], fs[_DB]
     sr, sg, sb = fs[_SR], fs[_SG], fs[_SB]
+    nslots = sh[2].shape[0]
     x = xlo
     while x <= xhi:
         code = codes[np.uint64(x)]
@@ -527,6 +731,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                 outg[u] = qg
                 outb[u] = qb
         elif mats[code, M_MODE] == PHONG or mats[code, M_MODE] == BLINN_PHONG:
+            receive = nslots > 0 and mats[code, M_RECEIVE] != 0.0
             # lit in chunks of CHUNK pixels, light by light (the scratch rows fs)
             for x0 in range(x, x1, CHUNK):
                 n = min(CHUNK, x1 - x0)
@@ -571,9 +776,9 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                             fnx[k] = np.float32(qx)
                             fny[k] = np.float32(qy)
                             fnz[k] = np.float32(qz)
-                # P, for point lights: the pixel center at its depth, back to world space (float64:
-                # z_ndc is steep in the view depth)
-                if has_point:
+                # P, for point and spot lights and shadows: the pixel center at its depth,
+                # back to world space (float64: z_ndc is steep in the view depth)
+                if has_point or receive:
                     for k in range(n):
                         fx = float(x0 + k)
                         z = zs[o + np.uint64(k)]
@@ -585,17 +790,63 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                         fpx[k] = hx * iw - eye[0]  # (relative to the eye: _light_sums)
                         fpy[k] = hy * iw - eye[1]
                         fpz[k] = hz * iw - eye[2]
+                if receive:
+                    tn = sh[4]
+                    for k in range(n):
+                        rt = np.uint64(idrow[o + np.uint64(k)])
+                        fs[_FNX, k] = tn[rt, 0]
+                        fs[_FNY, k] = tn[rt, 1]
+                        fs[_FNZ, k] = tn[rt, 2]
                 blinn = mats[code, M_BLINN] != 0.0
                 e = np.int64(mats[code, M_EXPONENT])
-                _light_sums(n, fs, blinn, e, mats[code, M_SHININESS], lights, eye)
+                _light_sums(n, fs, blinn, e, mats[code, M_SHININESS], lights, eye,
+                            ALL_SHADOWED if receive else ALL_LIGHTS, sh)
                 cr, cg, cb, ks, amb, ia = _lit_terms(
                     mats[code, M_COLOR], mats[code, M_COLOR + 1], mats[code, M_COLOR + 2],
                     mats[code, M_DIFFUSE], mats[code, M_SPECULAR], ambient)
+                er, eg, eb = _emission_terms(mats[code, M_EMISSION], mats[code, M_EMISSION + 1],
+                                             mats[code, M_EMISSION + 2])
                 for k in range(n):
                     u = o + np.uint64(k)
-                    outr[u] = _lit(cr, amb, ia, dr[k], ks, sr[k])
-                    outg[u] = _lit(cg, amb, ia, dg[k], ks, sg[k])
-                    outb[u] = _lit(cb, amb, ia, db[k], ks, sb[k])
+                    outr[u] = _lit(cr, amb, ia, dr[k], ks, sr[k], er)
+                    outg[u] = _lit(cg, amb, ia, dg[k], ks, sg[k], eg)
+                    outb[u] = _lit(cb, amb, ia, db[k], ks, sb[k], eb)
+        elif nslots > 0 and mats[code, M_RECEIVE] != 0.0:
+            # flat or gouraud on a shadow receiver: the unshadowed part plus each shadowed
+            # light's share (flat: constant planes; gouraud: color / w planes) times its
+            # visibility at the pixel, seen with the face's own normal
+            flat = mats[code, M_MODE] == FLAT
+            xf = mextra[code, 0]
+            w0 = unproj[0, 3] + unproj[2, 3] * fy
+            wx, wz = unproj[1, 3], unproj[3, 3]
+            tn = sh[4]
+            for k in range(n):
+                u = o + np.uint64(k)
+                r = idrow[u]
+                fx = float(x + k)
+                px_, py_, pz_ = _pixel_point(unproj, fx, fy, zs[u], eye)
+                qx, qy, qz = np.float64(tn[r, 0]), np.float64(tn[r, 1]), np.float64(tn[r, 2])
+                if flat:
+                    vr, vg, vb = tpl[r, 0], tpl[r, 3], tpl[r, 6]
+                else:
+                    inv = 1.0 / ((w0 + wx * fx) + wz * zs[u])
+                    vr, vg, vb = arow0[u] * inv, arow1[u] * inv, arow2[u] * inv
+                for s in range(nslots):
+                    vis = visibility(s, px_, py_, pz_, qx, qy, qz, sh)
+                    if flat:
+                        col = NPLANE + 3 * (xf + 3 * s)
+                        vr += vis * tpl[r, col]
+                        vg += vis * tpl[r, col + 3]
+                        vb += vis * tpl[r, col + 6]
+                    else:
+                        a = 3 + xf + 3 * s
+                        vis *= inv
+                        vr += vis * att[a, ly, u]
+                        vg += vis * att[a + 1, ly, u]
+                        vb += vis * att[a + 2, ly, u]
+                outr[u] = min(max(vr, 0.0), 1.0)
+                outg[u] = min(max(vg, 0.0), 1.0)
+                outb[u] = min(max(vb, 0.0), 1.0)
         elif mats[code, M_MODE] == FLAT:
             # a flat triangle's planes are constant (A = B = 0, 1 / w = 1): its color
             for k in range(n):

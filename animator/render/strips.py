@@ -25,9 +25,9 @@ _OPTS = dict(cache=True, error_model="numpy")
 def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth_full,
                ids_full, upto):
     """Strip s: raster, lines, shade, encode, clear."""
-    starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mplanes = tri
+    starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mplanes, mextra = tri
     lstarts, lbins, seg, ecol = lin
-    faces, pos, bg, linecol, mats, view, lights = scene
+    faces, pos, bg, linecol, mats, view, lights, sh = scene
     srgb, printer, lut, thresholds = encoding
     depth, ids, mc, att, ext, row, sums, fs = buf
     height = out.shape[0] * aa
@@ -35,7 +35,7 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
     ys0 = s * S
     ys1 = min(ys0 + S, height)
     raster_strip(starts[s], starts[s + 1], bins, tmat, mcode, mplanes, tX, tY, tflag, tzp, trow,
-                 tpl, ys0, ys1, width, depth, ids, mc, att, ext)
+                 tpl, ys0, ys1, width, depth, ids, mc, att, ext, mextra)
     for k in range(lstarts[s], lstarts[s + 1]):
         line_strip(lbins[k], seg, ecol, aa, ys0, ys1, width, height, depth, ids, mc, ext)
     norm = 1.0 / (aa * aa)
@@ -52,7 +52,7 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
         if aa == 1:
             if ohi >= olo:
                 shade_row(oy, oy - ys0, olo, ohi, ids, mc, att, tpl, depth, row, fs, bg, linecol,
-                          tflag, tsrc, faces, pos, mats, view, lights)
+                          tflag, tsrc, faces, pos, mats, view, lights, sh, mextra)
             if upto > 2:
                 encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds, bgq)
         else:
@@ -66,7 +66,7 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
                     py = oy * aa + j
                     shade_row(py, py - ys0, olo * aa, ohi * aa + aa - 1, ids, mc, att, tpl, depth,
                               row, fs, bg, linecol, tflag, tsrc, faces, pos, mats, view,
-                              lights)
+                              lights, sh, mextra)
                     for c in range(3):
                         for k in range(n):
                             x = u0 + k
@@ -109,13 +109,15 @@ def _clear(width, depth, ids, mc, ext):
 
 @njit(parallel=True, **_OPTS)
 def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
-                mcode, mplanes, lstarts, lbins, seg, ecol, faces, pos, bg, linecol, mats,
-                ortho, back, dray, unproj, ambient, has_point, eye, lights, srgb, printer, lut,
-                thresholds, zbuf, ibuf, cbuf, abuf, ebuf, rowbuf, acc, fs, out, export,
-                depth_full, ids_full, upto):
+                mcode, mplanes, mextra, lstarts, lbins, seg, ecol, faces, pos, bg, linecol,
+                mats, ortho, back, dray, unproj, ambient, has_point, eye, lights, smaps, sdata,
+                slots, soft, tnrm, srgb, printer, lut, thresholds, zbuf, ibuf, cbuf, abuf, ebuf,
+                rowbuf, acc, fs, out, export, depth_full, ids_full, upto):
     """Draw, shade and encode every strip; out is (H, W, 3) uint8, the raster aa times.
     upto < 3 stops each strip early, for benchmarks (frame.draw). mats, lights: the
-    material and light tables (shading.MATERIAL_COLUMNS, LIGHT_COLUMNS).
+    material and light tables (shading.MATERIAL_COLUMNS, LIGHT_COLUMNS); smaps, sdata,
+    slots, soft, tnrm: the shadow tables (visibility.py); mextra: the extra planes of
+    each material row (raster.py).
 
     (A flat argument list: the parallel loop takes arrays, not tuples of them.)"""
     nstrips = starts.shape[0] - 1
@@ -139,10 +141,11 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
     # say, holds up one strip, not a share of the frame fixed in advance
     for s in prange(nstrips):
         t = get_thread_id()
-        tri = (starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mplanes)
+        tri = (starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mplanes, mextra)
         lin = (lstarts, lbins, seg, ecol)
         scene = (faces, pos, bg, linecol, mats,
-                 (ortho, back, dray, unproj, ambient, has_point, eye), lights)
+                 (ortho, back, dray, unproj, ambient, has_point, eye), lights,
+                 (smaps, sdata, slots, soft, tnrm))
         encoding = (srgb, printer, lut, thresholds)
         buf = (zbuf[t], ibuf[t], cbuf[t], abuf[t], ebuf[t], rowbuf[t], acc[t], fs[t])
         strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export,

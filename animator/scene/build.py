@@ -46,6 +46,8 @@ class SceneTemplate:
     objects: tuple[ObjectTemplate, ...]  # parents first
     lights: tuple[tuple[str, str], ...]  # (name, type)
     materials: tuple[str, ...]
+    shadow_map_size: int = 2048  # render.shadows
+    shadow_softness: float = 1.0
 
 
 def rotation_matrix(values: dict[str, Any], obj: ObjectTemplate) -> np.ndarray:
@@ -116,6 +118,8 @@ def _object_state(obj: ObjectTemplate, values: dict[str, Any], world: np.ndarray
         name=obj.name, world=world, vertices=positions, faces=obj.render_mesh.faces,
         vertex_normals=normals, edges=obj.render_mesh.edges, material=materials[obj.material],
         face_edges=obj.render_mesh.face_edges,
+        cast_shadows=bool(values[f"{obj.name}.cast_shadows"]),
+        receive_shadows=bool(values[f"{obj.name}.receive_shadows"]),
     )
 
 
@@ -154,7 +158,8 @@ def build_frame_state(template: SceneTemplate, values: dict[str, Any]) -> FrameS
         size=template.size, background=template.background, ambient=template.ambient,
         cull=template.cull, antialias=template.antialias, encoding=template.encoding,
         tone=template.tone, line_color=template.line_color, camera=camera,
-        lights=lights, objects=tuple(objects),
+        lights=lights, objects=tuple(objects), shadow_map_size=template.shadow_map_size,
+        shadow_softness=template.shadow_softness,
     )
 
 

@@ -34,13 +34,15 @@ def _state(name: str, owner: str, doc: str) -> type:
                              arrays=True)
 
 
-#: One light: type (directional | point), direction ((3,) unit, the way the light
+#: One light: type (directional | point | spot), direction ((3,) unit, the way the light
 #: travels), position ((3,) world), color ((3,) working space, not yet multiplied by
-#: intensity), intensity, range, and every other light property of animator.properties.
+#: intensity), intensity, range, inner_angle and outer_angle (a spot's, degrees),
+#: shadows, and every other light property of animator.properties.
 LightState = _state("LightState", "light", "One light of a frame.")
 #: One material: color ((3,) working space), diffuse, specular, shininess, shading
-#: (wireframe | hidden-line | flat | gouraud | phong | blinn-phong), and every other
-#: material property of animator.properties.
+#: (wireframe | hidden-line | flat | gouraud | phong | blinn-phong), emission ((3,)
+#: working space), emission_strength, and every other material property of
+#: animator.properties.
 MaterialState = _state("MaterialState", "material", "One material of a frame.")
 
 
@@ -66,6 +68,8 @@ class ObjectState:
     edges: np.ndarray  # (E, 2) int32
     material: MaterialState
     face_edges: np.ndarray | None = None  # (M, 3) int32 rows of `edges`, -1: none
+    cast_shadows: bool = True  # drawn into the shadow maps
+    receive_shadows: bool = True  # darkened where a shadow map says it is shadowed
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,3 +85,5 @@ class FrameState:
     camera: CameraState
     lights: tuple[LightState, ...]
     objects: tuple[ObjectState, ...]
+    shadow_map_size: int = 2048  # texels along a shadow map's side (render.shadows)
+    shadow_softness: float = 1.0  # the shadow filter's radius in texels (0: hard)

@@ -19,7 +19,8 @@ from animator.storyboard.names import article, one_of, suggestion
 from animator.storyboard.objects import ObjectDraft, object_value
 from animator.storyboard.reader import check_keys
 from animator.storyboard.sections import (
-    CAMERA_KEYS, LIGHT_KEYS, camera_value, light_value, material_value, wrong_light_key,
+    CAMERA_KEYS, LIGHT_KEYS, camera_value, cone_problem, light_value, material_value,
+    wrong_light_key,
 )
 from animator.storyboard.units import fail, is_null
 from animator.storyboard.yaml_source import Map, Node, Seq, kind_name
@@ -93,6 +94,9 @@ class _Reader:
         self.ctx = ctx
         self.scene = scene
         self.warned_pace: set[str] = set()
+        # each spot light's cone (inner_angle, outer_angle) as its latest keys leave it
+        self.cones = {name: (light.inner_angle, light.outer_angle)
+                      for name, light in scene.lights.items() if light.type == "spot"}
 
     def keyframe(self, index: int, node: Node) -> tuple[Keyframe, Node]:
         number = index + 1
@@ -125,6 +129,7 @@ class _Reader:
             keys.extend(self.entity(name, kind, entry.value, entry.key_loc, time, here,
                                     frame_ease))
         self.check_near_far(keys, here)
+        self.check_cones(keys, here)
         return Keyframe(time=time, label=label, keys=tuple(keys), location=node.loc), at_node
 
     def entity(self, name: str, kind: str, node: Node | None, loc, time: Fraction,
@@ -237,6 +242,23 @@ class _Reader:
             self.warned_pace.add(target)
             self.ctx.warn(loc, f"{target} has pace: uniform, so the eases on its keys are "
                                "ignored; its track's own ease shapes the motion")
+
+    def check_cones(self, keys: list[Key], here: str) -> None:
+        """A spot's outer_angle stays above its inner_angle at every key (each key
+        frame's values, with the latest earlier keys of the other angle)."""
+        for key in keys:
+            name, _, prop = key.target.partition(".")
+            if name in self.cones and prop in ("inner_angle", "outer_angle"):
+                inner, outer = self.cones[name]
+                self.cones[name] = (key.value, outer) if prop == "inner_angle" \
+                    else (inner, key.value)
+        for key in keys:
+            name, _, prop = key.target.partition(".")
+            if name in self.cones and prop in ("inner_angle", "outer_angle"):
+                inner, outer = self.cones[name]
+                if not outer > inner:
+                    raise fail(key.location, cone_problem(f"light '{name}' in {here}:", inner,
+                                                          outer))
 
     def check_near_far(self, keys: list[Key], here: str) -> None:
         values = {k.target: k for k in keys if k.target in ("camera.near", "camera.far")}

@@ -38,9 +38,14 @@ _TRACKS = ("tracks", dict, field(default_factory=dict))  # property -> TrackOpti
 #: quality.
 Output = _model("Output", "output", "output: the video's size, rate, length and file.",
                 defaults={"duration": Fraction(0)})
+#: render.shadows: map_size (texels along a shadow map's side), softness (the filter
+#: radius in texels).
+ShadowSettings = _model("ShadowSettings", "render.shadows",
+                        "render.shadows: how shadow maps are drawn and filtered.")
 #: How frames are drawn: shading, ambient, cull, antialias, encoding, tone, line_color
-#: (None: each material's color).
-RenderSettings = _model("RenderSettings", "render", "render: how frames are drawn.")
+#: (None: each material's color), shadows (ShadowSettings).
+RenderSettings = _model("RenderSettings", "render", "render: how frames are drawn.",
+                        defaults={"shadows": field(default_factory=ShadowSettings)})
 #: The camera: position, look_at (a point or an object's name), up, fov (vertical
 #: degrees), near, far, projection, height (orthographic), and its tracks.
 Camera = _model("Camera", "camera", "The camera.", last=(_TRACKS,))

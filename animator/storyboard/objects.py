@@ -99,7 +99,7 @@ def read_object(name: str, node: Node | None, loc: Location, ctx: Context,
     f["mesh"] = mesh_from_node(obj.get("mesh"), f"{what} mesh", obj.key_loc("mesh"),
                                ctx.meshes)
     f["material"] = _material(name, obj, ctx, materials)
-    for prop in ("position", "scale", "visible"):
+    for prop in ("position", "scale", "visible", "cast_shadows", "receive_shadows"):
         if prop in obj:
             f[prop] = object_value(prop, _value(obj, prop, f"{what} {prop}"),
                                    f"{what} {prop}")

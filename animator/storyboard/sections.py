@@ -10,7 +10,7 @@ from animator.storyboard import units
 from animator.storyboard.context import Context
 from animator.storyboard.eases import ease as read_ease
 from animator.storyboard.model import (
-    Camera, Light, Material, Output, RenderSettings, TrackOptions,
+    Camera, Light, Material, Output, RenderSettings, ShadowSettings, TrackOptions,
 )
 from animator.storyboard.names import one_of, suggestion
 from animator.storyboard.paths import check_output_file
@@ -21,6 +21,7 @@ from animator.storyboard.yaml_source import Map, Node, Scalar, Seq, render
 
 OUTPUT_KEYS = properties.keys("output")
 RENDER_KEYS = properties.keys("render")
+SHADOW_KEYS = properties.keys("render.shadows")
 CAMERA_KEYS = properties.keys("camera")
 LIGHT_KEYS = properties.keys("light")
 MATERIAL_KEYS = properties.keys("material")
@@ -103,11 +104,26 @@ def read_render(node: Node | None, ctx: Context) -> RenderSettings:
         if prop.name == "line_color":
             if prop.name in r and not written_null(r.get(prop.name)):
                 fields[prop.name] = units.color(r.get(prop.name), what)
+        elif prop.name == "shadows":
+            if (v := _value(r, prop.name, what)) is not None:
+                fields[prop.name] = read_shadow_settings(v)
         elif (v := _value(r, prop.name, what)) is not None:
             if prop.name == "antialias":
                 what += " (the supersampling factor)"
             fields[prop.name] = read_value(prop, v, what)
     return RenderSettings(**fields)
+
+
+def read_shadow_settings(node: Node) -> ShadowSettings:
+    """render.shadows: {map_size, softness}."""
+    what = "render.shadows"
+    section = mapping(node, what, example="{map_size: 2048, softness: 1}")
+    check_keys(section, what, SHADOW_KEYS)
+    fields: dict = {}
+    for prop in properties.of("render.shadows"):
+        if (v := _value(section, prop.name, f"{what}.{prop.name}")) is not None:
+            fields[prop.name] = read_value(prop, v, f"{what}.{prop.name}")
+    return ShadowSettings(**fields)
 
 
 # ---------------------------------------------------------------- camera
@@ -164,10 +180,11 @@ def _light_noun(kind: str) -> str:
 
 
 def _lights_of(types: tuple[str, ...]) -> str:
-    """'point lights (type: point)', 'directional lights'."""
-    if types == ("point",):
-        return "point lights (type: point)"
-    return " and ".join(f"{t} lights" for t in types)
+    """'point lights (type: point)', 'directional and spot lights (type: directional or
+    spot)'."""
+    if types == ("directional",):
+        return "directional lights"
+    return (f"{' and '.join(types)} lights (type: {' or '.join(types)})")
 
 
 def read_light(name: str, node: Node | None, ctx: Context, loc) -> Light:
@@ -195,7 +212,18 @@ def read_light(name: str, node: Node | None, ctx: Context, loc) -> Light:
             raise fail(light.key_loc(prop), problem)
         v = light.get(prop) if prop == "color" else _value(light, prop, f"{what} {prop}")
         fields[prop] = light_value(prop, v, f"{what} {prop}")
-    return Light(name=name, **fields)
+    result = Light(name=name, **fields)
+    if kind == "spot" and not result.outer_angle > result.inner_angle:
+        culprit = "outer_angle" if "outer_angle" in light else "inner_angle"
+        raise fail(light.get(culprit), cone_problem(what, result.inner_angle,
+                                                    result.outer_angle))
+    return result
+
+
+def cone_problem(what: str, inner: float, outer: float) -> str:
+    """The message for a spot whose outer_angle is not above its inner_angle."""
+    return (f"{what} outer_angle ({outer:g}) must be above its inner_angle ({inner:g}): the "
+            "light fades from full at inner_angle to nothing at outer_angle")
 
 
 def read_lights(node: Node | None, ctx: Context) -> dict[str, Light]:
@@ -231,8 +259,8 @@ def read_material(name: str, node: Node | None, ctx: Context, loc, what: str,
     for prop in MATERIAL_KEYS:
         if prop not in mat:
             continue
-        if prop == "color":
-            fields[prop] = material_value(prop, mat.get(prop), f"{what} color", ctx)
+        if properties.get("material", prop).kind == "color":
+            fields[prop] = material_value(prop, mat.get(prop), f"{what} {prop}", ctx)
         elif properties.get("material", prop).nullable and is_null(mat.get(prop)):
             fields[prop] = None  # explicitly: use render.shading
         elif (v := _value(mat, prop, f"{what} {prop}")) is not None:

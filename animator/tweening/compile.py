@@ -150,6 +150,8 @@ def _scene_template(sb: Storyboard) -> SceneTemplate:
         objects=tuple(objects),
         lights=tuple((light.name, light.type) for light in sb.lights.values()),
         materials=tuple(sb.materials),
+        shadow_map_size=sb.render.shadows.map_size,
+        shadow_softness=sb.render.shadows.softness,
     )
 
 

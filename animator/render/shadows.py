@@ -1,0 +1,445 @@
+"""Shadow maps: before a frame, the shadow casters drawn into a depth map from each light
+with `shadows`, by this renderer's own rasterizer (raster.py's setup, clipping,
+binning and coverage; a depth-only strip pass).
+
+Per light (a *shadow slot* of the frame, visibility.py's tables):
+- directional: one orthographic map looking along the light, fitted every frame: its
+  square covers, as the light sees them, the casters' bounds intersected with what the
+  camera can see of the receivers (the union of the receivers' bounding boxes clipped
+  to the view frustum), and its depth range runs from the nearest caster to the
+  farthest of that. A large floor outside the view does not take texels from the
+  shadows in it. The square is padded by the filter's radius and two texels,
+  its side rounded up to a step of 2^(1/8) and its corner snapped to whole texels, so a
+  shadow does not crawl as the camera and the objects move;
+- spot: one perspective map along its axis, covering the outer cone and the filter's
+  margin beyond it (a cone wider than SPOT_SINGLE_MAX degrees uses a cube, as a point
+  light does);
+- point: a cube of six perspective maps (+X, -X, +Y, -Y, +Z, -Z), each map_size / 2
+  texels a side, each a little wider than 90 degrees so the filter never leaves its
+  face (no seams).
+
+The casters are the objects with cast_shadows that are lit (flat, gouraud, phong,
+blinn-phong: wireframe and hidden-line objects neither cast nor receive); both sides
+of their faces are drawn. A light without casters, or whose map would cover no
+receiver, gets no slot (its light is never shadowed that frame); a frame without a
+light with shadows does none of this work.
+
+The depth bias (visibility.py): a receiver-plane bias (each filter texel is compared
+with the receiver's own plane at its center: no acne on flat surfaces, however
+steep) and a slope-scaled margin of BIAS_TEXELS + BIAS_SLOPE (softness + 1) tan theta
+texels, tan theta at most TAN_MAX. Chosen on the storyboards in storyboards/: half a
+texel is the least that keeps the faceted spheres' lit sides clean (their smooth
+normals differ from their facets by a few degrees); more pushes the shadow off the
+contact point of a ball on the floor (a ball of radius r leaks light within about
+sqrt(2 r bias) of its contact point).
+"""
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+from animator.render import raster
+from animator.render.pipeline import Geometry, Workspace
+from animator.render.shading import (
+    BLINN_PHONG, DIRECTIONAL, FLAT, GOURAUD, L_SHADOW, L_TYPE, M_RECEIVE, PHONG,
+)
+from animator.render.visibility import (
+    MAP_WIDTH, MP_OFFSET, MP_ORTHO, MP_PROJ, MP_SIZE, MP_VIEW, SL_DIR, SL_DIRECTIONAL,
+    SL_LIGHT, SL_MAP, SL_MAPS, SL_POS, SLOT_WIDTH, empty_tables,
+)
+
+if TYPE_CHECKING:
+    from animator.scene.state import FrameState
+
+_OPTS = dict(cache=True, error_model="numpy")
+
+SPOT_SINGLE_MAX = 60.0  # degrees: a spot's outer angle up to which one map covers it
+MAP_STRIP = 16  # rows of a map per task of the depth pass
+FACE_TASKS_PER_THREAD = 4
+# the cube's faces: the way each looks, and its up
+CUBE = ((( 1.0, 0.0, 0.0), (0.0, 1.0, 0.0)), ((-1.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
+        (( 0.0, 1.0, 0.0), (0.0, 0.0, -1.0)), ((0.0, -1.0, 0.0), (0.0, 0.0, 1.0)),
+        (( 0.0, 0.0, 1.0), (0.0, 1.0, 0.0)), ((0.0, 0.0, -1.0), (0.0, 1.0, 0.0)))
+_LIT = (FLAT, GOURAUD, PHONG, BLINN_PHONG)
+
+
+# ---------------------------------------------------------------- kernels
+
+@njit(parallel=True, **_OPTS)
+def span_bounds(pos, spans, out):
+    """out[k] = (min, max) corner of the world positions pos[spans[k, 0]:spans[k, 1]]."""
+    for k in prange(spans.shape[0]):
+        for c in range(3):
+            out[k, 0, c] = np.inf
+            out[k, 1, c] = -np.inf
+        for i in range(spans[k, 0], spans[k, 1]):
+            for c in range(3):
+                v = pos[i, c]
+                out[k, 0, c] = min(out[k, 0, c], v)
+                out[k, 1, c] = max(out[k, 1, c], v)
+
+
+@njit(parallel=True, **_OPTS)
+def project_to_map(pos, vp, G, hw, hh, clip, vx, vy, vz, viw, vcode):
+    """World positions -> the map's clip coordinates and raster.project_vertex."""
+    for i in prange(pos.shape[0]):
+        x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
+        for k in range(4):
+            clip[i, k] = vp[k, 0] * x + vp[k, 1] * y + vp[k, 2] * z + vp[k, 3]
+        raster.project_vertex(i, clip, G, hw, hh, vx, vy, vz, viw, vcode)
+
+
+@njit(parallel=True, **_OPTS)
+def draw_depth(starts, bins, tX, tY, tflag, tzp, trow, S, depth):
+    """The depth pass: each strip of S rows cleared to +inf (empty), then its raster
+    triangles drawn depth-only (raster.depth_strip); a strip per task."""
+    size = depth.shape[0]
+    for s in prange(starts.shape[0] - 1):
+        ys0 = s * S
+        ys1 = min(ys0 + S, size)
+        for py in range(ys0, ys1):
+            v = np.uint64(py)
+            for x in range(depth.shape[1]):
+                depth[v, np.uint64(x)] = np.inf
+        raster.depth_strip(starts[s], starts[s + 1], bins, tX, tY, tflag, tzp, trow, ys0,
+                           ys1, depth.shape[1], depth)
+
+
+@njit(**_OPTS)
+def region_points(lo, hi, vp, out):
+    """The corners of the box [lo, hi] clipped to the view frustum of `vp` (world ->
+    clip): its faces clipped to the six planes of the frustum, and the frustum's
+    corners inside the box. Writes them to out (at most 6 * 12 + 8 rows); returns the
+    count."""
+    # the frustum's planes a . (x, y, z, 1) >= 0, in world coordinates
+    planes = np.empty((6, 4))
+    for k in range(4):
+        planes[0, k] = vp[3, k] + vp[0, k]
+        planes[1, k] = vp[3, k] - vp[0, k]
+        planes[2, k] = vp[3, k] + vp[1, k]
+        planes[3, k] = vp[3, k] - vp[1, k]
+        planes[4, k] = vp[3, k] + vp[2, k]
+        planes[5, k] = vp[3, k] - vp[2, k]
+    corner = np.empty((8, 3))
+    for i in range(8):
+        corner[i, 0] = hi[0] if i & 1 else lo[0]
+        corner[i, 1] = hi[1] if i & 2 else lo[1]
+        corner[i, 2] = hi[2] if i & 4 else lo[2]
+    quads = np.array([[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6],
+                      [0, 2, 6, 4], [1, 5, 7, 3]])
+    poly = np.empty((16, 3))
+    nxt = np.empty((16, 3))
+    n_out = 0
+    for q in range(6):
+        m = 4
+        for c in range(4):
+            for k in range(3):
+                poly[c, k] = corner[quads[q, c], k]
+        for p in range(6):
+            if m == 0:
+                break
+            mm = 0
+            for c in range(m):
+                a = (c + m - 1) % m
+                da = (planes[p, 0] * poly[a, 0] + planes[p, 1] * poly[a, 1]
+                      + planes[p, 2] * poly[a, 2] + planes[p, 3])
+                dc = (planes[p, 0] * poly[c, 0] + planes[p, 1] * poly[c, 1]
+                      + planes[p, 2] * poly[c, 2] + planes[p, 3])
+                if (da >= 0.0) != (dc >= 0.0):
+                    t = da / (da - dc)
+                    for k in range(3):
+                        nxt[mm, k] = poly[a, k] + t * (poly[c, k] - poly[a, k])
+                    mm += 1
+                if dc >= 0.0:
+                    for k in range(3):
+                        nxt[mm, k] = poly[c, k]
+                    mm += 1
+            m = mm
+            poly, nxt = nxt, poly
+        for c in range(m):
+            for k in range(3):
+                out[n_out, k] = poly[c, k]
+            n_out += 1
+    # the frustum's corners inside the box
+    inv = np.linalg.inv(vp)
+    for i in range(8):
+        h = np.empty(4)
+        ndc = (1.0 if i & 1 else -1.0, 1.0 if i & 2 else -1.0, 1.0 if i & 4 else -1.0, 1.0)
+        for r in range(4):
+            h[r] = inv[r, 0] * ndc[0] + inv[r, 1] * ndc[1] + inv[r, 2] * ndc[2] + inv[r, 3]
+        if h[3] == 0.0:
+            continue
+        x, y, z = h[0] / h[3], h[1] / h[3], h[2] / h[3]
+        tol = 1e-9 * (1.0 + abs(x) + abs(y) + abs(z))
+        if (lo[0] - tol <= x <= hi[0] + tol and lo[1] - tol <= y <= hi[1] + tol
+                and lo[2] - tol <= z <= hi[2] + tol):
+            out[n_out, 0] = x
+            out[n_out, 1] = y
+            out[n_out, 2] = z
+            n_out += 1
+    return n_out
+
+
+# ---------------------------------------------------------------- the maps of a frame
+
+class _Map:
+    """One depth map: world -> clip for the raster, and its row of the map table."""
+
+    def __init__(self, view: np.ndarray, proj: np.ndarray, size: int, ortho: bool,
+                 params: tuple[float, ...]):
+        self.view = view  # (4, 4) world -> the light's view
+        self.vp = np.ascontiguousarray(proj @ view)
+        self.size = size
+        self.ortho = ortho
+        self.params = params
+
+
+def _basis(forward: np.ndarray, up_hint: np.ndarray | None = None) -> np.ndarray:
+    """Rows right, up, -forward: world -> a view looking down -Z along `forward`."""
+    f = forward / np.linalg.norm(forward)
+    ups = ([up_hint] if up_hint is not None else []) + [np.array([0.0, 1.0, 0.0]),
+                                                        np.array([0.0, 0.0, -1.0])]
+    for up in ups:
+        right = np.cross(f, up)
+        if np.linalg.norm(right) > 1e-6:
+            break
+    right /= np.linalg.norm(right)
+    return np.array([right, np.cross(right, f), -f])
+
+
+def _view(rot: np.ndarray, origin: np.ndarray) -> np.ndarray:
+    view = np.eye(4)
+    view[:3, :3] = rot
+    view[:3, 3] = -rot @ origin
+    return view
+
+
+def _corners(boxes: np.ndarray) -> np.ndarray:
+    """The 8 corners of each (2, 3) box, (8 n, 3)."""
+    lo, hi = boxes[:, 0], boxes[:, 1]
+    out = []
+    for i in range(8):
+        out.append(np.where([(i & 1) != 0, (i & 2) != 0, (i & 4) != 0], hi, lo))
+    return np.concatenate(out)
+
+
+def _padding(size: int, soft: float) -> float:
+    """The share of a map's side kept around what it must cover: the filter's radius and
+    two texels on each side."""
+    return 2.0 * (soft + 2.0) / size
+
+
+def directional_map(direction, casters: np.ndarray, region: np.ndarray, size: int,
+                    soft: float) -> _Map | None:
+    """The fitted orthographic map of a directional light travelling along `direction`
+    (casters: their bounding boxes' corners; region: what the camera sees of the
+    receivers), or None when no caster can shadow a receiver in view."""
+    rot = _basis(np.asarray(direction, dtype=np.float64))
+    c = casters @ rot.T
+    r = region @ rot.T
+    x0, x1 = max(c[:, 0].min(), r[:, 0].min()), min(c[:, 0].max(), r[:, 0].max())
+    y0, y1 = max(c[:, 1].min(), r[:, 1].min()), min(c[:, 1].max(), r[:, 1].max())
+    near, far = -c[:, 2].max(), -r[:, 2].min()  # depths along the light
+    if x1 < x0 or y1 < y0 or not far > near:
+        return None
+    scale = max(x1 - x0, y1 - y0, far - near, 1e-9)
+    # the square's side: padded, at least a millionth of the scene, in steps of 2^(1/8)
+    side = max(x1 - x0, y1 - y0, 1e-6 * scale) / (1.0 - _padding(size, soft))
+    side = 2.0 ** (math.ceil(8.0 * math.log2(side)) / 8.0)
+    texel = side / size
+    cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+    x0 = math.floor((cx - 0.5 * side) / texel) * texel
+    y0 = math.floor((cy - 0.5 * side) / texel) * texel
+    x1, y1 = x0 + side, y0 + side
+    pad = 1e-3 * (far - near) + 1e-9 * scale
+    near, far = near - pad, far + pad
+    proj = np.eye(4)
+    proj[0, 0], proj[0, 3] = 2.0 / side, -(x1 + x0) / side
+    proj[1, 1], proj[1, 3] = 2.0 / side, -(y1 + y0) / side
+    proj[2, 2], proj[2, 3] = -2.0 / (far - near), -(far + near) / (far - near)
+    ku = size / side
+    params = (x0, ku, y1, ku, 2.0 / (far - near), -(far + near) / (far - near))
+    return _Map(_view(rot, np.zeros(3)), proj, size, True, params)
+
+
+def perspective_map(position, forward, up, tan_half: float, near: float, size: int) -> _Map:
+    """A perspective map at `position` looking along `forward`, tan_half the tangent of
+    half its field of view; it holds -near / w (visibility.py)."""
+    rot = _basis(np.asarray(forward, dtype=np.float64),
+                 None if up is None else np.asarray(up, dtype=np.float64))
+    proj = np.zeros((4, 4))
+    proj[0, 0] = proj[1, 1] = 1.0 / tan_half
+    proj[2, 3] = -near
+    proj[3, 2] = -1.0
+    return _Map(_view(rot, np.asarray(position, dtype=np.float64)), proj, size, False,
+                (tan_half, near, 0.0, 0.0, 0.0, 0.0))
+
+
+def _near(position: np.ndarray, boxes: np.ndarray) -> float:
+    """A near plane for a perspective map at `position`: half the distance to the
+    nearest caster's box, or (inside one) a ten-thousandth of the farthest corner. (The
+    maps hold -near / w: the near plane only decides what is too close to cast.)"""
+    outside = np.maximum(np.maximum(boxes[:, 0] - position, position - boxes[:, 1]), 0.0)
+    nearest = float(np.sqrt((outside ** 2).sum(axis=1)).min())
+    far = float(np.abs(_corners(boxes) - position).max())
+    return 0.5 * nearest if nearest > 1e-6 * far else 1e-4 * max(far, 1e-9)
+
+
+def light_maps(light, casters_boxes: np.ndarray, region: np.ndarray | None, size: int,
+               soft: float) -> list[_Map]:
+    """The maps of one light with shadows ([] when it needs none this frame)."""
+    if light.type == "directional":
+        if region is None:
+            return []
+        m = directional_map(light.direction, _corners(casters_boxes), region, size, soft)
+        return [m] if m is not None else []
+    position = np.asarray(light.position, dtype=np.float64)
+    near = _near(position, casters_boxes)
+    if light.type == "spot" and float(light.outer_angle) <= SPOT_SINGLE_MAX:
+        t = math.tan(math.radians(float(light.outer_angle))) / (1.0 - _padding(size, soft))
+        return [perspective_map(position, light.direction, None, t, near, size)]
+    face = max(size // 2, 16)
+    t = 1.0 / (1.0 - _padding(face, soft))
+    return [perspective_map(position, fwd, up, t, near, face) for fwd, up in CUBE]
+
+
+def prepare(state: FrameState, geo: Geometry, ws: Workspace):
+    """Draw the frame's shadow maps; mark the shadowed lights (their L_SHADOW: a slot)
+    and the receiving material rows (M_RECEIVE) in geo's tables. Returns the shadow
+    tables (visibility.py): map table, texels, slot table, softness, and a place for
+    the raster triangles' face normals (frame.py fills it in)."""
+    shadowed = [j for j, light in enumerate(state.lights) if light.shadows]
+    if not shadowed:
+        return empty_tables()
+    lit = np.isin(geo.mmode, _LIT)
+    objs = state.objects
+    casters = [k for k, o in enumerate(objs) if o.cast_shadows and lit[k]
+               and geo.spans[k][4] > geo.spans[k][3]]
+    receivers = [k for k, o in enumerate(objs) if o.receive_shadows and lit[k]]
+    if not casters or not receivers:
+        return empty_tables()
+    spans = np.array([(s[1], s[2]) for s in geo.spans], dtype=np.int64).reshape(-1, 2)
+    bounds = ws.get("sh_bounds", (len(spans), 2, 3), np.float64)
+    span_bounds(geo.pos, spans, bounds)
+    cboxes = bounds[casters]
+    rboxes = bounds[receivers]
+    rboxes = rboxes[np.isfinite(rboxes).all(axis=(1, 2))]
+    region = None
+    if len(rboxes) and any(state.lights[j].type == "directional" for j in shadowed):
+        pts = ws.get("sh_region", (6 * 16 + 8, 3), np.float64)
+        n = region_points(rboxes[:, 0].min(axis=0), rboxes[:, 1].max(axis=0),
+                          geo.eye.view_proj, pts)
+        region = pts[:n].copy() if n else None
+    size = int(state.shadow_map_size)
+    soft = float(state.shadow_softness)
+    maps: list[_Map] = []
+    slots = []
+    eye = geo.eye.position
+    for j in shadowed:
+        light = state.lights[j]
+        found = light_maps(light, cboxes, region, size, soft)
+        if not found:
+            continue
+        row = np.zeros(SLOT_WIDTH)
+        row[SL_LIGHT], row[SL_MAP], row[SL_MAPS] = j, len(maps), len(found)
+        row[SL_DIRECTIONAL] = 1.0 if geo.lights[j, L_TYPE] == DIRECTIONAL else 0.0
+        row[SL_POS:SL_POS + 3] = np.asarray(light.position, dtype=np.float64) - eye
+        d = np.asarray(light.direction, dtype=np.float64)
+        row[SL_DIR:SL_DIR + 3] = d / np.linalg.norm(d) if np.linalg.norm(d) > 0 else d
+        geo.lights[j, L_SHADOW] = len(slots)
+        slots.append(row)
+        maps.extend(found)
+    if not slots:
+        return empty_tables()
+    geo.mats[receivers, M_RECEIVE] = 1.0
+    table = np.zeros((len(maps), MAP_WIDTH))
+    offset = 0
+    for i, m in enumerate(maps):
+        table[i, MP_OFFSET], table[i, MP_SIZE] = offset, m.size
+        table[i, MP_ORTHO] = 1.0 if m.ortho else 0.0
+        # the view on points relative to the eye: X = R (P + eye) + t
+        view = m.view[:3].copy()
+        view[:, 3] += m.view[:3, :3] @ eye
+        table[i, MP_VIEW:MP_VIEW + 12] = view.reshape(-1)
+        table[i, MP_PROJ:MP_PROJ + 6] = m.params
+        offset += m.size * m.size
+    sdata = ws.get("sh_texels", (offset,), np.float32)
+    faces, fmat = _caster_faces(geo, casters, ws)
+    for i, m in enumerate(maps):
+        o = int(table[i, MP_OFFSET])
+        draw_map(m, geo, faces, fmat, sdata[o:o + m.size * m.size].reshape(m.size, m.size), ws)
+    return table, sdata, np.array(slots), soft, np.zeros((0, 3), np.float32)
+
+
+def _caster_faces(geo: Geometry, casters: list[int], ws: Workspace):
+    """The faces to draw into the maps (and their material rows)."""
+    drawn = [k for k, s in enumerate(geo.spans) if s[4] > s[3]]
+    if drawn == casters:
+        return geo.faces, geo.fmat
+    ranges = [np.arange(geo.spans[k][3], geo.spans[k][4]) for k in casters]
+    pick = np.concatenate(ranges)
+    return np.ascontiguousarray(geo.faces[pick]), np.ascontiguousarray(geo.fmat[pick])
+
+
+def draw_map(m: _Map, geo: Geometry, faces, fmat, depth: np.ndarray, ws: Workspace) -> None:
+    """One map's depth pass: project every vertex, set up, clip and bin the casters'
+    faces (raster.py, with no culling and no shading planes), draw them depth-only."""
+    nv = geo.pos.shape[0]
+    size = m.size
+    G = raster.guard_band(size, size)
+    clip = ws.get("sh_clip", (nv, 4), np.float64)
+    vx = ws.get("sh_vx", (nv,), np.int32)
+    vy = ws.get("sh_vy", (nv,), np.int32)
+    vz = ws.get("sh_vz", (nv,), np.float64)
+    viw = ws.get("sh_viw", (nv,), np.float64)
+    vcode = ws.get("sh_vcode", (nv,), np.uint8)
+    nthreads = numba.get_num_threads()
+    with numba.parallel_chunksize(4096):
+        project_to_map(geo.pos, m.vp, G, 0.5 * size, 0.5 * size, clip, vx, vy, vz, viw, vcode)
+    nface = faces.shape[0]
+    S = MAP_STRIP
+    nstrips = -(-size // S)
+    nmat = geo.mats.shape[0]
+    mkind = np.full(nmat, raster.PLANE_NONE, np.int64)
+    moffset = np.zeros(nmat)
+    mextra = np.zeros((nmat, 2), np.int64)
+    dummy = np.zeros((1, 3))
+    tpl = np.zeros((1, raster.NPLANE))
+
+    def buffers(cap, keep=0):
+        return (ws.get("sh_tflag", (cap,), np.int8, keep),
+                ws.get("sh_tX", (cap, 3), np.int32, keep),
+                ws.get("sh_tY", (cap, 3), np.int32, keep),
+                ws.get("sh_tzp", (cap, 3), np.float64, keep),
+                ws.get("sh_trow", (cap, 2), np.int64, keep), tpl,
+                ws.get("sh_tmat", (cap,), np.int32, keep),
+                ws.get("sh_tsrc", (cap,), np.int32, keep))
+
+    counts = ws.get("sh_counts", (FACE_TASKS_PER_THREAD * nthreads + 1, nstrips), np.int64)
+    bufs = buffers(nface)
+    with numba.parallel_chunksize(1):
+        raster.setup_faces(faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, geo.nrm,
+                           dummy, dummy, dummy, size, S, False, *bufs, counts, mextra, dummy,
+                           dummy)
+    todo = np.flatnonzero(bufs[0] == raster.NEEDS_CLIP)
+    npieces = 0
+    if todo.size:
+        bufs = buffers(nface + raster.MAX_PIECES * todo.size, keep=nface)
+        npieces = raster.clip_faces(todo, faces, fmat, mkind, moffset, clip, G, size, size, S,
+                                    False, geo.nrm, dummy, dummy, dummy, nface, *bufs, counts,
+                                    mextra, dummy, dummy)
+    else:
+        counts[-1] = 0
+    ntri = nface + npieces
+    starts = ws.get("sh_starts", (nstrips + 1,), np.int64)
+    offsets = ws.get("sh_offsets", counts.shape, np.int64)
+    total = raster.bin_offsets(counts, starts, offsets)
+    bins = ws.get("sh_bins", (max(total, 1),), np.int32)
+    tflag, tX, tY, tzp, trow = bufs[:5]
+    with numba.parallel_chunksize(1):
+        raster.fill_bins(tflag, trow, nface, ntri, S, offsets, bins)
+        draw_depth(starts, bins, tX, tY, tflag, tzp, trow, S, depth)
