@@ -21,11 +21,11 @@ camera:
   look_at: [0.2, 0.6, 0]
   fov: 40
 lights:
-  sun: {type: directional, direction: [-0.7, -1, -0.45], intensity: 0.65, shadows: true}
+  sun: {type: directional, direction: [0.9, -1, -0.35], intensity: 0.8, shadows: true}
   spot:
     type: spot
-    position: [2.2, 4.2, 2.0]
-    direction: [-0.45, -1, -0.45]
+    position: [3.2, 3.6, 1.2]
+    direction: [-0.75, -1, -0.3]
     inner_angle: 16
     outer_angle: 30
     range: 8

@@ -104,11 +104,12 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
     with numba.parallel_chunksize(1):
         tri = _triangles(geo, sw, sh, S, cull_back, vcol, vcolb, fcol, nthreads, ws,
                          float(state.ambient), stables, mextra, nextra, vext, vextb)
-        if stables[2].shape[0]:  # each triangle's face normal, for the shadow lookups
-            tnrm = ws.get("tnrm", (max(tri.ntri, 1), 3), np.float32)
+    if stables[2].shape[0]:  # each triangle's face normal, for the shadow lookups
+        tnrm = ws.get("tnrm", (max(tri.ntri, 1), 3), np.float32)
+        with numba.parallel_chunksize(ITEMS_PER_TASK):
             shading.face_normals(tri.ntri, tri.tflag, tri.tsrc, geo.faces, geo.pos,
                                  geo.eye.back, tnrm)
-            stables = stables[:4] + (tnrm,)
+        stables = stables[:4] + (tnrm,) + stables[5:]
     t3 = clock() if clock else 0.0
     with numba.parallel_chunksize(ITEMS_PER_TASK):
         lstarts, lbins, seg = _lines(geo, sw, sh, aa, S, tri.starts.shape[0] - 1, ws)

@@ -41,6 +41,7 @@ class Workspace:
         self._views: dict[str, np.ndarray] = {}  # the last view handed out, by name
         self.generation = 0  # bumped whenever a buffer is replaced
         self.memo: dict = {}  # what gather() may reuse from the last frame
+        self.shadow_memo: dict = {}  # the shadow maps left by the last frame (shadows.py)
 
     def get(self, name: str, shape: tuple[int, ...], dtype, keep: int = 0) -> np.ndarray:
         """A C-contiguous array of `shape`; `keep` leading rows survive a regrowth."""

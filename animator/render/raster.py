@@ -687,13 +687,25 @@ def raster_strip(k0, k1, bins, tmat, mcode, mplanes, tX, tY, tflag, tzp, trow, t
                 ext[v, 1] = hi
 
 
+TILE_SHIFT = 3  # depth maps keep, per tile of 8 x 8 texels, who drew in it
+TILE_EMPTY, TILE_MIXED = -1, -2
+
+
 @njit(inline="always")
-def depth_strip(k0, k1, bins, tX, tY, tflag, tzp, trow, ys0, ys1, width, depth):
+def depth_strip(k0, k1, bins, tX, tY, tflag, tzp, trow, tmat, ys0, ys1, width, depth, owner,
+                nearer, nearer8):
     """Draw the rows in [ys0, ys1) of raster triangles bins[k0:k1] into `depth` (the
     whole map: row py is depth[py]), keeping the nearest (smallest) float32 depth:
-    raster_strip's coverage and depth planes, and nothing else."""
+    raster_strip's coverage and depth planes, and nothing else. owner[ty, tx], per
+    tile of 2^TILE_SHIFT texels a side: TILE_EMPTY while nothing drew in it, then the
+    material row (tmat) of the one object that did, TILE_MIXED once two did; a triangle
+    counts in a tile where it came nearest at a texel of it at least, so an object hidden
+    from the light by one drawn before it (shadows.py draws the casters nearest
+    first) leaves the tiles to that one. nearer: a scratch row of bytes (a whole
+    number of tiles wide), nearer8 the same memory as one uint64 a tile."""
     for k in range(k0, k1):
         r = np.uint64(bins[k])
+        m = tmat[r]
         X0, X1, X2 = np.int64(tX[r, 0]), np.int64(tX[r, 1]), np.int64(tX[r, 2])
         Y0, Y1, Y2 = np.int64(tY[r, 0]), np.int64(tY[r, 1]), np.int64(tY[r, 2])
         y0 = max(trow[r, 0], ys0)
@@ -717,9 +729,27 @@ def depth_strip(k0, k1, bins, tX, tY, tflag, tzp, trow, ys0, ys1, width, depth):
                 continue
             zrow = zc + dzy * py
             v = np.uint64(py)
-            for px in range(lo, hi + 1):
+            # the span in one loop that vectorises (px through int32: int64 -> double
+            # does not), noting in `nearer` (a byte per texel, 0 around the span up to
+            # its tiles' edges) where it came nearest
+            t0 = lo >> TILE_SHIFT
+            t1 = hi >> TILE_SHIFT
+            for px in range(t0 << TILE_SHIFT, lo):
+                nearer[np.uint64(px)] = 0
+            for px in range(hi + 1, (t1 + 1) << TILE_SHIFT):
+                nearer[np.uint64(px)] = 0
+            for px in range(np.int32(lo), np.int32(hi) + np.int32(1)):
                 u = np.uint64(px)
-                depth[v, u] = min(depth[v, u], np.float32(zrow + dzx * px))
+                z = np.float32(zrow + dzx * np.float64(px))
+                d = depth[v, u]
+                nearer[u] = z < d
+                depth[v, u] = min(d, z)
+            ty = np.uint64(py >> TILE_SHIFT)
+            for tx in range(t0, t1 + 1):
+                t = np.uint64(tx)
+                if nearer8[t] != 0:
+                    was = owner[ty, t]
+                    owner[ty, t] = m if was == TILE_EMPTY or was == m else TILE_MIXED
 
 
 @njit(**_OPTS)

@@ -31,7 +31,8 @@ from numba import get_thread_id, njit, prange
 from animator import properties
 from animator.render.encode import LUT_SIZE
 from animator.render.raster import BACK, FRONT, NPLANE
-from animator.render.visibility import SL_LIGHT, no_shadows, visibility
+from animator.render.visibility import SL_LIGHT, no_shadows
+from animator.render.visibility import visibility_rows as _visibility
 
 # shading codes (MaterialState.shading: one of animator.properties.SHADINGS)
 FLAT, GOURAUD, PHONG, BLINN_PHONG, HIDDEN_LINE, WIREFRAME = 0, 1, 2, 3, 4, 5
@@ -175,7 +176,7 @@ def _colors(n, fs, mat, ambient, lights, eye, sh):
     to the eye) for material row `mat` (a row of the material table), left in
     _DR.._DB."""
     _light_sums(n, fs, False, np.int64(mat[M_EXPONENT]), mat[M_SHININESS], lights, eye,
-                ALL_LIGHTS, sh)
+                ALL_LIGHTS, sh, np.int64(-3))
     cr, cg, cb, ks32, amb, ia = _lit_terms(mat[M_COLOR], mat[M_COLOR + 1], mat[M_COLOR + 2],
                                            mat[M_DIFFUSE], mat[M_SPECULAR], ambient)
     er, eg, eb = _emission_terms(mat[M_EMISSION], mat[M_EMISSION + 1], mat[M_EMISSION + 2])
@@ -192,7 +193,7 @@ def _share(n, fs, mat, ambient, lights, eye, sh, sel):
     + emission, over the lights without shadows; with sel a light's row, that light's
     share color kd (1 - ambient) D_j + ks S_j."""
     _light_sums(n, fs, False, np.int64(mat[M_EXPONENT]), mat[M_SHININESS], lights, eye,
-                sel, sh)
+                sel, sh, np.int64(-3))
     cr, cg, cb, ks, amb, ia = _lit_terms(mat[M_COLOR], mat[M_COLOR + 1], mat[M_COLOR + 2],
                                          mat[M_DIFFUSE], mat[M_SPECULAR], ambient)
     if sel == UNSHADOWED:
@@ -377,7 +378,8 @@ def _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, ey
 
 @njit(parallel=True, **_OPTS)
 def flat_planes(ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, back, ortho,
-                lights, tpl, fs, sel, smaps, sdata, slots, soft, tnrm, mextra):
+                lights, tpl, fs, sel, smaps, sdata, slots, soft, tnrm, owners, mself,
+                mextra):
     """Flat: the lit color of each kept raster triangle's source face (its constant
     plane, raster.py), once per triangle drawn: the face normal turned toward the eye,
     V from the centroid; a face seen from behind (cull: none) is lit as seen. CHUNK
@@ -385,7 +387,7 @@ def flat_planes(ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, 
     the material and light tables; fs, sel: per-thread scratch (the float32 rows; the
     triangles lit together); smaps, sdata, slots, soft: the shadow tables
     (visibility.py), mextra: each material row's extra planes (raster.py)."""
-    sh = (smaps, sdata, slots, soft, tnrm)
+    sh = (smaps, sdata, slots, soft, tnrm, owners, mself)
     for c in prange((ntri + CHUNK - 1) // CHUNK):
         t = get_thread_id()
         _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, back,
@@ -459,18 +461,14 @@ def _phong_base(nx, ny, nz, vx, vy, vz, lx, ly, lz, ndl):
 
 
 @njit(inline="always")
-def visibility_rows(n, fs, slot, sh):
+def visibility_rows(n, fs, slot, sh, every, me):
     """v_j of shadow slot `slot`'s light at the n points of the scratch rows fs (P -
-    eye, the face normals _FNX.._FNZ) into _VIS; 1 where the light does not reach
-    anyway (_DIF or _K not above 0: facing away, outside a spot's cone)."""
-    for k in range(n):
-        if fs[_DIF, k] > _F0 and fs[_K, k] > _F0:
-            fs[_VIS, k] = np.float32(visibility(
-                slot, np.float64(fs[_PX, k]), np.float64(fs[_PY, k]), np.float64(fs[_PZ, k]),
-                np.float64(fs[_FNX, k]), np.float64(fs[_FNY, k]), np.float64(fs[_FNZ, k]),
-                sh))
-        else:
-            fs[_VIS, k] = _F1
+    eye, the face normals _FNX.._FNZ) into _VIS (visibility.visibility_rows: not looked
+    up where _DIF or _K is not above 0, unless `every`; me: the points' material row
+    if their object cannot shadow itself). Called per chunk: the rows' views are made
+    once for CHUNK points."""
+    _visibility(n, fs[_PX], fs[_PY], fs[_PZ], fs[_FNX], fs[_FNY], fs[_FNZ], fs[_DIF],
+                fs[_K], fs[_VIS], slot, sh, every, me)
 
 
 @njit(parallel=True, **_OPTS)
@@ -493,7 +491,7 @@ UNSHADOWED = -3  # the lights without shadows only
 
 
 @njit(inline="always")
-def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh):
+def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh, me):
     """The light sums of n points, light by light, over the float32 scratch rows fs
     (CHUNK wide): from unit normals N (_NX.._NZ), unit V (_VX.._VZ) and, for point
     and spot lights (and shadows), positions P relative to `origin` (_PX.._PZ: P -
@@ -502,8 +500,8 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh):
     sum_j k_j C_j specular_j into _SR.._SB. blinn: N.H, not R.V; e: the whole
     shininess shin (-1 if not whole: raised by `**`). sel: the lights summed
     (ALL_LIGHTS, ALL_SHADOWED: a shadowed light's terms times its visibility v_j,
-    shadows.visibility_rows with the shadow maps `sh`; UNSHADOWED; or one light's
-    row). Each step is one loop over the chunk without a test inside (so it
+    visibility_rows with the shadow maps `sh`, me: the points' material row if their
+    object cannot shadow itself; UNSHADOWED; or one light's row). Each step is one loop over the chunk without a test inside (so it
     vectorises). lights: the light table."""
     shin32 = np.float32(shin)
     first = True
@@ -602,7 +600,7 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh):
                 fs[_RES, k] = c ** shin32 if c > _F0 else (_F1 if shin == 0.0 else _F0)
         if sel == ALL_SHADOWED and shadowed:
             # the share of the light that reaches each point: folded into k_j
-            visibility_rows(n, fs, np.int64(lights[j, L_SHADOW]), sh)
+            visibility_rows(n, fs, np.int64(lights[j, L_SHADOW]), sh, False, me)
             for k in range(n):
                 fs[_K, k] *= fs[_VIS, k]
         cr = np.float32(lights[j, L_COLOR])
@@ -732,6 +730,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                 outb[u] = qb
         elif mats[code, M_MODE] == PHONG or mats[code, M_MODE] == BLINN_PHONG:
             receive = nslots > 0 and mats[code, M_RECEIVE] != 0.0
+            me = np.int64(code) if receive and sh[6][code] != 0 else np.int64(-3)
             # lit in chunks of CHUNK pixels, light by light (the scratch rows fs)
             for x0 in range(x, x1, CHUNK):
                 n = min(CHUNK, x1 - x0)
@@ -800,7 +799,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                 blinn = mats[code, M_BLINN] != 0.0
                 e = np.int64(mats[code, M_EXPONENT])
                 _light_sums(n, fs, blinn, e, mats[code, M_SHININESS], lights, eye,
-                            ALL_SHADOWED if receive else ALL_LIGHTS, sh)
+                            ALL_SHADOWED if receive else ALL_LIGHTS, sh, me)
                 cr, cg, cb, ks, amb, ia = _lit_terms(
                     mats[code, M_COLOR], mats[code, M_COLOR + 1], mats[code, M_COLOR + 2],
                     mats[code, M_DIFFUSE], mats[code, M_SPECULAR], ambient)
@@ -814,39 +813,60 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
         elif nslots > 0 and mats[code, M_RECEIVE] != 0.0:
             # flat or gouraud on a shadow receiver: the unshadowed part plus each shadowed
             # light's share (flat: constant planes; gouraud: color / w planes) times its
-            # visibility at the pixel, seen with the face's own normal
+            # visibility at the pixel, seen with the face's own normal; CHUNK pixels at a
+            # time (their P and face normals in the scratch rows, like phong's)
             flat = mats[code, M_MODE] == FLAT
+            me = np.int64(code) if sh[6][code] != 0 else np.int64(-3)
             xf = mextra[code, 0]
             w0 = unproj[0, 3] + unproj[2, 3] * fy
             wx, wz = unproj[1, 3], unproj[3, 3]
             tn = sh[4]
-            for k in range(n):
-                u = o + np.uint64(k)
-                r = idrow[u]
-                fx = float(x + k)
-                px_, py_, pz_ = _pixel_point(unproj, fx, fy, zs[u], eye)
-                qx, qy, qz = np.float64(tn[r, 0]), np.float64(tn[r, 1]), np.float64(tn[r, 2])
-                if flat:
-                    vr, vg, vb = tpl[r, 0], tpl[r, 3], tpl[r, 6]
-                else:
-                    inv = 1.0 / ((w0 + wx * fx) + wz * zs[u])
-                    vr, vg, vb = arow0[u] * inv, arow1[u] * inv, arow2[u] * inv
-                for s in range(nslots):
-                    vis = visibility(s, px_, py_, pz_, qx, qy, qz, sh)
+            vis = fs[_VIS]
+            for x0 in range(x, x1, CHUNK):
+                n = min(CHUNK, x1 - x0)
+                o = np.uint64(x0)
+                for k in range(n):
+                    u = o + np.uint64(k)
+                    r = np.uint64(idrow[u])
+                    fx = float(x0 + k)
+                    qx, qy, qz = _pixel_point(unproj, fx, fy, zs[u], eye)
+                    fpx[k] = qx
+                    fpy[k] = qy
+                    fpz[k] = qz
+                    fs[_FNX, k] = tn[r, 0]
+                    fs[_FNY, k] = tn[r, 1]
+                    fs[_FNZ, k] = tn[r, 2]
                     if flat:
-                        col = NPLANE + 3 * (xf + 3 * s)
-                        vr += vis * tpl[r, col]
-                        vg += vis * tpl[r, col + 3]
-                        vb += vis * tpl[r, col + 6]
+                        outr[u] = tpl[r, 0]
+                        outg[u] = tpl[r, 3]
+                        outb[u] = tpl[r, 6]
                     else:
-                        a = 3 + xf + 3 * s
-                        vis *= inv
-                        vr += vis * att[a, ly, u]
-                        vg += vis * att[a + 1, ly, u]
-                        vb += vis * att[a + 2, ly, u]
-                outr[u] = min(max(vr, 0.0), 1.0)
-                outg[u] = min(max(vg, 0.0), 1.0)
-                outb[u] = min(max(vb, 0.0), 1.0)
+                        inv = 1.0 / ((w0 + wx * fx) + wz * zs[u])
+                        outr[u] = arow0[u] * inv
+                        outg[u] = arow1[u] * inv
+                        outb[u] = arow2[u] * inv
+                for s in range(nslots):
+                    visibility_rows(n, fs, s, sh, True, me)
+                    for k in range(n):
+                        u = o + np.uint64(k)
+                        if flat:
+                            r = np.uint64(idrow[u])
+                            col = NPLANE + 3 * (xf + 3 * s)
+                            v = np.float64(vis[k])
+                            outr[u] += v * tpl[r, col]
+                            outg[u] += v * tpl[r, col + 3]
+                            outb[u] += v * tpl[r, col + 6]
+                        else:
+                            a = 3 + xf + 3 * s
+                            v = vis[k] / ((w0 + wx * float(x0 + k)) + wz * zs[u])
+                            outr[u] += v * att[a, ly, u]
+                            outg[u] += v * att[a + 1, ly, u]
+                            outb[u] += v * att[a + 2, ly, u]
+                for k in range(n):
+                    u = o + np.uint64(k)
+                    outr[u] = min(max(outr[u], 0.0), 1.0)
+                    outg[u] = min(max(outg[u], 0.0), 1.0)
+                    outb[u] = min(max(outb[u], 0.0), 1.0)
         elif mats[code, M_MODE] == FLAT:
             # a flat triangle's planes are constant (A = B = 0, 1 / w = 1): its color
             for k in range(n):

@@ -36,6 +36,7 @@ sqrt(2 r bias) of its contact point).
 from __future__ import annotations
 
 import math
+import weakref
 from typing import TYPE_CHECKING
 
 import numba
@@ -48,7 +49,7 @@ from animator.render.shading import (
     BLINN_PHONG, DIRECTIONAL, FLAT, GOURAUD, L_SHADOW, L_TYPE, M_RECEIVE, PHONG,
 )
 from animator.render.visibility import (
-    MAP_WIDTH, MP_OFFSET, MP_ORTHO, MP_PROJ, MP_SIZE, MP_VIEW, SL_DIR, SL_DIRECTIONAL,
+    MAP_WIDTH, MP_OFFSET, MP_ORTHO, MP_PROJ, MP_SIZE, MP_TILES, MP_VIEW, SL_DIR, SL_DIRECTIONAL,
     SL_LIGHT, SL_MAP, SL_MAPS, SL_POS, SLOT_WIDTH, empty_tables,
 )
 
@@ -94,19 +95,27 @@ def project_to_map(pos, vp, G, hw, hh, clip, vx, vy, vz, viw, vcode):
 
 
 @njit(parallel=True, **_OPTS)
-def draw_depth(starts, bins, tX, tY, tflag, tzp, trow, S, depth):
-    """The depth pass: each strip of S rows cleared to +inf (empty), then its raster
-    triangles drawn depth-only (raster.depth_strip); a strip per task."""
+def draw_depth(starts, bins, tX, tY, tflag, tzp, trow, tmat, S, depth, owner):
+    """The depth pass: each strip of S rows (a whole number of tiles) cleared to +inf
+    (empty) and its tiles to TILE_EMPTY, then its raster triangles drawn depth-only
+    (raster.depth_strip); a strip per task."""
     size = depth.shape[0]
+    side = 1 << raster.TILE_SHIFT
     for s in prange(starts.shape[0] - 1):
         ys0 = s * S
         ys1 = min(ys0 + S, size)
+        nearer = np.zeros(owner.shape[1] * side, np.uint8)
+        nearer8 = nearer.view(np.uint64)
         for py in range(ys0, ys1):
             v = np.uint64(py)
             for x in range(depth.shape[1]):
                 depth[v, np.uint64(x)] = np.inf
-        raster.depth_strip(starts[s], starts[s + 1], bins, tX, tY, tflag, tzp, trow, ys0,
-                           ys1, depth.shape[1], depth)
+        for ty in range(ys0 >> raster.TILE_SHIFT, min((ys1 + (1 << raster.TILE_SHIFT) - 1)
+                                                     >> raster.TILE_SHIFT, owner.shape[0])):
+            for tx in range(owner.shape[1]):
+                owner[np.uint64(ty), np.uint64(tx)] = raster.TILE_EMPTY
+        raster.depth_strip(starts[s], starts[s + 1], bins, tX, tY, tflag, tzp, trow, tmat,
+                           ys0, ys1, depth.shape[1], depth, owner, nearer, nearer8)
 
 
 @njit(**_OPTS)
@@ -182,6 +191,7 @@ def region_points(lo, hi, vp, out):
             out[n_out, 2] = z
             n_out += 1
     return n_out
+
 
 
 # ---------------------------------------------------------------- the maps of a frame
@@ -262,7 +272,8 @@ def directional_map(direction, casters: np.ndarray, region: np.ndarray, size: in
     proj[1, 1], proj[1, 3] = 2.0 / side, -(y1 + y0) / side
     proj[2, 2], proj[2, 3] = -2.0 / (far - near), -(far + near) / (far - near)
     ku = size / side
-    params = (x0, ku, y1, ku, 2.0 / (far - near), -(far + near) / (far - near))
+    a = 2.0 / (far - near)
+    params = (x0, ku, y1, ku, a, -(far + near) / (far - near), a / ku, a / ku)
     return _Map(_view(rot, np.zeros(3)), proj, size, True, params)
 
 
@@ -276,7 +287,7 @@ def perspective_map(position, forward, up, tan_half: float, near: float, size: i
     proj[2, 3] = -near
     proj[3, 2] = -1.0
     return _Map(_view(rot, np.asarray(position, dtype=np.float64)), proj, size, False,
-                (tan_half, near, 0.0, 0.0, 0.0, 0.0))
+                (tan_half, near, 1.0 / tan_half, 2.0 * tan_half / size, 0.0, 0.0, 0.0, 0.0))
 
 
 def _near(position: np.ndarray, boxes: np.ndarray) -> float:
@@ -357,26 +368,130 @@ def prepare(state: FrameState, geo: Geometry, ws: Workspace):
         return empty_tables()
     geo.mats[receivers, M_RECEIVE] = 1.0
     table = np.zeros((len(maps), MAP_WIDTH))
-    offset = 0
+    offset = tiles = 0
     for i, m in enumerate(maps):
-        table[i, MP_OFFSET], table[i, MP_SIZE] = offset, m.size
+        table[i, MP_OFFSET], table[i, MP_SIZE], table[i, MP_TILES] = offset, m.size, tiles
         table[i, MP_ORTHO] = 1.0 if m.ortho else 0.0
         # the view on points relative to the eye: X = R (P + eye) + t
         view = m.view[:3].copy()
         view[:, 3] += m.view[:3, :3] @ eye
         table[i, MP_VIEW:MP_VIEW + 12] = view.reshape(-1)
-        table[i, MP_PROJ:MP_PROJ + 6] = m.params
+        table[i, MP_PROJ:MP_PROJ + 8] = m.params
         offset += m.size * m.size
+        tiles += _tiles(m.size) ** 2
     sdata = ws.get("sh_texels", (offset,), np.float32)
-    faces, fmat = _caster_faces(geo, casters, ws)
+    owners = ws.get("sh_owners", (tiles,), np.int32)
+    # a map whose view, size and place are the last frame's, over the same casters in
+    # the same places, is still in the buffers: it is not drawn again
+    memo = ws.shadow_memo
+    geometry = _caster_signature(objs, casters)
+    same = (memo.get("texels") == (sdata.ctypes.data, owners.ctypes.data)
+            and _same_signature(memo.get("geometry"), geometry))
+    drawn = memo.get("maps", {}) if same else {}
+    order = None
     for i, m in enumerate(maps):
-        o = int(table[i, MP_OFFSET])
-        draw_map(m, geo, faces, fmat, sdata[o:o + m.size * m.size].reshape(m.size, m.size), ws)
-    return table, sdata, np.array(slots), soft, np.zeros((0, 3), np.float32)
+        key = (m.vp.tobytes(), m.size, int(table[i, MP_OFFSET]), int(table[i, MP_TILES]))
+        if drawn.get(i) == key:
+            continue
+        nearest = _nearest_first(m, cboxes)
+        if order is None or not np.array_equal(order, nearest):
+            order = nearest
+            faces, fmat = _caster_faces(geo, [casters[c] for c in order])
+        o, t, n = int(table[i, MP_OFFSET]), int(table[i, MP_TILES]), _tiles(m.size)
+        draw_map(m, geo, faces, fmat, sdata[o:o + m.size * m.size].reshape(m.size, m.size),
+                 owners[t:t + n * n].reshape(n, n), ws)
+        drawn[i] = key
+    memo.update(texels=(sdata.ctypes.data, owners.ctypes.data), geometry=geometry,
+                maps={i: k for i, k in drawn.items() if i < len(maps)})
+    mself = np.array([_self_safe(o) for o in objs] or [0], dtype=np.int8)
+    return (table, sdata, np.array(slots), soft, np.zeros((0, 3), np.float32), owners,
+            mself)
 
 
-def _caster_faces(geo: Geometry, casters: list[int], ws: Workspace):
-    """The faces to draw into the maps (and their material rows)."""
+def _tiles(size: int) -> int:
+    """Tiles along a side of a map of `size` texels (raster.depth_strip's owners)."""
+    return (size + (1 << raster.TILE_SHIFT) - 1) >> raster.TILE_SHIFT
+
+
+def _caster_signature(objs, casters: list[int]) -> list:
+    """What decides the casters' faces in world space: each one's place in the frame,
+    its vertex and face arrays (the very arrays: FrameState's are not written to),
+    its world matrix."""
+    return [(k, objs[k].vertices, objs[k].faces, np.asarray(objs[k].world).tobytes())
+            for k in casters]
+
+
+def _same_signature(a, b) -> bool:
+    return a is not None and len(a) == len(b) and all(
+        x[0] == y[0] and x[1] is y[1] and x[2] is y[2] and x[3] == y[3] for x, y in zip(a, b))
+
+
+# id(vertex array) -> (a weak reference to it, its faces, the answer); an entry goes
+# when its array does (numpy arrays cannot be keys of a WeakKeyDictionary)
+_self_safe_memo: dict[int, tuple] = {}
+
+
+def _self_safe(obj) -> bool:
+    """Whether an object cannot shadow itself, whatever its transform: a flat mesh (all
+    its faces in one plane), or a closed convex one (its volume that of its convex
+    hull). Worked out once per vertex array."""
+    v = obj.vertices
+    known = _self_safe_memo.get(id(v))
+    if known is not None and known[0]() is v and known[1] is obj.faces:
+        return known[2]
+    safe = _convex_or_flat(np.asarray(v, dtype=np.float64),
+                           np.asarray(obj.faces, dtype=np.int64).reshape(-1, 3))
+    try:
+        _self_safe_memo[id(v)] = (weakref.ref(v), obj.faces, safe)
+        weakref.finalize(v, _self_safe_memo.pop, id(v), None)
+    except TypeError:  # not weakly referable: worked out again next time
+        pass
+    return safe
+
+
+def _convex_or_flat(v: np.ndarray, f: np.ndarray) -> bool:
+    if len(f) == 0 or len(v) < 3:
+        return True
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    cross = np.cross(b - a, c - a)
+    scale = float(np.abs(v).max()) or 1.0
+    big = np.linalg.norm(cross, axis=1) > 1e-12 * scale * scale
+    if not big.any():
+        return True
+    n = cross[big] / np.linalg.norm(cross[big], axis=1, keepdims=True)
+    if (n @ n[0] > 1.0 - 1e-9).all() and (np.abs((v - a[big][0]) @ n[0]) < 1e-9 * scale).all():
+        return True  # flat
+    if len(v) > 200_000:
+        return False
+    volume = float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6.0
+    if not volume > 0.0:
+        return False
+    try:
+        from scipy.spatial import ConvexHull
+
+        hull = ConvexHull(v).volume
+    except Exception:  # flat in some direction, or too few points: not a closed solid
+        return False
+    return abs(hull - volume) <= 1e-6 * hull
+
+
+def _nearest_first(m: _Map, boxes: np.ndarray) -> np.ndarray:
+    """The casters (rows of boxes) in the order to draw them into map m: by how near to
+    the light their bounding boxes' centers are (so a ball over a large floor comes
+    first; the depth pass then leaves each tile to the object nearest in it,
+    raster.depth_strip)."""
+    center = 0.5 * (boxes[:, 0] + boxes[:, 1])
+    if m.ortho:
+        depth = -(center @ m.view[2, :3])  # along the light
+    else:
+        light = -m.view[:3, :3].T @ m.view[:3, 3]
+        depth = np.linalg.norm(center - light, axis=1)
+    return np.argsort(depth, kind="stable")
+
+
+def _caster_faces(geo: Geometry, casters: list[int]):
+    """The faces to draw into a map, object by object in the order given (and their
+    material rows)."""
     drawn = [k for k, s in enumerate(geo.spans) if s[4] > s[3]]
     if drawn == casters:
         return geo.faces, geo.fmat
@@ -385,7 +500,8 @@ def _caster_faces(geo: Geometry, casters: list[int], ws: Workspace):
     return np.ascontiguousarray(geo.faces[pick]), np.ascontiguousarray(geo.fmat[pick])
 
 
-def draw_map(m: _Map, geo: Geometry, faces, fmat, depth: np.ndarray, ws: Workspace) -> None:
+def draw_map(m: _Map, geo: Geometry, faces, fmat, depth: np.ndarray, owner: np.ndarray,
+             ws: Workspace) -> None:
     """One map's depth pass: project every vertex, set up, clip and bin the casters'
     faces (raster.py, with no culling and no shading planes), draw them depth-only."""
     nv = geo.pos.shape[0]
@@ -442,4 +558,4 @@ def draw_map(m: _Map, geo: Geometry, faces, fmat, depth: np.ndarray, ws: Workspa
     tflag, tX, tY, tzp, trow = bufs[:5]
     with numba.parallel_chunksize(1):
         raster.fill_bins(tflag, trow, nface, ntri, S, offsets, bins)
-        draw_depth(starts, bins, tX, tY, tflag, tzp, trow, S, depth)
+        draw_depth(starts, bins, tX, tY, tflag, tzp, trow, bufs[6], S, depth, owner)

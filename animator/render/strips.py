@@ -111,12 +111,13 @@ def _clear(width, depth, ids, mc, ext):
 def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
                 mcode, mplanes, mextra, lstarts, lbins, seg, ecol, faces, pos, bg, linecol,
                 mats, ortho, back, dray, unproj, ambient, has_point, eye, lights, smaps, sdata,
-                slots, soft, tnrm, srgb, printer, lut, thresholds, zbuf, ibuf, cbuf, abuf, ebuf,
+                slots, soft, tnrm, owners, mself, srgb, printer, lut, thresholds, zbuf, ibuf,
+                cbuf, abuf, ebuf,
                 rowbuf, acc, fs, out, export, depth_full, ids_full, upto):
     """Draw, shade and encode every strip; out is (H, W, 3) uint8, the raster aa times.
     upto < 3 stops each strip early, for benchmarks (frame.draw). mats, lights: the
     material and light tables (shading.MATERIAL_COLUMNS, LIGHT_COLUMNS); smaps, sdata,
-    slots, soft, tnrm: the shadow tables (visibility.py); mextra: the extra planes of
+    slots, soft, tnrm, owners, mself: the shadow tables (visibility.py); mextra: the extra planes of
     each material row (raster.py).
 
     (A flat argument list: the parallel loop takes arrays, not tuples of them.)"""
@@ -145,7 +146,7 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
         lin = (lstarts, lbins, seg, ecol)
         scene = (faces, pos, bg, linecol, mats,
                  (ortho, back, dray, unproj, ambient, has_point, eye), lights,
-                 (smaps, sdata, slots, soft, tnrm))
+                 (smaps, sdata, slots, soft, tnrm, owners, mself))
         encoding = (srgb, printer, lut, thresholds)
         buf = (zbuf[t], ibuf[t], cbuf[t], abuf[t], ebuf[t], rowbuf[t], acc[t], fs[t])
         strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export,

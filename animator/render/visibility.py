@@ -35,12 +35,16 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from animator.render.raster import TILE_EMPTY, TILE_SHIFT
+
 # the map table's columns
 MP_OFFSET, MP_SIZE, MP_ORTHO = 0, 1, 2
 MP_VIEW = 3  # 12: the 3x4 view matrix (rows X, Y, Z) on points relative to the eye
-MP_PROJ = 15  # 6: ortho x0, ku, y1, kv, a, b (u = (X - x0) ku, v = (y1 - Y) kv,
-#               s = a (-Z) + b); perspective t (tan of the half field of view), near
-MAP_WIDTH = 21
+MP_PROJ = 15  # 8: orthographic x0, ku, y1, kv, a, b (u = (X - x0) ku, v = (y1 - Y) kv,
+#               s = a (-Z) + b), a / ku (a texel's depth in s), a / kv; perspective t
+#               (tan of the half field of view), near, 1 / t, 2 t / size, 0, 0, 0, 0
+MP_TILES = 23  # where its tiles' owners are in the frame's owner buffer
+MAP_WIDTH = 24
 # the slot table's columns
 SL_LIGHT, SL_MAP, SL_MAPS, SL_DIRECTIONAL = 0, 1, 2, 3
 SL_POS = 4  # 3: the light's position relative to the eye
@@ -51,143 +55,249 @@ SLOT_WIDTH = 10
 BIAS_TEXELS = 0.5
 BIAS_SLOPE = 0.25
 TAN_MAX = 12.0
-_COS_MIN = 1.0 / np.sqrt(1.0 + TAN_MAX * TAN_MAX)
+GROUP = 8  # points whose tiles visibility_rows checks together
 
 
-def empty_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray]:
+def empty_tables() -> tuple:
     """The shadow tables of a frame without shadow maps: the map table, the texels, the
-    slot table, the softness, and each raster triangle's unit face normal as seen
-    (float32 (R, 3); frame.py fills it in once the triangles are set up)."""
+    slot table, the softness, each raster triangle's unit face normal as seen (float32
+    (R, 3); frame.py fills it in once the triangles are set up), the maps' tile owners
+    (int32, raster.depth_strip), and per material row whether its object cannot shadow
+    itself (int8: a plane, a convex closed mesh)."""
     return (np.zeros((0, MAP_WIDTH)), np.zeros(0, np.float32), np.zeros((0, SLOT_WIDTH)), 0.0,
-            np.zeros((0, 3), np.float32))
+            np.zeros((0, 3), np.float32), np.zeros(0, np.int32), np.zeros(0, np.int8))
 
 
 @njit(inline="always")
 def no_shadows():
     """empty_tables(), inside a kernel."""
     return (np.zeros((0, MAP_WIDTH)), np.zeros(0, np.float32), np.zeros((0, SLOT_WIDTH)), 0.0,
-            np.zeros((0, 3), np.float32))
+            np.zeros((0, 3), np.float32), np.zeros(0, np.int32), np.zeros(0, np.int8))
 
 
 @njit(inline="always")
-def _filtered(sdata, off, size, u, v, thr, gu, gv, rad):
-    """The share of the box of half-width rad (texels) around (u, v) whose texels hold
-    a depth >= the threshold there, thr + (texel center - (u, v)) . (gu, gv); texels
-    outside the map are lit."""
-    if rad <= 0.0:
-        i = np.int64(np.floor(u))
-        j = np.int64(np.floor(v))
-        if i < 0 or j < 0 or i >= size or j >= size:
-            return 1.0
-        t = thr + ((i + 0.5) - u) * gu + ((j + 0.5) - v) * gv
-        return 1.0 if sdata[np.uint64(off + j * size + i)] >= t else 0.0
-    u0 = u - rad
-    u1 = u + rad
-    v0 = v - rad
-    v1 = v + rad
-    i0 = np.int64(np.floor(u0))
-    i1 = np.int64(np.floor(u1))
-    j0 = np.int64(np.floor(v0))
-    j1 = np.int64(np.floor(v1))
-    acc = 0.0
-    for j in range(j0, j1 + 1):
-        wy = min(j + 1.0, v1) - max(float(j), v0)
-        if j < 0 or j >= size:
-            acc += wy * (u1 - u0)
-            continue
-        row = off + j * size
-        tj = thr + ((j + 0.5) - v) * gv
-        for i in range(i0, i1 + 1):
-            wx = min(i + 1.0, u1) - max(float(i), u0)
-            if i < 0 or i >= size:
-                acc += wx * wy
+def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me):
+    """The share in [0, 1] of shadow slot `slot`'s light that reaches each of n points
+    P (px, py, pz: float32 rows, relative to the eye) on a face of unit normal N (nx,
+    ny, nz: the face's own, as the map holds it, not a smooth normal), through its
+    map (sh: the map table, the texels, the slot table, the softness, ...), into out.
+    Where the light does not reach anyway (dif or kk not above 0: facing away, outside
+    a spot's cone) it is not looked up, unless `every`; on a face turned away from the
+    light it is 1 (no face shadows itself, and its smooth lighting fades out there).
+    `me`: the points' material row if their object cannot shadow itself (else -3):
+    where the filter's box lies in tiles of the map only `me` drew in, or nothing did
+    (raster.depth_strip's owners), the point is lit without looking at a texel.
+
+    One loop, every array access inline in it: a helper taking the arrays would count
+    their references at each point, atomically, from every thread."""
+    smaps = sh[0]
+    sdata = sh[1]
+    slots = sh[2]
+    rad = sh[3]
+    owners = sh[5]
+    first = np.int64(slots[slot, SL_MAP])
+    cube = slots[slot, SL_MAPS] == 6.0
+    lpx, lpy, lpz = slots[slot, SL_POS], slots[slot, SL_POS + 1], slots[slot, SL_POS + 2]
+    slope = BIAS_SLOPE * (rad + 1.0)
+    area = 1.0 / (4.0 * rad * rad) if rad > 0.0 else 1.0
+    small = 2.0 * rad < (1 << TILE_SHIFT) - 1  # the filter's box spans at most 2 tiles
+    if not cube:
+        # first GROUP points at a time: where the filter boxes of all of them lie in
+        # tiles that nobody or only `me` drew in, they are lit (most of a scene), and
+        # are marked so (2) for the loop below
+        r = np.uint64(first)
+        ortho = smaps[r, MP_ORTHO] != 0.0
+        size = np.int64(smaps[r, MP_SIZE])
+        nt = (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT
+        tbase = np.int64(smaps[r, MP_TILES])
+        near = smaps[r, 16]
+        for g0 in range(0, n, GROUP):
+            g1 = min(g0 + GROUP, n)
+            ulo, uhi, vlo, vhi = np.inf, -np.inf, np.inf, -np.inf
+            seen = True
+            for k in range(g0, g1):
+                out[k] = np.float32(0.0)
+                qx, qy, qz = np.float64(px[k]), np.float64(py[k]), np.float64(pz[k])
+                X = smaps[r, 3] * qx + smaps[r, 4] * qy + smaps[r, 5] * qz + smaps[r, 6]
+                Y = smaps[r, 7] * qx + smaps[r, 8] * qy + smaps[r, 9] * qz + smaps[r, 10]
+                if ortho:
+                    u = (X - smaps[r, 15]) * smaps[r, 16]
+                    v = (smaps[r, 17] - Y) * smaps[r, 18]
+                else:
+                    Z = smaps[r, 11] * qx + smaps[r, 12] * qy + smaps[r, 13] * qz + smaps[r, 14]
+                    seen &= -Z > near
+                    kw = smaps[r, 17] / max(-Z, near)
+                    u = (X * kw + 1.0) * 0.5 * size
+                    v = (1.0 - Y * kw) * 0.5 * size
+                ulo, uhi = min(ulo, u), max(uhi, u)
+                vlo, vhi = min(vlo, v), max(vhi, v)
+            if not seen:
                 continue
-            if sdata[np.uint64(row + i)] >= tj + ((i + 0.5) - u) * gu:
-                acc += wx * wy
-    return acc / ((u1 - u0) * (v1 - v0))
-
-
-@njit(inline="always")
-def _clamped(gx, gy, limit):
-    """(gx, gy) scaled down to length `limit` if longer."""
-    g = np.sqrt(gx * gx + gy * gy)
-    if g > limit:
-        f = limit / g
-        return gx * f, gy * f
-    return gx, gy
-
-
-@njit(inline="always")
-def visibility(slot, px, py, pz, nx, ny, nz, sh):
-    """The share in [0, 1] of shadow slot `slot`'s light that reaches the point P
-    (px, py, pz: relative to the eye) on a face of unit normal N (the face's own, as
-    the map holds it, not a smooth normal), through its map (sh: the map table, the
-    texels, the slot table, the softness, ...). 1 on a face turned away from the light:
-    no face shadows itself, and its smooth lighting fades out there."""
-    smaps, sdata, slots, rad = sh[0], sh[1], sh[2], sh[3]
-    if slots[slot, SL_DIRECTIONAL] != 0.0:
-        lx, ly, lz = slots[slot, SL_DIR], slots[slot, SL_DIR + 1], slots[slot, SL_DIR + 2]
-    else:
-        lx = px - slots[slot, SL_POS]
-        ly = py - slots[slot, SL_POS + 1]
-        lz = pz - slots[slot, SL_POS + 2]
-        d = np.sqrt(lx * lx + ly * ly + lz * lz)
-        if not d > 0.0:
-            return 1.0
-        lx /= d
-        ly /= d
-        lz /= d
-    c = -(nx * lx + ny * ly + nz * lz)
-    if not c > 0.0:
-        return 1.0
-    c = max(c, _COS_MIN)
-    tan = np.sqrt(max(1.0 - c * c, 0.0)) / c
-    row = np.int64(slots[slot, SL_MAP])
-    if slots[slot, SL_MAPS] == 6.0:  # a cube: the face the direction points into most
-        ax, ay, az = abs(lx), abs(ly), abs(lz)
-        if ax >= ay and ax >= az:
-            row += 0 if lx > 0.0 else 1
-        elif ay >= az:
-            row += 2 if ly > 0.0 else 3
+            tx0 = min(max(np.int64(np.floor(ulo - rad)) >> TILE_SHIFT, 0), nt - 1)
+            tx1 = min(max(np.int64(np.floor(uhi + rad)) >> TILE_SHIFT, 0), nt - 1)
+            ty0 = min(max(np.int64(np.floor(vlo - rad)) >> TILE_SHIFT, 0), nt - 1)
+            ty1 = min(max(np.int64(np.floor(vhi + rad)) >> TILE_SHIFT, 0), nt - 1)
+            if (tx1 - tx0 + 1) * (ty1 - ty0 + 1) > 16:
+                continue  # spread over the map: point by point
+            alone = True
+            for ty in range(ty0, ty1 + 1):
+                for tx in range(tx0, tx1 + 1):
+                    who = owners[np.uint64(tbase + ty * nt + tx)]
+                    alone &= (who == TILE_EMPTY) | (who == me)
+            if alone:
+                for k in range(g0, g1):
+                    out[k] = np.float32(2.0)
+    for k in range(n):
+        if not cube and out[k] == np.float32(2.0):
+            out[k] = np.float32(1.0)
+            continue
+        out[k] = np.float32(1.0)
+        if not every and not (dif[k] > 0.0 and kk[k] > 0.0):
+            continue
+        qx, qy, qz = np.float64(px[k]), np.float64(py[k]), np.float64(pz[k])
+        mx, my, mz = np.float64(nx[k]), np.float64(ny[k]), np.float64(nz[k])
+        row = first
+        if cube:  # the face the direction from the light points into most
+            lx, ly, lz = qx - lpx, qy - lpy, qz - lpz
+            ax, ay, az = abs(lx), abs(ly), abs(lz)
+            if ax >= ay and ax >= az:
+                row += 0 if lx > 0.0 else 1
+            elif ay >= az:
+                row += 2 if ly > 0.0 else 3
+            else:
+                row += 4 if lz > 0.0 else 5
+        r = np.uint64(row)
+        X = smaps[r, 3] * qx + smaps[r, 4] * qy + smaps[r, 5] * qz + smaps[r, 6]
+        Y = smaps[r, 7] * qx + smaps[r, 8] * qy + smaps[r, 9] * qz + smaps[r, 10]
+        Z = smaps[r, 11] * qx + smaps[r, 12] * qy + smaps[r, 13] * qz + smaps[r, 14]
+        size = np.int64(smaps[r, MP_SIZE])
+        off = np.int64(smaps[r, MP_OFFSET])
+        ortho = smaps[r, MP_ORTHO] != 0.0
+        iw = 1.0
+        if ortho:
+            u = (X - smaps[r, 15]) * smaps[r, 16]
+            v = (smaps[r, 17] - Y) * smaps[r, 18]
         else:
-            row += 4 if lz > 0.0 else 5
-    r = np.uint64(row)
-    X = smaps[r, 3] * px + smaps[r, 4] * py + smaps[r, 5] * pz + smaps[r, 6]
-    Y = smaps[r, 7] * px + smaps[r, 8] * py + smaps[r, 9] * pz + smaps[r, 10]
-    Z = smaps[r, 11] * px + smaps[r, 12] * py + smaps[r, 13] * pz + smaps[r, 14]
-    NX = smaps[r, 3] * nx + smaps[r, 4] * ny + smaps[r, 5] * nz
-    NY = smaps[r, 7] * nx + smaps[r, 8] * ny + smaps[r, 9] * nz
-    NZ = smaps[r, 11] * nx + smaps[r, 12] * ny + smaps[r, 13] * nz
-    size = np.int64(smaps[r, MP_SIZE])
-    off = np.int64(smaps[r, MP_OFFSET])
-    margin = BIAS_TEXELS + BIAS_SLOPE * (rad + 1.0) * tan
-    if smaps[r, MP_ORTHO] != 0.0:
-        x0, ku, y1, kv = smaps[r, 15], smaps[r, 16], smaps[r, 17], smaps[r, 18]
-        a, b = smaps[r, 19], smaps[r, 20]
-        u = (X - x0) * ku
-        v = (y1 - Y) * kv
-        s = a * (-Z) + b
-        # the plane's depth per unit of light-space X and Y, at most TAN_MAX
-        gx, gy = 0.0, 0.0
-        if NZ > 0.0:
-            gx, gy = _clamped(NX / NZ, NY / NZ, TAN_MAX)
-        texel = max(1.0 / ku, 1.0 / kv)
-        return _filtered(sdata, off, size, u, v, s - a * texel * margin, a * gx / ku,
-                         -a * gy / kv, rad)
-    w = -Z
-    t, near = smaps[r, 15], smaps[r, 16]
-    if not w > near:
-        return 1.0
-    iwt = 1.0 / (w * t)
-    u = (X * iwt + 1.0) * 0.5 * size
-    v = (1.0 - Y * iwt) * 0.5 * size
-    s = -near / w
-    texel = 2.0 * t * w / size
-    ds = near / (w * w)  # ds / dw
-    # s is affine in (u, v) over the plane N . Q = N . P: its slope per texel
-    cq = NX * X + NY * Y + NZ * Z
-    gu, gv = 0.0, 0.0
-    if cq < 0.0:
-        k = near * t * (2.0 / size) / cq
-        gu, gv = _clamped(-NX * k, NY * k, ds * texel * TAN_MAX)
-    return _filtered(sdata, off, size, u, v, s - ds * texel * margin, gu, gv, rad)
+            if not -Z > smaps[r, 16]:  # at or behind the near plane: nothing casts there
+                continue
+            iw = -1.0 / Z
+            kw = smaps[r, 17] * iw
+            u = (X * kw + 1.0) * 0.5 * size
+            v = (1.0 - Y * kw) * 0.5 * size
+        # the tiles under the filter's box: drawn by nobody, or by the point's own object
+        # (which cannot shadow itself): lit
+        nt = (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT
+        # (truncation is the floor above 0, and below it the tile is clamped to 0 anyway)
+        tx0 = min(max(np.int64(u - rad) >> TILE_SHIFT, 0), nt - 1)
+        tx1 = min(max(np.int64(u + rad) >> TILE_SHIFT, 0), nt - 1)
+        ty0 = min(max(np.int64(v - rad) >> TILE_SHIFT, 0), nt - 1)
+        ty1 = min(max(np.int64(v + rad) >> TILE_SHIFT, 0), nt - 1)
+        tbase = np.int64(smaps[r, MP_TILES])
+        if small:  # at most 2 x 2 tiles: the four corners' (no loop, no branch)
+            a0 = owners[np.uint64(tbase + ty0 * nt + tx0)]
+            a1 = owners[np.uint64(tbase + ty0 * nt + tx1)]
+            a2 = owners[np.uint64(tbase + ty1 * nt + tx0)]
+            a3 = owners[np.uint64(tbase + ty1 * nt + tx1)]
+            alone = (((a0 == TILE_EMPTY) | (a0 == me)) & ((a1 == TILE_EMPTY) | (a1 == me))
+                     & ((a2 == TILE_EMPTY) | (a2 == me)) & ((a3 == TILE_EMPTY) | (a3 == me)))
+        else:
+            alone = True
+            for ty in range(ty0, ty1 + 1):
+                for tx in range(tx0, tx1 + 1):
+                    who = owners[np.uint64(tbase + ty * nt + tx)]
+                    alone &= (who == TILE_EMPTY) | (who == me)
+        if alone:
+            continue
+        NX = smaps[r, 3] * mx + smaps[r, 4] * my + smaps[r, 5] * mz
+        NY = smaps[r, 7] * mx + smaps[r, 8] * my + smaps[r, 9] * mz
+        NZ = smaps[r, 11] * mx + smaps[r, 12] * my + smaps[r, 13] * mz
+        if ortho:
+            # the light travels along -Z: N's Z is cos theta; the plane's depth per unit
+            # of X and Y is (NX, NY) / NZ, of length tan theta (at most TAN_MAX)
+            if not NZ > 0.0:
+                continue
+            inv = 1.0 / NZ
+            gx = NX * inv
+            gy = NY * inv
+            tan = np.sqrt(gx * gx + gy * gy)
+            if tan > TAN_MAX:
+                f = TAN_MAX / tan
+                gx *= f
+                gy *= f
+                tan = TAN_MAX
+            dt = smaps[r, 21]  # a texel's depth, in s
+            thr = smaps[r, 19] * (-Z) + smaps[r, 20] - dt * (BIAS_TEXELS + slope * tan)
+            gu = gx * dt
+            gv = -gy * smaps[r, 22]
+        else:
+            # perspective: the light at the view's origin, looking down -Z
+            cq = NX * X + NY * Y + NZ * Z  # N . Q, < 0 where the face turns to the light
+            near = smaps[r, 16]
+            if not cq < 0.0:
+                continue
+            icq = 1.0 / cq
+            # tan theta, from cos theta = -N.Q / |Q|
+            tan = min(np.sqrt(max((X * X + Y * Y + Z * Z) * icq * icq - 1.0, 0.0)), TAN_MAX)
+            dt = near * iw * smaps[r, 18]  # a texel's depth at the point, in s = -near / w
+            # s is affine in (u, v) over the plane N . X = N . Q: its slope per texel
+            g = near * smaps[r, 18] * icq
+            gu = -NX * g
+            gv = NY * g
+            limit = dt * TAN_MAX
+            g2 = gu * gu + gv * gv
+            if g2 > limit * limit:
+                f = limit / np.sqrt(g2)
+                gu *= f
+                gv *= f
+            thr = -near * iw - dt * (BIAS_TEXELS + slope * tan)
+        # the filter: the share of the box of half-width rad around (u, v) whose texels
+        # hold a depth >= the threshold at their centers, thr + (center - (u, v)).(gu, gv)
+        if rad <= 0.0:
+            i = np.int64(np.floor(u))
+            j = np.int64(np.floor(v))
+            if i >= 0 and j >= 0 and i < size and j < size:
+                t = thr + ((i + 0.5) - u) * gu + ((j + 0.5) - v) * gv
+                if not sdata[np.uint64(off + j * size + i)] >= t:
+                    out[k] = np.float32(0.0)
+            continue
+        u0, u1, v0, v1 = u - rad, u + rad, v - rad, v + rad
+        i0 = np.int64(np.floor(u0))
+        i1 = np.int64(np.floor(u1))
+        j0 = np.int64(np.floor(v0))
+        j1 = np.int64(np.floor(v1))
+        fi0 = float(i0)
+        fj0 = float(j0)
+        t00 = thr + ((fi0 + 0.5) - u) * gu + ((fj0 + 0.5) - v) * gv
+        acc = 0.0
+        if i0 >= 0 and j0 >= 0 and i1 < size and j1 < size:  # inside: no test per texel
+            fj = fj0
+            tj = t00
+            for j in range(j0, j1 + 1):
+                wy = min(fj + 1.0, v1) - max(fj, v0)
+                base = np.uint64(off + j * size)
+                fi = fi0
+                t = tj
+                racc = 0.0
+                for i in range(i0, i1 + 1):
+                    wx = min(fi + 1.0, u1) - max(fi, u0)
+                    racc += wx if sdata[base + np.uint64(i)] >= t else 0.0
+                    fi += 1.0
+                    t += gu
+                acc += wy * racc
+                fj += 1.0
+                tj += gv
+        else:  # by the map's edge: texels outside it are lit
+            for j in range(j0, j1 + 1):
+                fj = float(j)
+                wy = min(fj + 1.0, v1) - max(fj, v0)
+                if j < 0 or j >= size:
+                    acc += wy * (u1 - u0)
+                    continue
+                tj = t00 + (fj - fj0) * gv
+                for i in range(i0, i1 + 1):
+                    fi = float(i)
+                    wx = min(fi + 1.0, u1) - max(fi, u0)
+                    if i < 0 or i >= size or sdata[np.uint64(off + j * size + i)] >= \
+                            tj + (fi - fi0) * gu:
+                        acc += wx * wy
+        out[k] = np.float32(acc * area)
