@@ -261,43 +261,54 @@ def baseline(runs: int, medians: dict[str, float]) -> None:
 
 def shadow_figures(runs: int) -> None:
     """Each shadow scene with and without shadows, drawn in turn (so that a change in
-    the machine's load hits both alike), and the shadow-map pass alone (frame.draw's
-    `shadows` stage)."""
+    the machine's load hits both alike): still (the maps are kept from frame to frame)
+    and turning (every object turns a little each frame: every map is drawn again);
+    and the shadow-map pass alone (frame.draw's `shadows` stage), drawn and kept."""
     from animator.render import render
     from animator.render.frame import draw
     from animator.render.pipeline import workspace
-    from frame_scenes import shadow_scenes
+    from frame_scenes import shadow_scenes, turned
 
     shadowed, plain = shadow_scenes(True), shadow_scenes(False)
     print()
     print(f"Shadows (1280x720, Phong, map 2048, softness 1; median of {runs} after a "
-          "warm-up, the two drawn in turn)")
-    print(f"{'scene':<14}{'faces':>8}{'no shadows ms':>15}{'shadows ms':>12}{'ratio':>8}"
-          f"{'map pass ms':>13}   (goal: ratio <= 1.6, map included)")
+          "warm-up, the two drawn in turn; goal: ratio <= 1.6, map included)")
+    print(f"{'scene':<22}{'faces':>8}{'no shadows ms':>15}{'shadows ms':>12}{'ratio':>8}")
     for name in shadowed:
-        with_maps, without = shadowed[name], plain[name]
-        render(with_maps)
-        render(without)
-        a, b = [], []
-        for _ in range(runs):
-            t0 = time.perf_counter()
-            render(without)
-            t1 = time.perf_counter()
-            render(with_maps)
-            t2 = time.perf_counter()
-            a.append(t1 - t0)
-            b.append(t2 - t1)
+        for motion in ("still", "turning"):
+            if motion == "still":
+                with_maps = [shadowed[name]] * (runs + 1)
+                without = [plain[name]] * (runs + 1)
+            else:
+                with_maps = [turned(shadowed[name], 0.5 * k) for k in range(runs + 1)]
+                without = [turned(plain[name], 0.5 * k) for k in range(runs + 1)]
+            render(with_maps[0])
+            render(without[0])
+            a, b = [], []
+            for x, y in zip(without[1:], with_maps[1:]):
+                t0 = time.perf_counter()
+                render(x)
+                t1 = time.perf_counter()
+                render(y)
+                t2 = time.perf_counter()
+                a.append(t1 - t0)
+                b.append(t2 - t1)
+            faces = sum(len(o.faces) for o in with_maps[0].objects)
+            ratio = statistics.median(y / x for x, y in zip(a, b))
+            print(f"{name + ', ' + motion:<22}{faces:>8}{1e3 * statistics.median(a):>15.2f}"
+                  f"{1e3 * statistics.median(b):>12.2f}{ratio:>8.2f}")
         ws = workspace()
-        maps = []
+        kept, drawn = [], []
         for _ in range(runs):
             times: dict[str, float] = {}
-            draw(with_maps, ws, times=times)
-            maps.append(times["shadows"])
-        faces = sum(len(o.faces) for o in with_maps.objects)
-        ms_a, ms_b = 1e3 * statistics.median(a), 1e3 * statistics.median(b)
-        ratio = statistics.median(y / x for x, y in zip(a, b))
-        print(f"{name:<14}{faces:>8}{ms_a:>15.2f}{ms_b:>12.2f}{ratio:>8.2f}"
-              f"{1e3 * statistics.median(maps):>13.2f}")
+            draw(shadowed[name], ws, times=times)
+            kept.append(times["shadows"])
+            ws.shadow_memo.clear()  # the next draw draws every map
+            times = {}
+            draw(shadowed[name], ws, times=times)
+            drawn.append(times["shadows"])
+        print(f"{'':<22}map pass alone: {1e3 * statistics.median(drawn):.2f} ms drawn, "
+              f"{1e3 * statistics.median(kept):.2f} ms kept")
 
 
 # ---------------------------------------------------------------- scaling

@@ -19,11 +19,14 @@ def write(tmp_path, text: str):
     return path
 
 
-def fails_at(tmp_path, text: str, line: int, col: int, *fragments: str) -> None:
+def fails_at(tmp_path, text: str, line: int, at: str, *fragments: str) -> None:
+    """Loading `text` fails at `line`, in the column where `at` is first written on it,
+    with every fragment in the message."""
     path = write(tmp_path, text)
     with pytest.raises(StoryboardError) as info:
         load(path)
     err = info.value
+    col = text.splitlines()[line - 1].index(at) + 1
     assert (err.location.line, err.location.col) == (line, col), str(err)
     for fragment in fragments:
         assert fragment in err.message, f"{fragment!r} not in {err.message!r}"
@@ -87,79 +90,81 @@ def test_emission_is_keyed_as_a_color(tmp_path):
     assert state.objects[0].material.emission_strength == 2.0
 
 
-# each light below is line 5 of its storyboard (small_board's lights section)
-@pytest.mark.parametrize("light, col, fragment", [
-    ("{type: spot, outer_angle: 0}", 30, "outer_angle must be in (0, 90] degrees, got 0"),
-    ("{type: spot, outer_angle: 91}", 30, "in (0, 90] degrees"),
-    ("{type: spot, inner_angle: -1}", 30, "inner_angle must be in [0, 90) degrees"),
-    ("{type: spot, inner_angle: 90}", 30, "in [0, 90) degrees"),
-    ("{type: spot, inner_angle: 30, outer_angle: 20}", 47,
+# each light below is line 5 of its storyboard (small_board's lights section); the
+# error points at the first place the second item is written on it
+@pytest.mark.parametrize("light, at, fragment", [
+    ("{type: spot, outer_angle: 0}", "0}", "outer_angle must be in (0, 90] degrees, got 0"),
+    ("{type: spot, outer_angle: 91}", "91", "in (0, 90] degrees"),
+    ("{type: spot, inner_angle: -1}", "-1", "inner_angle must be in [0, 90) degrees"),
+    ("{type: spot, inner_angle: 90}", "90", "in [0, 90) degrees"),
+    ("{type: spot, inner_angle: 30, outer_angle: 20}", "20",
      "outer_angle (20) must be above its inner_angle (30)"),
-    ("{type: spot, inner_angle: 50}", 30, "outer_angle (45) must be above its inner_angle (50)"),
-    ("{type: spot, outer_angle: wide}", 30, "must be a number"),
-    ("{type: spot, outer_angel: 30}", 17, "did you mean 'outer_angle'"),
-    ("{type: spot, range: 0}", 24, "greater than 0"),
-    ("{type: point, inner_angle: 10}", 17, "a point light, so it has no inner_angle"),
-    ("{type: directional, outer_angle: 10}", 24, "is directional, so it has no outer_angle"),
-    ("{type: spot, shadows: yes please}", 26, "shadows must be true or false"),
-    ("{type: spot, shadow: true}", 17, "did you mean 'shadows'"),
-    ("{type: laser}", 17, "'directional', 'point' or 'spot'"),
+    ("{type: spot, inner_angle: 50}", "50",
+     "outer_angle (45) must be above its inner_angle (50)"),
+    ("{type: spot, outer_angle: wide}", "wide", "must be a number"),
+    ("{type: spot, outer_angel: 30}", "outer_angel", "did you mean 'outer_angle'"),
+    ("{type: spot, range: 0}", "0}", "greater than 0"),
+    ("{type: point, inner_angle: 10}", "inner_angle", "a point light, so it has no inner_angle"),
+    ("{type: directional, outer_angle: 10}", "outer_angle",
+     "is directional, so it has no outer_angle"),
+    ("{type: spot, shadows: yes please}", "yes", "shadows must be true or false"),
+    ("{type: spot, shadow: true}", "shadow", "did you mean 'shadows'"),
+    ("{type: laser}", "laser", "'directional', 'point' or 'spot'"),
 ])
-def test_light_mistakes(tmp_path, light, col, fragment):
-    fails_at(tmp_path, small_board(lights={"lamp": _raw(light)}), 5, col, fragment)
+def test_light_mistakes(tmp_path, light, at, fragment):
+    fails_at(tmp_path, small_board(lights={"lamp": _raw(light)}), 5, at, fragment)
 
 
-@pytest.mark.parametrize("render, col, fragment", [
-    ("{shadows: {map_size: 32}}", 31, "render.shadows.map_size must be in [64, 8192]"),
-    ("{shadows: {map_size: 1000.5}}", 31, "whole number"),
-    ("{shadows: {softness: -1}}", 31, "render.shadows.softness must be in [0, 8]"),
-    ("{shadows: {softness: 9}}", 31, "in [0, 8]"),
-    ("{shadows: {softnes: 1}}", 21, "did you mean 'softness'"),
-    ("{shadows: true}", 19, "render.shadows must be a mapping like {map_size: 2048"),
-    ("{shadow: {softness: 1}}", 10, "did you mean 'shadows'"),
+@pytest.mark.parametrize("render, at, fragment", [
+    ("{shadows: {map_size: 32}}", "32", "render.shadows.map_size must be in [64, 8192]"),
+    ("{shadows: {map_size: 1000.5}}", "1000.5", "whole number"),
+    ("{shadows: {softness: -1}}", "-1", "render.shadows.softness must be in [0, 8]"),
+    ("{shadows: {softness: 9}}", "9", "in [0, 8]"),
+    ("{shadows: {softnes: 1}}", "softnes", "did you mean 'softness'"),
+    ("{shadows: true}", "true", "render.shadows must be a mapping like {map_size: 2048"),
+    ("{shadow: {softness: 1}}", "shadow", "did you mean 'shadows'"),
 ])
-def test_render_shadow_mistakes(tmp_path, render, col, fragment):
-    fails_at(tmp_path, small_board(render=_raw(render)), 3, col, fragment)
+def test_render_shadow_mistakes(tmp_path, render, at, fragment):
+    fails_at(tmp_path, small_board(render=_raw(render)), 3, at, fragment)
 
 
-@pytest.mark.parametrize("material, col, fragment", [
-    ("{emission: tomatoe}", 31, "did you mean 'tomato'"),
-    ("{emission: [2, 0, 0]}", 32, "components must be in 0..1"),
-    ("{emission_strength: -1}", 40, "emission_strength must be at least 0"),
-    ("{emmission: red}", 21, "did you mean 'emission'"),
+@pytest.mark.parametrize("material, at, fragment", [
+    ("{emission: tomatoe}", "tomatoe", "did you mean 'tomato'"),
+    ("{emission: [2, 0, 0]}", "2", "components must be in 0..1"),
+    ("{emission_strength: -1}", "-1", "emission_strength must be at least 0"),
+    ("{emmission: red}", "emmission", "did you mean 'emission'"),
 ])
-def test_material_mistakes(tmp_path, material, col, fragment):
-    fails_at(tmp_path, small_board(materials={"glow": _raw(material)}), 5, col, fragment)
+def test_material_mistakes(tmp_path, material, at, fragment):
+    fails_at(tmp_path, small_board(materials={"glow": _raw(material)}), 5, at, fragment)
 
 
-@pytest.mark.parametrize("ball, col, fragment", [
-    ("{cast_shadows: no thanks}", 60, "cast_shadows must be true or false"),
-    ("{receive_shadows: 1}", 63, "receive_shadows must be true or false"),
-    ("{cast_shadow: false}", 46, "did you mean 'cast_shadows'"),
+@pytest.mark.parametrize("ball, at, fragment", [
+    ("cast_shadows: no thanks", "no thanks", "cast_shadows must be true or false"),
+    ("receive_shadows: 2", "2}", "receive_shadows must be true or false"),
+    ("cast_shadow: false", "cast_shadow", "did you mean 'cast_shadows'"),
 ])
-def test_object_mistakes(tmp_path, ball, col, fragment):
-    # the ball's line keeps its mesh and material: its own keys follow them
-    entry = "{mesh: {icosphere: {subdivisions: 1}}, material: {color: tomato}, " + ball[1:]
-    fails_at(tmp_path, small_board(objects={"ball": _raw(entry)}), 5, col, fragment)
+def test_object_mistakes(tmp_path, ball, at, fragment):
+    entry = "{mesh: {icosphere: {subdivisions: 1}}, material: {color: tomato}, " + ball + "}"
+    fails_at(tmp_path, small_board(objects={"ball": _raw(entry)}), 5, at, fragment)
 
 
 def test_a_key_frame_that_closes_the_cone_fails_at_its_key(tmp_path):
     text = small_board(lights={"lamp": {"type": "spot", "inner_angle": 10, "outer_angle": 30}},
                        keyframes=[{"at": "0s"}, {"at": "1s", "lamp": {"inner_angle": 35}}])
-    fails_at(tmp_path, text, 11, 13, "light 'lamp' in key frame at 1s:",
+    fails_at(tmp_path, text, 11, "inner_angle", "light 'lamp' in key frame at 1s:",
              "outer_angle (30) must be above its inner_angle (35)")
 
 
 def test_keying_out_of_range_fails_at_the_key(tmp_path):
     text = small_board(lights={"lamp": {"type": "spot"}},
                        keyframes=[{"at": "0s"}, {"at": "1s", "lamp": {"outer_angle": 120}}])
-    fails_at(tmp_path, text, 11, 26, "in (0, 90] degrees, got 120")
+    fails_at(tmp_path, text, 11, "120", "in (0, 90] degrees, got 120")
 
 
 def test_the_command_line_exits_2_with_the_line(tmp_path, capsys):
     path = write(tmp_path, small_board(lights={"lamp": _raw("{type: spot, outer_angle: 0}")}))
     assert main(["validate", str(path)]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.startswith(f"{path}:5:30: ") and "outer_angle" in err
+    assert err.startswith(f"{path}:5:35: ") and "outer_angle" in err
     assert len(err.splitlines()) == 1
 
