@@ -454,7 +454,7 @@ def explain_light_data(sb: Storyboard, timeline: Timeline, name: str, t: Fractio
     data["bias"] = (f"each texel compared with the receiver's own plane there, less "
                     f"{number(visibility.BIAS_TEXELS)} + "
                     f"{number(visibility.BIAS_SLOPE * (soft + 1))} tan(theta) texels "
-                    f"(theta between the surface's normal and the light; tan at most "
+                    f"(theta between the face and the light; tan at most "
                     f"{number(visibility.TAN_MAX)})")
     data["settings"] = {"map_size": size, "softness": soft}
     return data
