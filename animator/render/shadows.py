@@ -25,13 +25,17 @@ receiver, gets no slot (its light is never shadowed that frame); a frame without
 light with shadows does none of this work.
 
 The depth bias (visibility.py): a receiver-plane bias (each filter texel is compared
-with the receiver's own plane at its center: no acne on flat surfaces, however
+with the receiver's own face's plane at its center: no acne on flat surfaces, however
 steep) and a slope-scaled margin of BIAS_TEXELS + BIAS_SLOPE (softness + 1) tan theta
-texels, tan theta at most TAN_MAX. Chosen on the storyboards in storyboards/: half a
-texel is the least that keeps the faceted spheres' lit sides clean (their smooth
-normals differ from their facets by a few degrees); more pushes the shadow off the
-contact point of a ball on the floor (a ball of radius r leaks light within about
-sqrt(2 r bias) of its contact point).
+texels, tan theta at most TAN_MAX. Chosen on the storyboards in storyboards/ (and the
+tests' grazing planes): the plane takes away what a slope-scaled bias alone would
+need (about (softness + 1/2) sqrt 2 tan theta texels, several texels on a floor lit
+at a slant), so the margin left is small: half a texel for rounding, and a quarter
+texel per texel of filter radius per unit of slope for the curvature between a
+faceted sphere's neighbouring faces. Any more pushes the shadow off the contact point
+of a ball on the floor (a ball of radius r leaks light within about sqrt(2 r bias) of
+its contact point); none shows no acne on the storyboards either, but leaves no room
+for rounding at grazing angles.
 """
 from __future__ import annotations
 

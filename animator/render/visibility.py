@@ -1,34 +1,42 @@
 """Looking a point up in its light's shadow map: the share of the light that reaches it.
 
-The shadow pass (shadows.py) leaves, per frame, three tables the shading reads:
+The shadow pass (shadows.py) leaves, per frame, the tables the shading reads
+(empty_tables says what each is):
 
-- the map table (one float64 row per depth map, MAP_COLUMNS): where its texels are in
-  the frame's one float32 texel buffer, its size, whether it is orthographic, the
-  light's view (a 3x4 matrix taking a point relative to the eye to the light's view
-  space: X right, Y up, the light looking down -Z) and the projection's constants;
-- the slot table (one row per light with a shadow map this frame, SLOT_COLUMNS): the
-  light's row in the light table, its first map and how many (1; 6 for a cube),
+- the map table (one float64 row per depth map, the MP_* columns): where its texels
+  are in the frame's one float32 texel buffer, its size, whether it is orthographic,
+  the light's view (a 3x4 matrix taking a point relative to the eye to the light's
+  view space: X right, Y up, the light looking down -Z), the projection's constants,
+  where its tiles' owners are;
+- the slot table (one row per light with a shadow map this frame, the SL_* columns):
+  the light's row in the light table, its first map and how many (1; 6 for a cube),
   whether it is directional, its position relative to the eye, its direction;
 - the texels: an orthographic map holds z_ndc of the nearest caster (linear in the
   distance along the light), a perspective map -near / w, w the caster's depth along
   the map's axis (also nearer = smaller, and as precise near the light as far from
-  it: float32 keeps 24 bits of 1 / w wherever it is). An empty texel is +inf.
+  it: float32 keeps 24 bits of 1 / w wherever it is). An empty texel is +inf;
+- per tile of 8 x 8 texels, the one object that came nearest in it, TILE_EMPTY or
+  TILE_MIXED (raster.depth_strip), and per object whether it can shadow itself.
 
-`visibility` finds the point's texel coordinates (u, v: texel i covers [i, i + 1]) and
-its own depth s in the map, and filters: the share of the box of side 2 softness
+`visibility_rows` finds a point's texel coordinates (u, v: texel i covers [i, i + 1])
+and its own depth s in the map, and filters: the share of the box of side 2 softness
 texels around (u, v) whose texels hold nothing nearer than the point (each texel's
 test weighed by the area of the box over it; softness 0: the one texel under the
 point). A cube map's face is the one the point's direction from the light points
 into most (its largest coordinate); each face covers a little more than its 90
 degrees, so that the filter's box never leaves it and the faces meet without seams.
+Where the box lies in tiles only the point's own object drew in (and it cannot shadow
+itself: flat, or closed and convex), or nobody did, the point is lit at once.
 
 The depth bias (why a lit surface does not shadow itself): each texel's test compares
-with the depth the point's own plane (through it, normal N) has at that texel's center
-(a receiver-plane depth bias: the slope of the surface as the light sees it, times
-the texel's offset, is taken away exactly on planes), less a slope-scaled margin of
-BIAS_TEXELS + BIAS_SLOPE (softness + 1) tan(theta) texels, theta the angle between N
-and the light (tan theta at most TAN_MAX), which covers what the plane does not: a
-smooth normal on a faceted surface, curvature. `shadows.py` says why these values.
+with the depth the point's own face (through it, its normal N: the plane the map
+holds, not a smooth normal) has at that texel's center (a receiver-plane depth bias:
+the slope of the surface as the light sees it, times the texel's offset, is taken
+away exactly on planes), less a slope-scaled margin of BIAS_TEXELS + BIAS_SLOPE
+(softness + 1) tan(theta) texels, theta the angle between N and the light (tan theta
+at most TAN_MAX), which covers what the plane does not: curvature, rounding. A face
+turned away from the light is lit (v = 1: its lighting has faded out anyway).
+`shadows.py` says why these values.
 """
 from __future__ import annotations
 
