@@ -256,66 +256,82 @@ def _normal_matrices(m3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(inv.transpose(0, 2, 1)), det
 
 
-def _fill(table: np.ndarray, columns: tuple[tuple[str, int], ...], row: int, state,
-          values: dict) -> None:
-    """Row `row` of a renderer table: each column the state's field of its name, or
-    what `values` works out for that name (a function of the state)."""
-    at = 0
+def _fill(table: np.ndarray, columns: tuple[tuple[str, int], ...], states,
+          derived: dict) -> None:
+    """The rows of a renderer table, one per state: a column named in `derived` is what
+    its function gives, `derived[name](states, table, first)` (whole columns, after the
+    others are filled; `first`: name -> first column); every other column holds the
+    states' field of its name. Column by column, one array assignment each: a scene may
+    hold a hundred objects."""
+    n = len(states)
+    first, at = {}, 0
     for name, width in columns:
-        value = values[name](state) if name in values else getattr(state, name)
-        table[row, at:at + width] = value
+        first[name] = at
+        if name not in derived and n:
+            column = [getattr(st, name) for st in states]
+            table[:n, at:at + width] = np.asarray(column, dtype=np.float64).reshape(n, width)
         at += width
+    if n:
+        for name, width in columns:
+            if name in derived:
+                at = first[name]
+                table[:n, at:at + width] = np.asarray(
+                    derived[name](states, table[:n], first), dtype=np.float64).reshape(n, width)
 
 
-def _unit_or_zero(d) -> np.ndarray:
-    d = np.asarray(d, dtype=np.float64)
-    norm = np.linalg.norm(d)
-    return d / norm if norm > 0 else np.zeros(3)
+def _light_direction(lights, table, first) -> np.ndarray:
+    """The unit travel directions (0 where a direction has no length)."""
+    d = np.array([light.direction for light in lights], dtype=np.float64).reshape(-1, 3)
+    norm = np.linalg.norm(d, axis=1, keepdims=True)
+    return np.divide(d, norm, out=np.zeros_like(d), where=norm > 0)
 
 
 #: The light table's worked-out columns (the rest are LightState's fields as they are).
 LIGHT_VALUES = {
-    "type": lambda light: LIGHT_CODES[light.type],
-    "direction": lambda light: _unit_or_zero(light.direction),
-    "color": lambda light: np.asarray(light.color, dtype=np.float64) * float(light.intensity),
+    "type": lambda lights, table, first: [LIGHT_CODES[light.type] for light in lights],
+    "direction": _light_direction,
+    "color": lambda lights, table, first: (
+        np.array([light.color for light in lights], dtype=np.float64).reshape(-1, 3)
+        * np.array([float(light.intensity) for light in lights])[:, None]),
 }
 
 
 def light_table(lights) -> np.ndarray:
     """A frame's lights (LightStates) as one float64 row each (shading.LIGHT_COLUMNS)."""
     table = np.zeros((len(lights), LIGHT_WIDTH))
-    for j, light in enumerate(lights):
-        _fill(table, LIGHT_COLUMNS, j, light, LIGHT_VALUES)
+    _fill(table, LIGHT_COLUMNS, lights, LIGHT_VALUES)
     return table
-
-
-def _exponent(shininess: float) -> int:
-    """The shininess as a whole exponent (raised by repeated squaring) if it is one up
-    to MAX_EXPONENT, else -1 (raised by `**`)."""
-    return int(shininess) if shininess == math.floor(shininess) and shininess <= MAX_EXPONENT \
-        else -1
 
 
 def material_table(materials, aa: int) -> np.ndarray:
     """The material table, a row per object (one row of zeros if there is none):
     shading.MATERIAL_COLUMNS, from each object's MaterialState (`materials`, in the
-    objects' order; aa: the antialias factor); the shininess kept >= 0,
-    its whole exponent, the shading code, the polygon offset factor (hidden-line faces
-    are pushed back by their depth slope, times the farthest a line pixel's center lies
+    objects' order; aa: the antialias factor); the shininess kept >= 0, its whole
+    exponent (raised by repeated squaring: a whole shininess up to MAX_EXPONENT; else -1,
+    raised by `**`), the shading code, the polygon offset factor (hidden-line faces are
+    pushed back by their depth slope, times the farthest a line pixel's center lies
     from its edge: half the line width, and a margin), 1 for blinn-phong."""
-    def mode(m):
-        return SHADING_CODES[m.shading]
+    def shininess(mats, table, first):
+        return np.maximum([float(m.shininess) for m in mats], 0.0)
 
-    values = {
-        "shininess": lambda m: max(float(m.shininess), 0.0),
-        "exponent": lambda m: _exponent(max(float(m.shininess), 0.0)),
-        "mode": mode,
-        "offset": lambda m: 0.5 * aa + 1.0 if mode(m) == HIDDEN_LINE else 0.0,
-        "blinn": lambda m: 1.0 if mode(m) == BLINN_PHONG else 0.0,
-    }
+    def exponent(mats, table, first):
+        shin = table[:, first["shininess"]]
+        return np.where((shin == np.floor(shin)) & (shin <= MAX_EXPONENT), shin, -1.0)
+
+    def mode(mats, table, first):
+        return [SHADING_CODES[m.shading] for m in mats]
+
+    def offset(mats, table, first):
+        return np.where(table[:, first["mode"]] == HIDDEN_LINE, 0.5 * aa + 1.0, 0.0)
+
+    def blinn(mats, table, first):
+        return table[:, first["mode"]] == BLINN_PHONG
+
+    # (in the columns' order: exponent, offset and blinn read shininess and mode)
     table = np.zeros((max(len(materials), 1), MATERIAL_WIDTH))
-    for k, material in enumerate(materials):
-        _fill(table, MATERIAL_COLUMNS, k, material, values)
+    _fill(table, MATERIAL_COLUMNS, materials, {
+        "shininess": shininess, "exponent": exponent, "mode": mode, "offset": offset,
+        "blinn": blinn})
     return table
 
 
