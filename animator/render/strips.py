@@ -145,5 +145,7 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
                  (ortho, back, dray, unproj, ambient, has_point, eye), lights)
         encoding = (srgb, printer, lut, thresholds)
         buf = (zbuf[t], ibuf[t], cbuf[t], abuf[t], ebuf[t], rowbuf[t], acc[t], fs[t])
-        strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export,
+        # (np.int64: the loop index is int64 where numba types the loop and uint64 in
+        # the parallel body it makes of it; one type compiles strip_pass once, not twice)
+        strip_pass(np.int64(s), aa, S, tri, lin, scene, encoding, bgq, buf, out, export,
                    depth_full, ids_full, upto)
