@@ -1,6 +1,6 @@
 """Curves through keys: smooth, tcb, step, pace: uniform, loops, clamp, rotations, time.
 
-Each test pins one rule of animator.curves / animator.timeline with real values at
+Each test pins one rule of animator.tweening.curves / animator.tweening.track with real values at
 known points (or a published formula); the hypothesis tests check the properties
 for any keys.
 """

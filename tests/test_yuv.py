@@ -1,4 +1,4 @@
-"""animator.yuv: R'G'B' frames to yuv420p planes, BT.709 TV range, as the encoders read them."""
+"""animator.output.yuv: R'G'B' frames to yuv420p planes, BT.709 TV range, as the encoders read them."""
 from __future__ import annotations
 
 import imageio_ffmpeg

@@ -10,7 +10,7 @@ The output is chosen by the target's suffix (:data:`SUFFIXES`, :func:`open_write
   (:class:`PngSequenceWriter`).
 
 The three video formats are written by an ffmpeg process reading raw frames from a
-pipe: yuv420p for MP4 and WebM (converted here by :mod:`animator.yuv`, in parallel,
+pipe: yuv420p for MP4 and WebM (converted here by :mod:`animator.output.yuv`, in parallel,
 half the bytes of RGB), RGB for GIF. Everything above this module talks only to :func:`open_writer` (or
 :func:`write_video`), and asks :func:`format_problem` and :func:`size_problem` what a
 target needs before rendering anything.
@@ -87,7 +87,7 @@ QUALITY: dict[str, X264Settings] = {
     "best": X264Settings("slow", 16),
 }
 
-# Frames reach the MP4 and WebM encoders as yuv420p, converted by animator.yuv with
+# Frames reach the MP4 and WebM encoders as yuv420p, converted by animator.output.yuv with
 # the BT.709 matrix in TV range. `setparams` stamps the matrix, primaries and transfer
 # on the frames: ffmpeg takes the stream's colour description from the frames, so
 # without it the -color_primaries/-color_trc options alone end up "unknown" in the file.
@@ -338,7 +338,7 @@ class VideoWriter(_AllOrNothing):
     suffix = ".mp4"
     #: What the format is called in messages.
     format_name = "MP4"
-    #: What ffmpeg reads from the pipe: yuv420p (converted by animator.yuv) or rgb24.
+    #: What ffmpeg reads from the pipe: yuv420p (converted by animator.output.yuv) or rgb24.
     pix_fmt = "yuv420p"
 
     @staticmethod

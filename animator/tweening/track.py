@@ -9,7 +9,7 @@ Rules (STORYBOARD.md, "Key frames"):
 - after the last key the value holds, or the track loops (`loop: cycle | ping-pong`).
 
 Between two keys the arriving ease re-times the segment (u = ease(p)) and the
-track's curve (animator.curves: linear, step, smooth, tcb; slerp and its spline for
+track's curve (animator.tweening.curves: linear, step, smooth, tcb; slerp and its spline for
 orientations, great circles for directions) gives the value at u. `pace: uniform`
 instead moves along the whole curve at constant speed, eased by the track's own
 ease. `loop: cycle` makes f(t + period) == f(t) for every t after the first key (each
