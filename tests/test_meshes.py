@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from animator.errors import StoryboardError
+from animator.errors import StoryboardError, StoryboardWarning
 from animator.storyboard import load
 from animator.storyboard.mesh_files import parse_obj
 from animator.storyboard.meshes import PRIMITIVES, primitive
@@ -199,8 +199,13 @@ def test_obj_keeps_the_files_vertices_and_winding(tmp_path):
     (tmp_path / "meshes").mkdir()
     (tmp_path / "meshes" / "cube.obj").write_text(BOX_OBJ)
     (tmp_path / "meshes" / "cube.mtl").write_text("newmtl red\nKd 1 0 0\nmap_Kd tex.png\n")
+    from PIL import Image
+
+    Image.new("RGB", (2, 2), "red").save(tmp_path / "meshes" / "tex.png")
     mesh = one_mesh(tmp_path, "{file: meshes/cube.obj}")
     assert mesh.vertices.shape == (8, 3)  # not split along UV seams
+    assert mesh.corner_uvs.shape == (12, 3, 2)  # the UVs are kept per corner
+    assert mesh.texture is not None and mesh.texture.source == "meshes/tex.png"
     assert mesh.vertices[0].tolist() == [-0.5, -0.5, 0.5]
     assert mesh.vertices[7].tolist() == [0.5, -0.5, -0.5]
     assert mesh.faces.shape == (12, 3)
@@ -323,7 +328,9 @@ def test_mtl_textures_outside(tmp_path):
     (folder / "m.mtl").write_text("newmtl a\nmap_Kd tex.png\nbump -bm 1 /etc/bump.png\n")
     mesh_error(folder, "{file: m.obj}", "texture '/etc/bump.png' must be a relative path")
     (folder / "m.mtl").write_text("newmtl a\nmap_Kd textures/tex.png\n")
-    assert len(one_mesh(folder, "{file: m.obj}").faces) == 1  # inside: fine, never read
+    with pytest.warns(StoryboardWarning, match="no texture coordinates"):
+        # inside: fine; with no UVs it is never read
+        assert len(one_mesh(folder, "{file: m.obj}").faces) == 1
 
 
 def _gltf_files(tmp_path):
@@ -485,7 +492,7 @@ def test_morph_errors(tmp_path):
 @pytest.mark.parametrize("written,meant", [("cube", "box"), ("sphere", "icosphere"),
                                            ("{donut: {}}", "torus")])
 def test_common_names_for_primitives_suggest_the_contracts_name(tmp_path, written, meant):
-    from animator.errors import StoryboardError
+    from animator.errors import StoryboardError, StoryboardWarning
     from animator.storyboard import load
 
     path = tmp_path / "x.yaml"

@@ -1,11 +1,15 @@
-"""Render meshes: the topology mesh split along creases, with normals for shading.
+"""Render meshes: the topology mesh split along creases and UV seams, with normals.
 
 The topology mesh (shared vertices and edges, as loaded) is what morphs blend and
 what wireframes draw, each shared edge once. The render mesh gives every face
-corner the vertex of its smoothing fan: corners around a vertex are joined across
-an edge whose two faces meet at no more than the crease angle, so a cube keeps its
-six flat faces under Gouraud while a sphere is smooth. Vertex normals average the
-face normals of a fan weighted by the corner angles, as trimesh weights them.
+corner the vertex of its smoothing fan and its UV: corners around a vertex are joined
+across an edge whose two faces meet at no more than the crease angle (a fan), and a
+fan is split further where its corners' UVs differ (a seam: the texture jumps there,
+the shading does not). So a cube keeps its six flat faces under Gouraud while a sphere
+is smooth, and a sphere's seam is split for its texture without a seam in its light.
+Vertex normals average the face normals of a fan weighted by the corner angles, as
+trimesh weights them; a mesh file's own normals (when they are used) are taken per
+corner instead, and corners with different normals are different render vertices.
 """
 from __future__ import annotations
 
@@ -27,6 +31,13 @@ class RenderMesh:
     faces: np.ndarray  # (M, 3) int32, into the render vertices
     edges: np.ndarray  # (E, 2) int32, topology's unique edges, into render vertices
     face_edges: np.ndarray  # (M, 3) int32: the rows of `edges` of face corners 01, 12, 20
+    # smoothing fans (the vertices whose normals are averaged): corner -> fan, and
+    # render vertex -> fan; a fan is several render vertices where a UV seam runs
+    corner_fan: np.ndarray | None = None  # (M*3,) int64
+    render_to_fan: np.ndarray | None = None  # (N,) int64
+    uvs: np.ndarray | None = None  # (N, 2) float64 per render vertex, or None
+    # (N, 3) float64 unit: the mesh file's normals per render vertex, when used
+    file_normals: np.ndarray | None = None
 
     @property
     def vertex_count(self) -> int:
@@ -36,8 +47,19 @@ class RenderMesh:
         """Render-vertex positions for (possibly morphed) topology vertices."""
         return np.ascontiguousarray(topo_vertices[self.render_to_topo], dtype=np.float64)
 
+    def per_vertex(self, corner_values: np.ndarray) -> np.ndarray:
+        """(M, 3, k) values per face corner -> (N, k) per render vertex (the first
+        corner of each; corners of one render vertex agree by construction)."""
+        flat = np.asarray(corner_values, dtype=np.float64).reshape(len(self.corner_vertex), -1)
+        out = np.empty((self.vertex_count, flat.shape[1]))
+        out[self.corner_vertex[::-1]] = flat[::-1]
+        return out
+
     def normals(self, topo_vertices: np.ndarray) -> np.ndarray:
         """Unit render-vertex normals: angle-weighted face normals of each fan."""
+        fans = self.corner_fan if self.corner_fan is not None else self.corner_vertex
+        count = (int(self.render_to_fan.max()) + 1 if self.render_to_fan is not None
+                 and len(self.render_to_fan) else self.vertex_count)
         tris = topo_vertices[self.topo_faces]
         face_normals = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
         lengths = np.linalg.norm(face_normals, axis=1, keepdims=True)
@@ -45,56 +67,95 @@ class RenderMesh:
                                  where=lengths > 0)
         angles = np.nan_to_num(trimesh.triangles.angles(tris)).reshape(-1)
         weighted = np.repeat(face_normals, 3, axis=0) * angles[:, None]
-        sums = np.zeros((self.vertex_count, 3))
+        sums = np.zeros((count, 3))
         for axis in range(3):
-            sums[:, axis] = np.bincount(self.corner_vertex, weights=weighted[:, axis],
-                                        minlength=self.vertex_count)
+            sums[:, axis] = np.bincount(fans, weights=weighted[:, axis], minlength=count)
+        if self.render_to_fan is not None:
+            sums = sums[self.render_to_fan]
         lengths = np.linalg.norm(sums, axis=1, keepdims=True)
         fallback = np.array([0.0, 1.0, 0.0])
         return np.where(lengths > 1e-300, sums / np.maximum(lengths, 1e-300), fallback)
 
 
-def build_render_mesh(vertices: np.ndarray, faces: np.ndarray, crease_degrees: float) -> RenderMesh:
-    """Split a topology mesh along edges sharper than `crease_degrees` (180: none)."""
+def _first_appearance(labels: np.ndarray) -> np.ndarray:
+    """Labels renumbered 0, 1, ... in order of first appearance (stable output)."""
+    _, first, inverse = np.unique(labels, return_index=True, return_inverse=True, axis=0)
+    order = np.argsort(first)
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return rank[inverse.reshape(-1)].astype(np.int64)
+
+
+def _bits(values: np.ndarray, corners: int) -> np.ndarray:
+    """Float values per corner as int64 bit patterns (exact equality, -0.0 == 0.0)."""
+    flat = np.ascontiguousarray(np.asarray(values, dtype=np.float64).reshape(corners, -1)
+                                + 0.0)
+    return flat.view(np.int64)
+
+
+def build_render_mesh(vertices: np.ndarray, faces: np.ndarray, crease_degrees: float,
+                      corner_uvs: np.ndarray | None = None,
+                      corner_normals: np.ndarray | None = None) -> RenderMesh:
+    """Split a topology mesh along edges sharper than `crease_degrees` (180: none) and
+    along UV seams (`corner_uvs`, (M, 3, 2), where corners of a vertex differ). With
+    `corner_normals` ((M, 3, 3), a mesh file's own) those are the normals: corners are
+    split where they differ, and the crease angle is not used."""
     faces = np.asarray(faces, dtype=np.int64)
     mesh = trimesh.Trimesh(vertices=vertices, faces=faces, process=False, validate=False)
     m = len(faces)
     corners = m * 3
-    pairs = mesh.face_adjacency  # (P, 2) faces sharing an edge
-    shared = mesh.face_adjacency_edges  # (P, 2) the two vertices of that edge
-    angles = mesh.face_adjacency_angles  # (P,) radians between the face normals
-    smooth = angles <= np.radians(crease_degrees) + 1e-9
-    pairs, shared = pairs[smooth], shared[smooth]
-    rows, cols = [], []
-    for side in range(2):  # join the corners of both faces at each shared vertex
-        v = shared[:, side]
-        ka = np.argmax(faces[pairs[:, 0]] == v[:, None], axis=1)
-        kb = np.argmax(faces[pairs[:, 1]] == v[:, None], axis=1)
-        rows.append(pairs[:, 0] * 3 + ka)
-        cols.append(pairs[:, 1] * 3 + kb)
-    rows = np.concatenate(rows) if rows else np.zeros(0, np.int64)
-    cols = np.concatenate(cols) if cols else np.zeros(0, np.int64)
-    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(corners, corners))
-    _, labels = connected_components(graph, directed=False)
-    # number render vertices in order of first appearance, so output is stable
-    _, first, corner_vertex = np.unique(labels, return_index=True, return_inverse=True)
-    order = np.argsort(first)
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
-    corner_vertex = rank[corner_vertex].astype(np.int64)
-    render_to_topo = np.empty(len(order), dtype=np.int64)
+    if corner_normals is not None:
+        fans = faces.reshape(-1)  # no averaging: a fan is a topology vertex
+        corner_fan = _first_appearance(fans)
+    else:
+        pairs = mesh.face_adjacency  # (P, 2) faces sharing an edge
+        shared = mesh.face_adjacency_edges  # (P, 2) the two vertices of that edge
+        angles = mesh.face_adjacency_angles  # (P,) radians between the face normals
+        smooth = angles <= np.radians(crease_degrees) + 1e-9
+        pairs, shared = pairs[smooth], shared[smooth]
+        rows, cols = [], []
+        for side in range(2):  # join the corners of both faces at each shared vertex
+            v = shared[:, side]
+            ka = np.argmax(faces[pairs[:, 0]] == v[:, None], axis=1)
+            kb = np.argmax(faces[pairs[:, 1]] == v[:, None], axis=1)
+            rows.append(pairs[:, 0] * 3 + ka)
+            cols.append(pairs[:, 1] * 3 + kb)
+        rows = np.concatenate(rows) if rows else np.zeros(0, np.int64)
+        cols = np.concatenate(cols) if cols else np.zeros(0, np.int64)
+        graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(corners, corners))
+        _, labels = connected_components(graph, directed=False)
+        # number fans in order of first appearance, so output is stable
+        corner_fan = _first_appearance(labels)
+    key = [corner_fan[:, None]]
+    if corner_uvs is not None:
+        key.append(_bits(corner_uvs, corners))
+    if corner_normals is not None:
+        key.append(_bits(corner_normals, corners))
+    corner_vertex = (corner_fan if len(key) == 1 else
+                     _first_appearance(np.concatenate(key, axis=1)))
+    count = int(corner_vertex.max()) + 1 if corners else 0
+    render_to_topo = np.empty(count, dtype=np.int64)
     render_to_topo[corner_vertex] = faces.reshape(-1)
+    render_to_fan = np.empty(count, dtype=np.int64)
+    render_to_fan[corner_vertex] = corner_fan
     # wireframe edges: each topology edge once, at one render copy of each vertex
     representative = np.zeros(len(vertices), dtype=np.int64)
     representative[faces.reshape(-1)[::-1]] = corner_vertex[::-1]
     edges = representative[mesh.edges_unique].astype(np.int32)
     # which edges each face has (for wireframes that cull back faces)
     face_edges = np.asarray(mesh.faces_unique_edges, dtype=np.int32).reshape(m, 3)
-    return RenderMesh(
+    render = RenderMesh(
         topo_faces=faces,
         corner_vertex=corner_vertex,
         render_to_topo=render_to_topo,
         faces=corner_vertex.reshape(m, 3).astype(np.int32),
         edges=np.ascontiguousarray(edges),
         face_edges=np.ascontiguousarray(face_edges),
+        corner_fan=corner_fan,
+        render_to_fan=render_to_fan,
     )
+    uvs = render.per_vertex(corner_uvs) if corner_uvs is not None else None
+    normals = render.per_vertex(corner_normals) if corner_normals is not None else None
+    from dataclasses import replace
+
+    return replace(render, uvs=uvs, file_normals=normals)

@@ -18,6 +18,8 @@ set resolutions the contract leaves open:
     plane      size [10, 10] (x, z; or one number)            (XZ plane, faces +Y)
 
 Limits: subdivisions 0..8; segments, rings and sections 3..1024; sizes and radii > 0.
+
+Every primitive has the contract's UVs, per face corner (primitive_uvs.py).
 """
 from __future__ import annotations
 
@@ -32,6 +34,7 @@ from animator.storyboard import units
 from animator.storyboard.mesh_files import MAX_FACES, load_mesh_file, make_mesh
 from animator.storyboard.model import Mesh
 from animator.storyboard.names import one_of, suggestion
+from animator.storyboard.primitive_uvs import primitive_uvs
 from animator.storyboard.yaml_source import Map, Node, Scalar, kind_name, render
 
 __all__ = ["PRIMITIVES", "primitive", "load_mesh_file", "mesh_from_node", "MeshCache"]
@@ -172,7 +175,8 @@ def primitive(name: str, **params) -> Mesh:
         raise TypeError(f"{name} takes no parameter(s) {sorted(unknown)}")
     vertices, faces = _BUILDERS[name](**values)
     source = f"{name}(" + ", ".join(f"{k}={_fmt(v)}" for k, v in values.items()) + ")"
-    return make_mesh(vertices, faces, source)
+    return make_mesh(vertices, faces, source,
+                     corner_uvs=primitive_uvs(name, values, vertices, faces))
 
 
 # ---------------------------------------------------------------- reading specs

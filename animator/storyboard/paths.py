@@ -11,7 +11,9 @@ Each check returns None when the path is fine, or a message saying what is wrong
 from __future__ import annotations
 
 import json
+import os
 import re
+import stat
 import struct
 from pathlib import Path, PurePosixPath, PureWindowsPath
 from urllib.parse import unquote, urlsplit
@@ -51,6 +53,64 @@ def check_relative_inside(text: str, base: Path, folder: Path, what: str) -> str
     return None
 
 
+class NotRegularFile(OSError):
+    """A FIFO, socket or device where a file was expected."""
+
+
+def read_regular(path: Path, read: bool = True) -> bytes:
+    """The bytes of `path` (b"" unless `read`) if it is a regular file (symlinks
+    followed). It is opened without blocking and checked before anything is read, so a
+    FIFO cannot hang the load; NotRegularFile if it is not a regular file, OSError if it
+    cannot be read."""
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise NotRegularFile(f"{path} is not a regular file")
+        if not read:
+            return b""
+        chunks = []
+        while chunk := os.read(fd, 1 << 20):
+            chunks.append(chunk)
+        return b"".join(chunks)
+    finally:
+        os.close(fd)
+
+
+class FileProblem(Exception):
+    """A file a storyboard names that cannot be used (the message says why)."""
+
+
+def regular_inside(text: str, base: Path, folder: Path, what: str, *, read: bool = True
+                   ) -> bytes:
+    """The bytes of the file `text` (relative to `base`; b"" unless `read`), which must
+    be relative, stay inside `folder`, exist and be a regular file; FileProblem naming
+    what is wrong otherwise. The mesh files' rules, for textures and sound."""
+    problem = check_relative_inside(text, base, folder, what)
+    if problem:
+        raise FileProblem(problem)
+    path = base / text
+    if not path.exists():
+        hint = ""
+        if path.parent.is_dir():
+            try:
+                from animator.storyboard.names import suggestion
+
+                hint = suggestion(path.name, [p.name for p in path.parent.iterdir()])
+            except OSError:
+                hint = ""
+        raise FileProblem(f"{what} '{text}' does not exist (looked in {path.parent}){hint}")
+    if path.is_dir():
+        raise FileProblem(f"{what} '{text}' is a folder, not a file")
+    try:
+        return read_regular(path, read=read)
+    except NotRegularFile:
+        raise FileProblem(f"{what} '{text}' is not a regular file (a FIFO, socket or "
+                          "device cannot be read as one)") from None
+    except OSError as error:
+        raise FileProblem(f"{what} '{text}' cannot be read: {error.strerror or error}") \
+            from None
+
+
 def check_output_file(text: str) -> str | None:
     if not text.strip():
         return "output.file must not be empty"
@@ -79,6 +139,14 @@ def obj_references(data: bytes) -> list[tuple[int, str]]:
     return refs
 
 
+def _map_file(args: list[str]) -> str | None:
+    """The file name of an MTL map statement's arguments, after its options."""
+    i = 0
+    while i < len(args) and args[i].lower() in _MTL_OPTIONS:
+        i += 1 + _MTL_OPTIONS[args[i].lower()]
+    return " ".join(args[i:]) if i < len(args) else None
+
+
 def mtl_references(data: bytes) -> list[tuple[int, str]]:
     """(line number, file name) of every texture map of an MTL file."""
     refs = []
@@ -86,12 +154,27 @@ def mtl_references(data: bytes) -> list[tuple[int, str]]:
         words = line.strip().split()
         if not words or words[0].lower() not in _MTL_MAPS:
             continue
-        args, i = words[1:], 0
-        while i < len(args) and args[i].lower() in _MTL_OPTIONS:
-            i += 1 + _MTL_OPTIONS[args[i].lower()]
-        if i < len(args):
-            refs.append((number, " ".join(args[i:])))
+        name = _map_file(words[1:])
+        if name is not None:
+            refs.append((number, name))
     return refs
+
+
+def mtl_diffuse_maps(data: bytes) -> dict[str, tuple[int, str]]:
+    """Material name -> (line number, file name) of its `map_Kd`, in the MTL's order."""
+    maps: dict[str, tuple[int, str]] = {}
+    material = None
+    for number, line in enumerate(data.decode("utf-8", "replace").splitlines(), 1):
+        words = line.split("#", 1)[0].strip().split()
+        if not words:
+            continue
+        if words[0].lower() == "newmtl":
+            material = " ".join(words[1:])
+        elif words[0].lower() == "map_kd" and material is not None:
+            name = _map_file(words[1:])
+            if name is not None:
+                maps.setdefault(material, (number, name))
+    return maps
 
 
 def gltf_json(data: bytes, binary: bool) -> dict:
