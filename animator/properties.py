@@ -13,6 +13,7 @@ value is written and read:
 
   number, integer   a number, within its bounds (`low`/`high`, open or closed)
   vector            [x, y, z] (`nonzero`: not [0, 0, 0])
+  uv                [u, v] (one number: both), for texture offsets and repeats
   scale             one number or [x, y, z]
   euler             Euler degrees [x, y, z], each angle tweened on its own
   quaternion        {axis, angle} or {quaternion}: tweened by slerp
@@ -49,6 +50,12 @@ CULLS = ("back", "none")
 ENCODINGS = ("srgb", "linear")
 TONES = ("radiometric", "printer")
 ROTATION_ORDERS = ("xyz", "xzy", "yxz", "yzx", "zxy", "zyx")
+TEXTURE_FILTERS = ("nearest", "bilinear", "trilinear")
+TEXTURE_WRAPS = ("repeat", "clamp", "mirror")
+#: The keys of a material's `texture:` mapping (the file, and how it is laid on).
+TEXTURE_KEYS = ("file", "repeat", "offset", "filter", "wrap")
+#: The word `output.background` takes for straight alpha from coverage.
+TRANSPARENT = "transparent"
 #: Names no object, light or material may take (they mean something in a key frame).
 RESERVED = ("camera", "at", "label", "ease")
 #: Entity names: letters, digits, '_' and '-', starting with a letter.
@@ -77,6 +84,7 @@ TIME_PATTERN_NONNEGATIVE = rf"^\s*\+?{TIME_DIGITS}\s*(?:s|ms|f)?\s*$"
 #: A value kind's tween kind: how the timeline moves it between keys.
 TWEEN_KINDS = {
     "number": "number", "integer": "number", "vector": "vector", "scale": "vector",
+    "uv": "vector",
     "euler": "euler", "quaternion": "quaternion", "direction": "direction",
     "color": "color", "choice": "discrete", "boolean": "discrete", "target": "target",
 }
@@ -116,6 +124,14 @@ class Property:
     #: a value above this is legal but warned about, with `warn_text`
     warn_above: float | None = None
     warn_text: str = ""
+    #: not keyable, yet a frame state holds it (a material's texture)
+    in_state: bool = False
+
+    @property
+    def field(self) -> str:
+        """Its field name in the models and frame states: `texture.offset` is
+        `texture_offset` (its track is still `tiles.texture.offset`)."""
+        return self.name.replace(".", "_")
 
     @property
     def tween_kind(self) -> str | None:
@@ -158,12 +174,17 @@ PROPERTIES: tuple[Property, ...] = (
        "The video's length; default: the time of the last key frame (0 gives one frame)"),
     _p("output", "loop", "boolean", False,
        "true leaves out the last frame so the video loops seamlessly"),
-    _p("output", "background", "color", (0.0, 0.0, 0.0), "The background color"),
+    _p("output", "background", "color", (0.0, 0.0, 0.0),
+       "The background color, or transparent: straight alpha from coverage (PNG, WebM, "
+       "MOV, GIF)"),
     _p("output", "file", "string", None,
        "Where `animator render` writes, relative to the current directory (no '..', not "
        "absolute); default renders/<name>.mp4. The suffix picks the format"),
     _p("output", "quality", "choice", "good", "Encoder settings: draft, good or best",
        choices=QUALITIES),
+    _p("output", "audio", "special", None,
+       "A sound track: a file, or {file, offset, volume}; muxed into MP4 (AAC) and WebM "
+       "(Opus), cut at the video's end, silence after the sound ends"),
     # render
     _p("render", "shading", "choice", "phong", "How faces are drawn, unless a material says",
        choices=SHADINGS),
@@ -182,6 +203,14 @@ PROPERTIES: tuple[Property, ...] = (
     _p("render", "line_color", "color", None,
        "The color of wireframe and hidden-line edges; null: each material's color",
        nullable=True),
+    _p("render", "dither", "boolean", None,
+       "A fixed pattern of at most half a level added before 8-bit rounding, so slow "
+       "gradients do not band; null: true under encoding srgb, false under linear",
+       nullable=True),
+    _p("render", "motion_blur", "special", None,
+       "{samples, shutter}: each frame the mean, in linear light, of `samples` renders "
+       "spread over `shutter` frame intervals (samples 1: off; it costs samples renders "
+       "a frame)"),
     # camera
     _p("camera", "position", "vector", (0.0, 0.0, 5.0), "Where the camera is", **_ADD),
     _p("camera", "look_at", "target", (0.0, 0.0, 0.0),
@@ -221,6 +250,15 @@ PROPERTIES: tuple[Property, ...] = (
     _p("material", "shading", "choice", None,
        "Overrides render.shading; null: render.shading (switches when keyed)",
        choices=SHADINGS, nullable=True, **_KEY),
+    _p("material", "texture", "special", None,
+       "An image (PNG or JPEG) multiplying the color: a file, or {file, repeat, offset, "
+       "filter, wrap}", in_state=True),
+    _p("material", "texture.offset", "uv", (0.0, 0.0),
+       "Added to the UVs after repeat: the texel at uv * repeat + offset", definable=False,
+       **_ADD),
+    _p("material", "texture.repeat", "uv", (1.0, 1.0),
+       "How many times the image repeats across the UV square, in u and v",
+       definable=False, **_ADD),
     # objects
     _p("object", "mesh", "special", None,
        "A primitive's name, a primitive with parameters, or {file: path}"),
@@ -315,7 +353,8 @@ def light_types_with(name: str) -> tuple[str, ...]:
 def state_fields(owner: str) -> tuple[Property, ...]:
     """What a frame state's light or material holds: its keyable values (a light's
     type too), in the table's order."""
-    return tuple(p for p in of(owner) if p.keyable or (owner == "light" and p.name == "type"))
+    return tuple(p for p in of(owner) if p.keyable or p.in_state
+                 or (owner == "light" and p.name == "type"))
 
 
 def record(name: str, owner: str, module: str, doc: str, *, first: tuple = (),
@@ -332,18 +371,18 @@ def record(name: str, owner: str, module: str, doc: str, *, first: tuple = (),
     props = only if only is not None else tuple(p for p in of(owner) if p.definable)
     for prop in props:
         if prop.name in required:
-            fields.append((prop.name, Any))
+            fields.append((prop.field, Any))
             continue
         default = (defaults or {}).get(prop.name, prop.default)
         if isinstance(default, type(field())):
-            fields.append((prop.name, Any, default))
+            fields.append((prop.field, Any, default))
         elif arrays and isinstance(default, tuple):
             import numpy as np
 
-            fields.append((prop.name, Any, field(
+            fields.append((prop.field, Any, field(
                 default_factory=lambda d=default: np.array(d, dtype=np.float64))))
         else:
-            fields.append((prop.name, Any, field(default=default)))
+            fields.append((prop.field, Any, field(default=default)))
     fields.extend(last)
     cls = make_dataclass(name, fields, frozen=True,
                          namespace={"__module__": module, "__doc__": doc})

@@ -63,10 +63,14 @@ def test_light_types_decide_what_a_light_has():
 def test_the_models_and_the_frame_state_have_a_field_per_property():
     for owner, cls in (("light", Light), ("material", Material)):
         fields = set(cls.__dataclass_fields__)
-        assert {p.name for p in properties.of(owner)} <= fields
-    assert set(LightState.__dataclass_fields__) == {p.name for p in properties.state_fields("light")}
+        assert {p.field for p in properties.of(owner) if p.definable} <= fields
+    assert set(LightState.__dataclass_fields__) == {p.field for p in properties.state_fields("light")}
     assert set(MaterialState.__dataclass_fields__) == \
-        {p.name for p in properties.state_fields("material")}
+        {p.field for p in properties.state_fields("material")}
+    # texture.offset is written inside `texture:`, keyed as tiles.texture.offset, and
+    # held by the frame state as texture_offset
+    assert "texture_offset" in MaterialState.__dataclass_fields__
+    assert "texture" in MaterialState.__dataclass_fields__
     # defaults are the table's: arrays for vectors and colors
     assert np.array_equal(LightState().direction, [1.0, -1.0, -1.0])
     assert Material("m").diffuse == properties.get("material", "diffuse").default

@@ -8,7 +8,7 @@ on the topology mesh, and recomputes normals only when a morph moved vertices.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -16,6 +16,7 @@ from scipy.spatial.transform import Rotation
 
 from animator import properties
 from animator.scene.mesh import RenderMesh
+from animator.scene.texture import Texture
 from animator.scene.state import CameraState, FrameState, LightState, MaterialState, ObjectState
 
 
@@ -31,6 +32,11 @@ class ObjectTemplate:
     render_mesh: RenderMesh
     base_positions: np.ndarray  # render vertices, unmorphed
     base_normals: np.ndarray
+    # the mesh file's base color texture: used when the object's material has none
+    mesh_texture: Texture | None = None
+    # with the file's own normals (render_mesh.file_normals): morph name -> the
+    # target's normals minus the base's, per render vertex (N, 3)
+    morph_normal_deltas: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,6 +52,13 @@ class SceneTemplate:
     objects: tuple[ObjectTemplate, ...]  # parents first
     lights: tuple[tuple[str, str], ...]  # (name, type)
     materials: tuple[str, ...]
+    textures: dict[str, Texture] = field(default_factory=dict)  # material -> its texture
+    transparent: bool = False  # output.background: transparent
+    dither: bool = False  # render.dither, resolved
+    # render.motion_blur: renders per frame and the shutter in frame intervals (an
+    # exact Fraction); samples 1 is off
+    blur_samples: int = 1
+    blur_shutter: Any = 0.5
 
 
 def rotation_matrix(values: dict[str, Any], obj: ObjectTemplate) -> np.ndarray:
@@ -111,11 +124,23 @@ def _object_state(obj: ObjectTemplate, values: dict[str, Any], world: np.ndarray
             if w != 0.0:
                 topo += w * obj.morph_deltas[m]
         positions = obj.render_mesh.positions(topo)
-        normals = obj.render_mesh.normals(topo)
+        if obj.render_mesh.file_normals is not None:  # the files' normals, blended
+            blended = obj.base_normals.copy()
+            for m, w in weights.items():
+                if w != 0.0 and m in obj.morph_normal_deltas:
+                    blended += w * obj.morph_normal_deltas[m]
+            length = np.linalg.norm(blended, axis=1, keepdims=True)
+            normals = np.where(length > 1e-300, blended / np.maximum(length, 1e-300),
+                               obj.base_normals)
+        else:
+            normals = obj.render_mesh.normals(topo)
+    material = materials[obj.material]
+    if material.texture is None and obj.mesh_texture is not None:
+        material = replace(material, texture=obj.mesh_texture)
     return ObjectState(
         name=obj.name, world=world, vertices=positions, faces=obj.render_mesh.faces,
-        vertex_normals=normals, edges=obj.render_mesh.edges, material=materials[obj.material],
-        face_edges=obj.render_mesh.face_edges,
+        vertex_normals=normals, edges=obj.render_mesh.edges, material=material,
+        face_edges=obj.render_mesh.face_edges, uvs=obj.render_mesh.uvs,
     )
 
 
@@ -124,7 +149,9 @@ def build_frame_state(template: SceneTemplate, values: dict[str, Any]) -> FrameS
     (camera.look_at may name objects: it is resolved here, with the world matrices)."""
     worlds = world_matrices(template, values)
     materials = {name: MaterialState(**{
-        p.name: _state_value(p, values[f"{name}.{p.name}"]) for p in _MATERIAL_FIELDS})
+        p.field: (template.textures.get(name) if p.in_state
+                  else _state_value(p, values[f"{name}.{p.name}"]))
+        for p in _MATERIAL_FIELDS})
         for name in template.materials}
     objects = []
     for obj in template.objects:
@@ -154,7 +181,8 @@ def build_frame_state(template: SceneTemplate, values: dict[str, Any]) -> FrameS
         size=template.size, background=template.background, ambient=template.ambient,
         cull=template.cull, antialias=template.antialias, encoding=template.encoding,
         tone=template.tone, line_color=template.line_color, camera=camera,
-        lights=lights, objects=tuple(objects),
+        lights=lights, objects=tuple(objects), transparent=template.transparent,
+        dither=template.dither,
     )
 
 

@@ -39,8 +39,10 @@ def _state(name: str, owner: str, doc: str) -> type:
 #: intensity), intensity, range, and every other light property of animator.properties.
 LightState = _state("LightState", "light", "One light of a frame.")
 #: One material: color ((3,) working space), diffuse, specular, shininess, shading
-#: (wireframe | hidden-line | flat | gouraud | phong | blinn-phong), and every other
-#: material property of animator.properties.
+#: (wireframe | hidden-line | flat | gouraud | phong | blinn-phong), texture (a
+#: scene.texture.Texture or None), texture_offset and texture_repeat ((2,) float64:
+#: the texel at uv * repeat + offset), and every other material property of
+#: animator.properties.
 MaterialState = _state("MaterialState", "material", "One material of a frame.")
 
 
@@ -52,7 +54,8 @@ class ObjectState:
     sharper than the object's `smooth` angle), so Gouraud and Phong can use
     `vertex_normals` as they are. `edges` are the topology mesh's unique edges, as
     index pairs into `vertices`, each shared edge once: what wireframe draws.
-    `face_edges`, when given, names each face's three edges (corners 0-1, 1-2, 2-0) as
+    `uvs` are the render vertices' texture coordinates (the render mesh is split along
+    UV seams too, so a vertex has one UV). `face_edges`, when given, names each face's three edges (corners 0-1, 1-2, 2-0) as
     rows of `edges`, -1 for one that is not there; a wireframe under `cull: back`
     draws the edges of its front faces only. When it is None the renderer works it
     out, taking vertices at the same position for one topology vertex.
@@ -66,6 +69,9 @@ class ObjectState:
     edges: np.ndarray  # (E, 2) int32
     material: MaterialState
     face_edges: np.ndarray | None = None  # (M, 3) int32 rows of `edges`, -1: none
+    # (N, 2) float64 per render vertex: OpenGL's UV space, (0, 0) the image's
+    # bottom-left; None when the mesh has none (then a texture is not sampled)
+    uvs: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,3 +87,7 @@ class FrameState:
     camera: CameraState
     lights: tuple[LightState, ...]
     objects: tuple[ObjectState, ...]
+    # output.background: transparent: the renderer gives (H, W, 4) straight alpha
+    # from coverage, `background` then only fills what alpha 0 hides
+    transparent: bool = False
+    dither: bool = False  # render.dither, resolved (true under srgb by default)

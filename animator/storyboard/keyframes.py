@@ -148,6 +148,10 @@ class _Reader:
             if kind == "object" and prop == "morph":
                 keys.extend(self.morph_keys(name, value_node, entry.key_loc, time, here, ease))
                 continue
+            if kind == "material" and prop == "texture":
+                keys.extend(self.texture_keys(name, value_node, entry.key_loc, time, here,
+                                              ease))
+                continue
             target = f"{name}.{prop}"
             value = self.value(name, kind, prop, value_node, f"{target} in {here}")
             if kind == "object" and prop in ("rotation", "orientation"):
@@ -176,7 +180,8 @@ class _Reader:
         if kind == "camera":
             for prop in CAMERA_KEYS:
                 special.setdefault(prop, f"{prop} of the camera cannot be keyed")
-        check_keys(node, f"{name} in {here}", ("ease",) + keyable, special)
+        nested = ("texture",) if kind == "material" else ()  # texture: {offset: ...}
+        check_keys(node, f"{name} in {here}", ("ease",) + keyable + nested, special)
 
     def unwrap(self, node: Node | None, what: str, ease: str | None):
         """`{value: v, ease: e}` -> (v, e); anything else -> (node, ease)."""
@@ -226,6 +231,39 @@ class _Reader:
             self.check_pace(name, "object", f"morph.{morph}", weight_ease, entry.key_loc)
             keys.append(Key(target=target, time=time, value=weight,
                             ease=weight_ease or "linear", location=entry.key_loc))
+        return keys
+
+    def texture_keys(self, name: str, node: Node | None, loc, time: Fraction, here: str,
+                     ease: str | None) -> list[Key]:
+        """`texture: {offset: [u, v], repeat: [u, v]}` in a key frame (targets
+        "tiles.texture.offset", "tiles.texture.repeat")."""
+        what = f"{name}.texture in {here}"
+        keyable = [p.partition(".")[2] for p in properties.keyable("material")
+                   if p.startswith("texture.")]
+        if not isinstance(node, Map):
+            raise fail(node if node is not None else loc,
+                       f"{what} must map {one_of(keyable)} to values like "
+                       f"{{offset: [0.5, 0]}}, got {kind_name(node)}")
+        if "ease" in node:
+            ease = read_ease(node.get("ease"), f"ease of {what}")
+        keys = []
+        for part, entry in node.entries.items():
+            if part == "ease":
+                continue
+            if part not in keyable:
+                if part in properties.TEXTURE_KEYS:
+                    raise fail(entry.key_loc, f"{name}.texture {part} cannot be keyed (it is "
+                                              f"the texture's definition); keyable: "
+                                              f"{one_of(keyable)}")
+                raise fail(entry.key_loc, f"unknown key '{part}' in {what}"
+                                          f"{suggestion(part, keyable) or '; keyable: ' + one_of(keyable)}")
+            prop = f"texture.{part}"
+            target = f"{name}.{prop}"
+            value_node, part_ease = self.unwrap(entry.value, f"{target} in {here}", ease)
+            value = self.value(name, "material", prop, value_node, f"{target} in {here}")
+            self.check_pace(name, "material", prop, part_ease, entry.key_loc)
+            keys.append(Key(target=target, time=time, value=value,
+                            ease=part_ease or "linear", location=entry.key_loc))
         return keys
 
     def check_pace(self, name: str, kind: str, prop: str, ease: str | None, loc) -> None:

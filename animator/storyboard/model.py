@@ -33,14 +33,62 @@ def _model(name: str, owner: str, doc: str, **options: Any) -> type:
 
 _TRACKS = ("tracks", dict, field(default_factory=dict))  # property -> TrackOptions
 
+@dataclass(frozen=True, eq=False)
+class TextureImage:
+    """A decoded PNG or JPEG image: its pixels as written (sRGB), alpha left out."""
+
+    pixels: np.ndarray  # (H, W, 3) uint8, read-only; row 0 is the image's top
+    source: str  # "textures/oak.png", or "meshes/duck.glb (image 0)" for an embedded one
+    digest: str  # sha256 of the encoded bytes
+    wrap: str = "repeat"  # a mesh file's own sampler (glTF wrapS = wrapT), else repeat
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """(width, height) in texels."""
+        return (int(self.pixels.shape[1]), int(self.pixels.shape[0]))
+
+
+@dataclass(frozen=True, eq=False)
+class TextureSpec:
+    """A material's `texture:`: the image and how it is laid on. `offset` and `repeat`
+    are the defined values of the keyable texture.offset and texture.repeat."""
+
+    image: TextureImage
+    offset: tuple[float, float] = (0.0, 0.0)
+    repeat: tuple[float, float] = (1.0, 1.0)
+    filter: str = "trilinear"  # nearest | bilinear | trilinear
+    wrap: str = "repeat"  # repeat | clamp | mirror
+
+
+@dataclass(frozen=True)
+class MotionBlur:
+    """render.motion_blur: `samples` renders per frame over `shutter` frame intervals."""
+
+    samples: int = 1
+    shutter: Fraction = Fraction(1, 2)
+
+
+@dataclass(frozen=True, eq=False)
+class Audio:
+    """output.audio: a sound file (relative to the storyboard's folder, and where it
+    is), the audio's time at frame 0, and a linear gain."""
+
+    file: str
+    path: str  # absolute, symlinks resolved
+    offset: Fraction = Fraction(0)
+    volume: float = 1.0
+
+
 #: The video: size, fps (a Fraction), duration (a Fraction: the time of the last key
-#: frame unless written), loop, background (sRGB), file (None: renders/NAME.mp4),
-#: quality.
+#: frame unless written), loop, background (sRGB, or "transparent"), file (None:
+#: renders/NAME.mp4), quality, audio (an Audio or None).
 Output = _model("Output", "output", "output: the video's size, rate, length and file.",
                 defaults={"duration": Fraction(0)})
 #: How frames are drawn: shading, ambient, cull, antialias, encoding, tone, line_color
-#: (None: each material's color).
-RenderSettings = _model("RenderSettings", "render", "render: how frames are drawn.")
+#: (None: each material's color), dither (None: true under srgb), motion_blur (a
+#: MotionBlur; samples 1 is off).
+RenderSettings = _model("RenderSettings", "render", "render: how frames are drawn.",
+                        defaults={"motion_blur": field(default_factory=MotionBlur)})
 #: The camera: position, look_at (a point or an object's name), up, fov (vertical
 #: degrees), near, far, projection, height (orthographic), and its tracks.
 Camera = _model("Camera", "camera", "The camera.", last=(_TRACKS,))
@@ -48,27 +96,41 @@ Camera = _model("Camera", "camera", "The camera.", last=(_TRACKS,))
 #: the way the light travels, not normalised), and its tracks.
 Light = _model("Light", "light", "A light.", first=(("name", str),), last=(_TRACKS,))
 #: A material: its name, color (sRGB), diffuse, specular, shininess, shading (None:
-#: render.shading) and the rest of animator.properties, and its tracks.
+#: render.shading), texture (a TextureSpec or None) and the rest of animator.properties,
+#: and its tracks.
 Material = _model("Material", "material", "A material.", first=(("name", str),),
                   last=(_TRACKS,))
 
 
 @dataclass(frozen=True, eq=False)
 class Mesh:
-    """The topology mesh, as loaded: shared vertices and faces indexing into them."""
+    """The topology mesh, as loaded: shared vertices and faces indexing into them, and
+    what a face corner carries besides its vertex: UVs, the file's normals."""
 
     vertices: np.ndarray  # (N, 3) float64
     faces: np.ndarray  # (M, 3) int64, counter-clockwise seen from outside
     source: str  # e.g. "icosphere(subdivisions=3, radius=1)" or "meshes/bunny.obj"
     digest: str = ""  # sha256 of the file bytes for mesh files, "" for primitives
+    # (M, 3, 2) float64 per face corner, OpenGL's UV space ((0, 0) the image's
+    # bottom-left); None: the file has none
+    corner_uvs: np.ndarray | None = None
+    # (M, 3, 3) float64 unit, the file's own normals per face corner; None: none
+    corner_normals: np.ndarray | None = None
+    texture: TextureImage | None = None  # the file's base color texture
+    # files the mesh file brought in (MTL files, textures), relative to the storyboard
+    references: tuple[str, ...] = ()
 
 
 #: An object: its name, mesh (a Mesh), material (a key of Storyboard.materials; inline
 #: ones are named "<object>.material"), transform (rotation: Euler degrees, None when
 #: `orientation`, a unit (w, x, y, z), is used), parent, visible, smooth (the crease
-#: angle in degrees: true -> 180, false -> 0), morphs (name -> (N, 3) vertices) and
-#: tracks.
-Object = _model("Object", "object", "An object.", first=(("name", str),), last=(_TRACKS,),
+#: angle in degrees: true -> 180, false -> 0), morphs (name -> (N, 3) vertices),
+#: tracks, file_normals (the mesh file's own normals are used: it has them and
+#: `smooth` is not written) and morph_normals (name -> (M, 3, 3) the morph target's
+#: own corner normals, when file_normals).
+Object = _model("Object", "object", "An object.", first=(("name", str),),
+                last=(_TRACKS, ("file_normals", bool, field(default=False)),
+                      ("morph_normals", dict, field(default_factory=dict))),
                 required=("mesh", "material"),
                 defaults={"rotation": None, "morphs": field(default_factory=dict)})
 

@@ -127,8 +127,11 @@ def read_object(name: str, node: Node | None, loc: Location, ctx: Context,
         draft.parent_loc = parent_node.loc
     if "smooth" in obj:
         f["smooth"] = _smooth(_value(obj, "smooth", f"{what} smooth"), what)
+    morph_normals: dict = {}
     if "morphs" in obj:
-        f["morphs"] = _morphs(obj.get("morphs"), name, f["mesh"], obj.key_loc("morphs"), ctx)
+        f["morphs"] = _morphs(obj.get("morphs"), name, f["mesh"], obj.key_loc("morphs"), ctx,
+                              morph_normals)
+    _file_normals(f, obj, name, morph_normals, ctx)
     if "tracks" in obj:
         f["tracks"] = _tracks(obj.get("tracks"), name, f.get("morphs", {}),
                               obj.key_loc("tracks"), ctx)
@@ -167,7 +170,29 @@ def _smooth(node: Node, what: str) -> float:
                      f"(0..180), got {kind_name(node)}")
 
 
-def _morphs(node: Node | None, name: str, mesh, loc: Location, ctx: Context) -> dict:
+def _file_normals(f: dict, obj: Map, name: str, morph_normals: dict, ctx: Context) -> None:
+    """A mesh file's own normals are used unless the object writes `smooth` (the
+    contract's default since December 2026); with morphs, only if every target carries
+    normals for the same faces (they are blended with the weights)."""
+    mesh = f["mesh"]
+    if mesh.corner_normals is None or "smooth" in obj:
+        return
+    if "morphs" in f:
+        lacking = [m for m in f["morphs"] if morph_normals.get(m) is None
+                   or morph_normals[m].shape != mesh.corner_normals.shape]
+        if lacking:
+            ctx.warn(obj.key_loc("morphs"),
+                     f"object '{name}': its mesh file has normals but morph "
+                     f"{one_of(lacking)} has none for the same faces, so the file's normals "
+                     "are not used (the crease rule of smooth is, as for a file without "
+                     "normals); give every target normals, or write smooth to say so")
+            return
+        f["morph_normals"] = {m: morph_normals[m] for m in f["morphs"]}
+    f["file_normals"] = True
+
+
+def _morphs(node: Node | None, name: str, mesh, loc: Location, ctx: Context,
+            normals: dict | None = None) -> dict:
     what = f"object '{name}' morphs"
     section = mapping(node, what, loc=loc, example="{squash: {file: meshes/squashed.obj}}")
     morphs = {}
@@ -196,6 +221,8 @@ def _morphs(node: Node | None, name: str, mesh, loc: Location, ctx: Context) -> 
                                     "vertices are probably in another order, and the morph "
                                     "will tear the mesh")
         morphs[morph] = target.vertices
+        if normals is not None:
+            normals[morph] = target.corner_normals
     return morphs
 
 

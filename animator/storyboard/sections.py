@@ -8,6 +8,7 @@ from animator.errors import Location
 from animator.properties import LIGHT_TYPES, MAX_SIZE
 from animator.storyboard import units
 from animator.storyboard.context import Context
+from animator.storyboard import media
 from animator.storyboard.eases import ease as read_ease
 from animator.storyboard.model import (
     Camera, Light, Material, Output, RenderSettings, TrackOptions,
@@ -52,7 +53,7 @@ def read_output(node: Node | None, ctx: Context) -> tuple[Output, Node | None]:
     if (v := _value(out, "loop", "output.loop")) is not None:
         fields["loop"] = units.boolean(v, "output.loop")
     if "background" in out:
-        fields["background"] = units.color(out.get("background"), "output.background")
+        fields["background"] = media.read_background(out.get("background"))
     if (v := _value(out, "file", "output.file")) is not None:
         text = units.string(v, "output.file")
         problem = check_output_file(text)
@@ -61,6 +62,8 @@ def read_output(node: Node | None, ctx: Context) -> tuple[Output, Node | None]:
         fields["file"] = text
     if (v := _value(out, "quality", "output.quality")) is not None:
         fields["quality"] = read_value(properties.get("output", "quality"), v, "output.quality")
+    if (v := _value(out, "audio", "output.audio")) is not None:
+        fields["audio"] = media.read_audio(v, ctx)
     duration = _value(out, "duration", "output.duration")
     return Output(**fields), duration
 
@@ -103,6 +106,11 @@ def read_render(node: Node | None, ctx: Context) -> RenderSettings:
         if prop.name == "line_color":
             if prop.name in r and not written_null(r.get(prop.name)):
                 fields[prop.name] = units.color(r.get(prop.name), what)
+        elif prop.name == "motion_blur":
+            if prop.name in r:
+                fields[prop.name] = media.read_motion_blur(r.get(prop.name), ctx)
+        elif prop.nullable and prop.name in r and written_null(r.get(prop.name)):
+            fields[prop.name] = None
         elif (v := _value(r, prop.name, what)) is not None:
             if prop.name == "antialias":
                 what += " (the supersampling factor)"
@@ -226,12 +234,17 @@ def read_material(name: str, node: Node | None, ctx: Context, loc, what: str,
     fields: dict = {}
     if "tracks" in mat:
         fields["tracks"] = read_tracks(mat.get("tracks"), f"{what} tracks",
-                                       f"material '{name}'", MATERIAL_KEYS,
-                                       mat.key_loc("tracks"), ctx)
+                                       f"material '{name}'", properties.keyable("material"),
+                                       mat.key_loc("tracks"), ctx,
+                                       problem=lambda p: _not_keyable(p, ("texture",)))
     for prop in MATERIAL_KEYS:
         if prop not in mat:
             continue
-        if prop == "color":
+        if prop == "texture":
+            node = mat.get(prop)
+            fields[prop] = (None if written_null(node) else
+                            media.read_texture(_value(mat, prop, f"{what} texture"), what, ctx))
+        elif prop == "color":
             fields[prop] = material_value(prop, mat.get(prop), f"{what} color", ctx)
         elif properties.get("material", prop).nullable and is_null(mat.get(prop)):
             fields[prop] = None  # explicitly: use render.shading
@@ -272,6 +285,9 @@ def read_tracks(node: Node | None, what: str, owner: str, keyable, loc, ctx: Con
 
 def _not_keyable(prop: str, fixed: tuple[str, ...]) -> str | None:
     if prop in fixed:
+        if prop == "texture":
+            return ("the texture's file cannot be keyed, so it takes no track options; "
+                    "texture.offset and texture.repeat can")
         return f"{prop} cannot be keyed, so it takes no track options"
     return None
 

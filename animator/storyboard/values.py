@@ -23,6 +23,15 @@ def look_at(node: Node, what: str) -> tuple[float, float, float] | str:
     return units.vec3(node, what)
 
 
+def uv(node: Node, what: str) -> tuple[float, float]:
+    """[u, v], or one number for both (texture offsets and repeats)."""
+    if isinstance(node, Scalar) and node.kind == "number":
+        value = units.number(node, what)
+        return (value, value)
+    u, v = units.numbers(node, what, 2, "[u, v]")
+    return (u, v)
+
+
 def read_value(prop: Property, node: Node, what: str, ctx: Context | None = None):
     """The value `node` writes for `prop` (a float, a tuple, a str, a bool)."""
     kind = prop.kind
@@ -40,6 +49,8 @@ def read_value(prop: Property, node: Node, what: str, ctx: Context | None = None
         return units.vec3(node, what, nonzero=True)
     if kind == "scale":
         return units.scale(node, what)
+    if kind == "uv":
+        return uv(node, what)
     if kind == "quaternion":
         return units.orientation(node, what)
     if kind == "color":

@@ -18,6 +18,7 @@ from animator import properties
 from animator.scene.build import ObjectTemplate, SceneTemplate
 from animator.scene.color import srgb_to_linear
 from animator.scene.mesh import build_render_mesh
+from animator.scene.texture import Texture, build_texture
 from animator.tweening import curves
 from animator.tweening.options import TrackOptions
 from animator.tweening.track import Timeline, Track
@@ -63,6 +64,10 @@ def _tracked(owner: str) -> tuple[properties.Property, ...]:
                  and (p.keyable or owner == "camera"))
 
 
+#: The keyable material properties written inside `texture:` (not definable alone).
+_TEXTURE_VALUES = tuple(p for p in properties.of("material") if p.keyable and not p.definable)
+
+
 def _base_values(sb: Storyboard) -> tuple[dict[str, Any], dict[str, str], dict[str, tuple]]:
     """Every property's defined value, its tween kind, and its physical bounds."""
     enc = sb.render.encoding
@@ -99,6 +104,10 @@ def _base_values(sb: Storyboard) -> tuple[dict[str, Any], dict[str, str], dict[s
             if prop.name == "shading" and value is None:
                 value = sb.render.shading
             put(f"{mat.name}.{prop.name}", prop, value)
+        for prop in _TEXTURE_VALUES:  # texture.offset, texture.repeat: in `texture:`
+            part = prop.name.partition(".")[2]
+            value = getattr(mat.texture, part) if mat.texture is not None else prop.default
+            put(f"{mat.name}.{prop.name}", prop, value)
     for prop in _tracked("camera"):
         put(f"camera.{prop.name}", prop, getattr(sb.camera, prop.name))
     return base, kinds, bounds
@@ -131,25 +140,48 @@ def _written_colors(sb: Storyboard, kinds: dict[str, str]) -> dict[str, Any]:
 def _scene_template(sb: Storyboard) -> SceneTemplate:
     enc = sb.render.encoding
     orientations = _orientation_names(sb)
+    built: dict[tuple, Texture] = {}  # one Texture per image, filter and wrap
+
+    def texture(image, filter: str, wrap: str) -> Texture:
+        key = (image.digest, filter, wrap)
+        if key not in built:
+            built[key] = build_texture(image.pixels, enc, filter, wrap, image.source)
+        return built[key]
+
     objects = []
     for o in sb.objects.values():
-        rm = build_render_mesh(o.mesh.vertices, o.mesh.faces, o.smooth)
-        topo = np.asarray(o.mesh.vertices, dtype=np.float64)
+        mesh = o.mesh
+        normals = mesh.corner_normals if o.file_normals else None
+        rm = build_render_mesh(mesh.vertices, mesh.faces, o.smooth, mesh.corner_uvs, normals)
+        topo = np.asarray(mesh.vertices, dtype=np.float64)
+        base_normals = rm.file_normals if rm.file_normals is not None else rm.normals(topo)
+        morph_normals = {m: rm.per_vertex(n) - base_normals
+                         for m, n in o.morph_normals.items()} if o.file_normals else {}
         objects.append(ObjectTemplate(
             name=o.name, parent=o.parent, rotation_order=o.rotation_order,
             uses_orientation=f"{o.name}.orientation" in orientations,
             material=o.material, topo_vertices=topo,
             morph_deltas={m: np.asarray(v, dtype=np.float64) - topo for m, v in o.morphs.items()},
-            render_mesh=rm, base_positions=rm.positions(topo), base_normals=rm.normals(topo),
+            render_mesh=rm, base_positions=rm.positions(topo), base_normals=base_normals,
+            mesh_texture=(texture(mesh.texture, "trilinear", mesh.texture.wrap)
+                          if mesh.texture is not None and rm.uvs is not None else None),
+            morph_normal_deltas=morph_normals,
         ))
+    textures = {name: texture(m.texture.image, m.texture.filter, m.texture.wrap)
+                for name, m in sb.materials.items() if m.texture is not None}
+    dither = sb.render.dither if sb.render.dither is not None else enc == "srgb"
+    blur = sb.render.motion_blur
+    transparent = sb.output.background == properties.TRANSPARENT
+    background = (0.0, 0.0, 0.0) if transparent else sb.output.background
     return SceneTemplate(
-        size=tuple(sb.output.size), background=_working_color(sb.output.background, enc),
+        size=tuple(sb.output.size), background=_working_color(background, enc),
         ambient=sb.render.ambient, cull=sb.render.cull, antialias=sb.render.antialias,
         encoding=enc, tone=sb.render.tone,
         line_color=None if sb.render.line_color is None else _working_color(sb.render.line_color, enc),
         objects=tuple(objects),
         lights=tuple((light.name, light.type) for light in sb.lights.values()),
-        materials=tuple(sb.materials),
+        materials=tuple(sb.materials), textures=textures, transparent=transparent,
+        dither=bool(dither), blur_samples=blur.samples, blur_shutter=blur.shutter,
     )
 
 
