@@ -2,7 +2,7 @@
 
     load(path)                  a validated, immutable Storyboard (plain data)
     timeline(storyboard)        its compiled Timeline (once per Storyboard)
-    render_frame(sb, t)         the (H, W, 3) uint8 image at t seconds
+    render_frame(sb, t)         the (H, W, 3) uint8 image at t seconds (RGBA when transparent)
     render_video(sb, path)      the video file
 
 This is the top of the flow storyboard -> tweening -> scene -> render -> output: it is
@@ -19,6 +19,7 @@ from typing import Iterable, Iterator
 
 import numpy as np
 
+from animator import blur
 from animator.errors import StoryboardError, UsageError
 from animator.storyboard.model import Storyboard
 from animator.tweening.compile import timeline
@@ -35,11 +36,24 @@ def load(path: str | os.PathLike) -> Storyboard:
 
 
 def render_frame(storyboard: Storyboard | Timeline, t: TimeLike) -> np.ndarray:
-    """The frame at time t (seconds) as an (H, W, 3) uint8 array."""
-    from animator.render import render
-
+    """The frame at time t (seconds) as an (H, W, 3) uint8 array ((H, W, 4) RGBA,
+    straight alpha, with `output.background: transparent`); with render.motion_blur,
+    the mean of its sub-frame renders (animator.blur)."""
     tl = storyboard if isinstance(storyboard, Timeline) else timeline(storyboard)
-    return render(tl.at(t))
+    return _channels(blur.frame(tl, t), tl)
+
+
+def _channels(image: np.ndarray, tl: Timeline) -> np.ndarray:
+    """The frame with the channels its output takes: RGBA for a transparent
+    background. Until the renderer writes alpha itself (it gives RGB), an RGB frame
+    of a transparent storyboard is opaque: alpha 255 everywhere."""
+    transparent = tl.scene.transparent
+    if transparent and image.shape[2] == 3:
+        alpha = np.full(image.shape[:2] + (1,), 255, np.uint8)
+        return np.ascontiguousarray(np.concatenate((image, alpha), axis=2))
+    if not transparent and image.shape[2] == 4:
+        return np.ascontiguousarray(image[:, :, :3])
+    return image
 
 
 def default_output(storyboard: Storyboard) -> Path:
@@ -64,15 +78,68 @@ def check_output(storyboard: Storyboard, out_path: str | os.PathLike | None = No
     problem = size_problem(path, storyboard.output.size)
     if problem:
         raise StoryboardError(problem, storyboard.where("output.size"))
+    _check_transparency(storyboard, path)
+    _check_audio(storyboard, path)
     return path
 
 
-def frames(tl: Timeline, indices: Iterable[int]) -> Iterator[np.ndarray]:
-    """Render the frames with these indices, in order."""
-    from animator.render import render
+def _check_transparency(storyboard: Storyboard, path: Path) -> None:
+    """A transparent background needs an output that stores alpha (not MP4)."""
+    from animator.output.video import alpha_problem
+    from animator.properties import TRANSPARENT
 
+    if storyboard.output.background != TRANSPARENT:
+        return
+    problem = alpha_problem(path)
+    if problem:
+        raise StoryboardError(f"output.background is transparent, but {problem}"
+                              + (" (e.g. output.file: renders/"
+                                 f"{storyboard.name}.webm)" if not storyboard.output.file
+                                 else ""),
+                              storyboard.where("output.background"))
+
+
+def _check_audio(storyboard: Storyboard, path: Path) -> None:
+    """The sound file decodes (ffmpeg is asked); an output without sound warns."""
+    import warnings
+
+    from animator.errors import StoryboardWarning
+    from animator.output.audio import probe, takes_audio
+    from animator.output.video import writer_for
+
+    audio = storyboard.output.audio
+    if audio is None:
+        return
+    where = storyboard.where("output.audio.file") or storyboard.where("output.audio")
+    problem, _ = probe(audio.path)
+    if problem:
+        raise StoryboardError(f"audio file '{audio.file}': {problem}", where)
+    suffix = path.suffix.lower()
+    if not takes_audio(suffix):
+        name = writer_for(path).format_name
+        warnings.warn(f"{storyboard.where('output.audio')}: output.audio is left out of "
+                      f"{path}: {name} carries no sound (MP4 and WebM do)",
+                      StoryboardWarning, stacklevel=3)
+
+
+def audio_track(storyboard: Storyboard, path: Path, indices: range):
+    """The sound track to mux into `path` for frames `indices`, or None (no audio, or
+    an output without sound)."""
+    from animator.output.audio import AudioTrack, takes_audio
+
+    audio = storyboard.output.audio
+    if audio is None or not takes_audio(path.suffix):
+        return None
+    fps = Fraction(storyboard.output.fps)
+    return AudioTrack(path=audio.path, offset=audio.offset + Fraction(indices.start) / fps,
+                      volume=audio.volume, duration=Fraction(len(indices)) / fps)
+
+
+def frames(tl: Timeline, indices: Iterable[int]) -> Iterator[np.ndarray]:
+    """Render the frames with these indices, in order (motion blur and alpha as
+    render_frame: every process renders a frame the same way)."""
     for i in indices:
-        yield render(tl.at(tl.frame_time(i)))
+        yield _channels(blur.frame(tl, tl.frame_time(i)), tl)
 
 
 @dataclass(frozen=True)
@@ -102,10 +169,15 @@ def render_identity(storyboard: Storyboard) -> list[tuple[str, bytes | str]]:
         a = np.ascontiguousarray(a)
         parts.append(("array", f"{a.dtype.str}{a.shape}".encode() + a.tobytes()))
 
+    for name, material in storyboard.materials.items():
+        if material.texture is not None:  # the texture file's bytes
+            parts.append(("texture", f"{name} {material.texture.image.digest}"))
     for name, obj in storyboard.objects.items():
         parts.append(("object", name))
         parts.append(("mesh-source", obj.mesh.source))
         parts.append(("mesh-file-sha256", obj.mesh.digest))
+        if obj.mesh.texture is not None:  # a texture the mesh file names
+            parts.append(("mesh-texture-sha256", obj.mesh.texture.digest))
         array(obj.mesh.vertices)
         array(obj.mesh.faces)
         for morph, vertices in sorted(obj.morphs.items()):
@@ -121,8 +193,10 @@ def render_video(storyboard: Storyboard, out_path: str | os.PathLike | None = No
                  chunk_frames: int | None = None) -> Path:
     """Render a storyboard (or frames `frame_range` of it) to a video file.
 
-    The suffix chooses the format: .mp4, .webm, .gif, or none for a folder of PNG
-    frames named by frame number (animator.output.video.SUFFIXES).
+    The suffix chooses the format: .mp4, .webm, .mov, .gif, or none for a folder of
+    PNG frames named by frame number (animator.output.video.SUFFIXES); with a
+    transparent background the frames keep their alpha (not in MP4). output.audio is
+    muxed into MP4 (at the join of its chunks) and WebM.
 
     The file appears only when it is complete and decodes to the expected frame
     count; an earlier file at the same path is left as it was on any failure.
@@ -133,7 +207,7 @@ def render_video(storyboard: Storyboard, out_path: str | os.PathLike | None = No
     joined, so a render run again after an interruption renders only the missing
     chunks (`fresh=True` starts over). `workers`: local processes (default 1: this
     process, kernels on every core, one encoder streaming every chunk); `scheduler`:
-    the address of a Dask distributed scheduler to run the chunks on instead. WebM,
+    the address of a Dask distributed scheduler to run the chunks on instead. WebM, MOV,
     GIF and PNG sequences are rendered in one pass, in this process. `manifest=True`
     also writes `OUTPUT.frames.sha256`: the SHA-256 of every raw frame, one
     `frame_index sha256` line each.
@@ -152,13 +226,14 @@ def render_video(storyboard: Storyboard, out_path: str | os.PathLike | None = No
                                      or not isinstance(chunk_frames, int) or chunk_frames < 1):
         raise UsageError(f"chunk frames must be a positive integer, not {chunk_frames!r}")
     out = storyboard.output
+    audio = audio_track(storyboard, path, indices)
     with Progress(len(indices), enabled=progress if progress is not None else None) as bar:
         if writer_for(path) is VideoWriter:
             encoding = Encoding(size=tuple(out.size), fps=Fraction(out.fps), quality=out.quality)
             digests = render_chunked(TimelineFrames(tl), render_identity(storyboard), encoding,
                                      path, indices, workers=workers, scheduler=scheduler,
                                      fresh=fresh, manifest=manifest, chunk_frames=chunk_frames,
-                                     progress=bar)
+                                     progress=bar, audio=audio)
         else:  # cannot be joined by stream copy: one pass, here
             if scheduler or (workers or 1) > 1:
                 import warnings
@@ -171,7 +246,8 @@ def render_video(storyboard: Storyboard, out_path: str | os.PathLike | None = No
             if manifest:
                 source = _hashed(source, indices, digests, frame_digest)
             write_video(source, path, size=out.size, fps=out.fps, quality=out.quality,
-                        expected_frames=len(indices), progress=bar, first_frame=indices.start)
+                        expected_frames=len(indices), progress=bar, first_frame=indices.start,
+                        alpha=tl.scene.transparent, audio=audio)
     if manifest:
         write_manifest(path, digests)
     return path

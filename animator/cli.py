@@ -263,11 +263,14 @@ def build_parser() -> argparse.ArgumentParser:
         prog="animator", description="Render keyframe storyboards (YAML) to shaded video.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    p = sub.add_parser("render", help="render a storyboard to MP4, WebM, GIF or PNG frames",
+    p = sub.add_parser("render", help="render a storyboard to MP4, WebM, MOV, GIF or PNG "
+                                      "frames",
                        description="Render a storyboard. The output's suffix picks the "
-                                   "format: .mp4 (H.264), .webm (VP9), .gif (one optimised "
-                                   "palette, looping), or no suffix for a folder of PNG "
-                                   "frames named by frame number (0000.png, ...).")
+                                   "format: .mp4 (H.264), .webm (VP9), .mov (ProRes 4444), "
+                                   ".gif (one optimised palette, looping), or no suffix for "
+                                   "a folder of PNG frames named by frame number (0000.png, "
+                                   "...). A transparent background keeps its alpha in all "
+                                   "but MP4; output.audio goes into MP4 and WebM.")
     p.add_argument("storyboard")
     p.add_argument("-o", "--output", help="output file or folder (default: output.file or "
                                           "renders/NAME.mp4)")
@@ -289,7 +292,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"frames per MP4 segment (default {CHUNK_FRAMES})")
     p.set_defaults(run=_cmd_render)
 
-    p = sub.add_parser("still", help="render one frame to PNG")
+    p = sub.add_parser("still", help="render one frame to PNG (RGBA when transparent)")
     p.add_argument("storyboard")
     p.add_argument("--at", default="0s", help="time: 1.5s, 500ms, 45f (default 0s)")
     p.add_argument("-o", "--output", help="PNG file (default: renders/NAME-Ts.png)")

@@ -28,6 +28,7 @@ import numpy as np
 
 from animator.errors import Location, UsageError
 from animator.output.files import atomic_write
+from animator.properties import TRANSPARENT
 from animator.storyboard.model import Storyboard
 from animator.tweening.track import Timeline
 
@@ -204,10 +205,14 @@ def info_data(sb: Storyboard, timeline: Timeline) -> dict:
     frames = timeline.frame_count
     objects = []
     for o in sb.objects.values():
+        material = sb.materials.get(o.material)
+        texture = (material.texture.image.source if material is not None and
+                   material.texture is not None else
+                   o.mesh.texture.source if o.mesh.texture is not None else None)
         objects.append({
             "name": o.name, "mesh": o.mesh.source, "triangles": int(len(o.mesh.faces)),
             "vertices": int(len(o.mesh.vertices)), "material": o.material,
-            "parent": o.parent, "visible": bool(o.visible),
+            "parent": o.parent, "visible": bool(o.visible), "texture": texture,
         })
     tracks = []
     eases: list[str] = []
@@ -233,6 +238,12 @@ def info_data(sb: Storyboard, timeline: Timeline) -> dict:
         "fps": fps_text(out.fps), "frames": frames,
         "last_frame_time": seconds(timeline.frame_time(frames - 1)),
         "size": list(out.size), "loop": bool(out.loop),
+        "transparent": out.background == TRANSPARENT,
+        "audio": None if out.audio is None else {
+            "file": out.audio.file, "offset": seconds(out.audio.offset),
+            "offset_seconds": float(out.audio.offset), "volume": out.audio.volume},
+        "motion_blur": {"samples": sb.render.motion_blur.samples,
+                        "shutter": float(sb.render.motion_blur.shutter)},
         "objects": objects, "triangles": sum(o["triangles"] for o in objects),
         "lights": [{"name": light.name, "type": light.type} for light in sb.lights.values()],
         "materials": [m for m in sb.materials],
@@ -255,7 +266,16 @@ def format_info(data: dict) -> str:
     loop = "; loops (the last frame is left out)" if data["loop"] else ""
     lines.append(f"  duration   {data['duration']}, {data['frames']} frames at {data['fps']} fps "
                  f"(the last shows {data['last_frame_time']}){loop}")
-    lines.append(f"  size       {w}x{h}")
+    lines.append(f"  size       {w}x{h}" + ("; transparent background (alpha)"
+                                            if data.get("transparent") else ""))
+    audio = data.get("audio")
+    if audio:
+        lines.append(f"  audio      {audio['file']} (offset {audio['offset']}, volume "
+                     f"{number(audio['volume'])})")
+    blur = data.get("motion_blur")
+    if blur and blur["samples"] > 1:
+        lines.append(f"  motion blur {blur['samples']} samples over {number(blur['shutter'])} "
+                     f"frame intervals ({blur['samples']} renders a frame)")
     lines.append(f"  objects    {len(data['objects'])}, {data['triangles']} triangles")
     rows = []
     for o in data["objects"]:
@@ -264,6 +284,8 @@ def format_info(data: dict) -> str:
             extra.append(f"parent {o['parent']}")
         if not o["visible"]:
             extra.append("hidden")
+        if o.get("texture"):
+            extra.append(f"texture {o['texture']}")
         rows.append([o["name"], f"{o['triangles']} triangles", o["mesh"],
                      f"material {o['material']}", ", ".join(extra)])
     lines += _table(rows)

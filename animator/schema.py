@@ -142,7 +142,7 @@ def value_schema(prop: Property) -> dict:
         return _ref("nonzero_vector" if prop.nonzero else "vector")
     if kind == "direction":
         return _ref("nonzero_vector")
-    if kind in ("scale", "color", "boolean", "orientation", "ease"):
+    if kind in ("scale", "color", "boolean", "orientation", "ease", "uv"):
         return _ref(kind)
     if kind == "quaternion":
         return _ref("orientation")
@@ -242,7 +242,7 @@ def _definitions() -> dict:
                   "a plane in the XZ plane, facing +Y (two triangles)"),
     }
 
-    material = _definition("material")
+    material = _definition("material", {"texture": _texture()})
 
     boolean = {"description": "true or false (YAML 1.1's yes, no, on and off work too)",
                "anyOf": [{"type": "boolean"}, {"enum": YAML11_BOOLEANS}]}
@@ -265,6 +265,9 @@ def _definitions() -> dict:
         "scale": {"description": "One number (uniform) or [x, y, z]; negative mirrors, "
                                  "0 makes the object vanish",
                   "anyOf": [{"type": "number"}, _ref("vector")]},
+        "uv": {"description": "[u, v], or one number for both",
+               "anyOf": [{"type": "number"}, {"type": "array", "items": {"type": "number"},
+                                              "minItems": 2, "maxItems": 2}]},
         "boolean": boolean,
         "color": {
             "description": 'A color, sRGB as in CSS: "#rrggbb" or "#rgb" (quoted: an '
@@ -334,6 +337,62 @@ def _definitions() -> dict:
     }
 
 
+def _texture() -> dict:
+    """A material's texture: a file, or the mapping of how it is laid on."""
+    doc = properties.get("material", "texture").doc
+    file = {"type": "string", "minLength": 1,
+            "description": "a PNG or JPEG file, relative to the storyboard's folder"}
+    return {"description": doc, "anyOf": [file, {"type": "null"}, {
+        "type": "object", "required": ["file"], "additionalProperties": False,
+        "properties": {
+            "file": file,
+            "repeat": property_schema(properties.get("material", "texture.repeat")),
+            "offset": property_schema(properties.get("material", "texture.offset")),
+            "filter": _enum(properties.TEXTURE_FILTERS, "nearest, bilinear, or trilinear "
+                            "(mip-mapped)", "trilinear"),
+            "wrap": _enum(properties.TEXTURE_WRAPS, "How UVs outside 0..1 repeat",
+                          "repeat"),
+        }}]}
+
+
+def _audio() -> dict:
+    doc = properties.get("output", "audio").doc
+    file = {"type": "string", "minLength": 1,
+            "description": "a sound file ffmpeg decodes (WAV, FLAC, MP3, Ogg, ...), "
+                           "relative to the storyboard's folder"}
+    return {"description": doc, "anyOf": [file, {"type": "null"}, {
+        "type": "object", "required": ["file"], "additionalProperties": False,
+        "properties": {
+            "file": file,
+            "offset": {"description": "The audio's time at frame 0 (negative: silence "
+                                      "first)", "default": 0,
+                       "anyOf": [{"type": "number"},
+                                 {"type": "string", "pattern": properties.TIME_PATTERN}]},
+            "volume": {"type": "number", "minimum": 0, "default": 1,
+                       "description": "A linear gain"},
+        }}]}
+
+
+def _motion_blur() -> dict:
+    return {"description": properties.get("render", "motion_blur").doc,
+            "anyOf": [{"type": "null"}, {
+                "type": "object", "additionalProperties": False,
+                "properties": {
+                    "samples": {"type": "integer", "minimum": 1, "maximum": 64,
+                                "default": 1, "description": "Renders per frame (1: off)"},
+                    "shutter": {"type": "number", "minimum": 0, "maximum": 2,
+                                "default": 0.5,
+                                "description": "The time the shutter is open, in frame "
+                                               "intervals, centred on the frame's time"},
+                }}]}
+
+
+def _background() -> dict:
+    prop = properties.get("output", "background")
+    return {"description": prop.doc, "default": "black",
+            "anyOf": [_ref("color"), {"const": properties.TRANSPARENT}]}
+
+
 def _keyed(schema: dict) -> dict:
     """A keyed value, or the {value: ..., ease: ...} wrapper around it."""
     return {"anyOf": [schema, {
@@ -375,12 +434,19 @@ def _keyframe() -> dict:
             keyable["morph"] = (schema, "objects: morph weights by name, e.g. {squash: 0.7}")
             continue
         keyable[prop.name] = (value_schema(prop), _keyed_on(prop.name))
+    texture = {"type": "object", "additionalProperties": False,
+               "properties": {
+                   "ease": _ref("ease"),
+                   **{p.name.partition(".")[2]: _keyed(value_schema(p))
+                      for p in properties.of("material") if p.name.startswith("texture.")}}}
+    keyable["texture"] = (texture, "materials: texture.offset and texture.repeat, e.g. "
+                                   "{offset: [0.5, 0]}")
     entries: dict[str, Any] = {
         "ease": _with(_ref("ease"), "The ease of everything keyed in this entity here"),
     }
     for name, (schema, who) in keyable.items():
-        keyed = _keyed(schema)
-        keyed["description"] = f"Keyable on {who}"
+        keyed = _keyed(schema) if name != "texture" else dict(schema)
+        keyed["description"] = f"Keyable on {who}" if name != "texture" else who
         entries[name] = keyed
     entity = {"type": "object",
               "description": "An object, light, material or camera: the values its "
@@ -444,6 +510,8 @@ def schema() -> dict:
                            "pattern": r"^\s*(\d+\s*/\s*\d+|\+?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?)"
                                       r"\s*$"}]},
         "duration": _with(_ref("time"), properties.get("output", "duration").doc),
+        "background": _background(),
+        "audio": _audio(),
         "file": {"type": "string",
                  "description": properties.get("output", "file").doc + ": " + ", ".join(
                      s or "none for a folder of PNG frames" for s in _suffixes()),
@@ -451,7 +519,8 @@ def schema() -> dict:
                                             r".*[^/\\]$"},
     }), "The video: size, frame rate, duration, looping, background, file, quality",
         nullable=True)
-    render = _mapping(_definition("render"), "How frames are drawn", nullable=True)
+    render = _mapping(_definition("render", {"motion_blur": _motion_blur()}),
+                      "How frames are drawn", nullable=True)
     camera = _mapping({**_definition("camera"),
                        "tracks": _tracks(list(properties.keyable("camera")), "the camera")},
                       "The one camera", nullable=True)

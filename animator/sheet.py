@@ -316,6 +316,8 @@ def make_sheet(sb: Storyboard, between: int = 0, width: int = DEFAULT_WIDTH) -> 
         x = MARGIN + col * (pw + GAP_X)
         y = top + row * (ph + layout.caption_height + GAP_Y)
         picture = render_frame(timeline, shot.time)
+        if picture.shape[2] == 4:  # a transparent background: shown over a checker
+            picture = _over_checker(picture)
         if shot.kind == "between":
             picture = np.round(picture * (1 - FADE) + paper * FADE).astype(np.uint8)
         image.paste(Image.fromarray(np.ascontiguousarray(picture), "RGB"), (x, y))
@@ -330,6 +332,20 @@ def make_sheet(sb: Storyboard, between: int = 0, width: int = DEFAULT_WIDTH) -> 
                             caption=tuple(line for _, line in caption)))
     return Sheet(image=np.asarray(image), panels=tuple(panels), panel_size=(pw, ph),
                  columns=layout.columns)
+
+
+#: The checkerboard a transparent panel is shown over (two light greys, 8 px squares).
+CHECKER = ((236, 236, 236), (206, 206, 206))
+
+
+def _over_checker(picture: np.ndarray) -> np.ndarray:
+    """An RGBA (straight alpha) picture composited over the checkerboard, as image
+    editors show transparency."""
+    h, w = picture.shape[:2]
+    squares = ((np.arange(h)[:, None] // 8 + np.arange(w)[None, :] // 8) % 2)[..., None]
+    behind = np.where(squares == 0, np.array(CHECKER[0]), np.array(CHECKER[1]))
+    alpha = picture[..., 3:4] / 255.0
+    return np.round(picture[..., :3] * alpha + behind * (1 - alpha)).astype(np.uint8)
 
 
 def _header(draw, sb: Storyboard, width: int) -> None:

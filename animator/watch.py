@@ -40,13 +40,22 @@ def signature(paths: Iterable[Path]) -> Signature:
 
 
 def storyboard_files(sb) -> list[Path]:
-    """The storyboard's file and the mesh files it loaded (relative to its folder)."""
+    """The storyboard's file and the files it loaded (relative to its folder): mesh
+    files and what they reference (MTL files, textures), texture files, the sound."""
     folder = Path(sb.path).parent
     files = [Path(sb.path)]
     for obj in sb.objects.values():
         if getattr(obj.mesh, "digest", ""):
             files.append(folder / obj.mesh.source)
-    return files
+            files.extend(folder / ref for ref in getattr(obj.mesh, "references", ()))
+    for material in sb.materials.values():
+        texture = getattr(material, "texture", None)
+        if texture is not None:
+            files.append(folder / texture.image.source)
+    audio = getattr(sb.output, "audio", None)
+    if audio is not None:
+        files.append(Path(audio.path))
+    return list(dict.fromkeys(files))
 
 
 def _stamp() -> str:

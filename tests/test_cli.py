@@ -118,7 +118,15 @@ def test_python_dash_m_animator_runs_the_command(board):
     assert "ok" in result.stdout
 
 
-@pytest.mark.parametrize("name", sorted(p.name for p in (ROOT / "storyboards").glob("*.yaml")))
+def _shipped(name: str):
+    """A shipped storyboard as a parameter; one with a sound track needs ffmpeg to
+    validate (the sound is decoded), so it is a video test."""
+    text = (ROOT / "storyboards" / name).read_text()
+    return pytest.param(name, marks=[pytest.mark.video] if "\n  audio:" in text else [])
+
+
+@pytest.mark.parametrize("name", [_shipped(p.name) for p in
+                                  sorted((ROOT / "storyboards").glob("*.yaml"))])
 def test_every_shipped_storyboard_validates(name, capsys):
     assert main(["validate", str(ROOT / "storyboards" / name)]) == 0
 

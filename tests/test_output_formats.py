@@ -21,6 +21,9 @@ from builders import small_board
 
 ROOT = Path(__file__).resolve().parent.parent
 STORYBOARDS = sorted(p.name for p in (ROOT / "storyboards").glob("*.yaml"))
+#: the storyboards with a sound track: rendering one decodes the sound (ffmpeg)
+WITH_SOUND = {name for name in STORYBOARDS
+              if "\n  audio:" in (ROOT / "storyboards" / name).read_text()}
 
 SMALL = small_board(output={"size": [65, 47], "background": "#203040"})
 
@@ -151,7 +154,8 @@ def test_an_interrupted_sequence_leaves_nothing(tmp_path):
 
 @pytest.mark.parametrize("suffix", [pytest.param(".gif", marks=pytest.mark.video),
                                     pytest.param(".webm", marks=pytest.mark.video), ""])
-@pytest.mark.parametrize("name", STORYBOARDS)
+@pytest.mark.parametrize("name", [pytest.param(n, marks=[pytest.mark.video] if n in WITH_SOUND
+                                               else []) for n in STORYBOARDS])
 def test_every_storyboard_renders_to_every_format(name, suffix, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     out = tmp_path / f"out{suffix}"
@@ -172,7 +176,7 @@ def test_suffixes_choose_the_writer(tmp_path):
     assert writer_for(tmp_path / "a.WEBM") is WebmWriter
     assert writer_for(tmp_path / "a.gif") is GifWriter
     assert writer_for(tmp_path / "frames") is PngSequenceWriter
-    with pytest.raises(ValueError, match=r"\.mp4, \.webm, \.gif, or a folder"):
+    with pytest.raises(ValueError, match=r"\.mp4, \.webm, \.mov, \.gif, or a folder"):
         writer_for(tmp_path / "a.avi")
 
 
@@ -192,7 +196,7 @@ def test_a_png_target_is_pointed_to_still_and_to_folders():
 
 def test_unknown_suffix_exits_2_and_odd_mp4_names_the_size(board, capsys):
     assert main(["render", str(board), "-o", "x.avi", "-q"]) == 2
-    assert "the output must end in .mp4, .webm, .gif" in capsys.readouterr().err
+    assert "the output must end in .mp4, .webm, .mov, .gif" in capsys.readouterr().err
     assert main(["render", str(board), "-o", "x.mp4", "-q"]) == 2
     assert "64x46 or 66x48" in capsys.readouterr().err
 

@@ -55,6 +55,7 @@ from animator.errors import ExternalFailure, UsageError
 if TYPE_CHECKING:
     import numpy as np
 
+    from animator.output.audio import AudioTrack
     from animator.progress import Progress
 
 
@@ -459,8 +460,10 @@ def stream_parameters(path: str | os.PathLike) -> dict[str, str]:
     return {"stream": video.strip(), "avcC": _avcc(Path(path)).hex()}
 
 
-def join_segments(segments: Sequence[Path], out_path: Path, expected_frames: int) -> None:
-    """Join H.264 segments losslessly into ``out_path`` (all or nothing).
+def join_segments(segments: Sequence[Path], out_path: Path, expected_frames: int,
+                  audio: AudioTrack | None = None) -> None:
+    """Join H.264 segments losslessly into ``out_path`` (all or nothing), with the
+    sound track ``audio`` (encoded here, at the join: the segments are video only).
 
     Their stream parameters must agree; the joined file must decode to
     ``expected_frames``. A temporary file beside the target takes its name at the end.
@@ -484,7 +487,9 @@ def join_segments(segments: Sequence[Path], out_path: Path, expected_frames: int
     partial = out_path.with_name(f".{out_path.stem}.partial-{os.getpid()}{out_path.suffix}")
     command = [ffmpeg_exe(), "-hide_banner", "-nostdin", "-loglevel", "error", "-y",
                "-f", "concat", "-safe", "0", "-i", str(listing),
-               "-map", "0:v:0", "-c", "copy", "-movflags", "+faststart",
+               *(audio.input_args() + audio.output_args(".mp4", 1) if audio is not None
+                 else ["-map", "0:v:0"]),
+               "-c:v", "copy", "-movflags", "+faststart",
                "-f", "mp4", str(partial)]
     try:
         result = subprocess.run(command, stdin=subprocess.DEVNULL, capture_output=True)
@@ -610,8 +615,10 @@ def render_chunked(source: FrameSource, identity: Iterable[tuple[str, bytes | st
                    workers: int | None = None, scheduler: str | None = None,
                    fresh: bool = False, chunk_frames: int | None = None,
                    manifest: bool = False,
-                   progress: Progress | None = None) -> list[tuple[int, str]]:
-    """Render frames ``frames`` of ``source`` to the MP4 ``out_path`` in chunks.
+                   progress: Progress | None = None,
+                   audio: AudioTrack | None = None) -> list[tuple[int, str]]:
+    """Render frames ``frames`` of ``source`` to the MP4 ``out_path`` in chunks
+    (``audio``: the sound track, added at the join).
 
     ``identity``: what decides the frames besides animator itself (render_key).
     ``workers``: None or 1 renders here (kernels on every core, one encoder for each
@@ -648,7 +655,8 @@ def render_chunked(source: FrameSource, identity: Iterable[tuple[str, bytes | st
                 else:
                     digests.update(_render_local(source, todo, encoding, work, n,
                                                  manifest, step))
-        join_segments([_segment_path(work, c) for c in chunks], out_path, len(frames))
+        join_segments([_segment_path(work, c) for c in chunks], out_path, len(frames),
+                      audio=audio)
     except BaseException:
         if not any(_finished_digests(work, c) for c in chunks):
             shutil.rmtree(work, ignore_errors=True)  # nothing worth keeping

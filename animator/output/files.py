@@ -37,11 +37,14 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path
 
 
 def write_png(image: np.ndarray, path: str | os.PathLike) -> Path:
-    """Write an (H, W, 3) uint8 image as PNG; the target appears only when complete."""
+    """Write an (H, W, 3) uint8 image as PNG, or an (H, W, 4) one as RGBA (straight
+    alpha); the target appears only when complete."""
     from PIL import Image
 
     path = Path(path)
     if path.suffix.lower() != ".png":
         raise ValueError(f"a still is written as PNG; '{path}' does not end in .png")
-    pixels = Image.fromarray(np.ascontiguousarray(image, dtype=np.uint8), "RGB")
+    image = np.ascontiguousarray(image, dtype=np.uint8)
+    pixels = Image.fromarray(image, "RGBA" if image.ndim == 3 and image.shape[2] == 4
+                             else "RGB")
     return atomic_write(path, lambda temp: pixels.save(temp, "PNG"))

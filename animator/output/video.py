@@ -3,11 +3,19 @@
 The output is chosen by the target's suffix (:data:`SUFFIXES`, :func:`open_writer`):
 
 - ``.mp4``: H.264, yuv420p, BT.709 (:class:`VideoWriter`);
-- ``.webm``: VP9, yuv420p, BT.709 (:class:`WebmWriter`);
+- ``.webm``: VP9, yuv420p, BT.709 (:class:`WebmWriter`); yuva420p with alpha;
+- ``.mov``: ProRes 4444 (prores_ks), 10-bit 4:4:4, BT.709, with a 16-bit alpha plane
+  when frames have alpha (:class:`MovWriter`);
 - ``.gif``: one palette for the whole animation, made by ffmpeg's palettegen from
-  every frame and applied with paletteuse; loops forever (:class:`GifWriter`);
+  every frame and applied with paletteuse; loops forever (:class:`GifWriter`); with
+  alpha, alpha below 1/2 is the palette's transparent color;
 - no suffix: a folder of PNG files ``0000.png``, ``0001.png``, ... numbered by frame
-  (:class:`PngSequenceWriter`).
+  (:class:`PngSequenceWriter`); RGBA with alpha.
+
+Frames are (h, w, 3) uint8 RGB, or (h, w, 4) RGBA with straight (not premultiplied)
+alpha for a writer made with ``alpha=True`` (every format but MP4:
+:func:`alpha_problem`). MP4 and WebM writers also take an
+:class:`animator.output.audio.AudioTrack` to mux (AAC, Opus).
 
 The three video formats are written by an ffmpeg process reading raw frames from a
 pipe: yuv420p for MP4 and WebM (converted here by :mod:`animator.yuv`, in parallel,
@@ -42,6 +50,7 @@ from animator.runtime import kernel_lock
 from animator.output.yuv import to_yuv420
 
 if TYPE_CHECKING:
+    from animator.output.audio import AudioTrack
     from animator.progress import Progress
 
 __all__ = [
@@ -53,10 +62,12 @@ __all__ = [
     "FrameFeeder",
     "FrameWriter",
     "GifWriter",
+    "MovWriter",
     "PngSequenceWriter",
     "VideoWriter",
     "WebmWriter",
     "count_frames",
+    "alpha_problem",
     "even_size_problem",
     "format_problem",
     "open_writer",
@@ -221,14 +232,17 @@ class _AllOrNothing:
         raise NotImplementedError
 
     def _check_frame(self, frame) -> None:
-        """A frame for this writer: (h, w, 3) uint8 of its size, and not one too many."""
+        """A frame for this writer: (h, w, 3) uint8 of its size ((h, w, 4) with alpha),
+        and not one too many."""
         if not isinstance(frame, np.ndarray) or frame.shape != self._shape \
                 or frame.dtype != np.uint8:
             got = (
                 f"shape {frame.shape} dtype {frame.dtype}"
                 if isinstance(frame, np.ndarray) else type(frame).__name__
             )
-            raise ValueError(f"frame must be a {self._shape} uint8 array (h, w, RGB), got {got}")
+            layout = "RGBA" if self._shape[2] == 4 else "RGB"
+            raise ValueError(f"frame must be a {self._shape} uint8 array (h, w, {layout}), "
+                             f"got {got}")
         if self.frames_written >= self.expected_frames:
             raise ValueError(
                 f"more frames than the {self.expected_frames} expected for {self.path}"
@@ -340,6 +354,10 @@ class VideoWriter(_AllOrNothing):
     format_name = "MP4"
     #: What ffmpeg reads from the pipe: yuv420p (converted by animator.yuv) or rgb24.
     pix_fmt = "yuv420p"
+    #: The format stores alpha (frames (h, w, 4) when made with alpha=True).
+    takes_alpha = False
+    #: The format carries a sound track (animator.output.audio.CODECS).
+    takes_audio = True
 
     @staticmethod
     def size_problem(size: tuple[int, int]) -> str | None:
@@ -361,10 +379,22 @@ class VideoWriter(_AllOrNothing):
         threads: int | None = None,
         force_key_frames: str | None = None,
         muxer: list[str] | None = None,
+        alpha: bool = False,
+        audio: AudioTrack | None = None,
     ) -> None:
         """`x264_params` (e.g. "open-gop=0"), `threads` (x264's), `force_key_frames` (an
         ffmpeg expression) and `muxer` (the output's ffmpeg options and target, in place
-        of a faststart MP4 at the temporary path) are for chunked renders (output.farm)."""
+        of a faststart MP4 at the temporary path) are for chunked renders (output.farm).
+        `alpha`: frames are (h, w, 4) RGBA, straight alpha (formats that store it);
+        `audio`: a sound track to mux (MP4, WebM)."""
+        if alpha and not self.takes_alpha:
+            raise ValueError(alpha_problem(self.suffix) or "no alpha")
+        if audio is not None and not self.takes_audio:
+            raise ValueError(f"{self.format_name} carries no sound track")
+        self.alpha = bool(alpha)
+        self.audio = audio
+        if self.alpha:
+            self.pix_fmt = self.alpha_pix_fmt
         self.x264_params = x264_params
         self.threads = threads
         self.force_key_frames = force_key_frames
@@ -383,7 +413,7 @@ class VideoWriter(_AllOrNothing):
         self.expected_frames = int(expected_frames)
         self.frames_written = 0
         self.partial_path = _partial_path(self.path)
-        self._shape = (self.size[1], self.size[0], 3)
+        self._shape = (self.size[1], self.size[0], 4 if self.alpha else 3)
         self._stderr: collections.deque[str] = collections.deque(maxlen=_STDERR_LINES_KEPT)
         self._proc: subprocess.Popen[bytes] | None = None
         self._reader: threading.Thread | None = None
@@ -393,14 +423,30 @@ class VideoWriter(_AllOrNothing):
 
     # -- lifecycle -------------------------------------------------------------------
 
-    def _command(self, exe: str) -> list[str]:
+    #: What ffmpeg reads from the pipe when frames have alpha.
+    alpha_pix_fmt = "rgba"
+
+    def _input(self) -> list[str]:
+        """ffmpeg's inputs: the raw frames on stdin (input 0), the sound (input 1)."""
         width, height = self.size
         return [
-            exe, "-hide_banner", "-loglevel", "error", "-y",
             "-f", "rawvideo", "-pix_fmt", self.pix_fmt, "-s", f"{width}x{height}",
             "-framerate", f"{self.fps.numerator}/{self.fps.denominator}",
             "-i", "-",
-            "-an",
+            *(self.audio.input_args() if self.audio is not None else []),
+        ]
+
+    def _sound(self) -> list[str]:
+        """The sound track's options, or -an (none)."""
+        if self.audio is None:
+            return ["-an"]
+        return self.audio.output_args(self.suffix, 1)
+
+    def _command(self, exe: str) -> list[str]:
+        return [
+            exe, "-hide_banner", "-loglevel", "error", "-y",
+            *self._input(),
+            *self._sound(),
             "-vf", _YUV_FILTER,
             "-c:v", "libx264", "-preset", self.settings.preset, "-crf", str(self.settings.crf),
             *(["-threads", str(self.threads)] if self.threads else []),
@@ -467,6 +513,11 @@ class VideoWriter(_AllOrNothing):
         if self.pix_fmt == "yuv420p":
             with kernel_lock():  # a FrameFeeder calls this beside the renderer
                 self._yuv = to_yuv420(frame, self._yuv)
+            view = memoryview(self._yuv)
+        elif self.pix_fmt == "yuva420p":  # yuv420p, then the alpha plane as it is
+            with kernel_lock():
+                yuv = to_yuv420(np.ascontiguousarray(frame[:, :, :3]))
+            self._yuv = np.concatenate((yuv, frame[:, :, 3].reshape(-1)))
             view = memoryview(self._yuv)
         else:
             if not frame.flags.c_contiguous:
@@ -663,13 +714,17 @@ def _table_settings(table: dict, quality: str):
 
 
 class WebmWriter(VideoWriter):
-    """Writes frames to a WebM file: VP9 (libvpx), yuv420p, BT.709 tagged, no audio.
+    """Writes frames to a WebM file: VP9 (libvpx), yuv420p, BT.709 tagged; with alpha
+    yuva420p (libvpx keeps the alpha plane in the WebM's BlockAdditions: decode it
+    with the libvpx-vp9 decoder, as browsers do); a sound track as Opus.
 
     Odd sizes are fine: VP9 rounds the halved colour planes up.
     """
 
     suffix = ".webm"
     format_name = "WebM"
+    takes_alpha = True
+    alpha_pix_fmt = "yuva420p"
 
     @staticmethod
     def size_problem(size: tuple[int, int]) -> str | None:
@@ -679,18 +734,16 @@ class WebmWriter(VideoWriter):
         return _table_settings(WEBM_QUALITY, quality)
 
     def _command(self, exe: str) -> list[str]:
-        width, height = self.size
         settings: WebmSettings = self.settings
         return [
             exe, "-hide_banner", "-loglevel", "error", "-y",
-            "-f", "rawvideo", "-pix_fmt", self.pix_fmt, "-s", f"{width}x{height}",
-            "-framerate", f"{self.fps.numerator}/{self.fps.denominator}",
-            "-i", "-",
-            "-an",
+            *self._input(),
+            *self._sound(),
             "-vf", _YUV_FILTER,
             "-c:v", "libvpx-vp9", "-crf", str(settings.crf), "-b:v", "0",
             "-deadline", settings.deadline, "-cpu-used", str(settings.cpu_used),
             "-row-mt", "1",
+            *(["-auto-alt-ref", "0"] if self.alpha else []),
             *_MP4_TAGS,
             "-f", "webm", str(self.partial_path),
         ]
@@ -707,6 +760,10 @@ class GifWriter(VideoWriter):
     suffix = ".gif"
     format_name = "GIF"
     pix_fmt = "rgb24"  # the palette is chosen from the frames' own colors
+    takes_alpha = True
+    takes_audio = False
+    #: alpha below this (of 255) is the transparent color: below 1/2
+    ALPHA_THRESHOLD = 128
 
     @staticmethod
     def size_problem(size: tuple[int, int]) -> str | None:
@@ -715,8 +772,10 @@ class GifWriter(VideoWriter):
     def _settings(self, quality: str):
         return _table_settings(GIF_QUALITY, quality)
 
-    def __init__(self, path, size, fps=Fraction(30), quality="good", *, expected_frames):
-        super().__init__(path, size, fps, quality, expected_frames=expected_frames)
+    def __init__(self, path, size, fps=Fraction(30), quality="good", *, expected_frames,
+                 alpha=False):
+        super().__init__(path, size, fps, quality, expected_frames=expected_frames,
+                         alpha=alpha)
         if self.fps > GIF_MAX_FPS:
             import warnings
 
@@ -728,21 +787,79 @@ class GifWriter(VideoWriter):
                 f"{GIF_MAX_FPS} fps for a GIF", StoryboardWarning, stacklevel=2)
 
     def _command(self, exe: str) -> list[str]:
-        width, height = self.size
         settings: GifSettings = self.settings
+        # with alpha: one palette entry is the transparent color, used where alpha
+        # is below 1/2 (ffmpeg's GIF encoder then disposes each frame so that what
+        # turned transparent does not keep the previous frame's pixels: tested)
+        reserve = ":reserve_transparent=1" if self.alpha else ""
+        threshold = f":alpha_threshold={self.ALPHA_THRESHOLD}" if self.alpha else ""
         graph = (
             "split[frames][stats];"
-            f"[stats]palettegen=max_colors={settings.colors}:stats_mode=full[palette];"
+            f"[stats]palettegen=max_colors={settings.colors}:stats_mode=full{reserve}[palette];"
             f"[frames][palette]paletteuse=dither={settings.dither}:diff_mode=rectangle"
+            f"{threshold}"
         )
         return [
             exe, "-hide_banner", "-loglevel", "error", "-y",
-            "-f", "rawvideo", "-pix_fmt", self.pix_fmt, "-s", f"{width}x{height}",
-            "-framerate", f"{self.fps.numerator}/{self.fps.denominator}",
-            "-i", "-",
+            *self._input(),
             "-filter_complex", graph,
             "-loop", "0",  # forever
             "-f", "gif", str(self.partial_path),
+        ]
+
+
+class MovSettings(NamedTuple):
+    profile: str  # prores_ks profile
+    qscale: int | None  # a fixed quantiser (None: prores_ks picks per frame)
+
+
+# storyboard `output.quality` -> ProRes settings: 4444 throughout (it is the ProRes
+# that has alpha); draft with a coarser fixed quantiser, best as 4444 XQ.
+MOV_QUALITY: dict[str, MovSettings] = {
+    "draft": MovSettings("4444", 12),
+    "good": MovSettings("4444", None),
+    "best": MovSettings("4444xq", None),
+}
+
+# RGB -> Y'CbCr 4:4:4 10-bit by ffmpeg's scaler, BT.709 in TV range, tagged as such.
+_MOV_FILTER = ("scale=out_color_matrix=bt709:out_range=tv:flags=accurate_rnd+full_chroma_int,"
+               "format={pix_fmt},"
+               "setparams=colorspace=bt709:color_primaries=bt709:color_trc=bt709:range=tv")
+
+
+class MovWriter(VideoWriter):
+    """Writes frames to a QuickTime MOV: ProRes 4444 (prores_ks), 10-bit 4:4:4 BT.709,
+    and with alpha a 16-bit alpha plane (yuva444p10le): the intermediate compositors
+    take. ffmpeg converts the RGB(A) frames it reads from the pipe. No sound track.
+    Any size is fine. Every frame is a key frame (ProRes is intra-only)."""
+
+    suffix = ".mov"
+    format_name = "MOV (ProRes 4444)"
+    pix_fmt = "rgb24"
+    takes_alpha = True
+    takes_audio = False
+
+    @staticmethod
+    def size_problem(size: tuple[int, int]) -> str | None:
+        return None
+
+    def _settings(self, quality: str):
+        return _table_settings(MOV_QUALITY, quality)
+
+    def _command(self, exe: str) -> list[str]:
+        settings: MovSettings = self.settings
+        pix_fmt = "yuva444p10le" if self.alpha else "yuv444p10le"
+        return [
+            exe, "-hide_banner", "-loglevel", "error", "-y",
+            *self._input(),
+            "-an",
+            "-vf", _MOV_FILTER.format(pix_fmt=pix_fmt),
+            "-c:v", "prores_ks", "-profile:v", settings.profile,
+            *(["-qscale:v", str(settings.qscale)] if settings.qscale else []),
+            *(["-alpha_bits", "16"] if self.alpha else []),
+            "-vendor", "apl0", "-pix_fmt", pix_fmt,
+            *_MP4_TAGS,
+            "-f", "mov", str(self.partial_path),
         ]
 
 
@@ -788,6 +905,8 @@ class PngSequenceWriter(_AllOrNothing):
 
     suffix = ""
     format_name = "PNG sequence"
+    takes_alpha = True
+    takes_audio = False
 
     @staticmethod
     def size_problem(size: tuple[int, int]) -> str | None:
@@ -802,8 +921,10 @@ class PngSequenceWriter(_AllOrNothing):
         *,
         expected_frames: int,
         first_frame: int = 0,
+        alpha: bool = False,
     ) -> None:
         self.path = Path(path)
+        self.alpha = bool(alpha)
         self.size = _check_size(size)
         self.fps = _check_fps(fps)
         self.compress_level = _table_settings(_PNG_COMPRESSION, quality)
@@ -822,7 +943,7 @@ class PngSequenceWriter(_AllOrNothing):
         self.digits = max(4, len(str(self.first_frame + self.expected_frames - 1)))
         self.frames_written = 0
         self.partial_path = self.path.with_name(f".{self.path.name}.partial-{os.getpid()}")
-        self._shape = (self.size[1], self.size[0], 3)
+        self._shape = (self.size[1], self.size[0], 4 if self.alpha else 3)
         self._finished = False
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -851,7 +972,7 @@ class PngSequenceWriter(_AllOrNothing):
         self._check_frame(frame)
         name = png_name(self.first_frame + self.frames_written, self.digits)
         try:
-            Image.fromarray(np.ascontiguousarray(frame), "RGB").save(
+            Image.fromarray(np.ascontiguousarray(frame), "RGBA" if self.alpha else "RGB").save(
                 self.partial_path / name, "PNG", compress_level=self.compress_level)
         except OSError as err:
             self.abort()
@@ -924,6 +1045,7 @@ class PngSequenceWriter(_AllOrNothing):
 SUFFIXES: dict[str, type] = {
     VideoWriter.suffix: VideoWriter,
     WebmWriter.suffix: WebmWriter,
+    MovWriter.suffix: MovWriter,
     GifWriter.suffix: GifWriter,
     PngSequenceWriter.suffix: PngSequenceWriter,
 }
@@ -945,6 +1067,25 @@ def format_problem(path: str | os.PathLike[str]) -> str | None:
                 "renders/frames")
     return (f"cannot write '{os.fspath(path)}': the output must end in {_WHAT_TO_WRITE} "
             f"(not {suffix})")
+
+
+def alpha_suffixes() -> str:
+    """The outputs that store alpha, for messages: '.webm, .mov, .gif, or a folder of
+    PNG frames (no suffix)'."""
+    with_alpha = [s for s, w in SUFFIXES.items() if w.takes_alpha and s]
+    folder = "" in SUFFIXES and SUFFIXES[""].takes_alpha
+    return ", ".join(with_alpha) + (", or a folder of PNG frames (no suffix)" if folder else "")
+
+
+def alpha_problem(path: str | os.PathLike[str]) -> str | None:
+    """None if ``path``'s format stores alpha (a transparent background), else why not
+    and which formats do."""
+    suffix = Path(path).suffix.lower() if str(path) not in SUFFIXES else str(path)
+    writer = SUFFIXES.get(suffix)
+    if writer is None or writer.takes_alpha:
+        return None
+    return (f"{writer.format_name} ({suffix}) has no alpha, so it cannot keep a "
+            f"transparent background; write {alpha_suffixes()}")
 
 
 def writer_for(path: str | os.PathLike[str]) -> type:
@@ -975,16 +1116,24 @@ def open_writer(
     quality: str = "good",
     expected_frames: int,
     first_frame: int = 0,
+    alpha: bool = False,
+    audio: AudioTrack | None = None,
 ) -> FrameWriter:
     """The writer for ``path``'s suffix, already started.
 
     ``first_frame`` numbers a PNG sequence's files (the other formats ignore it).
+    ``alpha``: frames are (h, w, 4) RGBA (formats that store it); ``audio``: a sound
+    track to mux (MP4 and WebM; the other formats are given none).
     """
     writer = writer_for(path)
+    options: dict = {"alpha": True} if alpha else {}
+    if audio is not None:
+        options["audio"] = audio
     if writer is PngSequenceWriter:
         return writer(path, size=size, fps=fps, quality=quality,
-                      expected_frames=expected_frames, first_frame=first_frame)
-    return writer(path, size=size, fps=fps, quality=quality, expected_frames=expected_frames)
+                      expected_frames=expected_frames, first_frame=first_frame, **options)
+    return writer(path, size=size, fps=fps, quality=quality, expected_frames=expected_frames,
+                  **options)
 
 
 def write_video(
@@ -997,15 +1146,18 @@ def write_video(
     expected_frames: int,
     progress: Progress | None = None,
     first_frame: int = 0,
+    alpha: bool = False,
+    audio: AudioTrack | None = None,
 ) -> None:
     """Encode ``frames`` into ``path`` (all of them, or nothing is saved).
 
     ``frames`` may be a lazy generator, so rendering and encoding overlap: ffmpeg
-    encodes frame n while the renderer draws frame n + 1.
+    encodes frame n while the renderer draws frame n + 1. ``alpha`` and ``audio`` as
+    for :func:`open_writer`.
     """
     with open_writer(
         path, size=size, fps=fps, quality=quality, expected_frames=expected_frames,
-        first_frame=first_frame,
+        first_frame=first_frame, alpha=alpha, audio=audio,
     ) as writer, FrameFeeder(writer) as feeder:
         for frame in frames:
             feeder.put(frame)

@@ -1,0 +1,154 @@
+"""Motion blur (render.motion_blur): the sub-frame times, the mean in linear light, the
+same frames everywhere (chunks, workers, manifests, still, sheet), samples 1 as no blur."""
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+import animator
+from animator import blur
+from animator.errors import StoryboardError, StoryboardWarning
+from animator.render.encode import srgb_decode
+from animator.storyboard.loader import loads
+
+from builders import small_board
+
+F = Fraction
+
+
+def test_sub_frame_times_are_the_contracts():
+    times = blur.sample_times(F(1), 4, F(1, 2), F(10), F(2), False)
+    # t + ((k + 1/2) / 4 - 1/2) * 0.5 / 10
+    assert times == [F(1) + (F(2 * k + 1, 8) - F(1, 2)) / 20 for k in range(4)]
+    assert times == [F(1) - F(3, 160), F(1) - F(1, 160), F(1) + F(1, 160), F(1) + F(3, 160)]
+    assert blur.sample_times(F(1), 1, F(1, 2), F(10), F(2), False) == [F(1)]
+
+
+def test_sub_frame_times_are_clamped_or_wrapped():
+    at_start = blur.sample_times(F(0), 2, F(1), F(10), F(2), False)
+    assert at_start == [F(0), F(1, 40)]
+    at_end = blur.sample_times(F(2), 2, F(1), F(10), F(2), False)
+    assert at_end == [F(2) - F(1, 40), F(2)]
+    looped = blur.sample_times(F(0), 2, F(1), F(10), F(2), True)
+    assert looped == [F(2) - F(1, 40), F(1, 40)]
+
+
+def test_motion_blur_is_read_and_checked():
+    sb = loads(small_board(render={"motion_blur": {"samples": 8, "shutter": 0.25}}), "t.yaml")
+    assert sb.render.motion_blur.samples == 8 and sb.render.motion_blur.shutter == F(1, 4)
+    tl = animator.timeline(sb)
+    assert tl.scene.blur_samples == 8 and tl.scene.blur_shutter == F(1, 4)
+    for value, fragment in (({"samples": 0}, "samples (renders per frame) must be"),
+                            ({"samples": 65}, "at most 64"),
+                            ({"samples": 2.5}, "whole number"),
+                            ({"shutter": -1}, "shutter (in frame intervals) must be"),
+                            ({"shuter": 1}, "did you mean 'shutter'?"),
+                            ("fast", "must be a mapping")):
+        with pytest.raises(StoryboardError) as info:
+            loads(small_board(render={"motion_blur": value}), "t.yaml")
+        assert info.value.location.line == 3 and fragment in str(info.value), str(info.value)
+    with pytest.warns(StoryboardWarning, match="longer than a frame interval"):
+        loads(small_board(render={"motion_blur": {"samples": 2, "shutter": 1.5}}), "t.yaml")
+    with pytest.warns(StoryboardWarning, match="samples 1, so there is no blur"):
+        loads(small_board(render={"motion_blur": {"shutter": 0.5}}), "t.yaml")
+
+
+# a white bar 2 units (40 px) wide, seen from the front by an orthographic camera
+# (20 px per unit), moving right at 10 units/s: at 10 fps that is 20 px per frame
+BAR = dict(
+    output={"size": [160, 40], "fps": 10, "duration": "0.4s"},
+    render={"encoding": "linear", "ambient": 1, "shading": "flat", "antialias": 4},
+    camera={"position": [0, 0, 5], "projection": "orthographic", "height": 2},
+    objects={"ball": None, "bar": {"mesh": {"box": {"size": [2, 1, 0.2]}},
+                     "material": {"color": "white", "diffuse": 1, "specular": 0}}},
+    keyframes=[{"at": "0s", "bar": {"position": [-2, 0, 0]}},
+               {"at": "0.4s", "bar": {"position": [2, 0, 0]}}],
+)
+
+
+def bar_row(**render) -> np.ndarray:
+    sb = loads(small_board(**{**BAR, "render": {**BAR["render"], **render}}), "bar.yaml")
+    return animator.render_frame(sb, F(2, 10))[20, :, 0].astype(np.float64) / 255.0
+
+
+def test_a_moving_bar_keeps_its_energy_and_widens_by_speed_times_shutter():
+    sharp = bar_row()
+    blurred = bar_row(motion_blur={"samples": 16, "shutter": 0.5})
+    assert np.isclose(sharp.sum(), 40, atol=0.5)
+    assert abs(blurred.sum() - sharp.sum()) < 0.01 * sharp.sum()
+    # 10 units/s x 0.5 / 10 fps = 0.5 units = 10 px wider (the 16 samples span 15/16
+    # of it), and ramps instead of edges
+    widening = np.count_nonzero(blurred > 0) - np.count_nonzero(sharp > 0)
+    assert abs(widening - 10 * 15 / 16) <= 1.5, widening
+    assert np.count_nonzero((blurred > 0.02) & (blurred < 0.98)) >= 16
+    assert np.count_nonzero((sharp > 0.02) & (sharp < 0.98)) <= 2
+
+
+def test_the_mean_is_taken_in_linear_light():
+    """Half the sub-frames white, half black: sRGB level of linear 1/2 (188), not 128."""
+    frames = [np.full((1, 1, 3), 255, np.uint8), np.zeros((1, 1, 3), np.uint8)]
+    mean = sum(blur._linear_render(f, "srgb", "radiometric") for f in frames) / 2
+    assert blur._encode(mean, "srgb", "radiometric")[0, 0, 0] == 188
+    assert blur._encode(mean, "linear", "radiometric")[0, 0, 0] == 128
+    # every level comes back as it was
+    levels = np.arange(256, dtype=np.uint8).reshape(1, 256, 1).repeat(3, axis=2)
+    for encoding in ("srgb", "linear"):
+        for tone in ("radiometric", "printer"):
+            back = blur._encode(blur._linear_render(levels, encoding, tone), encoding, tone)
+            assert np.array_equal(back, levels), (encoding, tone)
+    assert np.isclose(srgb_decode(188 / 255), 0.5, atol=0.003)
+
+
+def test_straight_alpha_is_averaged_as_premultiplied():
+    red = np.array([[[255, 0, 0, 255]]], np.uint8)
+    clear = np.array([[[0, 0, 255, 0]]], np.uint8)  # its color is hidden
+    mean = (blur._linear_render(red, "linear", "radiometric") +
+            blur._linear_render(clear, "linear", "radiometric")) / 2
+    assert blur._encode(mean, "linear", "radiometric").tolist() == [[[255, 0, 0, 128]]]
+
+
+def test_samples_1_is_byte_identical_to_no_blur():
+    plain = loads(small_board(), "t.yaml")
+    one = loads(small_board(render={"motion_blur": {"samples": 1}}), "t.yaml")
+    for t in (0, 0.35, 1):
+        assert np.array_equal(animator.render_frame(plain, t), animator.render_frame(one, t))
+
+
+def test_still_and_sheet_show_blurred_frames():
+    from animator.sheet import make_sheet, panel_storyboard
+
+    sb = loads(small_board(render={"motion_blur": {"samples": 4, "shutter": 1}}), "t.yaml")
+    plain = loads(small_board(), "t.yaml")
+    blurred = animator.render_frame(sb, 0.5)
+    assert not np.array_equal(blurred, animator.render_frame(plain, 0.5))
+    tl = animator.timeline(sb)
+    mean = sum(blur._linear_render(animator.render_frame(plain, s), "srgb", "radiometric")
+               for s in blur.timeline_times(tl, 0.5)) / 4
+    assert np.array_equal(blurred, blur._encode(mean, "srgb", "radiometric"))
+    sheet = make_sheet(sb)
+    panel = sheet.panels[-1]
+    x, y, w, h = panel.box
+    small = panel_storyboard(sb, (w, h))
+    assert np.array_equal(sheet.image[y:y + h, x:x + w],
+                          animator.render_frame(small, panel.time))
+
+
+@pytest.mark.video
+def test_blurred_frames_are_the_same_on_every_worker(tmp_path, monkeypatch):
+    from animator.output.farm import frame_digest, manifest_path
+
+    monkeypatch.chdir(tmp_path)
+    sb = loads(small_board(render={"motion_blur": {"samples": 3, "shutter": 0.5}}), "t.yaml")
+    here = animator.render_video(sb, "here.mp4", manifest=True, chunk_frames=4, progress=False)
+    two = animator.render_video(sb, "two.mp4", manifest=True, chunk_frames=4, workers=2,
+                                progress=False)
+    lines = manifest_path(here).read_text().splitlines()
+    assert lines == manifest_path(two).read_text().splitlines()
+    tl = animator.timeline(sb)
+    expected = [f"{i} {frame_digest(animator.render_frame(sb, tl.frame_time(i)))}"
+                for i in range(tl.frame_count)]
+    assert lines == expected
+    plain = loads(small_board(), "t.yaml")
+    assert frame_digest(animator.render_frame(plain, F(1, 2))) != lines[5].split()[1]
