@@ -17,14 +17,17 @@ frame is rendered to 8 bits as usual, decoded back to linear light (the inverse 
 `render.encoding` and `render.tone`; alpha, when there is one, is coverage and stays
 as it is), averaged (colors weighted by their alpha: straight alpha is averaged as
 premultiplied and divided again), and encoded once more with the renderer's rounding
-(render.encode.to_8bit). Decoding a level gives the middle of its interval, so n
-equal sub-frames give the frame back exactly. The two functions `_linear_render` and
-`_encode` are the only places that know this: once the renderer can hand back its
-linear float output (before dithering and 8-bit rounding), `_linear_render` returns
-that and `_encode` becomes the renderer's own encoder (dither included), and the
-8-bit round trip (at most half a level of error per sub-frame, averaged) is gone.
+(its sRGB cell tables). The decoding and adding run in numba kernels, GROUP sub-frames
+in one pass over the pixels. Decoding a level gives the middle of its interval, so n
+equal sub-frames give the frame back exactly.
 
-Cost: `samples` renders per frame, plus the averaging (a few ms a 640x480 frame).
+`_Mean.add` (decode and add) and `_Mean.result` (encode) are the only places that know
+the frames are 8-bit: once the renderer can hand back its linear float output (before
+dithering and 8-bit rounding), `add` sums that and `result` becomes the renderer's own
+encoder (dither included), and the 8-bit round trip (at most half a level of error per
+sub-frame, averaged) is gone.
+
+Cost: `samples` renders per frame, plus the averaging (benchmarks/motion_blur.py).
 """
 from __future__ import annotations
 
@@ -32,6 +35,9 @@ from fractions import Fraction
 from typing import TYPE_CHECKING, Callable
 
 import numpy as np
+from numba import njit, prange
+
+from animator.render.encode import LUT_SIZE
 
 if TYPE_CHECKING:
     from animator.scene.state import FrameState
@@ -68,6 +74,11 @@ def timeline_times(timeline: Timeline, t: TimeLike) -> list[Fraction]:
                         timeline.duration, timeline.loop)
 
 
+#: Sub-frames decoded and added in one pass over the pixels (their 8-bit frames are
+#: kept until then: GROUP frames of memory, and one pass instead of one per sub-frame).
+GROUP = 8
+
+
 def frame(timeline: Timeline, t: TimeLike, render: Renderer | None = None) -> np.ndarray:
     """The picture at time t: the plain render, or the mean of the blur's renders."""
     if render is None:
@@ -78,45 +89,145 @@ def frame(timeline: Timeline, t: TimeLike, render: Renderer | None = None) -> np
     if len(times) == 1:
         return render(timeline.at(times[0]))
     scene = timeline.scene
-    total = None
+    mean = _Mean(scene.encoding, scene.tone)
     for s in times:
-        linear = _linear_render(render(timeline.at(s)), scene.encoding, scene.tone)
-        total = linear if total is None else total + linear
-    return _encode(total / len(times), scene.encoding, scene.tone)
+        mean.add(render(timeline.at(s)))
+    return mean.result()
 
 
 # -- what changes when the renderer hands back linear light ------------------------------
 
-def _decode_table(encoding: str) -> np.ndarray:
-    """Linear light of each 8-bit level: the middle of what encodes to it."""
+def _decode_table(encoding: str, tone: str) -> np.ndarray:
+    """Linear light of each 8-bit level as written (after `tone`): the middle of what
+    encodes to it."""
     levels = np.arange(256, dtype=np.float64) / 255.0
     if encoding == "srgb":
         from animator.render.encode import srgb_decode
 
         levels = srgb_decode(levels)
-    return levels
+    if tone == "printer":  # a written v is the level 255 - v
+        levels = levels[::-1]
+    return np.ascontiguousarray(levels, dtype=np.float32)
 
 
-def _linear_render(image: np.ndarray, encoding: str, tone: str) -> np.ndarray:
-    """A rendered 8-bit frame as float64 linear light; with alpha, the colors
-    premultiplied by it and alpha (coverage, 0..1) last."""
-    values = 255 - image[:, :, :3] if tone == "printer" else image[:, :, :3]
-    linear = _decode_table(encoding)[values]
-    if image.shape[2] == 4:
-        alpha = image[:, :, 3:4] / 255.0
-        return np.concatenate((linear * alpha, alpha), axis=2)
-    return linear
+class _Mean:
+    """The mean in linear light of 8-bit frames, added one by one: decoded by
+    `_decode_table` and summed GROUP frames at a time into a float32 buffer (colors
+    premultiplied by alpha, alpha (coverage) last), encoded by `result`."""
+
+    def __init__(self, encoding: str, tone: str) -> None:
+        self.encoding, self.tone = encoding, tone
+        self.table = _decode_table(encoding, tone)
+        self.count = 0
+        self.held: np.ndarray | None = None  # (GROUP, H, W, C) uint8 frames not yet added
+        self.waiting = 0
+        self.total: np.ndarray | None = None  # (H, W, C) float32
+
+    def add(self, image: np.ndarray) -> None:
+        if self.held is None:
+            self.held = np.empty((GROUP,) + image.shape, np.uint8)
+            self.total = np.zeros(image.shape, np.float32)
+        self.held[self.waiting] = image
+        self.waiting += 1
+        self.count += 1
+        if self.waiting == GROUP:
+            self._flush()
+
+    def _flush(self) -> None:
+        from animator.runtime import kernel_lock
+
+        if not self.waiting:
+            return
+        frames = self.held[:self.waiting]
+        with kernel_lock():
+            if frames.shape[3] == 4:
+                _add_rgba(frames, self.table, self.total)
+            else:
+                n = frames.shape[0]
+                _add_flat(frames.reshape(n, -1), self.table, self.total.reshape(-1))
+        self.waiting = 0
+
+    def result(self) -> np.ndarray:
+        """The mean as an 8-bit frame, rounded as the renderer rounds (its sRGB cell
+        tables: floor(255 v + 0.5) after the sRGB curve); alpha as floor(255 a + 0.5)."""
+        from animator.render.encode import SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD
+        from animator.runtime import kernel_lock
+
+        self._flush()
+        out = np.empty(self.total.shape, np.uint8)
+        with kernel_lock():
+            _encode_mean(self.total, float(self.count), self.encoding == "srgb",
+                         self.tone == "printer", SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD, out)
+        return out
 
 
-def _encode(mean: np.ndarray, encoding: str, tone: str) -> np.ndarray:
-    """The mean of `_linear_render` outputs as an 8-bit frame (as the renderer rounds)."""
-    from animator.render.encode import to_8bit
+def mean_of(frames, encoding: str, tone: str) -> np.ndarray:
+    """The blur's mean of these 8-bit frames (RGB, or RGBA with straight alpha)."""
+    mean = _Mean(encoding, tone)
+    for image in frames:
+        mean.add(image)
+    return mean.result()
 
-    color = mean[:, :, :3]
-    if mean.shape[2] == 4:
-        alpha = mean[:, :, 3:4]
-        color = np.divide(color, alpha, out=np.zeros_like(color), where=alpha > 0)
-        levels = to_8bit(color, encoding, tone)
-        a = np.floor(255.0 * np.clip(alpha, 0.0, 1.0) + 0.5).astype(np.uint8)
-        return np.ascontiguousarray(np.concatenate((levels, a), axis=2))
-    return np.ascontiguousarray(to_8bit(color, encoding, tone))
+
+@njit(parallel=True, cache=True)
+def _add_flat(frames, table, total):
+    """total += the decoded values of every frame (RGB: no alpha; flat views)."""
+    n, size = frames.shape
+    chunk = 4096
+    for c in prange((size + chunk - 1) // chunk):
+        for i in range(c * chunk, min(size, (c + 1) * chunk)):
+            acc = np.float32(0.0)
+            for j in range(n):
+                acc += table[frames[j, i]]
+            total[i] += acc
+
+
+@njit(parallel=True, cache=True)
+def _add_rgba(frames, table, total):
+    """total += every frame's colors premultiplied by its alpha, and the alpha."""
+    n, h, w, _ = frames.shape
+    for y in prange(h):
+        for x in range(w):
+            r = np.float32(0.0)
+            g = np.float32(0.0)
+            b = np.float32(0.0)
+            a_sum = np.float32(0.0)
+            for j in range(n):
+                a = np.float32(frames[j, y, x, 3]) / np.float32(255.0)
+                r += table[frames[j, y, x, 0]] * a
+                g += table[frames[j, y, x, 1]] * a
+                b += table[frames[j, y, x, 2]] * a
+                a_sum += a
+            total[y, x, 0] += r
+            total[y, x, 1] += g
+            total[y, x, 2] += b
+            total[y, x, 3] += a_sum
+
+
+@njit(inline="always")
+def _level(v, srgb, lut, thresholds):
+    """The 8-bit level of a linear value, as the renderer's strips encode it
+    (render/shading.py _level): clamped to [0, 1], then the sRGB cell table
+    (render.encode.SRGB_CELL_LEVEL and SRGB_CELL_THRESHOLD) or floor(255 v + 0.5)."""
+    v = min(1.0, max(0.0, v))
+    if srgb:
+        i = np.uint64(v * LUT_SIZE)
+        return np.int64(lut[i]) + np.int64(v >= thresholds[i])
+    return np.int64(v * 255.0 + 0.5)
+
+
+@njit(parallel=True, cache=True)
+def _encode_mean(total, count, srgb, printer, lut, thresholds, out):
+    h, w, c = total.shape
+    for y in prange(h):
+        for x in range(w):
+            weight = count
+            if c == 4:
+                a = np.float64(total[y, x, 3])
+                weight = a
+                level = np.int64(np.floor(255.0 * min(max(a / count, 0.0), 1.0) + 0.5))
+                out[y, x, 3] = level
+            for k in range(3):
+                v = np.float64(total[y, x, k]) / weight if weight > 0 else 0.0
+                level = _level(v, srgb, lut, thresholds)
+                out[y, x, k] = 255 - level if printer else level

@@ -86,27 +86,31 @@ def test_a_moving_bar_keeps_its_energy_and_widens_by_speed_times_shutter():
     assert np.count_nonzero((sharp > 0.02) & (sharp < 0.98)) <= 2
 
 
+def mean_of(frames, encoding="srgb", tone="radiometric") -> np.ndarray:
+    return blur.mean_of(frames, encoding, tone)
+
+
 def test_the_mean_is_taken_in_linear_light():
     """Half the sub-frames white, half black: sRGB level of linear 1/2 (188), not 128."""
     frames = [np.full((1, 1, 3), 255, np.uint8), np.zeros((1, 1, 3), np.uint8)]
-    mean = sum(blur._linear_render(f, "srgb", "radiometric") for f in frames) / 2
-    assert blur._encode(mean, "srgb", "radiometric")[0, 0, 0] == 188
-    assert blur._encode(mean, "linear", "radiometric")[0, 0, 0] == 128
-    # every level comes back as it was
+    assert mean_of(frames)[0, 0, 0] == 188
+    assert mean_of(frames, "linear")[0, 0, 0] == 128
+    assert mean_of(frames, "linear", "printer")[0, 0, 0] == 127  # 255 - round(127.5)
+    # every level comes back as it was, however many copies are averaged
     levels = np.arange(256, dtype=np.uint8).reshape(1, 256, 1).repeat(3, axis=2)
     for encoding in ("srgb", "linear"):
         for tone in ("radiometric", "printer"):
-            back = blur._encode(blur._linear_render(levels, encoding, tone), encoding, tone)
-            assert np.array_equal(back, levels), (encoding, tone)
+            for n in (1, 3, 7, 64):
+                back = mean_of([levels] * n, encoding, tone)
+                assert np.array_equal(back, levels), (encoding, tone, n)
     assert np.isclose(srgb_decode(188 / 255), 0.5, atol=0.003)
 
 
 def test_straight_alpha_is_averaged_as_premultiplied():
     red = np.array([[[255, 0, 0, 255]]], np.uint8)
     clear = np.array([[[0, 0, 255, 0]]], np.uint8)  # its color is hidden
-    mean = (blur._linear_render(red, "linear", "radiometric") +
-            blur._linear_render(clear, "linear", "radiometric")) / 2
-    assert blur._encode(mean, "linear", "radiometric").tolist() == [[[255, 0, 0, 128]]]
+    assert mean_of([red, clear], "linear").tolist() == [[[255, 0, 0, 128]]]
+    assert mean_of([clear, clear], "linear").tolist() == [[[0, 0, 0, 0]]]
 
 
 def test_samples_1_is_byte_identical_to_no_blur():
@@ -124,9 +128,8 @@ def test_still_and_sheet_show_blurred_frames():
     blurred = animator.render_frame(sb, 0.5)
     assert not np.array_equal(blurred, animator.render_frame(plain, 0.5))
     tl = animator.timeline(sb)
-    mean = sum(blur._linear_render(animator.render_frame(plain, s), "srgb", "radiometric")
-               for s in blur.timeline_times(tl, 0.5)) / 4
-    assert np.array_equal(blurred, blur._encode(mean, "srgb", "radiometric"))
+    subs = [animator.render_frame(plain, s) for s in blur.timeline_times(tl, 0.5)]
+    assert np.array_equal(blurred, mean_of(subs))
     sheet = make_sheet(sb)
     panel = sheet.panels[-1]
     x, y, w, h = panel.box

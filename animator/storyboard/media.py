@@ -14,6 +14,7 @@ import os
 from fractions import Fraction
 
 from animator import properties
+from animator.errors import StoryboardError
 from animator.storyboard import paths, textures, units
 from animator.storyboard.context import Context
 from animator.storyboard.model import Audio, MotionBlur, TextureSpec
@@ -97,7 +98,11 @@ def read_background(node: Node | None):
         hint = suggestion(node.text.strip().lower(), [properties.TRANSPARENT])
         if hint:
             raise fail(node, f"output.background '{node.text}' is not a color{hint}")
-    return units.color(node, "output.background")
+    try:
+        return units.color(node, "output.background")
+    except StoryboardError as error:
+        raise StoryboardError(f"{error.message}; or transparent, for straight alpha",
+                              error.location) from None
 
 
 # ---------------------------------------------------------------- audio
