@@ -31,6 +31,7 @@ Cost: `samples` renders per frame, plus the averaging (benchmarks/motion_blur.py
 """
 from __future__ import annotations
 
+import threading
 from fractions import Fraction
 from typing import TYPE_CHECKING, Callable
 
@@ -125,8 +126,7 @@ class _Mean:
 
     def add(self, image: np.ndarray) -> None:
         if self.held is None:
-            self.held = np.empty((GROUP,) + image.shape, np.uint8)
-            self.total = np.zeros(image.shape, np.float32)
+            self.held, self.total = _buffers(image.shape)
         self.held[self.waiting] = image
         self.waiting += 1
         self.count += 1
@@ -159,6 +159,22 @@ class _Mean:
             _encode_mean(self.total, float(self.count), self.encoding == "srgb",
                          self.tone == "printer", SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD, out)
         return out
+
+
+_kept = threading.local()
+
+
+def _buffers(shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """This thread's held frames and sum for frames of `shape` (the sum zeroed): kept
+    from frame to frame, as the renderer keeps its workspace, so that a blurred video
+    does not fault in fresh memory for every frame."""
+    found = getattr(_kept, "buffers", None)
+    if found is None or found[1].shape != shape:
+        found = _kept.buffers = (np.empty((GROUP,) + shape, np.uint8),
+                                 np.zeros(shape, np.float32))
+    else:
+        found[1].fill(0.0)
+    return found
 
 
 def mean_of(frames, encoding: str, tone: str) -> np.ndarray:
