@@ -64,3 +64,43 @@ def test_a_keyed_texture_file_and_an_unknown_texture_key_exit_2(folder, capsys):
         {"at": "0s"}, {"at": "1s", "m": {"texture": [1, 0]}}]))
     assert main(["validate", str(path)]) == 2
     assert "must map 'offset' or 'repeat'" in capsys.readouterr().err
+
+
+def test_dither_is_resolved_by_the_encoding():
+    from animator import timeline
+    from animator.storyboard.loader import loads
+
+    def dither(render) -> bool:
+        return timeline(loads(small_board(render=render), "t.yaml")).at(0).dither
+
+    assert dither(None) is True  # srgb, the default encoding
+    assert dither({"encoding": "linear"}) is False
+    assert dither({"encoding": "linear", "dither": True}) is True
+    assert dither({"dither": False}) is False
+    assert dither({"dither": None}) is True  # null: the default
+
+
+def test_the_files_a_storyboard_brings_in_are_watched_and_hashed(folder, tmp_path):
+    import wave
+
+    from animator import load
+    from animator.api import render_identity
+    from animator.watch import storyboard_files
+
+    (tmp_path / "m.obj").write_text("mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\n"
+                                    "f 1/1 2/1 3/1\n")
+    (tmp_path / "m.mtl").write_text("newmtl a\nmap_Kd t/m.png\n")
+    Image.fromarray(np.zeros((2, 2, 3), np.uint8)).save(tmp_path / "t" / "m.png")
+    with wave.open(str(tmp_path / "s.wav"), "wb") as out:
+        out.setnchannels(1), out.setsampwidth(2), out.setframerate(8000)
+        out.writeframes(b"\0\0" * 800)
+    text = small_board(output={"audio": "s.wav"},
+                       materials={"m": {"texture": "t/a.png"}},
+                       objects={"ball": {"material": "m"}, "o": {"mesh": {"file": "m.obj"}}})
+    path = folder(text)
+    files = {p.resolve() for p in storyboard_files(load(path))}
+    assert {(tmp_path / n).resolve() for n in ("small.yaml", "m.obj", "m.mtl", "t/a.png",
+                                               "t/m.png", "s.wav")} <= files
+    before = render_identity(load(path))
+    Image.fromarray(np.full((2, 2, 3), 9, np.uint8)).save(tmp_path / "t" / "a.png")
+    assert render_identity(load(path)) != before  # a changed texture is a changed render
