@@ -13,7 +13,7 @@ corner instead, and corners with different normals are different render vertices
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import trimesh
@@ -156,6 +156,4 @@ def build_render_mesh(vertices: np.ndarray, faces: np.ndarray, crease_degrees: f
     )
     uvs = render.per_vertex(corner_uvs) if corner_uvs is not None else None
     normals = render.per_vertex(corner_normals) if corner_normals is not None else None
-    from dataclasses import replace
-
     return replace(render, uvs=uvs, file_normals=normals)
