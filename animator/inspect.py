@@ -3,9 +3,11 @@
 - :func:`info_data` / :func:`format_info`: duration, frames, objects with their
   triangle counts, tracks with their key counts, the eases and curves used.
 - :func:`explain_data` / :func:`format_explain`: for one property at one time, the two
-  keys the time falls between (with the YAML lines they were written on), the local
-  and eased progress, the ease, the curve and the value. The tool to reach for when a
-  motion looks wrong.
+  keys the time falls between (with the YAML lines they were written on, each
+  member's own time under a stagger), the track's timing (delay, iterations,
+  direction), the local and eased progress, the ease, the curve (with a Bezier key's
+  handles), the noise, the value, and the camera live then. The tool to reach for
+  when a motion looks wrong.
 - :func:`bake` / :func:`write_bake`: every animated property at every output frame,
   as CSV or NPZ, for regression diffs and for other tools.
 
@@ -28,7 +30,7 @@ import numpy as np
 
 from animator.errors import Location, UsageError
 from animator.output.files import atomic_write
-from animator.storyboard.model import Storyboard
+from animator.storyboard.model import Storyboard, is_empty
 from animator.tweening.track import Timeline
 
 CHANNELS = {
@@ -137,6 +139,8 @@ def definition_path(sb: Storyboard, target: str) -> str:
     entity, _, prop = target.partition(".")
     if entity == "camera":
         return f"camera.{prop}"
+    if entity in sb.cameras:
+        return f"cameras.{entity}.{prop}"
     if entity in sb.objects:
         if prop.startswith("morph."):
             return f"objects.{entity}.morphs.{prop.split('.', 1)[1]}"
@@ -161,6 +165,9 @@ class KeyInfo:
     implicit: bool  # the implicit key at 0 (the defined value)
     location: Location | None  # where it was written (the definition for the implicit key)
     written: bool  # False for an implicit key whose value is a default nobody wrote
+    group: str | None = None  # keyed through this group
+    offset: Fraction = Fraction(0)  # its member's share of the key frame's stagger
+    delta: Any = None  # the {by: delta} written
 
 
 def track_keys(sb: Storyboard, timeline: Timeline, target: str) -> list[KeyInfo]:
@@ -177,7 +184,8 @@ def track_keys(sb: Storyboard, timeline: Timeline, target: str) -> list[KeyInfo]
                                   True, loc or sb.where(path), loc is not None))
         else:
             key = written[i - implicit]
-            result.append(KeyInfo(i, t, key.value, key.ease, False, key.location, True))
+            result.append(KeyInfo(i, t, key.value, key.ease, False, key.location, True,
+                                  key.group, key.offset, key.delta))
     return result
 
 
@@ -207,7 +215,8 @@ def info_data(sb: Storyboard, timeline: Timeline) -> dict:
         objects.append({
             "name": o.name, "mesh": o.mesh.source, "triangles": int(len(o.mesh.faces)),
             "vertices": int(len(o.mesh.vertices)), "material": o.material,
-            "parent": o.parent, "visible": bool(o.visible),
+            "parent": o.parent, "visible": bool(o.visible), "empty": is_empty(o),
+            "aim": _aim_text(o.aim),
         })
     tracks = []
     eases: list[str] = []
@@ -220,12 +229,18 @@ def info_data(sb: Storyboard, timeline: Timeline) -> dict:
                 eases.append(e)
         if track.options.curve not in curves:
             curves.append(track.options.curve)
+        o = track.options
         tracks.append({
             "name": name, "kind": track.kind, "keys": len(track.times),
             "implicit": len(track.times) - written,
             "times": [seconds(t) for t in track.times], "eases": used,
-            "curve": track.options.curve, "loop": track.options.loop,
-            "pace": track.options.pace,
+            "curve": o.curve, "loop": o.loop, "pace": o.pace,
+            "handles": o.handles if o.curve == "bezier" else None,
+            "smoothing": o.smoothing if o.curve == "bezier" else None,
+            "delay": seconds(o.delay) if o.delay else None,
+            "iterations": _iterations_text(o.iterations) if o.iterations != 1 else None,
+            "direction": o.direction if o.direction != "normal" else None,
+            "noise": _noise_text(o.noise) if o.noise is not None else None,
         })
     return {
         "file": sb.path, "title": sb.title,
@@ -237,9 +252,48 @@ def info_data(sb: Storyboard, timeline: Timeline) -> dict:
         "lights": [{"name": light.name, "type": light.type} for light in sb.lights.values()],
         "materials": [m for m in sb.materials],
         "keyframes": len(sb.keyframes),
+        "keyframe_names": {kf.name: seconds(kf.time) for kf in sb.keyframes if kf.name},
+        "cameras": _cameras(sb),
+        "groups": {name: list(members) for name, members in sb.groups.items()},
         "tracks": tracks, "keys": sum(t["keys"] for t in tracks),
         "eases": eases, "curves": curves,
     }
+
+
+def _iterations_text(iterations) -> str:
+    return "infinite" if math.isinf(iterations) else number(iterations)
+
+
+def _noise_text(noise) -> str:
+    same = len(set(noise.amplitude)) == 1
+    text = f"amplitude {_channels(noise.amplitude[:1] if same else noise.amplitude)}"
+    text += f", frequency {number(noise.frequency)}/s"
+    if noise.seed:
+        text += f", seed {noise.seed}"
+    if noise.octaves != 1:
+        text += f", {noise.octaves} octaves"
+    return text
+
+
+def _aim_text(aim) -> str | None:
+    if aim is None:
+        return None
+    target = "along its path" if aim.along else \
+        f"at {aim.at}" if isinstance(aim.at, str) else f"at {show_value('vector', aim.at)}"
+    return f"aims {target} (axis {aim.axis}, up {aim.up})"
+
+
+def _cameras(sb: Storyboard) -> list[dict]:
+    """Every camera, with the times from which it is live."""
+    cameras = [{"name": "camera", "live_from": ["0 s"], "lines": []}] + \
+        [{"name": name, "live_from": [], "lines": []} for name in sb.cameras]
+    by_name = {c["name"]: c for c in cameras}
+    for time, name, loc in sb.cuts():
+        if time == 0 and name != "camera":  # a cut at 0: the main camera is never live
+            by_name["camera"]["live_from"] = []
+        by_name[name]["live_from"].append(seconds(time))
+        by_name[name]["lines"].append(loc.line)
+    return cameras
 
 
 def _table(rows: list[list[str]], indent: str = "    ") -> list[str]:
@@ -264,12 +318,29 @@ def format_info(data: dict) -> str:
             extra.append(f"parent {o['parent']}")
         if not o["visible"]:
             extra.append("hidden")
+        if o["aim"]:
+            extra.append(o["aim"])
+        if o["empty"]:
+            rows.append([o["name"], "empty", "mesh: none", "draws nothing", ", ".join(extra)])
+            continue
         rows.append([o["name"], f"{o['triangles']} triangles", o["mesh"],
                      f"material {o['material']}", ", ".join(extra)])
     lines += _table(rows)
     lights = ", ".join(f"{light['name']} ({light['type']})" for light in data["lights"])
     lines.append(f"  lights     {lights or 'none'}")
-    lines.append(f"  key frames {data['keyframes']}")
+    cameras = data["cameras"]
+    if len(cameras) > 1 or any(c["lines"] for c in cameras):
+        shown = []
+        for c in cameras:
+            live = (f"live from {', '.join(c['live_from'])}" if c["live_from"]
+                    else "never live")
+            shown.append(f"{c['name']} ({live})")
+        lines.append(f"  cameras    {', '.join(shown)}")
+    for name, members in data["groups"].items():
+        lines.append(f"  group      {name}: {', '.join(members)}")
+    named = data["keyframe_names"]
+    lines.append(f"  key frames {data['keyframes']}" + (
+        f" (named: {', '.join(f'{n} at {t}' for n, t in named.items())})" if named else ""))
     lines.append(f"  tracks     {len(data['tracks'])} animated properties, {data['keys']} keys")
     rows = []
     for t in data["tracks"]:
@@ -277,10 +348,17 @@ def format_info(data: dict) -> str:
         if t["implicit"]:
             keys += " (1 implicit at 0)"
         options = [f"curve {t['curve']}"]
+        if t["handles"]:
+            options[0] += f" ({t['handles']}, smoothing {t['smoothing']})"
         if t["loop"] != "hold":
             options.append(f"loop {t['loop']}")
         if t["pace"]:
             options.append(f"pace {t['pace']}")
+        for option in ("delay", "iterations", "direction"):
+            if t[option]:
+                options.append(f"{option} {t[option]}")
+        if t["noise"]:
+            options.append(f"noise ({t['noise']})")
         rows.append([t["name"], keys, "at " + ", ".join(t["times"]),
                      "eases " + (", ".join(t["eases"]) or "none"), ", ".join(options)])
     lines += _table(rows)
@@ -292,13 +370,10 @@ def format_info(data: dict) -> str:
 # ---------------------------------------------------------------- explain
 
 def _local_time(track, t: Fraction) -> tuple[Fraction, int]:
-    """(time on the keys' own clock, pass number from 1) for a possibly looping track."""
+    """(time on the keys' own clock, pass (iteration) number from 1)."""
     local = track.local_time(t)
-    first, last = track.times[0], track.times[-1]
-    if t <= last or last == first or track.options.loop == "hold":
-        return local, 1
-    cycles, rest = divmod(t - first, last - first)
-    return local, int(cycles) + (1 if rest else 0)
+    iteration, _ = track.iteration(t)
+    return local, iteration + 1
 
 
 def explain_data(sb: Storyboard, timeline: Timeline, name: str, t: Fraction) -> dict:
@@ -307,7 +382,9 @@ def explain_data(sb: Storyboard, timeline: Timeline, name: str, t: Fraction) -> 
     kind = timeline.kinds[name]
     value = timeline.value(name, t)
     data: dict = {"property": name, "time": t, "kind": kind, "fps": timeline.fps,
-                  "value": value, "keyed": name in timeline.tracks}
+                  "value": value, "keyed": name in timeline.tracks,
+                  "live_camera": timeline.live_camera(t), "cut": _last_cut(sb, t),
+                  "cameras": ["camera"] + list(sb.cameras)}
     if name not in timeline.tracks:
         path = definition_path(sb, name)
         data["definition"] = sb.locations.get(path)
@@ -317,17 +394,36 @@ def explain_data(sb: Storyboard, timeline: Timeline, name: str, t: Fraction) -> 
     keys = track_keys(sb, timeline, name)
     k0, k1, p, u = track.segment(t)
     local, passes = _local_time(track, t)
+    o = track.options
+    iteration, backwards = track.iteration(t)
+    noise = None
+    if o.noise is not None and track.curve is not None:
+        noise = track.noise_at([t])[0]
+    handles = None
+    if o.curve == "bezier" and k0 != k1 and hasattr(track.curve, "left"):
+        kinds = track.handles or ()
+        handles = {"right": track.curve.right[k0], "left": track.curve.left[k1],
+                   "right_kind": kinds[k0][1] if kinds else o.handles,
+                   "left_kind": kinds[k1][0] if kinds else o.handles}
     data.update({
         "keys": keys, "k0": keys[k0], "k1": keys[k1], "p": p, "u": u,
         "ease": (None if k0 == k1 else track.options.ease if track.paced else track.eases[k1]),
         "paced": track.paced, "curve": track.options.curve,
         "loop": track.options.loop, "pace": track.options.pace, "clamp": track.options.clamp,
-        "local_time": local, "pass": passes,
+        "local_time": local, "pass": passes, "backwards": backwards,
+        "timing": track.timing, "noise": noise, "noise_options": o.noise,
+        "handles": handles, "smoothing": o.smoothing,
         "where": ("between" if k0 != k1 else
                   "on" if any(k.time == local for k in keys) else
                   "before" if local < track.times[0] else "after"),
     })
     return data
+
+
+def _last_cut(sb: Storyboard, t: Fraction):
+    """(time, camera, location) of the last cut_to at or before t, or None."""
+    cuts = [c for c in sb.cuts() if c[0] <= t]
+    return cuts[-1] if cuts else None
 
 
 def _key_line(label: str, key: KeyInfo, kind: str) -> str:
@@ -337,13 +433,45 @@ def _key_line(label: str, key: KeyInfo, kind: str) -> str:
                  if key.location else "the default value (not written)")
     else:
         where = str(key.location)
+    extra = ""
+    if key.group is not None:
+        extra += (f" (its key frame at {seconds(key.time - key.offset)} + "
+                  f"{seconds(key.offset)}, its share of group '{key.group}''s stagger)"
+                  if key.offset else f" (through group '{key.group}')")
+    if key.delta is not None:
+        extra += f" (by {show_value(kind, key.delta)} from the previous key)"
     return (f"  {label} key {key.index + 1} at {seconds(key.time)}: "
-            f"{show_value(kind, key.value)}    {where}")
+            f"{show_value(kind, key.value)}{extra}    {where}")
+
+
+def _channels(values) -> str:
+    values = np.asarray(values, dtype=np.float64).reshape(-1)
+    return show_value("number", values[0]) if len(values) == 1 else show_value("vector", values)
+
+
+def _point(point) -> str:
+    """A handle, (2, d): its time (the same for every channel) and its values."""
+    return f"({number(point[0][0])} s, {_channels(point[1])})"
+
+
+def _timing_text(timing) -> str:
+    parts = []
+    if timing.delay:
+        parts.append(f"delay {seconds(timing.delay)}")
+    if timing.iterations != 1:
+        parts.append(f"iterations {_iterations_text(timing.iterations)}")
+    if timing.direction != "normal":
+        parts.append(f"direction {timing.direction}")
+    return ", ".join(parts)
 
 
 def format_explain(data: dict) -> str:
     name, t, kind, fps = data["property"], data["time"], data["kind"], data["fps"]
     lines = [f"{name} at {seconds(t)} ({frame_text(t, fps)} at {fps_text(fps)} fps)"]
+    if len(data.get("cameras", ())) > 1 or data.get("cut"):
+        cut = data["cut"]
+        since = (f"cut to at {seconds(cut[0])}, {cut[2]}" if cut else "from the start")
+        lines.append(f"  live camera: {data['live_camera']} ({since})")
     if not data["keyed"]:
         where = data["definition"] or data["defined_at"]
         source = (f"written at {where}" if data["definition"] else
@@ -352,8 +480,12 @@ def format_explain(data: dict) -> str:
         lines.append(f"  value {show_value(kind, data['value'])}")
         return "\n".join(lines)
     if data["pass"] > 1 or data["local_time"] != t:
-        lines.append(f"  the track loops ({data['loop']}): {seconds(t)} is "
-                     f"{seconds(data['local_time'])} on the keys' time, pass {data['pass']}")
+        how = (f"loop {data['loop']}" if data["loop"] != "hold" else
+               _timing_text(data["timing"]))
+        way = ", played backwards" if data["backwards"] else ""
+        lines.append(f"  the track's timing ({how}): {seconds(t)} is "
+                     f"{seconds(data['local_time'])} on the keys' time, pass "
+                     f"{data['pass']}{way}")
     k0, k1 = data["k0"], data["k1"]
     situation = data["where"]
     if situation == "between":
@@ -382,8 +514,19 @@ def format_explain(data: dict) -> str:
         lines.append(_key_line("after the last,", k1, kind).rstrip() + " (the value holds)")
     curve = data["curve"]
     extra = f", pace {data['pace']}" if data["pace"] else ""
+    if curve == "bezier":
+        extra += f", smoothing {data['smoothing']}"
     lines.append(f"  curve {curve}{extra}" + ("" if data["loop"] == "hold"
                                               else f", loop {data['loop']}"))
+    handles = data.get("handles")
+    if handles is not None:
+        lines.append(f"  handles: key {k0.index + 1} right {_point(handles['right'])} "
+                     f"{handles['right_kind']}, key {k1.index + 1} left "
+                     f"{_point(handles['left'])} {handles['left_kind']} (time, value in "
+                     "the channel's working space)")
+    if data.get("noise") is not None:
+        lines.append(f"  noise adds {_channels(data['noise'])} "
+                     f"({_noise_text(data['noise_options'])}, on the storyboard's clock)")
     lines.append(f"  value {show_value(kind, data['value'])}")
     return "\n".join(lines)
 

@@ -10,6 +10,10 @@ between (a `back` or `elastic` ease, a spring) the curve is drawn thick in red: 
 is overshoot. Where a value jumps (a cut, `hold`, `steps`) the speed is left out and
 a dotted line marks the jump.
 
+A bezier track's handles are drawn from their keys (thin lines ending in dots), and a
+storyboard with several cameras gets a strip on top naming the camera live at each
+time. Noise is part of the sampled values, so it shows as it moves.
+
 matplotlib draws it (`pip install 'animator[plot]'`), through its Agg canvas only:
 no pyplot, no global backend switch.
 """
@@ -265,11 +269,63 @@ def _describe(timeline: Timeline, name: str) -> str:
                 eases.append(track.eases[i])
         if eases:
             parts.append("eases " + ", ".join(eases))
-    if track.options.loop != "hold":
-        parts.append(f"loop {track.options.loop}")
-    if track.options.pace:
-        parts.append(f"pace {track.options.pace}")
+    o = track.options
+    if o.curve == "bezier":
+        parts[1] += f" ({o.handles}, smoothing {o.smoothing})"
+    if o.loop != "hold":
+        parts.append(f"loop {o.loop}")
+    if o.pace:
+        parts.append(f"pace {o.pace}")
+    if o.delay:
+        parts.append(f"delay {_seconds(o.delay)}")
+    if o.iterations != 1:
+        parts.append("iterations " + ("infinite" if o.iterations == float("inf")
+                                      else f"{float(o.iterations):g}"))
+    if o.direction != "normal":
+        parts.append(o.direction)
+    if o.noise is not None:
+        amplitude = ", ".join(f"{a:g}" for a in o.noise.amplitude)
+        parts.append(f"noise {amplitude} at {o.noise.frequency:g}/s")
     return " · ".join(parts)
+
+
+def handle_lines(timeline: Timeline, name: str) -> list[tuple[int, np.ndarray]]:
+    """A bezier track's handles as drawn: (channel, 3 x 2 points: left handle, key,
+    right handle as (seconds, value)), values as `sample` gives them (sRGB colors).
+    Only for tracks whose keys' clock is the storyboard's (no delay or repeats)."""
+    track = timeline.tracks.get(name)
+    if track is None or track.options.curve != "bezier" or not track.timing.plain or \
+            not hasattr(track.curve, "left"):
+        return []
+    curve = track.curve
+    color = timeline.kinds[name] == "color" and timeline.scene.encoding == "srgb"
+    out = []
+    for k in range(len(track.times)):
+        for c in range(curve.values.shape[1]):
+            points = np.array([[curve.left[k, 0, c], curve.left[k, 1, c]],
+                               [float(track.times[k]), curve.values[k, c]],
+                               [curve.right[k, 0, c], curve.right[k, 1, c]]])
+            if color:
+                from animator.scene.color import linear_to_srgb
+
+                points[:, 1] = linear_to_srgb(np.clip(points[:, 1], 0, None))
+            out.append((c, points))
+    return out
+
+
+def camera_spans(timeline: Timeline) -> list[tuple[float, float, str]]:
+    """(from, to, camera) for each stretch of the storyboard one camera is live."""
+    end = float(max(timeline.duration, timeline.frame_time(max(timeline.frame_count - 1, 0))))
+    spans: list[tuple[float, float, str]] = []
+    live, since = "camera", 0.0
+    for time, name in timeline.cuts:
+        t = float(time)
+        if name != live or t == 0:
+            if t > since:
+                spans.append((since, t, live))
+            live, since = name, t
+    spans.append((since, max(end, since), live))
+    return spans
 
 
 def figure(timeline: Timeline, names: list[str] | None = None, *, title: str | None = None,
@@ -282,12 +338,15 @@ def figure(timeline: Timeline, names: list[str] | None = None, *, title: str | N
     samples = sample_times(timeline)
     curves = [curve_data(timeline, n, times=samples) for n in names]
     rows = max(1, len(curves))
+    strip = len(timeline.scene.cameras) > 1 or bool(timeline.cuts)
     row_h, head, foot = 2.1, 1.55, 0.35  # inches
-    height = head + rows * row_h + foot
+    strip_h = 0.75 if strip else 0.0
+    height = head + strip_h + rows * row_h + foot
     fig = Figure(figsize=(width, height), dpi=100, facecolor="white")
     FigureCanvasAgg(fig)
     grid = GridSpec(rows, 2, figure=fig, width_ratios=[3, 2], left=0.085, right=0.985,
-                    top=1 - head / height, bottom=foot / height, hspace=0.75, wspace=0.16)
+                    top=1 - (head + strip_h) / height, bottom=foot / height, hspace=0.75,
+                    wspace=0.16)
     fig.text(0.085, 1 - 0.22 / height, title or timeline.name, fontsize=15,
              fontweight="bold", va="top")
     if subtitle:
@@ -300,10 +359,13 @@ def figure(timeline: Timeline, names: list[str] | None = None, *, title: str | N
         ax.set_axis_off()
         return fig
     end = float(max(timeline.duration, timeline.frame_time(timeline.frame_count - 1)))
+    if strip:
+        _draw_cameras(fig, timeline, end, (head + 0.12) / height, (strip_h - 0.3) / height)
     for row, curve in enumerate(curves):
         value_ax = fig.add_subplot(grid[row, 0])
         speed_ax = fig.add_subplot(grid[row, 1], sharex=value_ax)
         _draw_value(value_ax, curve, timeline)
+        _draw_handles(value_ax, curve, timeline)
         _draw_speed(speed_ax, curve)
         for ax in (value_ax, speed_ax):
             _time_axis(ax, curve, end)
@@ -313,6 +375,51 @@ def figure(timeline: Timeline, names: list[str] | None = None, *, title: str | N
         speed_ax.set_title(f"speed ({curve.speed_unit})" if curve.speed_unit else "speed",
                            loc="left", fontsize=9, color="#444", pad=14)
     return fig
+
+
+CAMERA_COLORS = ("#e8e2d4", "#cfe0f0", "#f3d9c8", "#d8ecd2", "#e6d6ee", "#f0e7b8")
+
+
+def _draw_cameras(fig, timeline: Timeline, end: float, top: float, height: float) -> None:
+    """A strip over the curves: which camera is live when (cuts as its edges)."""
+    # as wide as the value column below it (GridSpec: 3:2 columns, wspace 0.16)
+    value_width = (0.985 - 0.085) / (2 + 0.16) * 2 * 3 / 5
+    ax = fig.add_axes((0.085, 1 - top - height, value_width, height))
+    ax.set_gid("cameras")
+    names = list(timeline.scene.cameras)
+    for start, stop, name in camera_spans(timeline):
+        color = CAMERA_COLORS[names.index(name) % len(CAMERA_COLORS)]
+        ax.axvspan(start, stop, color=color, linewidth=0)
+        ax.text((start + stop) / 2, 0.5, name, ha="center", va="center", fontsize=8.5,
+                color="#333", clip_on=True)
+    for time, _ in timeline.cuts:
+        ax.axvline(float(time), color="#d6453d", linewidth=0.8, linestyle=":")
+    ax.set_xlim(-0.01 * max(end, 1e-9), end * 1.01 if end > 0 else 1)
+    ax.set_ylim(0, 1)
+    ax.set_yticks([])
+    ax.xaxis.set_major_formatter(_seconds_formatter())
+    ax.tick_params(axis="x", labelsize=7)
+    ax.set_title("live camera", loc="left", fontsize=9, color="#444", pad=3)
+    for side in ("top", "right", "left"):
+        ax.spines[side].set_visible(False)
+
+
+def _draw_handles(ax, curve: Curve, timeline: Timeline) -> None:
+    """A bezier track's handles: a thin line from each handle through its key."""
+    lines = handle_lines(timeline, curve.name)
+    if not lines:
+        return
+    m = curve.matrix()
+    for c, points in lines:
+        if c >= m.shape[1] or np.ptp(m[:, c]) <= 1e-12 * (abs(m[0, c]) + 1):
+            continue  # a channel that never moves: no handles to show
+        color = CHANNEL_COLORS.get(curve.channels[c] if c < len(curve.channels) else "",
+                                   "#333340")
+        line, = ax.plot(points[:, 0], points[:, 1], color=color, linewidth=0.7, alpha=0.6,
+                        zorder=4)
+        line.set_gid(f"handles:{curve.name}:{curve.channels[c]}")
+        ax.plot(points[[0, 2], 0], points[[0, 2], 1], "o", markersize=2.6, color=color,
+                alpha=0.75, zorder=4)
 
 
 def _time_axis(ax, curve: Curve, end: float) -> None:

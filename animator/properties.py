@@ -40,8 +40,19 @@ from typing import Any
 
 SHADINGS = ("wireframe", "hidden-line", "flat", "gouraud", "phong", "blinn-phong")
 LIGHT_TYPES = ("directional", "point")
-CURVES = ("linear", "smooth", "step", "tcb")
+CURVES = ("linear", "smooth", "step", "tcb", "bezier")
 LOOPS = ("hold", "cycle", "ping-pong")
+#: Bezier handle types (Blender's Auto Clamped, Auto, Vector); a key's handle_left /
+#: handle_right make that side a free handle.
+HANDLE_TYPES = ("auto-clamped", "auto", "vector")
+#: Blender's Auto Handle Smoothing: Continuous Acceleration, or None.
+SMOOTHINGS = ("continuous", "none")
+#: A track's playback direction (Web Animations' playback direction).
+DIRECTIONS = ("normal", "reverse", "alternate", "alternate-reverse")
+#: Where a stagger starts (GSAP's `from` for a list).
+STAGGER_FROM = ("start", "end", "center", "edges", "random")
+#: The local axes an aim may point (and keep up): +-x, +-y, +-z.
+AIM_AXES = ("x", "-x", "y", "-y", "z", "-z", "+x", "+y", "+z")
 PACES = ("uniform",)
 QUALITIES = ("draft", "good", "best")
 PROJECTIONS = ("perspective", "orthographic")
@@ -50,13 +61,15 @@ ENCODINGS = ("srgb", "linear")
 TONES = ("radiometric", "printer")
 ROTATION_ORDERS = ("xyz", "xzy", "yxz", "yzx", "zxy", "zyx")
 #: Names no object, light or material may take (they mean something in a key frame).
-RESERVED = ("camera", "at", "label", "ease")
+RESERVED = ("camera", "at", "label", "ease", "name", "stagger", "groups", "cut_to")
 #: Entity names: letters, digits, '_' and '-', starting with a letter.
 NAME_PATTERN = "^[A-Za-z][A-Za-z0-9_-]*$"
 #: Keys of a key frame that are not entity names.
-KEYFRAME_KEYS = ("at", "label", "ease")
+KEYFRAME_KEYS = ("at", "label", "ease", "name", "cut_to")
+#: Keys of a keyed value's wrapper ({value: ..., ease: ...} or {by: ..., ease: ...}).
+WRAPPER_KEYS = ("value", "by", "ease", "handles", "handle_left", "handle_right")
 #: Keys of a morph weight's wrapper: not morph names.
-MORPH_RESERVED = ("value", "ease")
+MORPH_RESERVED = ("value", "ease", "by")
 #: The frame rate's upper bound (frames per second).
 MAX_FPS = 1000
 #: The largest output width or height, in pixels.
@@ -245,6 +258,9 @@ PROPERTIES: tuple[Property, ...] = (
        "Morph targets by name: meshes with the same vertices in the same order"),
     _p("object", "morph", "number", 0.0, "Morph weights by name, e.g. {squash: 0.7}",
        definable=False, **_ADD),
+    _p("object", "aim", "special", None,
+       "Turn the object to point at something: {at: NAME or [x, y, z], axis: -z, up: y} "
+       "(Blender's Track To) or {along: path, axis, up}; its rotation is then not keyed"),
     # track options
     _p("track", "curve", "choice", "linear",
        "The path through the keys: linear, smooth (never overshoots its keys), step, or "
@@ -262,6 +278,23 @@ PROPERTIES: tuple[Property, ...] = (
     _p("track", "continuity", "number", 0.0, "Kochanek-Bartels continuity (curve: tcb), "
                                              "usually -1..1"),
     _p("track", "bias", "number", 0.0, "Kochanek-Bartels bias (curve: tcb), usually -1..1"),
+    _p("track", "handles", "choice", "auto-clamped",
+       "curve: bezier: the keys' handle type (a key's own handles, handle_left and "
+       "handle_right override it)", choices=HANDLE_TYPES),
+    _p("track", "smoothing", "choice", "continuous",
+       "curve: bezier: Blender's Auto Handle Smoothing, continuous (Continuous "
+       "Acceleration) or none", choices=SMOOTHINGS),
+    _p("track", "delay", "time", Fraction(0),
+       "The keys play this much later; before, the value the first iteration starts from "
+       "holds"),
+    _p("track", "iterations", "special", Fraction(1),
+       "How many times the keys play (fractions allowed), or infinite"),
+    _p("track", "direction", "choice", "normal",
+       "normal, reverse, alternate or alternate-reverse (as in CSS animations)",
+       choices=DIRECTIONS),
+    _p("track", "noise", "special", None,
+       "Smooth noise added to every channel: {amplitude, frequency: 1, seed: 0, "
+       "octaves: 1}"),
 )
 
 OWNERS = ("output", "render", "camera", "light", "material", "object", "track")

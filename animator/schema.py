@@ -10,8 +10,9 @@ yaml-language-server modeline on a storyboard's first line:
 (STORYBOARD.md) says: every key, its default, the enums, and a description. It is
 deliberately no stricter than `animator validate`: whatever animator accepts, the
 schema accepts. A few rules need the whole file (names used before they are defined,
-key frames in time order, a parent cycle, a light keyed with a property of the other
-type) and only `animator validate` checks them.
+key frames in time order, a parent or aim cycle, a light keyed with a property of the
+other type, stagger only on groups, Bezier handles only on curve: bezier tracks) and
+only `animator validate` checks them.
 """
 from __future__ import annotations
 
@@ -23,8 +24,8 @@ from typing import Any
 
 from animator import properties
 from animator.properties import (
-    LIGHT_TYPES, MORPH_RESERVED, NAME_PATTERN, RESERVED, SHADINGS, TIME_PATTERN_NONNEGATIVE,
-    Property,
+    AIM_AXES, HANDLE_TYPES, LIGHT_TYPES, MORPH_RESERVED, NAME_PATTERN, RESERVED, SHADINGS,
+    STAGGER_FROM, TIME_DIGITS, TIME_PATTERN, TIME_PATTERN_NONNEGATIVE, Property,
 )
 
 SCHEMA_URI = "https://json-schema.org/draft/2020-12/schema"
@@ -248,6 +249,9 @@ def _definitions() -> dict:
                "anyOf": [{"type": "boolean"}, {"enum": YAML11_BOOLEANS}]}
 
     time_pattern = TIME_PATTERN_NONNEGATIVE
+    name_body = NAME_PATTERN.strip("^$")
+    duration = rf"{TIME_DIGITS}\s*(?:s|ms|f)?"
+    named_time = rf"^\s*{name_body}(\s*[-+]\s*{duration})?\s*$"
     ease_functions = (r"^\s*((in|out|in-out)-(back|elastic)|cubic-bezier|steps|linear|spring)"
                       r"\s*\(.*\)\s*$")
     return {
@@ -256,6 +260,56 @@ def _definitions() -> dict:
                            "1.5s, 500ms, 45f (frames at output.fps). Never negative; exact.",
             "anyOf": [{"type": "number", "minimum": 0},
                       {"type": "string", "pattern": time_pattern}],
+        },
+        "at": {
+            "description": "A key frame's time: a time (1.5s, 500ms, 45f, or a bare number "
+                           "of seconds), '+0.5s' (that long after the previous key frame), "
+                           "or a key frame's name listed earlier: drop, 'drop + 0.5s', "
+                           "'drop - 200ms'",
+            "anyOf": [_ref("time"), {"type": "string", "pattern": named_time}],
+        },
+        "signed_time": {
+            "description": "A time that may be negative: -0.3s, 250ms, 6f",
+            "anyOf": [{"type": "number"}, {"type": "string", "pattern": TIME_PATTERN}],
+        },
+        "stagger": {
+            "description": "Spread a group's keys (GSAP's stagger): each member's key lands "
+                           "at the key frame's time plus its offset. A time is `each` (the "
+                           "time between members); or {each | amount, from, seed}",
+            "anyOf": [_ref("time"), {
+                "type": "object", "additionalProperties": False,
+                "properties": {
+                    "each": _with(_ref("time"), "The time between neighbouring members"),
+                    "amount": _with(_ref("time"), "The whole spread, shared out"),
+                    "from": _enum(list(STAGGER_FROM), "Where the stagger starts: start, "
+                                  "end, center, edges, or random (by seed)", "start"),
+                    "seed": {"type": "integer", "minimum": 0, "default": 0,
+                             "description": "The order of from: random"}}}],
+        },
+        "handle": {
+            "description": "A free Bezier handle: [time offset, value offset] from its "
+                           "key (the value offset has the property's shape)",
+            "type": "array", "minItems": 2, "maxItems": 2,
+            "prefixItems": [_ref("signed_time"),
+                            {"anyOf": [{"type": "number"}, {
+                                "type": "array", "items": {"type": "number"},
+                                "minItems": 3, "maxItems": 3}]}],
+        },
+        "aim": {
+            "description": properties.get("object", "aim").doc,
+            "type": "object", "additionalProperties": False,
+            "properties": {
+                "at": {"description": "An object's name (its world position, every frame) "
+                                      "or a point",
+                       "anyOf": [{"type": "string", "pattern": NAME_PATTERN}, _ref("vector")]},
+                "along": {"const": "path",
+                          "description": "Point along the way the object moves (held where "
+                                         "it stops)"},
+                "axis": _enum(list(AIM_AXES), "The local axis that points", "-z"),
+                "up": _enum(list(AIM_AXES), "The local axis kept as near world +Y as it can "
+                                            "be", "y"),
+            },
+            "oneOf": [{"required": ["at"]}, {"required": ["along"]}],
         },
         "vector": {"type": "array", "description": "[x, y, z]",
                    "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
@@ -307,11 +361,12 @@ def _definitions() -> dict:
             ],
         },
         "mesh": {
-            "description": "A primitive's name, a primitive with parameters, or "
+            "description": "A primitive's name, a primitive with parameters, "
                            "{file: path} (OBJ, STL, PLY, OFF, glTF/GLB; relative to the "
-                           "storyboard's folder and inside it)",
+                           "storyboard's folder and inside it), or none (an empty: a "
+                           "transform with nothing to draw)",
             "anyOf": [
-                {"enum": list(primitives)},
+                {"enum": list(primitives) + ["none"]},
                 *[primitive(name, params, text) for name, (params, text) in primitives.items()],
                 {"type": "object", "properties": {"file": {
                     "type": "string", "minLength": 1,
@@ -329,17 +384,54 @@ def _definitions() -> dict:
             "A material; several objects may share it, and keying it changes all of them",
             nullable=True),
         "track": _mapping({
-            **_definition("track"),
+            **_definition("track", {
+                "delay": _with(_ref("time"), properties.get("track", "delay").doc, 0),
+                "iterations": {"description": properties.get("track", "iterations").doc,
+                               "default": 1,
+                               "anyOf": [{"type": "number", "exclusiveMinimum": 0},
+                                         {"const": "infinite"}]},
+                "noise": {"description": properties.get("track", "noise").doc,
+                          "type": "object", "additionalProperties": False,
+                          "required": ["amplitude"],
+                          "properties": {
+                              "amplitude": {"description": "How far the noise moves each "
+                                                           "channel (one number, or one "
+                                                           "per channel)",
+                                            "anyOf": [{"type": "number", "minimum": 0},
+                                                      {"type": "array", "minItems": 3,
+                                                       "maxItems": 3, "items": {
+                                                           "type": "number", "minimum": 0}}]},
+                              "frequency": {"type": "number", "exclusiveMinimum": 0,
+                                            "default": 1,
+                                            "description": "Lattice points per second"},
+                              "seed": {"type": "integer", "minimum": 0, "default": 0,
+                                       "description": "The same seed gives the same noise"},
+                              "octaves": {"type": "integer", "minimum": 1, "maximum": 8,
+                                          "default": 1,
+                                          "description": "Layers, each twice as fast and "
+                                                         "half as strong"}}},
+            }),
         }, "Options of one property's track", nullable=True),
     }
 
 
 def _keyed(schema: dict) -> dict:
-    """A keyed value, or the {value: ..., ease: ...} wrapper around it."""
+    """A keyed value, or the {value | by, ease, handles, handle_left, handle_right}
+    wrapper around it."""
+    extras = {"ease": _ref("ease"),
+              "handles": _enum(list(HANDLE_TYPES), "This key's Bezier handle type "
+                                                   "(curve: bezier)"),
+              "handle_left": _with(_ref("handle"), "A free left handle (time offset <= 0)"),
+              "handle_right": _with(_ref("handle"), "A free right handle (time offset >= 0)")}
+    by = {"description": "Added to the property's value at its previous key",
+          "anyOf": [{"type": "number"}, _ref("vector")]}
     return {"anyOf": [schema, {
-        "type": "object", "description": "the value with its own ease",
-        "properties": {"value": schema, "ease": _ref("ease")},
-        "required": ["value"], "additionalProperties": False}]}
+        "type": "object", "description": "the value with its own ease (and handles)",
+        "properties": {"value": schema, **extras},
+        "required": ["value"], "additionalProperties": False}, {
+        "type": "object", "description": "{by: delta}: the previous key's value plus delta",
+        "properties": {"by": by, **extras},
+        "required": ["by"], "additionalProperties": False}]}
 
 
 _OWNER_NOUNS = {"object": "objects", "light": "lights", "material": "materials",
@@ -377,6 +469,7 @@ def _keyframe() -> dict:
         keyable[prop.name] = (value_schema(prop), _keyed_on(prop.name))
     entries: dict[str, Any] = {
         "ease": _with(_ref("ease"), "The ease of everything keyed in this entity here"),
+        "stagger": _with(_ref("stagger"), "A group only: spread its members' keys"),
     }
     for name, (schema, who) in keyable.items():
         keyed = _keyed(schema)
@@ -391,9 +484,16 @@ def _keyframe() -> dict:
         "description": "A key frame: its time, and the values properties take then. A "
                        "property not written here is not keyed here: it tweens through.",
         "properties": {
-            "at": _with(_ref("time"), "The key frame's time"),
+            "at": _with(_ref("at"), "The key frame's time"),
+            "name": {"type": "string", "pattern": NAME_PATTERN,
+                     "not": {"enum": list(RESERVED)},
+                     "description": "A name later key frames' at may use (unique among "
+                                    "key frames)"},
             "label": {"type": ["string", "number", "boolean", "null"],
                       "description": "The caption on the storyboard sheet"},
+            "cut_to": {"type": "string", "pattern": NAME_PATTERN,
+                       "description": "The camera live from this key frame's time on (a "
+                                      "cut): camera, or one of cameras:"},
             "ease": _with(_ref("ease"), "The default ease of everything keyed here "
                                         "(shaping the motion arriving here)", "linear"),
         },
@@ -454,7 +554,19 @@ def schema() -> dict:
     render = _mapping(_definition("render"), "How frames are drawn", nullable=True)
     camera = _mapping({**_definition("camera"),
                        "tracks": _tracks(list(properties.keyable("camera")), "the camera")},
-                      "The one camera", nullable=True)
+                      "The camera named camera, live at 0 s", nullable=True)
+    named_camera = _mapping({**_definition("camera"),
+                             "tracks": _tracks(list(properties.keyable("camera")),
+                                               "the camera")},
+                            "A camera: the keys of camera; keyed under its own name, live "
+                            "from a key frame's cut_to", nullable=True)
+    groups = {"description": "Groups by name: lists of objects, lights or materials (of one "
+                             "kind), keyed together; with stagger, one after another",
+              "anyOf": [{"type": "null"}, {
+                  "type": "object",
+                  "propertyNames": {"pattern": NAME_PATTERN, "not": {"enum": list(RESERVED)}},
+                  "additionalProperties": {"type": "array", "minItems": 1, "items": {
+                      "type": "string", "pattern": NAME_PATTERN}}}]}
     morph_tracks = "|".join(p for p in properties.keyable("object") if p != "morph")
     obj = {
         "type": "object",
@@ -466,6 +578,7 @@ def schema() -> dict:
                              "anyOf": [{"type": "string", "pattern": NAME_PATTERN},
                                        _ref("material")]},
                 "orientation": _ref("orientation"),
+                "aim": _ref("aim"),
                 "parent": {"type": ["string", "null"], "pattern": NAME_PATTERN,
                            "description": properties.get("object", "parent").doc},
                 "smooth": {"description": properties.get("object", "smooth").doc +
@@ -503,9 +616,12 @@ def schema() -> dict:
             "output": output,
             "render": render,
             "camera": camera,
+            "cameras": _names(named_camera, "More cameras by name (cut to them with a key "
+                                            "frame's cut_to)"),
             "lights": _names(_light(), "Lights by name"),
             "materials": _names(_ref("named_material"), "Materials by name"),
             "objects": _names(obj, "Objects by name"),
+            "groups": groups,
             "keyframes": {"description": "The key frames, in time order",
                           "anyOf": [{"type": "null"},
                                     {"type": "array", "items": _keyframe()}]},

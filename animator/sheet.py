@@ -10,7 +10,10 @@ paper, so the spacing of the tweening shows.
 
 Where two key frames share a time (a cut), the earlier one is shown just before the
 cut (one microsecond earlier), which is the picture it describes; the last one at
-that time is shown at the time itself.
+that time is shown at the time itself. When no key frame is at 0 s, the first panel
+shows the start. A group keyed with a stagger is one line of its key frame's caption,
+with its spread ("boxes (box1..box8 over 0.7 s): scale"); with several cameras each
+caption names the one live there, and a key frame's cut_to says so.
 
     sheet = make_sheet(storyboard, between=2, width=1280)
     sheet.image      # (H, W, 3) uint8
@@ -60,7 +63,7 @@ class Panel:
     """One picture on the sheet."""
 
     time: Fraction  # the time rendered
-    kind: str  # "key" or "between"
+    kind: str  # "key", "start" (t = 0 when no key frame is there) or "between"
     keyframe: int | None  # index into storyboard.keyframes (key panels), else None
     box: tuple[int, int, int, int]  # x, y, width, height of the picture on the sheet
     caption: tuple[str, ...]  # the caption's lines as drawn (the first is the heading)
@@ -100,16 +103,30 @@ def _frame(t: Fraction, fps: Fraction) -> str:
     return f"frame {float(f):.1f}"
 
 
+def _spread(keyframe, group: str) -> str:
+    """'boxes (box1..box8 over 0.7 s)' for a staggered group, else 'boxes'."""
+    keys = [k for k in keyframe.keys if k.group == group]
+    members = list(dict.fromkeys(k.target.partition(".")[0] for k in keys))
+    spread = max(k.offset for k in keys) - min(k.offset for k in keys)
+    if spread == 0:
+        return group
+    return f"{group} ({members[0]}..{members[-1]} over {_seconds(spread)})"
+
+
 def changes(keyframe) -> list[str]:
-    """What a key frame keys, one line per entity ('ball: position, rotation'), and the
-    ease the motion arrives with: once when every key shares it, else per property."""
+    """What a key frame keys, one line per entity ('ball: position, rotation'; a group
+    once, with its stagger's spread), and the ease the motion arrives with: once when
+    every key shares it, else per property."""
     eases = {key.ease for key in keyframe.keys}
     shared = eases.pop() if len(eases) == 1 else None
     groups: dict[str, list[str]] = {}
     for key in keyframe.keys:
         entity, _, prop = key.target.partition(".")
+        if key.group is not None:
+            entity = _spread(keyframe, key.group)
         shown = prop if shared is not None or key.ease == "linear" else f"{prop} ({key.ease})"
-        groups.setdefault(entity, []).append(shown)
+        if shown not in groups.get(entity, []):
+            groups.setdefault(entity, []).append(shown)
     # entities keyed alike share a line: 'wireframe, flat, phong: rotation'
     alike: dict[tuple[str, ...], list[str]] = {}
     for entity, props in groups.items():
@@ -117,6 +134,8 @@ def changes(keyframe) -> list[str]:
     lines = [f"{', '.join(entities)}: {', '.join(props)}" for props, entities in alike.items()]
     if shared is not None and shared != "linear":
         lines.append(f"ease {shared}")
+    if getattr(keyframe, "cut_to", None):
+        lines.insert(0, f"cut to {keyframe.cut_to}")
     return lines
 
 
@@ -124,29 +143,43 @@ def shots(sb: Storyboard, between: int = 0) -> list[_Shot]:
     """The pictures of the sheet, in time order: key frames, and in-betweens per gap."""
     fps = sb.output.fps
     frames = sb.keyframes
+    several = bool(getattr(sb, "cameras", None)) or any(kf.cut_to for kf in frames)
+
+    def seen(t: Fraction) -> list[str]:
+        return [f"camera {sb.live_camera(t)}"] if several else []
+
     if not frames:
         return [_Shot(Fraction(0), "key", None, "no key frames",
                       (f"{_seconds(Fraction(0))} · {_frame(Fraction(0), fps)}",
-                       "the storyboard keys nothing"))]
+                       "the storyboard keys nothing", *seen(Fraction(0))))]
     result: list[_Shot] = []
+    def in_betweens(start: Fraction, end: Fraction) -> None:
+        if between and end > start:
+            for j in range(1, between + 1):
+                t = start + (end - start) * Fraction(j, between + 1)
+                result.append(_Shot(t, "between", None, f"in-between {j}/{between}",
+                                    (f"{_seconds(t)} · {_frame(t, fps)}",)))
+
+    if frames[0].time > 0:
+        result.append(_Shot(Fraction(0), "start", None, "the start",
+                            (f"{_seconds(Fraction(0))} · {_frame(Fraction(0), fps)}",
+                             "before the first key frame", *seen(Fraction(0)))))
+        in_betweens(Fraction(0), frames[0].time)
     for i, kf in enumerate(frames):
         time = kf.time
         cut = i + 1 < len(frames) and frames[i + 1].time == time
         shown = time - BEFORE_CUT if cut and time > 0 else time
-        heading = kf.label if kf.label else f"key frame {i + 1}"
+        heading = kf.label if kf.label else kf.name if kf.name else f"key frame {i + 1}"
         what = changes(kf)
         if not what:
             what = ["the start" if time == 0 and i == 0 else
                     "keys nothing (everything tweens through)"]
-        lines = [f"key {i + 1} · {_seconds(time)} · {_frame(time, fps)}" +
-                 ("  (just before the cut)" if shown != time else "")] + what
+        named = f" · {kf.name}" if kf.name and kf.label else ""
+        lines = [f"key {i + 1}{named} · {_seconds(time)} · {_frame(time, fps)}" +
+                 ("  (just before the cut)" if shown != time else "")] + seen(shown) + what
         result.append(_Shot(shown, "key", i, heading, tuple(lines)))
-        if between and i + 1 < len(frames) and frames[i + 1].time > time:
-            span = frames[i + 1].time - time
-            for j in range(1, between + 1):
-                t = time + span * Fraction(j, between + 1)
-                result.append(_Shot(t, "between", None, f"in-between {j}/{between}",
-                                    (f"{_seconds(t)} · {_frame(t, fps)}",)))
+        if i + 1 < len(frames):
+            in_betweens(time, frames[i + 1].time)
     return result
 
 
@@ -233,7 +266,7 @@ def _captions(shots_: list[_Shot], width: int) -> tuple[tuple[tuple[str, str], .
     heading, text = font(HEADING_SIZE, True), font(TEXT_SIZE)
     result = []
     for shot in shots_:
-        if shot.kind == "key":
+        if shot.kind in ("key", "start"):
             lines = [("heading", line) for line in wrap(shot.heading, heading, width, 2)]
             lines.append(("time", _fit(shot.lines[0], text, width)))
             body = [line for extra in shot.lines[1:] for line in wrap(extra, text, width, 2)]
@@ -319,8 +352,8 @@ def make_sheet(sb: Storyboard, between: int = 0, width: int = DEFAULT_WIDTH) -> 
         if shot.kind == "between":
             picture = np.round(picture * (1 - FADE) + paper * FADE).astype(np.uint8)
         image.paste(Image.fromarray(np.ascontiguousarray(picture), "RGB"), (x, y))
-        frame_color = KEY_FRAME_COLOR if shot.kind == "key" else BETWEEN_FRAME_COLOR
-        width_px = 2 if shot.kind == "key" else 1
+        frame_color = BETWEEN_FRAME_COLOR if shot.kind == "between" else KEY_FRAME_COLOR
+        width_px = 1 if shot.kind == "between" else 2
         draw.rectangle((x - width_px, y - width_px, x + pw - 1 + width_px, y + ph - 1 + width_px),
                        outline=frame_color, width=width_px)
         _time_bar(draw, sb, shot, x, y + ph + 7, pw)
@@ -359,7 +392,7 @@ def _time_bar(draw, sb: Storyboard, shot: _Shot, x: int, y: int, width: int) -> 
     duration = sb.output.duration
     share = float(shot.time / duration) if duration > 0 else 0.0
     mx = x + round(share * (width - 1))
-    color = ACCENT if shot.kind == "key" else FAINT_INK
+    color = FAINT_INK if shot.kind == "between" else ACCENT
     draw.rectangle((mx - 2, y - 2, mx + 2, y + 2), fill=color)
 
 

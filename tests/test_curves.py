@@ -290,8 +290,9 @@ def test_cycle_repeats_exactly():
     first = [F(k, 7) for k in range(1, 22)]  # inside the first period (3 s)
     for n in (1, 2, 50):
         assert list(at(tr, [t + 3 * n for t in first])) == list(at(tr, first))
-    # each seam shows the last key; just after it the cycle starts over
-    assert one(tr, 6) == 1.0 and one(tr, 9) == 1.0
+    # at each seam the next iteration has begun (Web Animations): the first key's value
+    assert one(tr, 6) == 0.0 and one(tr, 9) == 0.0
+    assert one(tr, F(599999, 100000)) == pytest.approx(1, abs=1e-3)  # just before: the last
     assert one(tr, F(600001, 100000)) == pytest.approx(0, abs=1e-3)
 
 

@@ -157,6 +157,11 @@ def test_the_enums_are_the_loaders():
     obj = s["properties"]["objects"]["anyOf"][1]["additionalProperties"]["properties"]
     assert set(obj) == set(objects.OBJECT_KEYS)
     assert obj["rotation_order"]["enum"] == list(objects.ROTATION_ORDERS)
-    assert d["mesh"]["anyOf"][0]["enum"] == list(PRIMITIVES)
+    assert d["mesh"]["anyOf"][0]["enum"] == list(PRIMITIVES) + ["none"]  # none: an empty
+    assert track["handles"]["enum"] == list(properties.HANDLE_TYPES)
+    assert track["smoothing"]["enum"] == list(properties.SMOOTHINGS)
+    assert track["direction"]["enum"] == list(properties.DIRECTIONS)
+    assert d["stagger"]["anyOf"][1]["properties"]["from"]["enum"] == \
+        list(properties.STAGGER_FROM)
     eases = d["ease"]["anyOf"][0]["enum"]
     assert set(eases) == {n for n in easing.names() if "(" not in n}

@@ -784,8 +784,8 @@ def test_object_errors(tmp_path):
           "true, false or a crease angle")
     error(tmp_path, "objects:\n  b: {mesh: box, tracks: {colour: {}}}\n", 2, 27,
           "not a keyable property")
-    error(tmp_path, "objects:\n  b: {mesh: box, tracks: {position: {curve: bezier}}}\n", 2,
-          45, "'linear', 'smooth', 'step' or 'tcb'")
+    error(tmp_path, "objects:\n  b: {mesh: box, tracks: {position: {curve: hermite}}}\n", 2,
+          45, "'linear', 'smooth', 'step', 'tcb' or 'bezier'")
     error(tmp_path, "objects:\n  b: {mesh: box, tracks: {position: {loop: forever}}}\n", 2,
           44, "'hold', 'cycle' or 'ping-pong'")
     error(tmp_path, "objects:\n  b: {mesh: box, material: 3}\n", 2, 28,

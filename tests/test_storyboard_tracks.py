@@ -83,8 +83,10 @@ def test_a_property_that_is_not_keyable_there_is_an_error_at_its_name():
 
 
 def test_track_options_are_checked_as_on_objects():
-    error("materials:\n  clay: {tracks: {shininess: {curve: bezier}}}\n", 2, 38,
-          "'linear', 'smooth', 'step' or 'tcb'")
+    error("materials:\n  clay: {tracks: {shininess: {curve: hermite}}}\n", 2, 38,
+          "'linear', 'smooth', 'step', 'tcb' or 'bezier'")
+    error("materials:\n  clay: {tracks: {shading: {curve: bezier}}}\n", 2, 36,
+          "curve: bezier shapes numbers, vectors, rotation and colors")
     error("camera:\n  tracks: {fov: {loop: forever}}\n", 2, 24,
           "'hold', 'cycle' or 'ping-pong'")
     error("lights:\n  sun: {tracks: {intensity: {pace: uniform, ease: nope}}}\n", 2, 51,
@@ -125,7 +127,8 @@ def test_the_timeline_follows_them():
                                [np.cos(angle), 0, -np.sin(angle)], atol=1e-12)
     assert tl.value("camera.fov", 1.999) == 40.0 and tl.value("camera.fov", 2) == 20.0
     assert tl.value("lamp.intensity", 1) == 1.0 and tl.value("lamp.intensity", 3) == 1.0
-    assert tl.value("lamp.intensity", 4) == 2.0  # a cycle's seam shows its last key
+    assert tl.value("lamp.intensity", 4) == 0.0  # at a cycle's seam the next has begun
+    assert tl.value("lamp.intensity", 3.999) == pytest.approx(2.0, abs=1e-2)
 
 
 def test_default_options_are_the_contracts():

@@ -154,13 +154,15 @@ def test_linear_encoding_takes_colors_as_they_are():
 from animator.storyboard.model import Material, TrackOptions  # noqa: E402
 
 
-def test_a_cycled_spin_repeats_and_each_seam_shows_the_last_key():
+def test_a_cycled_spin_repeats_and_each_seam_starts_the_next_turn():
     objects = {"ball": Object("ball", mesh(), "clay",
                               tracks={"rotation": TrackOptions(loop="cycle")})}
     sb = storyboard([(2, {"ball.rotation": (0, 360, 0)})], objects=objects)
     tl = animator.timeline(sb)
-    y = tl.sample("ball.rotation", [0.5, 2, 2.5, 4, Fraction(9, 2), 100])[:, 1]
-    np.testing.assert_allclose(y, [90, 360, 90, 360, 90, 360], atol=1e-12)
+    y = tl.sample("ball.rotation", [0.5, 2, 2.5, 4, Fraction(9, 2), 100, 1.999])[:, 1]
+    # at each seam (2 s, 4 s, ...) the next iteration has begun: 0 degrees (Web
+    # Animations' iteration boundaries; before December 2026 the seam showed 360)
+    np.testing.assert_allclose(y, [90, 0, 90, 0, 90, 0, 359.82], atol=1e-9)
 
 
 def test_sample_is_vectorised_and_agrees_with_value_for_every_kind():

@@ -1,10 +1,14 @@
 """From property values at one time to a FrameState: matrices, morphs, normals.
 
 A SceneTemplate holds what never changes during a storyboard (meshes prepared for
-drawing, parents, the render settings), as plain arrays so a compiled timeline
-pickles. `build_frame_state` combines it with the values of every property at one
-time: it applies parents (glTF's world = parent * T * R * S), blends morph targets
-on the topology mesh, and recomputes normals only when a morph moved vertices.
+drawing, parents, aims, the cameras, the render settings), as plain arrays so a
+compiled timeline pickles. `build_frame_state` combines it with the values of every
+property at one time: it applies parents (glTF's world = parent * T * R * S), then
+aims (Blender's Track To: the world rotation is replaced, world position and scale
+kept), blends morph targets on the topology mesh, and recomputes normals only when a
+morph moved vertices. Object names are resolved to world positions here only: camera
+look_at targets and aim targets. Empties (`mesh: none`) have a world matrix and are
+not drawn.
 """
 from __future__ import annotations
 
@@ -20,17 +24,29 @@ from animator.scene.state import CameraState, FrameState, LightState, MaterialSt
 
 
 @dataclass(frozen=True, eq=False)
+class AimTemplate:
+    """An object's aim: `at` an object's name or a (3,) point, or `along` its path;
+    `axis` and `up` the local unit axes that point and stay up."""
+
+    at: str | np.ndarray | None
+    along: bool
+    axis: np.ndarray  # (3,)
+    up: np.ndarray  # (3,)
+
+
+@dataclass(frozen=True, eq=False)
 class ObjectTemplate:
     name: str
     parent: str | None
     rotation_order: str
     uses_orientation: bool
-    material: str
+    material: str | None  # None for an empty
     topo_vertices: np.ndarray  # (N, 3)
     morph_deltas: dict[str, np.ndarray]  # morph name -> target - base, (N, 3)
-    render_mesh: RenderMesh
-    base_positions: np.ndarray  # render vertices, unmorphed
-    base_normals: np.ndarray
+    render_mesh: RenderMesh | None  # None for an empty: nothing to draw
+    base_positions: np.ndarray | None  # render vertices, unmorphed
+    base_normals: np.ndarray | None
+    aim: AimTemplate | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,9 +59,13 @@ class SceneTemplate:
     encoding: str
     tone: str
     line_color: np.ndarray | None
-    objects: tuple[ObjectTemplate, ...]  # parents first
+    objects: tuple[ObjectTemplate, ...]  # parents (and aim targets) first
     lights: tuple[tuple[str, str], ...]  # (name, type)
     materials: tuple[str, ...]
+    cameras: tuple[str, ...] = ("camera",)  # "camera", then those of `cameras:`
+    along: tuple[str, ...] = ()  # objects aimed along their path, parents first
+    #: the tracks that move world matrices (positions, rotations, orientations, scales)
+    transform_tracks: tuple[str, ...] = ()
 
 
 def rotation_matrix(values: dict[str, Any], obj: ObjectTemplate) -> np.ndarray:
@@ -60,26 +80,78 @@ def rotation_matrix(values: dict[str, Any], obj: ObjectTemplate) -> np.ndarray:
     return Rotation.from_euler(order, [angles[index[a]] for a in order], degrees=True).as_matrix()
 
 
-def world_matrices(template: SceneTemplate, values: dict[str, Any]) -> dict[str, np.ndarray]:
-    """Object name -> 4x4 object-to-world matrix, parents applied."""
+def world_matrices(template: SceneTemplate, values: dict[str, Any],
+                   directions: dict[str, Any] | None = None) -> dict[str, np.ndarray]:
+    """Object name -> 4x4 object-to-world matrix, parents and aims applied.
+
+    `directions`: the world direction each object aimed along its path moves in (from
+    the timeline, which knows other times); one missing or None keeps its rotation."""
     worlds: dict[str, np.ndarray] = {}
     for obj in template.objects:
         local = np.eye(4)
         local[:3, :3] = rotation_matrix(values, obj) * np.asarray(values[f"{obj.name}.scale"])
         local[:3, 3] = values[f"{obj.name}.position"]
-        worlds[obj.name] = worlds[obj.parent] @ local if obj.parent else local
+        world = worlds[obj.parent] @ local if obj.parent else local
+        if obj.aim is not None:
+            world = _aimed(world, obj.aim, worlds, (directions or {}).get(obj.name))
+        worlds[obj.name] = world
     return worlds
+
+
+#: Where the up axis goes when the aimed axis is along world Y (as the camera's up).
+_FALLBACK_UP = np.array([0.0, 0.0, -1.0])
+
+
+def aim_rotation(direction: np.ndarray, axis: np.ndarray, up: np.ndarray) -> np.ndarray | None:
+    """The rotation taking local `axis` to world `direction` with local `up` as near
+    world +Y as it can be (Blender's Track To); None for a zero direction."""
+    d = np.asarray(direction, dtype=np.float64)
+    norm = np.linalg.norm(d)
+    if not norm > 1e-12:
+        return None
+    d = d / norm
+    y = np.array([0.0, 1.0, 0.0])
+    p = y - (y @ d) * d
+    if np.linalg.norm(p) < 1e-9:  # looking straight up or down
+        p = _FALLBACK_UP - (_FALLBACK_UP @ d) * d
+    p = p / np.linalg.norm(p)
+    world = np.column_stack([d, p, np.cross(d, p)])
+    local = np.column_stack([axis, up, np.cross(axis, up)])
+    return world @ local.T
+
+
+def _aimed(world: np.ndarray, aim: AimTemplate, worlds: dict[str, np.ndarray],
+           direction: Any) -> np.ndarray:
+    """A world matrix with its rotation replaced by the aim's (position and the
+    scale along its own axes kept)."""
+    position = world[:3, 3]
+    if aim.along:
+        if direction is None:
+            return world
+        d = np.asarray(direction, dtype=np.float64)
+    else:
+        target = worlds[aim.at][:3, 3] if isinstance(aim.at, str) else aim.at
+        d = np.asarray(target, dtype=np.float64) - position
+    rotation = aim_rotation(d, aim.axis, aim.up)
+    if rotation is None:
+        return world
+    scale = np.linalg.norm(world[:3, :3], axis=0)
+    out = world.copy()
+    out[:3, :3] = rotation * scale
+    return out
 
 
 @dataclass(frozen=True)
 class TargetBlend:
-    """A point between two targets (each a point or an object's name) at progress u:
-    what a target tweened between object names is at a time, before the objects'
-    world positions are known (resolve_point turns it into the point)."""
+    """A point between two targets (each a point or an object's name) at progress u,
+    plus an `offset` (a track's noise; None: none): what a target tweened between
+    object names is at a time, before the objects' world positions are known
+    (resolve_point turns it into the point)."""
 
     a: Any
     b: Any
     u: float
+    offset: Any = None
 
 
 def resolve_point(value: Any, worlds: dict[str, np.ndarray]) -> np.ndarray:
@@ -87,7 +159,8 @@ def resolve_point(value: Any, worlds: dict[str, np.ndarray]) -> np.ndarray:
     if isinstance(value, TargetBlend):
         a = resolve_point(value.a, worlds)
         b = resolve_point(value.b, worlds)
-        return a + (b - a) * value.u
+        point = a + (b - a) * value.u
+        return point if value.offset is None else point + np.asarray(value.offset)
     if isinstance(value, str):
         return worlds[value][:3, 3].copy()
     return np.asarray(value, dtype=np.float64)
@@ -119,16 +192,21 @@ def _object_state(obj: ObjectTemplate, values: dict[str, Any], world: np.ndarray
     )
 
 
-def build_frame_state(template: SceneTemplate, values: dict[str, Any]) -> FrameState:
-    """The FrameState for one time, from the value of every property at that time
-    (camera.look_at may name objects: it is resolved here, with the world matrices)."""
-    worlds = world_matrices(template, values)
+def build_frame_state(template: SceneTemplate, values: dict[str, Any], *,
+                      camera: str = "camera", directions: dict[str, Any] | None = None
+                      ) -> FrameState:
+    """The FrameState for one time, from the value of every property at that time,
+    seen through the live `camera` (look_at and aims may name objects: they are
+    resolved here, with the world matrices; `directions`: see world_matrices)."""
+    worlds = world_matrices(template, values, directions)
     materials = {name: MaterialState(**{
         p.name: _state_value(p, values[f"{name}.{p.name}"]) for p in _MATERIAL_FIELDS})
         for name in template.materials}
     objects = []
     for obj in template.objects:
         world = worlds[obj.name]
+        if obj.render_mesh is None:
+            continue  # an empty: nothing to draw
         if not values[f"{obj.name}.visible"] or abs(np.linalg.det(world[:3, :3])) < 1e-12:
             continue  # hidden, or scaled to nothing
         objects.append(_object_state(obj, values, world, materials))
@@ -137,24 +215,29 @@ def build_frame_state(template: SceneTemplate, values: dict[str, Any]) -> FrameS
                                  for p in _LIGHT_FIELDS if p.name != "type"})
         for name, kind in template.lights
     )
-    position = np.asarray(values["camera.position"], dtype=np.float64)
-    target = resolve_point(values["camera.look_at"], worlds)
-    if np.linalg.norm(target - position) < 1e-12:  # looking at itself: keep looking down -Z
-        target = position + np.array([0.0, 0.0, -1.0])
-    near = max(float(values["camera.near"]), 1e-6)
-    camera = CameraState(
-        position=position, target=target,
-        up=np.asarray(values["camera.up"], dtype=np.float64),
-        fov=float(values["camera.fov"]), near=near,
-        far=max(float(values["camera.far"]), near * (1 + 1e-6)),
-        projection=str(values["camera.projection"]),
-        height=float(values["camera.height"]),
-    )
     return FrameState(
         size=template.size, background=template.background, ambient=template.ambient,
         cull=template.cull, antialias=template.antialias, encoding=template.encoding,
-        tone=template.tone, line_color=template.line_color, camera=camera,
-        lights=lights, objects=tuple(objects),
+        tone=template.tone, line_color=template.line_color,
+        camera=camera_state(values, worlds, camera), lights=lights, objects=tuple(objects),
+    )
+
+
+def camera_state(values: dict[str, Any], worlds: dict[str, np.ndarray],
+                 name: str = "camera") -> CameraState:
+    """The CameraState of the camera called `name` (its properties are `NAME.*`)."""
+    position = np.asarray(values[f"{name}.position"], dtype=np.float64)
+    target = resolve_point(values[f"{name}.look_at"], worlds)
+    if np.linalg.norm(target - position) < 1e-12:  # looking at itself: keep looking down -Z
+        target = position + np.array([0.0, 0.0, -1.0])
+    near = max(float(values[f"{name}.near"]), 1e-6)
+    return CameraState(
+        position=position, target=target,
+        up=np.asarray(values[f"{name}.up"], dtype=np.float64),
+        fov=float(values[f"{name}.fov"]), near=near,
+        far=max(float(values[f"{name}.far"]), near * (1 + 1e-6)),
+        projection=str(values[f"{name}.projection"]),
+        height=float(values[f"{name}.height"]),
     )
 
 

@@ -3,7 +3,9 @@
 The timeline produces one per frame time; the renderer consumes it. Arrays are plain
 numpy; colors are in the renderer's working space (linear light for `srgb` encoding,
 the storyboard's numbers as they are for `linear`), lights' colors not yet multiplied
-by intensity. Only visible objects appear.
+by intensity. Only objects drawn at this time appear in `objects` (not the hidden, the
+scaled to nothing, the empties), so their indices change as objects hide and show:
+look one up by name with `object(name)`.
 """
 from __future__ import annotations
 
@@ -78,6 +80,16 @@ class FrameState:
     encoding: str  # srgb | linear
     tone: str  # radiometric | printer
     line_color: np.ndarray | None  # (3,) working space; None: each material's color
-    camera: CameraState
+    camera: CameraState  # the live camera's
     lights: tuple[LightState, ...]
-    objects: tuple[ObjectState, ...]
+    objects: tuple[ObjectState, ...]  # the objects drawn at this time
+
+    def object(self, name: str) -> ObjectState:
+        """The drawn object called `name`; KeyError if it is not drawn at this time
+        (hidden, scaled to nothing, an empty, or no such object)."""
+        for obj in self.objects:
+            if obj.name == name:
+                return obj
+        drawn = ", ".join(o.name for o in self.objects) or "none"
+        raise KeyError(f"object '{name}' is not drawn at this time (hidden, scaled to "
+                       f"nothing, an empty, or not an object); drawn: {drawn}")

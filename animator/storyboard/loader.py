@@ -6,8 +6,10 @@ The steps, each in its own module:
   units        numbers, times, colors, vectors, orientations
   sections     output, render, camera, lights, materials
   meshes       primitives and `mesh:` specs (mesh_files: files; paths: safety)
-  objects      objects, parents, morphs, tracks
-  keyframes    key frames and their keys
+  objects      objects, parents, morphs, aims, tracks
+  groups       groups of objects, lights or materials
+  times        key-frame times: absolute, relative, named
+  keyframes    key frames and their keys (stagger: GSAP's offsets for groups)
 Every problem is one StoryboardError at FILE:LINE:COL; legal but suspicious things are
 StoryboardWarnings.
 """
@@ -19,6 +21,7 @@ from pathlib import Path
 from animator.errors import Location, StoryboardError
 from animator.storyboard import sections
 from animator.storyboard.context import Context
+from animator.storyboard.groups import read_groups
 from animator.storyboard.keyframes import Scene, check_look_at, read_keyframes
 from animator.storyboard.model import Storyboard
 from animator.storyboard.names import article, name_problem
@@ -27,9 +30,10 @@ from animator.storyboard.reader import check_keys
 from animator.storyboard.units import exact, fail, is_null, string
 from animator.storyboard.yaml_source import Map, Node, Scalar, kind_name, parse
 
-TOP_KEYS = ("version", "title", "output", "render", "camera", "lights", "materials",
-            "objects", "keyframes")
-SECTIONS = {"materials": "material", "lights": "light", "objects": "object"}
+TOP_KEYS = ("version", "title", "output", "render", "camera", "cameras", "lights",
+            "materials", "objects", "groups", "keyframes")
+SECTIONS = {"materials": "material", "lights": "light", "objects": "object",
+            "cameras": "camera", "groups": "group"}
 
 
 def load(path: str | os.PathLike) -> Storyboard:
@@ -66,22 +70,29 @@ def loads(text: str, file: str = "<storyboard>", folder: str | os.PathLike | Non
     lights = _free_default_light(sections.read_lights(root.get("lights"), ctx), ctx)
     drafts = read_objects(root.get("objects"), ctx, materials)
     camera = sections.read_camera(root.get("camera"), ctx)
-    if isinstance(camera.look_at, str):
-        cam = root.get("camera")
-        assert isinstance(cam, Map)
-        check_look_at(camera.look_at, cam.get("look_at"), drafts, ctx)  # type: ignore[arg-type]
+    cameras = sections.read_cameras(root.get("cameras"), ctx)
+    for name, cam in [("camera", camera), *cameras.items()]:
+        if isinstance(cam.look_at, str):
+            node = root.get("camera") if name == "camera" else root.get("cameras").get(name)  # type: ignore[union-attr]
+            assert isinstance(node, Map)
+            check_look_at(cam.look_at, node.get("look_at"), drafts, ctx)  # type: ignore[arg-type]
+    groups = read_groups(root.get("groups"), ctx, {
+        "object": list(drafts), "light": list(lights),
+        "material": [m for m in materials if "." not in m]})
 
     duration = None
     if duration_node is not None:
         duration = (sections.read_duration(duration_node, ctx), duration_node)
-    keyframes = read_keyframes(root.get("keyframes"), ctx, Scene(drafts, lights, materials, camera),
+    keyframes = read_keyframes(root.get("keyframes"), ctx,
+                               Scene(drafts, lights, materials, camera, cameras, groups),
                                duration)
     objects = finish_objects(drafts)
 
     if duration is not None:
         output = _replace(output, duration=duration[0])
-    elif keyframes:
-        output = _replace(output, duration=keyframes[-1].time)
+    elif keyframes:  # the last key frame, or the last key a stagger put after it
+        output = _replace(output, duration=max([keyframes[-1].time] +
+                                               [k.time for kf in keyframes for k in kf.keys]))
     _check_frame_count(output, document.locations, len(keyframes), file)
     if output.loop and output.duration == 0:
         ctx.warn(root.get("output").loc,  # type: ignore[union-attr]
@@ -91,6 +102,7 @@ def loads(text: str, file: str = "<storyboard>", folder: str | os.PathLike | Non
         path=file, name=Path(file).stem, title=title, output=output, render=render,
         camera=camera, lights=lights, materials=materials, objects=objects,
         keyframes=keyframes, source_text=text, locations=document.locations,
+        cameras=cameras, groups={name: g.members for name, g in groups.items()},
     )
 
 
@@ -166,6 +178,9 @@ def _check_names(root: Map, ctx: Context) -> None:
     written.sort(key=lambda item: (item[0].line, item[0].col))
     seen: dict[str, tuple[Location, str]] = {}
     for loc, name, kind in written:
+        if kind == "camera" and name == "camera":
+            raise fail(loc, "the camera named 'camera' is the top-level camera; give the "
+                            "cameras under cameras: other names")
         problem = name_problem(name)
         if problem:
             raise fail(loc, f"{kind} name {problem}")
@@ -174,6 +189,6 @@ def _check_names(root: Map, ctx: Context) -> None:
             both = (f"two {kind}s" if kind == first_kind
                     else f"both {article(first_kind)} (line {first_loc.line}) and {article(kind)}")
             raise fail(loc, f"the name '{name}' is used by {both}; names must be unique "
-                            "across objects, lights and materials")
+                            "across objects, lights, materials, cameras and groups")
         seen[name] = (loc, kind)
         ctx.kinds[name] = kind

@@ -63,11 +63,32 @@ class Mesh:
     digest: str = ""  # sha256 of the file bytes for mesh files, "" for primitives
 
 
-#: An object: its name, mesh (a Mesh), material (a key of Storyboard.materials; inline
-#: ones are named "<object>.material"), transform (rotation: Euler degrees, None when
-#: `orientation`, a unit (w, x, y, z), is used), parent, visible, smooth (the crease
-#: angle in degrees: true -> 180, false -> 0), morphs (name -> (N, 3) vertices) and
-#: tracks.
+@dataclass(frozen=True)
+class Aim:
+    """An object's `aim:` (Blender's Track To): its local `axis` points at `at` (an
+    object's name, meaning its world position, or a point) or, with `along`, the way
+    the object moves; its local `up` axis stays as near world +Y as it can. Axes are
+    'x', '-x', 'y', '-y', 'z', '-z'."""
+
+    at: str | Vec3 | None
+    along: bool
+    axis: str
+    up: str
+    location: Location | None = None  # of the `aim` key
+    at_location: Location | None = None  # of its `at` (or `along`) value
+
+
+def is_empty(obj) -> bool:
+    """An object written `mesh: none`: a transform with nothing to draw."""
+    return obj.mesh.source == "none" and len(obj.mesh.faces) == 0
+
+
+#: An object: its name, mesh (a Mesh; `mesh: none` makes an empty: no vertices, source
+#: "none"), material (a key of Storyboard.materials; inline ones are named
+#: "<object>.material"; None for an empty), transform (rotation: Euler degrees, None
+#: when `orientation`, a unit (w, x, y, z), is used), parent, visible, smooth (the
+#: crease angle in degrees: true -> 180, false -> 0), morphs (name -> (N, 3)
+#: vertices), aim (an Aim or None) and tracks.
 Object = _model("Object", "object", "An object.", first=(("name", str),), last=(_TRACKS,),
                 required=("mesh", "material"),
                 defaults={"rotation": None, "morphs": field(default_factory=dict)})
@@ -82,6 +103,14 @@ class Key:
     it: a float, a bool, a str (shading, or an object name for camera.look_at), a
     Vec3, a Color, or a Quaternion for `orientation`. `ease` is the spec of the ease
     arriving at this key (the nearest of property, entity, key frame; default linear).
+
+    `delta`: the `{by: delta}` written (the value is then the previous key's plus it);
+    `group` / `offset`: the group this key was keyed through and its member's share of
+    the key frame's stagger (the key's time is the key frame's plus `offset`);
+    `handles`, `handle_left`, `handle_right` (curve: bezier): the key's own handle type
+    and free handles as (time offset, value offsets); `ease_location`: where its ease
+    was written (None: the default) and `ease_level` at which level ("property",
+    "entity", "keyframe").
     """
 
     target: str
@@ -89,14 +118,28 @@ class Key:
     value: Any
     ease: str
     location: Location
+    delta: Any = None
+    group: str | None = None
+    offset: Fraction = Fraction(0)
+    handles: str | None = None
+    handle_left: tuple | None = None
+    handle_right: tuple | None = None
+    ease_location: Location | None = None
+    ease_level: str | None = None
 
 
 @dataclass(frozen=True)
 class Keyframe:
+    """One key frame: its time (resolved: relative times and names are written out),
+    label, keys, where it is written, its `name` and its `cut_to` (the camera live
+    from its time on)."""
+
     time: Fraction
     label: str | None
     keys: tuple[Key, ...]
     location: Location
+    name: str | None = None
+    cut_to: str | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,6 +155,10 @@ class Storyboard:
     objects: dict[str, Object]  # parents come before their children
     keyframes: tuple[Keyframe, ...]
     source_text: str = ""
+    #: the cameras of `cameras:` (the top-level camera is `camera`, named "camera")
+    cameras: dict[str, Camera] = field(default_factory=dict)
+    #: group name -> its members, in order (all of one kind)
+    groups: dict[str, tuple[str, ...]] = field(default_factory=dict)
     # dotted path in the YAML ("output.size", "objects.ball.mesh", "keyframes.2.at")
     # -> where it was written; for errors and warnings found after loading
     locations: dict[str, Location] = field(default_factory=dict)
@@ -125,5 +172,22 @@ class Storyboard:
         return None
 
     def keys(self) -> list[Key]:
-        """Every key of every key frame, in time order."""
+        """Every key of every key frame, in the order written (each property's keys
+        are in time order; a stagger may put one property's key after another's)."""
         return [k for kf in self.keyframes for k in kf.keys]
+
+    def camera_named(self, name: str) -> Camera:
+        """The camera called `name` ("camera" is the top-level one)."""
+        return self.camera if name == "camera" else self.cameras[name]
+
+    def cuts(self) -> list[tuple[Fraction, str, Location]]:
+        """(time, camera, where) of every key frame's cut_to, in order."""
+        return [(kf.time, kf.cut_to, kf.location) for kf in self.keyframes if kf.cut_to]
+
+    def live_camera(self, t: Fraction) -> str:
+        """The camera live at time t: the last cut_to at or before t, else "camera"."""
+        live = "camera"
+        for time, name, _ in self.cuts():
+            if time <= t:
+                live = name
+        return live

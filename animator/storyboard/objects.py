@@ -3,24 +3,30 @@
 Reading happens in two steps: `read_objects` checks each definition into an
 `ObjectDraft`; once the key frames are read (they may key `orientation` on an object
 that defines neither rotation nor orientation), `finish_objects` fixes each object's
-rotation form and returns the Objects ordered parents first.
+rotation form and returns the Objects ordered so that every object comes after its
+parent and after the object it aims at (an aim needs its target's world position).
+
+`mesh: none` makes an empty: a transform with nothing to draw (pivots, rigs).
 """
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from animator import properties
 from animator.errors import Location
 from animator.storyboard import units
 from animator.storyboard.context import Context
-from animator.storyboard.meshes import mesh_from_node
-from animator.storyboard.model import Material, Object, TrackOptions
+from animator.storyboard.meshes import PRIMITIVES, mesh_from_node
+from animator.storyboard.model import Aim, Material, Mesh, Object, TrackOptions
 from animator.storyboard.names import article, NAME_RE, one_of, suggestion
 from animator.storyboard.reader import check_keys, mapping
 from animator.storyboard.sections import read_material, read_tracks
 from animator.storyboard.values import read_value
 from animator.storyboard.units import fail, is_null
-from animator.storyboard.yaml_source import Map, Node, Scalar, kind_name
+from animator.storyboard.yaml_source import Map, Node, Scalar, Seq, kind_name
 
 OBJECT_KEYS = properties.keys("object") + ("tracks",)
 ROTATION_ORDERS = properties.ROTATION_ORDERS
@@ -83,6 +89,13 @@ def read_objects(node: Node | None, ctx: Context,
             also = f" ('{parent}' is {article(kind)})" if kind else suggestion(parent, drafts)
             raise fail(draft.parent_loc, f"object '{draft.name}' has parent '{parent}', "
                                          f"which is not an object{also}")
+        aim = draft.fields.get("aim")
+        if aim is not None and isinstance(aim.at, str) and aim.at not in drafts:
+            kind = ctx.kinds.get(aim.at)
+            also = (f" ('{aim.at}' is {article(kind)}; aim takes an object's name or a "
+                    "point)" if kind else suggestion(aim.at, drafts))
+            raise fail(aim.at_location, f"object '{draft.name}' aims at '{aim.at}', which "
+                                        f"is not an object{also}")
     return drafts
 
 
@@ -95,10 +108,28 @@ def read_object(name: str, node: Node | None, loc: Location, ctx: Context,
     f = draft.fields
     if "mesh" not in obj:
         raise fail(loc, f"{what} needs a mesh, e.g. mesh: icosphere or "
-                        "mesh: {file: meshes/x.obj}")
-    f["mesh"] = mesh_from_node(obj.get("mesh"), f"{what} mesh", obj.key_loc("mesh"),
-                               ctx.meshes)
-    f["material"] = _material(name, obj, ctx, materials)
+                        "mesh: {file: meshes/x.obj} (or mesh: none for an empty)")
+    mesh_node = obj.get("mesh")
+    empty = isinstance(mesh_node, Scalar) and mesh_node.kind == "str" and \
+        mesh_node.text == "none"
+    if empty:
+        f["mesh"] = EMPTY_MESH
+        f["material"] = None
+        if "material" in obj:
+            ctx.warn(obj.key_loc("material"), f"{what} is an empty (mesh: none): it draws "
+                                              "nothing, so its material is not used")
+        if "morphs" in obj:
+            raise fail(obj.key_loc("morphs"), f"{what} is an empty (mesh: none): it has no "
+                                              "vertices to morph")
+    else:
+        if isinstance(mesh_node, Scalar) and mesh_node.kind == "str" and \
+                mesh_node.text not in PRIMITIVES and \
+                difflib.get_close_matches(mesh_node.text, ["none"], cutoff=0.75):
+            raise fail(mesh_node, f"{what} mesh '{mesh_node.text}' is not a primitive; did "
+                                  "you mean 'none' (an empty: nothing to draw)?")
+        f["mesh"] = mesh_from_node(mesh_node, f"{what} mesh", obj.key_loc("mesh"),
+                                   ctx.meshes)
+        f["material"] = _material(name, obj, ctx, materials)
     for prop in ("position", "scale", "visible"):
         if prop in obj:
             f[prop] = object_value(prop, _value(obj, prop, f"{what} {prop}"),
@@ -127,12 +158,64 @@ def read_object(name: str, node: Node | None, loc: Location, ctx: Context,
         draft.parent_loc = parent_node.loc
     if "smooth" in obj:
         f["smooth"] = _smooth(_value(obj, "smooth", f"{what} smooth"), what)
+    if "aim" in obj:
+        f["aim"] = _aim(obj.get("aim"), name, obj.key_loc("aim"))
     if "morphs" in obj:
         f["morphs"] = _morphs(obj.get("morphs"), name, f["mesh"], obj.key_loc("morphs"), ctx)
     if "tracks" in obj:
         f["tracks"] = _tracks(obj.get("tracks"), name, f.get("morphs", {}),
                               obj.key_loc("tracks"), ctx)
     return draft
+
+
+#: The mesh of an empty (`mesh: none`): no vertices, no faces.
+EMPTY_MESH = Mesh(vertices=np.zeros((0, 3)), faces=np.zeros((0, 3), dtype=np.int64),
+                  source="none")
+AIM_KEYS = ("at", "along", "axis", "up")
+
+
+def _axis(node: Node, what: str) -> str:
+    """'x', '-x', ... (a leading '+' is dropped)."""
+    text = units.choice(node, what, properties.AIM_AXES)
+    return text[1:] if text.startswith("+") else text
+
+
+def _aim(node: Node | None, name: str, loc: Location) -> Aim:
+    what = f"object '{name}' aim"
+    aim = mapping(node, what, loc=loc, example="{at: ball, axis: -z, up: y}")
+    check_keys(aim, what, AIM_KEYS)
+    if ("at" in aim) == ("along" in aim):
+        raise fail(aim,
+                   f"{what} needs either at (an object's name or a point [x, y, z]) or "
+                   "along: path, e.g. {at: ball} or {along: path}")
+    at = None
+    if "at" in aim:
+        target = _value(aim, "at", f"{what} at")
+        if isinstance(target, Scalar) and target.kind == "str":
+            if target.text == name:
+                raise fail(target, f"object '{name}' cannot aim at itself; aim at another "
+                                   "object or a point")
+            at = target.text
+        elif isinstance(target, Seq):
+            at = units.vec3(target, f"{what} at")
+        else:
+            raise fail(target, f"{what} at must be an object's name or a point [x, y, z], "
+                               f"got {kind_name(target)}")
+        at_loc = target.loc
+    else:
+        along = _value(aim, "along", f"{what} along")
+        if not (isinstance(along, Scalar) and along.kind == "str" and along.text == "path"):
+            raise fail(along, f"{what} along must be path (the way the object moves), got "
+                              f"{kind_name(along)}")
+        at_loc = along.loc
+    axis = _axis(_value(aim, "axis", f"{what} axis"), f"{what} axis") if "axis" in aim \
+        else "-z"
+    up = _axis(_value(aim, "up", f"{what} up"), f"{what} up") if "up" in aim else "y"
+    if axis.lstrip("-") == up.lstrip("-"):
+        culprit = aim.key_loc("up") if "up" in aim else aim.key_loc("axis")
+        raise fail(culprit, f"{what} up ({up}) must not lie along its axis ({axis}): the up "
+                            "axis is the one kept near world +Y while the axis points")
+    return Aim(at=at, along="along" in aim, axis=axis, up=up, location=loc, at_location=at_loc)
 
 
 def _material(name: str, obj: Map, ctx: Context, materials: dict[str, Material]) -> str:
@@ -211,24 +294,25 @@ def _tracks(node: Node | None, name: str, morphs: dict, loc: Location,
         return f"write tracks of morph weights as 'morph.<name>'{hint}"
 
     return read_tracks(node, f"object '{name}' tracks", "an object", allowed, loc, ctx,
-                       problem=morph_problem)
+                       problem=morph_problem, owner_kind="object")
 
 
 # ---------------------------------------------------------------- finishing
 
 def finish_objects(drafts: dict[str, ObjectDraft]) -> dict[str, Object]:
-    """Objects with their rotation form fixed, ordered so parents come first."""
+    """Objects with their rotation form fixed, each after its parent and after the
+    object it aims at."""
     _check_cycles(drafts)
+    _check_aims(drafts)
     ordered: list[str] = []
     placed: set[str] = set()
 
     def place(name: str) -> None:
         if name in placed:
             return
-        parent = drafts[name].fields.get("parent")
-        if parent is not None:
-            place(parent)
         placed.add(name)
+        for first in _needs(drafts[name]):
+            place(first)
         ordered.append(name)
 
     for name in drafts:
@@ -246,6 +330,76 @@ def finish_objects(drafts: dict[str, ObjectDraft]) -> dict[str, Object]:
             fields["orientation"] = None
         objects[name] = Object(name=name, **fields)
     return objects
+
+
+def _needs(draft: ObjectDraft) -> list[str]:
+    """The objects whose world matrices this one's needs first."""
+    needs = []
+    parent = draft.fields.get("parent")
+    if parent is not None:
+        needs.append(parent)
+    aim = draft.fields.get("aim")
+    if aim is not None and isinstance(aim.at, str):
+        needs.append(aim.at)
+    return needs
+
+
+def _check_aims(drafts: dict[str, ObjectDraft]) -> None:
+    """An aim must not depend on itself: aiming at an object that aims back, or at
+    one that moves with the aimed object (its child), is a cycle."""
+    def edges(name: str) -> list[tuple[str, str]]:
+        draft = drafts[name]
+        out = []
+        parent = draft.fields.get("parent")
+        if parent is not None:
+            out.append((parent, "parent"))
+        aim = draft.fields.get("aim")
+        if aim is not None and isinstance(aim.at, str):
+            out.append((aim.at, "aim"))
+        return out
+
+    done: set[str] = set()
+    for start in drafts:
+        if start in done:
+            continue
+        stack: list[tuple[str, str]] = []  # (object, how it was reached)
+        on_path: dict[str, int] = {}
+
+        def visit(name: str, how: str) -> None:
+            if name in done:
+                return
+            if name in on_path:
+                cycle = stack[on_path[name]:] + [(name, how)]
+                _cycle_error(drafts, cycle)
+            on_path[name] = len(stack)
+            stack.append((name, how))
+            for nxt, kind in edges(name):
+                visit(nxt, kind)
+            stack.pop()
+            del on_path[name]
+            done.add(name)
+
+        visit(start, "")
+
+
+def _cycle_error(drafts: dict[str, ObjectDraft], cycle: list[tuple[str, str]]) -> None:
+    """cycle: [(a, ''), (b, 'aim'), (a, 'aim')]: a aims at b, b aims back at a."""
+    steps = []
+    lines = []
+    for (name, _), (nxt, how) in zip(cycle[:-1], cycle[1:]):
+        draft = drafts[name]
+        if how == "aim":
+            loc = draft.fields["aim"].at_location
+            steps.append(f"'{name}' aims at '{nxt}' (line {loc.line})")
+        else:
+            loc = draft.parent_loc
+            steps.append(f"'{name}' is a child of '{nxt}' (line {loc.line})")
+        lines.append(loc)
+    first_aim = next(i for i, (_, how) in enumerate(cycle[1:]) if how == "aim")
+    where = lines[first_aim]
+    raise fail(where, "aim cycle: " + ", ".join(steps) + "; an aim needs its target's "
+               "position first, so an object cannot aim at one that aims back at it or "
+               "moves with it")
 
 
 def _check_cycles(drafts: dict[str, ObjectDraft]) -> None:

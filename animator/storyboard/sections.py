@@ -117,28 +117,40 @@ def camera_value(prop: str, node: Node, what: str):
     return read_value(properties.get("camera", prop), node, what)
 
 
-def read_camera(node: Node | None, ctx: Context) -> Camera:
-    cam = mapping(node, "camera", loc=where(node, ctx),
+def read_camera(node: Node | None, ctx: Context, name: str = "camera",
+                loc: Location | None = None) -> Camera:
+    """The top-level camera (`name` "camera") or one of `cameras:` (messages name it)."""
+    label = "camera" if name == "camera" else f"camera '{name}'"
+    cam = mapping(node, label, loc=loc or where(node, ctx),
                   example="{position: [0, 0, 5], look_at: [0, 0, 0]}")
-    check_keys(cam, "camera", CAMERA_KEYS + ("tracks",))
+    check_keys(cam, label, CAMERA_KEYS + ("tracks",))
     fields: dict = {}
     for prop in CAMERA_KEYS:
-        what = "camera up" if prop == "up" else f"camera.{prop}"
-        if (v := _value(cam, prop, f"camera.{prop}")) is not None:
+        what = f"{label} up" if prop == "up" else f"{name}.{prop}"
+        if (v := _value(cam, prop, f"{name}.{prop}")) is not None:
             fields[prop] = camera_value(prop, v, what)
     if "tracks" in cam:
         fields["tracks"] = read_tracks(
-            cam.get("tracks"), "camera tracks", "the camera", CAMERA_TRACKS,
-            cam.key_loc("tracks"), ctx, problem=lambda p: _not_keyable(p, ("projection",)))
+            cam.get("tracks"), f"{label} tracks", f"the {label}" if name == "camera" else label,
+            CAMERA_TRACKS, cam.key_loc("tracks"), ctx,
+            problem=lambda p: _not_keyable(p, ("projection",)), owner_kind="camera")
     camera = Camera(**fields)
     if camera.far <= camera.near:
         culprit = cam.get("far") or cam.get("near")
-        raise fail(culprit or cam.loc, f"camera.far must be greater than camera.near "
+        raise fail(culprit or cam.loc, f"{name}.far must be greater than {name}.near "
                                      f"({camera.near:g}), got {camera.far:g}")
     if isinstance(camera.look_at, tuple) and camera.look_at == camera.position:
-        ctx.warn(cam.loc, f"the camera is at the point it looks at {list(camera.position)}; "
-                          "it has no view direction")
+        ctx.warn(cam.loc, f"the {label} is at the point it looks at "
+                          f"{list(camera.position)}; it has no view direction")
     return camera
+
+
+def read_cameras(node: Node | None, ctx: Context) -> dict[str, Camera]:
+    """`cameras:`: more cameras by name, each with the keys of `camera`."""
+    section = mapping(node, "cameras", loc=where(node, ctx),
+                      example="{closeup: {position: [2, 1, 3], look_at: ball}}")
+    return {name: read_camera(entry.value, ctx, name, entry.key_loc)
+            for name, entry in section.entries.items()}
 
 
 # ---------------------------------------------------------------- lights
@@ -227,7 +239,7 @@ def read_material(name: str, node: Node | None, ctx: Context, loc, what: str,
     if "tracks" in mat:
         fields["tracks"] = read_tracks(mat.get("tracks"), f"{what} tracks",
                                        f"material '{name}'", MATERIAL_KEYS,
-                                       mat.key_loc("tracks"), ctx)
+                                       mat.key_loc("tracks"), ctx, owner_kind="material")
     for prop in MATERIAL_KEYS:
         if prop not in mat:
             continue
@@ -250,11 +262,13 @@ def read_materials(node: Node | None, ctx: Context) -> dict[str, Material]:
 # ---------------------------------------------------------------- tracks
 
 def read_tracks(node: Node | None, what: str, owner: str, keyable, loc, ctx: Context,
-                problem=None) -> dict[str, TrackOptions]:
+                problem=None, owner_kind: str | None = None) -> dict[str, TrackOptions]:
     """A `tracks:` mapping: keyable property -> its options (curve, pace, loop, ...).
 
     `owner` names the entity in messages ("light 'sun'"); `problem(prop)` may explain
-    why a property does not belong to this entity (a directional light's range).
+    why a property does not belong to this entity (a directional light's range);
+    `owner_kind` ("object", "light", ...) finds each property's kind, which decides
+    whether it takes curve: bezier and noise.
     """
     section = mapping(node, what, loc=loc, example=f"{{{keyable[0]}: {{curve: smooth}}}}")
     tracks = {}
@@ -266,7 +280,10 @@ def read_tracks(node: Node | None, what: str, owner: str, keyable, loc, ctx: Con
             hint = suggestion(prop, keyable) or f"; keyable: {one_of(keyable)}"
             raise fail(entry.key_loc, f"'{prop}' in {what} is not a keyable property of "
                                       f"{owner}{hint}")
-        tracks[prop] = track_options(entry.value, f"{what}.{prop}", entry.key_loc, ctx)
+        spec = None
+        if owner_kind is not None:
+            spec = properties.get(owner_kind, "morph" if prop.startswith("morph.") else prop)
+        tracks[prop] = track_options(entry.value, f"{what}.{prop}", entry.key_loc, ctx, spec)
     return tracks
 
 
@@ -276,7 +293,17 @@ def _not_keyable(prop: str, fixed: tuple[str, ...]) -> str | None:
     return None
 
 
-def track_options(node: Node | None, what: str, loc: Location, ctx: Context) -> TrackOptions:
+#: The tween kinds a curve: bezier shapes (per channel), and those noise moves.
+BEZIER_KINDS = ("number", "vector", "euler", "color")
+NOISE_KINDS = ("number", "vector", "euler", "color", "target")
+NOISE_KEYS = ("amplitude", "frequency", "seed", "octaves")
+MAX_OCTAVES = 8
+
+
+def track_options(node: Node | None, what: str, loc: Location, ctx: Context,
+                  spec: properties.Property | None = None) -> TrackOptions:
+    """One property's track options; `spec` (its entry in animator.properties), when
+    given, is checked against curve: bezier and noise."""
     opts = mapping(node, what, loc=loc, example="{curve: smooth}")
     check_keys(opts, what, TRACK_KEYS)
     fields: dict = {"location": loc}
@@ -290,6 +317,12 @@ def track_options(node: Node | None, what: str, loc: Location, ctx: Context) -> 
         v = _value(opts, key, f"{what} {key}")
         if prop.kind == "ease":
             fields[key] = read_ease(v, f"{what} ease")
+        elif key == "delay":
+            fields[key] = units.time(v, f"{what} delay", ctx.fps)
+        elif key == "iterations":
+            fields[key] = _iterations(v, f"{what} iterations")
+        elif key == "noise":
+            fields[key] = _noise(v, f"{what} noise", spec)
         else:
             fields[key] = read_value(prop, v, f"{what} {key}")
         if key in ("tension", "continuity", "bias") and not -1 <= fields[key] <= 1:
@@ -300,8 +333,82 @@ def track_options(node: Node | None, what: str, loc: Location, ctx: Context) -> 
             if key in opts:
                 ctx.warn(opts.key_loc(key), f"{what} {key} only shapes curve: tcb; it is "
                                             "ignored here")
+    if fields.get("curve") == "bezier" and spec is not None and \
+            spec.tween_kind not in BEZIER_KINDS:
+        advice = ("it switches at its keys whatever the curve" if spec.tween_kind ==
+                  "discrete" else "use linear, smooth, step or tcb")
+        raise fail(opts.get("curve"), f"{what} curve: bezier shapes numbers, vectors, "
+                                      f"rotation and colors channel by channel; "
+                                      f"{spec.name} is {_kind_noun(spec)}: {advice}")
+    if fields.get("curve", "linear") != "bezier":
+        for key in ("handles", "smoothing"):
+            if key in opts:
+                ctx.warn(opts.key_loc(key), f"{what} {key} only shapes curve: bezier; it is "
+                                            "ignored here")
+    if "loop" in opts:
+        for key in ("iterations", "direction"):
+            if key in opts:
+                raise fail(opts.key_loc(key), f"{what} has both loop (line "
+                           f"{opts.key_loc('loop').line}) and {key}: loop is the shorthand "
+                           "(cycle: iterations: infinite; ping-pong: and direction: "
+                           f"alternate); write one or the other")
     if "ease" in opts and fields.get("pace") != "uniform":
         ctx.warn(opts.key_loc("ease"), f"{what} ease only shapes a track with pace: uniform "
                                        "(eases otherwise go on the key frames); it is "
                                        "ignored here")
     return TrackOptions(**fields)
+
+
+def _kind_noun(spec: properties.Property) -> str:
+    return {"quaternion": "an orientation (slerped)", "direction": "a direction",
+            "discrete": "switched, not tweened", "target": "a target (a point or a name)"
+            }.get(spec.tween_kind or "", "not tweened")
+
+
+def _iterations(node: Node, what: str) -> Fraction | float:
+    """A number greater than 0 (fractions allowed), or `infinite`."""
+    import math
+
+    if isinstance(node, Scalar) and node.kind == "str" and node.text.strip() == "infinite":
+        return math.inf
+    if isinstance(node, Scalar) and node.kind == "number" and not isinstance(node.value, float):
+        value = units.exact(node, what)
+        if value > 0:
+            return value
+    hint = suggestion(node.text, ["infinite"]) if isinstance(node, Scalar) else ""
+    raise fail(node, f"{what} must be a number greater than 0 (2.5 plays two and a half "
+                     f"times) or infinite, got {render(node)}{hint}")
+
+
+def _noise(node: Node, what: str, spec: properties.Property | None):
+    """`noise: {amplitude, frequency, seed, octaves}` -> NoiseOptions."""
+    from animator.tweening.options import NoiseOptions
+
+    if spec is not None and spec.tween_kind not in NOISE_KINDS:
+        raise fail(node, f"{what}: noise moves numbers, vectors, rotation, colors and "
+                         f"look_at channel by channel; {spec.name} is {_kind_noun(spec)}")
+    opts = mapping(node, what, example="{amplitude: 0.05, frequency: 2}")
+    check_keys(opts, what, NOISE_KEYS)
+    if "amplitude" not in opts:
+        raise fail(opts, f"{what} needs an amplitude, e.g. {{amplitude: 0.05, frequency: 2}}")
+    width = 1 if spec is None or spec.tween_kind == "number" else 3
+    a = _value(opts, "amplitude", f"{what} amplitude")
+    if isinstance(a, Seq) and width == 3:
+        amplitude = tuple(units.numbers(a, f"{what} amplitude", 3, "[x, y, z]"))
+        bad = next((item for item, x in zip(a.items, amplitude) if x < 0), None)
+        if bad is not None:
+            raise fail(bad, f"{what} amplitude must be at least 0, got {bad.text}")
+    else:
+        if isinstance(a, Seq):
+            raise fail(a, f"{what} amplitude must be one number for {spec.name if spec else 'it'}, "
+                          f"got {render(a)}")
+        amplitude = (units.number(a, f"{what} amplitude", low=0),)
+    fields: dict = {"amplitude": amplitude}
+    if (v := _value(opts, "frequency", f"{what} frequency")) is not None:
+        fields["frequency"] = units.number(v, f"{what} frequency (per second)", low=0,
+                                           low_open=True)
+    if (v := _value(opts, "seed", f"{what} seed")) is not None:
+        fields["seed"] = units.integer(v, f"{what} seed", 0)
+    if (v := _value(opts, "octaves", f"{what} octaves")) is not None:
+        fields["octaves"] = units.integer(v, f"{what} octaves", 1, MAX_OCTAVES)
+    return NoiseOptions(**fields)

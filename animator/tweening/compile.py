@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from animator import properties
-from animator.scene.build import ObjectTemplate, SceneTemplate
+from animator.scene.build import AimTemplate, ObjectTemplate, SceneTemplate
 from animator.scene.color import srgb_to_linear
 from animator.scene.mesh import build_render_mesh
 from animator.tweening import curves
@@ -24,6 +24,12 @@ from animator.tweening.track import Timeline, Track
 
 if TYPE_CHECKING:
     from animator.storyboard.model import Storyboard
+
+
+def is_empty(obj) -> bool:
+    """`mesh: none` (animator.storyboard.model.is_empty; the timeline does not import
+    the storyboard layer)."""
+    return obj.mesh.source == "none" and len(obj.mesh.faces) == 0
 
 _compiled: "weakref.WeakKeyDictionary[Storyboard, Timeline]" = weakref.WeakKeyDictionary()
 
@@ -99,20 +105,66 @@ def _base_values(sb: Storyboard) -> tuple[dict[str, Any], dict[str, str], dict[s
             if prop.name == "shading" and value is None:
                 value = sb.render.shading
             put(f"{mat.name}.{prop.name}", prop, value)
-    for prop in _tracked("camera"):
-        put(f"camera.{prop.name}", prop, getattr(sb.camera, prop.name))
+    for name, camera in [("camera", sb.camera), *sb.cameras.items()]:
+        for prop in _tracked("camera"):
+            put(f"{name}.{prop.name}", prop, getattr(camera, prop.name))
     return base, kinds, bounds
 
 
 def _options(sb: Storyboard, target: str) -> TrackOptions:
     """The `tracks:` options of the entity's definition for this property."""
     entity, _, prop = target.partition(".")
-    if entity == "camera":
-        holder = sb.camera
+    if entity == "camera" or entity in sb.cameras:
+        holder = sb.camera_named(entity)
     else:
         holder = sb.objects.get(entity) or sb.lights.get(entity) or sb.materials.get(entity)
     tracks = getattr(holder, "tracks", None) or {}
     return tracks.get(prop, TrackOptions())
+
+
+def _noisy(sb: Storyboard) -> list[str]:
+    """Every property whose track options ask for noise (keyed or not)."""
+    names = []
+    holders = [(o.name, o) for o in sb.objects.values()] + \
+        [(light.name, light) for light in sb.lights.values()] + \
+        [(m.name, m) for m in sb.materials.values()] + \
+        [("camera", sb.camera)] + list(sb.cameras.items())
+    for name, holder in holders:
+        for prop, options in (getattr(holder, "tracks", None) or {}).items():
+            if options.noise is not None:
+                names.append(f"{name}.{prop}")
+    return names
+
+
+def _key_handles(kind: str, options: TrackOptions, keys: list, implicit: bool
+                 ) -> tuple | None:
+    """curve: bezier: each key's (left type, right type, free left, free right); a
+    free handle's value offsets are in the working space, where the channel tweens
+    (linear light for a color under encoding: srgb)."""
+    if options.curve != "bezier" or kind not in curves.PER_CHANNEL:
+        return None
+    default = options.handles
+    rows = [(default, default, None, None)] if implicit else []
+    for key in keys:
+        kind_of = key.handles or default
+        left = right = None
+        if key.handle_left is not None:
+            left = (float(key.handle_left[0]), np.asarray(key.handle_left[1], dtype=np.float64))
+        if key.handle_right is not None:
+            right = (float(key.handle_right[0]),
+                     np.asarray(key.handle_right[1], dtype=np.float64))
+        rows.append(("free" if left is not None else kind_of,
+                     "free" if right is not None else kind_of, left, right))
+    width = 1 if kind == "number" else 3
+    return tuple((lt, rt, _broadcast(lf, width), _broadcast(rf, width))
+                 for lt, rt, lf, rf in rows)
+
+
+def _broadcast(handle, width: int):
+    if handle is None:
+        return None
+    dt, dv = handle
+    return dt, np.broadcast_to(dv, (width,)).astype(np.float64)
 
 
 def _written_colors(sb: Storyboard, kinds: dict[str, str]) -> dict[str, Any]:
@@ -128,20 +180,41 @@ def _written_colors(sb: Storyboard, kinds: dict[str, str]) -> dict[str, Any]:
     return written
 
 
-def _scene_template(sb: Storyboard) -> SceneTemplate:
+_AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+
+
+def _axis(name: str) -> np.ndarray:
+    v = np.array(_AXES[name.lstrip("-")])
+    return -v if name.startswith("-") else v
+
+
+def _aim_template(aim) -> AimTemplate | None:
+    if aim is None:
+        return None
+    at = aim.at if isinstance(aim.at, str) or aim.at is None else \
+        np.asarray(aim.at, dtype=np.float64)
+    return AimTemplate(at=at, along=aim.along, axis=_axis(aim.axis), up=_axis(aim.up))
+
+
+def _scene_template(sb: Storyboard, tracks: dict[str, Track]) -> SceneTemplate:
     enc = sb.render.encoding
     orientations = _orientation_names(sb)
     objects = []
     for o in sb.objects.values():
-        rm = build_render_mesh(o.mesh.vertices, o.mesh.faces, o.smooth)
         topo = np.asarray(o.mesh.vertices, dtype=np.float64)
+        rm = None if is_empty(o) else build_render_mesh(o.mesh.vertices, o.mesh.faces, o.smooth)
         objects.append(ObjectTemplate(
             name=o.name, parent=o.parent, rotation_order=o.rotation_order,
             uses_orientation=f"{o.name}.orientation" in orientations,
             material=o.material, topo_vertices=topo,
             morph_deltas={m: np.asarray(v, dtype=np.float64) - topo for m, v in o.morphs.items()},
-            render_mesh=rm, base_positions=rm.positions(topo), base_normals=rm.normals(topo),
+            render_mesh=rm, base_positions=rm.positions(topo) if rm else None,
+            base_normals=rm.normals(topo) if rm else None, aim=_aim_template(o.aim),
         ))
+    moving = ("position", "rotation", "orientation", "scale")
+    transform_tracks = tuple(name for name in tracks
+                             if name.partition(".")[0] in sb.objects
+                             and name.partition(".")[2] in moving)
     return SceneTemplate(
         size=tuple(sb.output.size), background=_working_color(sb.output.background, enc),
         ambient=sb.render.ambient, cull=sb.render.cull, antialias=sb.render.antialias,
@@ -150,6 +223,9 @@ def _scene_template(sb: Storyboard) -> SceneTemplate:
         objects=tuple(objects),
         lights=tuple((light.name, light.type) for light in sb.lights.values()),
         materials=tuple(sb.materials),
+        cameras=("camera",) + tuple(sb.cameras),
+        along=tuple(o.name for o in sb.objects.values() if o.aim is not None and o.aim.along),
+        transform_tracks=transform_tracks,
     )
 
 
@@ -166,11 +242,14 @@ def compile_timeline(sb: Storyboard) -> Timeline:
     for key in sb.keys():  # key frames are in time order; stable within a time
         keyed.setdefault(key.target, []).append(key)
     written = _written_colors(sb, kinds)
+    for target in _noisy(sb):  # noise moves a property with no keys too
+        keyed.setdefault(target, [])
     tracks = {}
     for target, keys in keyed.items():
         kind = kinds[target]
         times, values, eases, shown = [], [], [], []
-        if keys[0].time > 0:  # the implicit key at 0: the property's defined value
+        implicit = not keys or keys[0].time > 0
+        if implicit:  # the implicit key at 0: the property's defined value
             times.append(Fraction(0))
             values.append(base[target])
             eases.append("linear")
@@ -180,12 +259,15 @@ def compile_timeline(sb: Storyboard) -> Timeline:
             values.append(_prepare(kind, key.value, sb.render.encoding))
             eases.append(key.ease)
             shown.append(key.value)
+        options = _options(sb, target)
         tracks[target] = Track(
             target=target, kind=kind, times=tuple(times), values=tuple(values),
-            eases=tuple(eases), options=_options(sb, target), bounds=bounds[target],
+            eases=tuple(eases), options=options, bounds=bounds[target],
             written=tuple(shown) if kind == "color" else None,
+            handles=_key_handles(kind, options, keys, implicit),
         )
     return Timeline(
         name=sb.name, fps=sb.output.fps, duration=sb.output.duration, loop=sb.output.loop,
-        base=base, kinds=kinds, tracks=tracks, scene=_scene_template(sb), written=written,
+        base=base, kinds=kinds, tracks=tracks, scene=_scene_template(sb, tracks),
+        written=written, cuts=tuple((time, name) for time, name, _ in sb.cuts()),
     )

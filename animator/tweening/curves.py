@@ -38,6 +38,13 @@ The rules (see docs/testing-curves.md for the tests that pin each one):
   follow the same rules as the channels above, applied to the body-frame angular
   velocities of the slerps into and out of each key; so a turn about one fixed axis
   moves exactly as the smooth curve of its angle would.
+* `bezier`: per channel, Blender's F-curve with Bezier interpolation: each segment a
+  cubic Bezier in (time, value) through its two keys and their handles
+  (animator.tweening.bezier computes the handles as Blender does: auto-clamped,
+  auto, vector or free, with or without Continuous Acceleration smoothing), a handle
+  reaching past the other key in time shortened along itself, and the time cubic
+  solved for the curve parameter (Newton's method kept inside a bracket). Each run
+  of keys between cuts is one F-curve, constant before and after it.
 * Directions: great circles (`linear`); with `smooth` or `tcb`, the minimal
   rotations that carry each key's direction to the next are chained into
   orientations and splined as above, so the path stays on the unit sphere.
@@ -54,7 +61,7 @@ from dataclasses import dataclass
 import numpy as np
 
 KINDS = ("number", "vector", "euler", "color", "quaternion", "direction", "discrete")
-CURVES = ("linear", "step", "smooth", "tcb")
+CURVES = ("linear", "step", "smooth", "tcb", "bezier")
 PER_CHANNEL = ("number", "vector", "euler", "color")
 
 
@@ -353,6 +360,97 @@ class HermiteCurve(Curve):
 
 
 @dataclass(frozen=True, eq=False)
+class BezierCurve(Curve):
+    """Per channel, a cubic Bezier in (time, value) per segment (Blender's F-curve).
+
+    `tx` (n-1, 2, d): each segment's two handle times as shares of the segment (0 at
+    its left key, 1 at its right), after shortening; `ty` (n-1, 2, d): their values.
+    `left` / `right` (n, 2, d): every key's handles as computed, absolute (seconds,
+    value), before shortening: what explain and the curve atlas show."""
+
+    tx: np.ndarray
+    ty: np.ndarray
+    left: np.ndarray
+    right: np.ndarray
+
+    def evaluate(self, seg, u):
+        s, beyond = _split(u)
+        x1, x2 = self.tx[seg, 0], self.tx[seg, 1]  # (m, d)
+        a, b = self.values[seg], self.values[seg + 1]
+        target = np.broadcast_to(s[:, None], x1.shape)
+        r = solve_time(x1, x2, target)
+        q = 1.0 - r
+        y1, y2 = self.ty[seg, 0], self.ty[seg, 1]
+        value = q * q * q * a + 3 * q * q * r * y1 + 3 * q * r * r * y2 + r * r * r * b
+        value = np.where(target == 1.0, b, np.where(target == 0.0, a, value))
+        return value + (b - a) * beyond[:, None]
+
+
+def solve_time(x1: np.ndarray, x2: np.ndarray, target: np.ndarray,
+               iterations: int = 60) -> np.ndarray:
+    """The parameter r in [0, 1] at which 3 q^2 r x1 + 3 q r^2 x2 + r^3 (q = 1 - r)
+    equals `target`: the time cubic of a Bezier segment from 0 to 1 whose handle times
+    x1, x2 lie in [0, 1] (so it never decreases). Newton's method, falling back to
+    bisection whenever a step would leave the bracket; vectorised."""
+    r = np.array(target, dtype=np.float64, copy=True)
+    lo = np.zeros_like(r)
+    hi = np.ones_like(r)
+    for _ in range(iterations):
+        q = 1.0 - r
+        x = 3 * q * q * r * x1 + 3 * q * r * r * x2 + r * r * r
+        f = x - target
+        if not np.any(np.abs(f) > 1e-15):
+            break
+        hi = np.where(f > 0, r, hi)
+        lo = np.where(f <= 0, r, lo)
+        slope = 3 * q * q * x1 + 6 * q * r * (x2 - x1) + 3 * r * r * (1 - x2)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = r - f / slope
+        inside = (slope > 0) & (step > lo) & (step < hi)
+        r = np.where(inside, step, 0.5 * (lo + hi))
+    return r
+
+
+def _bezier(times: np.ndarray, v: np.ndarray, handles, smoothing: str,
+            cyclic: bool) -> BezierCurve:
+    """Handles per channel for each run of keys between cuts, then each segment's
+    control points, shortened as Blender shortens them."""
+    from animator.tweening import bezier
+
+    n, d = v.shape
+    types = handles or [(bezier.CLAMPED, bezier.CLAMPED, None, None)] * n
+    left = np.empty((n, 2, d))
+    right = np.empty((n, 2, d))
+    breaks = [0] + [i + 1 for i in range(n - 1) if times[i + 1] <= times[i]] + [n]
+    whole = len(breaks) == 2
+    for start, stop in zip(breaks[:-1], breaks[1:]):
+        for c in range(d):
+            lt, rt, lf, rf = [], [], np.zeros((stop - start, 2)), np.zeros((stop - start, 2))
+            for j, i in enumerate(range(start, stop)):
+                kind_l, kind_r, free_l, free_r = types[i]
+                lt.append(kind_l)
+                rt.append(kind_r)
+                if free_l is not None:
+                    lf[j] = (times[i] + free_l[0], v[i, c] + free_l[1][c])
+                if free_r is not None:
+                    rf[j] = (times[i] + free_r[0], v[i, c] + free_r[1][c])
+            hl, hr = bezier.handles(times[start:stop], v[start:stop, c], lt, rt, lf, rf,
+                                    smoothing=smoothing, cyclic=cyclic and whole)
+            left[start:stop, :, c] = hl
+            right[start:stop, :, c] = hr
+    h = np.diff(times)
+    tx = np.zeros((max(n - 1, 0), 2, d))
+    ty = np.zeros((max(n - 1, 0), 2, d))
+    for j in np.flatnonzero(h > 0):
+        x0, x3 = np.full(d, times[j]), np.full(d, times[j + 1])
+        x1, y1, x2, y2 = bezier.shortened(x0, v[j], right[j, 0], right[j, 1],
+                                          left[j + 1, 0], left[j + 1, 1], x3, v[j + 1])
+        tx[j, 0], tx[j, 1] = (x1 - x0) / h[j], (x2 - x0) / h[j]
+        ty[j, 0], ty[j, 1] = y1, y2
+    return BezierCurve(values=v, tx=np.clip(tx, 0.0, 1.0), ty=ty, left=left, right=right)
+
+
+@dataclass(frozen=True, eq=False)
 class SlerpCurve(Curve):
     """Orientations: slerp along the shortest arc (values sign-aligned)."""
 
@@ -411,11 +509,15 @@ def _quaternion_spline(times, q, curve, cyclic, tension, continuity, bias) -> Cu
 
 
 def build(kind: str, times, values, curve: str = "linear", *, cyclic: bool = False,
-          tension: float = 0.0, continuity: float = 0.0, bias: float = 0.0) -> Curve:
+          tension: float = 0.0, continuity: float = 0.0, bias: float = 0.0,
+          handles=None, smoothing: str = "continuous") -> Curve:
     """The curve through keys (times in seconds, values in the timeline's working space).
 
     kind: a continuous kind of KINDS ("discrete" always steps). cyclic: the track
-    loops with `cycle`, so its end keys take their tangents across the seam.
+    repeats (loop: cycle, iterations above 1), so its end keys take their tangents
+    across the seam. handles (bezier): per key (left type, right type, free left,
+    free right), a free handle as (time offset, value offsets), else None; None for
+    every key of the track's default type.
     """
     times = np.asarray(times, dtype=np.float64)
     if kind == "discrete":  # the timeline maps these indices back to the keys' values
@@ -434,6 +536,8 @@ def build(kind: str, times, values, curve: str = "linear", *, cyclic: bool = Fal
                                        tension, continuity, bias)
         return DirectionCurve(values=dirs, first=dirs[0], rotations=rotations)
     v = np.asarray(values, dtype=np.float64).reshape(len(times), -1)
+    if curve == "bezier":
+        return _bezier(times, v, handles, smoothing, cyclic)
     if curve == "linear" or len(times) < 2:
         return LinearCurve(values=v)
     h = np.diff(times)

@@ -5,7 +5,7 @@ without loading the timeline.
 """
 from __future__ import annotations
 
-from dataclasses import field
+from dataclasses import dataclass, field
 from typing import Any
 
 from animator import properties
@@ -16,3 +16,16 @@ from animator import properties
 TrackOptions = properties.record(
     "TrackOptions", "track", __name__, "The options of one property's track.",
     last=(("location", Any, field(default=None)),))
+
+
+@dataclass(frozen=True)
+class NoiseOptions:
+    """A track's `noise:` (camera shake, wobble): `amplitude` (one number, or one per
+    channel) times smooth noise in [-1, 1] (animator.tweening.noise) at `frequency`
+    lattice points per second, `octaves` of it (each twice as fast and half as
+    strong), the same for the same `seed`."""
+
+    amplitude: tuple[float, ...]
+    frequency: float = 1.0
+    seed: int = 0
+    octaves: int = 1

@@ -6,14 +6,19 @@ Rules (STORYBOARD.md, "Key frames"):
 - the ease written on a key shapes the motion ARRIVING at it from the previous key;
 - two keys of one property at one time make a cut: before the time the value tweens
   toward the first, at and after it the value is the last;
-- after the last key the value holds, or the track loops (`loop: cycle | ping-pong`).
+- after the last key the value holds, or the track repeats: its timing options
+  (`delay`, `iterations`, `direction`, and `loop`, their shorthand) map the
+  storyboard's time onto the keys' own clock as Web Animations does
+  (animator.tweening.timing);
+- `noise` adds smooth noise (animator.tweening.noise) on the storyboard's clock.
 
 Between two keys the arriving ease re-times the segment (u = ease(p)) and the
-track's curve (animator.curves: linear, step, smooth, tcb; slerp and its spline for
-orientations, great circles for directions) gives the value at u. `pace: uniform`
-instead moves along the whole curve at constant speed, eased by the track's own
-ease. `loop: cycle` makes f(t + period) == f(t) for every t after the first key (each
-seam shows the last key); `ping-pong` runs back and forth, continuous at the seams.
+track's curve (animator.curves: linear, step, smooth, tcb, bezier; slerp and its
+spline for orientations, great circles for directions) gives the value at u. `pace:
+uniform` instead moves along the whole curve at constant speed, eased by the track's
+own ease. `loop: cycle` (iterations: infinite) makes f(t + period) == f(t) for every
+t from the first key on (at each seam the next iteration has begun); `ping-pong`
+(and direction: alternate) runs back and forth, continuous at the seams.
 
 Time is exact: key times and frame times are Fractions; a float time within 1e-9 s
 of a key counts as on it, and a time on a key returns that key's value exactly.
@@ -36,11 +41,15 @@ from typing import Any, Iterable
 import numpy as np
 
 from animator.properties import CONTINUOUS
-from animator.scene.build import SceneTemplate, TargetBlend, build_frame_state, resolve_target
+from animator.scene.build import (
+    SceneTemplate, TargetBlend, build_frame_state, resolve_target, world_matrices,
+)
 from animator.scene.color import linear_to_srgb
 from animator.scene.state import FrameState
 from animator.tweening import curves
+from animator.tweening.noise import noise as noise_values
 from animator.tweening.options import TrackOptions
+from animator.tweening.timing import timing_of
 
 TimeLike = Fraction | int | float
 SNAP = Fraction(1, 10**9)  # a float this close to a key is on it
@@ -92,6 +101,9 @@ class Track:
     options: TrackOptions = field(default_factory=TrackOptions)
     bounds: tuple[float | None, float | None] = (None, None)
     written: tuple[Any, ...] | None = None  # colors as the storyboard writes them (sRGB)
+    #: curve: bezier: per key (left type, right type, free left, free right), a free
+    #: handle as (time offset in seconds, value offsets in working space), else None
+    handles: tuple | None = None
     # derived from the fields above in __post_init__: plain arrays
     curve: curves.Curve | None = field(init=False, repr=False)
     path: curves.ArcLength | None = field(init=False, repr=False)
@@ -111,13 +123,15 @@ class Track:
             elif kind == "direction":  # a direction's length means nothing
                 keys = curves.unit(keys)
         set_(self, "_keys", keys)
+        set_(self, "timing", timing_of(self.options))
         curve = path = None
         if kind in CONTINUOUS or kind == "discrete":
             o = self.options
             curve = curves.build(kind, self._seconds, keys if keys is not None else self.values,
                                  o.curve if kind != "discrete" else "step",
-                                 cyclic=o.loop == "cycle", tension=o.tension,
-                                 continuity=o.continuity, bias=o.bias)
+                                 cyclic=self.timing.repeats, tension=o.tension,
+                                 continuity=o.continuity, bias=o.bias, handles=self.handles,
+                                 smoothing=o.smoothing)
             if self.paced and len(self.times) >= 2 and self.times[-1] > self.times[0]:
                 path = curves.arc_length(curve, self._seconds)
         set_(self, "curve", curve)
@@ -131,24 +145,21 @@ class Track:
 
     # --- where a time falls -----------------------------------------------------
     def _local(self, t: Fraction) -> Fraction:
-        """Map a time after the last key back into the keys when the track loops.
-
-        cycle: f(t + period) == f(t) for every t after the first key (at each seam
-        the value is the last key's, then the cycle starts again); ping-pong runs
-        the keys forward, backward, forward..., continuous at every seam.
-        """
-        first, last = self.times[0], self.times[-1]
-        period = last - first
-        if t <= last or period == 0 or self.options.loop == "hold":
-            return t
-        cycles, rest = divmod(t - first, period)
-        if self.options.loop == "ping-pong":
-            return last - rest if cycles % 2 == 1 else first + rest
-        return last if rest == 0 else first + rest
+        """The storyboard's time on the keys' clock, by the track's timing (delay,
+        iterations, direction; `loop` is their shorthand)."""
+        return self.timing.local_exact(t, self.times[0], self.times[-1])
 
     def local_time(self, t: TimeLike) -> Fraction:
-        """The time on the keys' own clock: t itself, or mapped back when the track loops."""
+        """The time on the keys' own clock: t itself, or mapped by the track's timing."""
         return self._snap(self._local(self._snap(exact_time(t))))
+
+    def iteration(self, t: TimeLike) -> tuple[int, bool]:
+        """(iteration from 0, played backwards?) at storyboard time t."""
+        span = self.times[-1] - self.times[0]
+        if span <= 0:
+            return 0, False
+        _, iteration, backwards = self.timing.phase(exact_time(t) - self.times[0], span)
+        return iteration, backwards
 
     def pass_times(self) -> tuple[Fraction, ...]:
         """When the motion passes each key: its written time, except under
@@ -201,19 +212,8 @@ class Track:
         keys, n = self._seconds, len(self._seconds)
         t = self._snap_float(np.asarray(t, dtype=np.float64))
         first, last = keys[0], keys[-1]
-        period = float(self.times[-1] - self.times[0])
-        after = t > last
-        if self.options.loop != "hold" and period > 0 and after.any():
-            x = t[after] - first
-            rest = np.mod(x, period)
-            cycles = np.round((x - rest) / period)
-            if self.options.loop == "ping-pong":
-                local = np.where(cycles % 2 == 1, last - rest, first + rest)
-            else:
-                local = np.where(rest == 0, last, first + rest)
-            t = t.copy()
-            t[after] = local
-            t = self._snap_float(t)
+        if not self.timing.plain and last > first:
+            t = self._snap_float(self.timing.local_float(t, first, last))
         k0 = np.zeros(len(t), dtype=np.int64)
         k1 = np.zeros(len(t), dtype=np.int64)
         p = np.zeros(len(t))
@@ -303,10 +303,28 @@ class Track:
                 a, b = self._keys[seg], self._keys[seg + 1]
                 values = np.clip(values, np.minimum(a, b), np.maximum(a, b))
             out[between] = values
+        noisy = self.options.noise is not None
+        if noisy:
+            out = out + self.noise_at(times)
         low, high = self.bounds
         if low is not None or high is not None:  # where physics demands it
-            out[between] = np.clip(out[between], low, high)
+            if noisy:
+                out = np.clip(out, low, high)
+            else:
+                out[between] = np.clip(out[between], low, high)
         return out, hit
+
+    def noise_at(self, times) -> np.ndarray:
+        """(n, d): what the track's noise adds at each storyboard time (zeros without
+        noise). The noise runs on the storyboard's clock, not the keys'."""
+        width = self._keys.shape[1] if self._keys is not None else 3
+        t = np.array([float(x) for x in times], dtype=np.float64) \
+            if not isinstance(times, np.ndarray) else times.astype(np.float64).reshape(-1)
+        n = self.options.noise
+        if n is None:
+            return np.zeros((len(t), width))
+        values = noise_values(t, width, frequency=n.frequency, seed=n.seed, octaves=n.octaves)
+        return values * np.asarray(n.amplitude, dtype=np.float64)
 
     def value_at(self, t: TimeLike) -> Any:
         """The track's value at time t (in working space).
@@ -317,12 +335,14 @@ class Track:
         if self.curve is None:  # camera.look_at keyed with object names
             k0, k1, _, u = self.segment(t)
             a = self.values[k0]
+            offset = self.noise_at([t])[0] if self.options.noise is not None else None
             if k0 == k1:
-                return a
+                return a if offset is None else TargetBlend(a, a, 0.0, offset)
             b = self.values[k1]
             if self.options.curve == "step":
-                return a if u < 1.0 else b
-            return TargetBlend(a, b, u)
+                chosen = a if u < 1.0 else b
+                return chosen if offset is None else TargetBlend(chosen, chosen, 0.0, offset)
+            return TargetBlend(a, b, u, offset)
         values, _ = self.evaluate([t])
         value = values[0]
         if self._kind == "discrete":
@@ -343,6 +363,8 @@ class Timeline:
     tracks: dict[str, Track]
     scene: SceneTemplate
     written: dict[str, Any] = field(default_factory=dict)  # defined colors, as written
+    #: (time, camera) of every cut_to, in order; before the first, "camera" is live
+    cuts: tuple[tuple[Fraction, str], ...] = ()
 
     # --- timing ---------------------------------------------------------------
     @property
@@ -376,9 +398,115 @@ class Timeline:
             values[name] = track.value_at(t)
         return values
 
+    def live_camera(self, t: TimeLike) -> str:
+        """The camera live at time t: the last cut_to at or before t ("camera" before
+        any). A float time within 1e-9 s of a cut is on it."""
+        t = exact_time(t)
+        live = "camera"
+        for time, name in self.cuts:
+            if time <= t + SNAP:
+                live = name
+        return live
+
     def at(self, t: TimeLike) -> FrameState:
         """The whole frame state at time t, ready for the renderer."""
-        return build_frame_state(self.scene, self.values_at(t))
+        values = self.values_at(t)
+        directions = self._path_directions(t) if self.scene.along else None
+        return build_frame_state(self.scene, values, camera=self.live_camera(t),
+                                 directions=directions)
+
+    # --- aims along the path --------------------------------------------------------
+    #: the time step of the velocity's central difference, and the chord used for the
+    #: direction an object arrives at rest with (or leaves rest along)
+    PATH_STEP = 1e-5
+    REST_CHORD = 1e-4
+
+    def _world_position(self, name: str, t: float, directions: dict) -> np.ndarray:
+        values = dict(self.base)
+        for track_name in self.scene.transform_tracks:
+            values[track_name] = self.tracks[track_name].value_at(t)
+        worlds = world_matrices(self.scene, values, directions)
+        return worlds[name][:3, 3].copy()
+
+    def _path_directions(self, t: TimeLike) -> dict[str, np.ndarray | None]:
+        """The world direction each `aim: {along: path}` object moves in at t (parents
+        first, so a child's path sees its parent's aim): its world position's velocity,
+        or, at rest, the direction it arrived with (the direction it will leave in,
+        before it first moves; None if it never moves)."""
+        directions: dict[str, np.ndarray | None] = {}
+        t = float(t)
+        for name in self.scene.along:
+            def position(tau: float, name=name) -> np.ndarray:
+                return self._world_position(name, tau, directions)
+
+            directions[name] = self._path_direction(position, t)
+        return directions
+
+    def _path_direction(self, position, t: float) -> np.ndarray | None:
+        """The unit velocity at t: a central difference, or a one-sided one of second
+        order where one side holds (the start of a motion, the moment it stops)."""
+        h = self.PATH_STEP
+        before, here, after = position(t - h), position(t), position(t + h)
+        tiny = 1e-12 * (1.0 + float(np.linalg.norm(here)))
+        moves_before = float(np.linalg.norm(here - before)) > tiny
+        moves_after = float(np.linalg.norm(after - here)) > tiny
+        if moves_before and moves_after:
+            velocity = after - before
+        elif moves_after:
+            velocity = 4 * after - 3 * here - position(t + 2 * h)
+        elif moves_before:
+            velocity = 3 * here - 4 * before + position(t - 2 * h)
+        else:
+            return self._rest_direction(position, t, here)
+        norm = float(np.linalg.norm(velocity))
+        return velocity / norm if norm > 0 else None
+
+    def _rest_direction(self, position, t: float, rest: np.ndarray) -> np.ndarray | None:
+        """At rest at t: the chord it arrived along (searching back for where it was
+        last elsewhere, then bisecting for the moment it stopped), else the chord it
+        leaves along."""
+        end = max(float(self.duration), t)
+        scale = 1e-12 * (1.0 + float(np.linalg.norm(rest)))
+
+        def moved(tau: float) -> bool:
+            return float(np.linalg.norm(position(tau) - rest)) > scale
+
+        for sign in (-1.0, 1.0):
+            limit = t if sign < 0 else end - t
+            step, found = 1e-3, None
+            while limit > 0:
+                tau = t + sign * min(step, limit)
+                if moved(tau):
+                    found = tau
+                    break
+                if step >= limit:
+                    break
+                step *= 2
+            if found is None:
+                continue
+            elsewhere, still = found, t  # bisect for the edge of the rest
+            for _ in range(48):
+                middle = 0.5 * (elsewhere + still)
+                if moved(middle):
+                    elsewhere = middle
+                else:
+                    still = middle
+            h, chord = self.PATH_STEP, self.REST_CHORD
+            if sign < 0:  # how it arrived at `still`
+                far = rest - position(still - chord)
+                near = 3 * rest - 4 * position(still - h) + position(still - 2 * h)
+            else:  # how it leaves `still`
+                far = position(still + chord) - rest
+                near = 4 * position(still + h) - 3 * rest - position(still + 2 * h)
+            norm_far = float(np.linalg.norm(far))
+            if norm_far == 0:
+                continue
+            # moving at speed there: the tangent; easing to a stop: the chord's way
+            speed_near = float(np.linalg.norm(near)) / (2 * h)
+            if speed_near > 0.1 * norm_far / chord:
+                return near / float(np.linalg.norm(near))
+            return far / norm_far
+        return None
 
     def _target_point(self, name: str, t: TimeLike) -> np.ndarray:
         """A target property's world point at time t (object names resolved)."""
@@ -426,7 +554,8 @@ class Timeline:
             return values
         if kind == "color" and self.scene.encoding == "srgb":
             values = linear_to_srgb(values)
-            if track.written is not None:  # on a key: the color exactly as written
+            if track.written is not None and track.options.noise is None:
+                # on a key: the color exactly as written
                 for j in np.flatnonzero(hit >= 0):
                     values[j] = track.written[hit[j]]
         return values[:, 0] if kind == "number" else values
