@@ -180,7 +180,9 @@ def track_keys(sb: Storyboard, timeline: Timeline, target: str) -> list[KeyInfo]
         if i < implicit:
             path = definition_path(sb, target)
             loc = sb.locations.get(path)
-            result.append(KeyInfo(i, t, timeline.value(target, Fraction(0)), track.eases[i],
+            defined = timeline.value(target, Fraction(0)) if track.options.noise is None \
+                else timeline._shown(target)  # the key itself, without the noise
+            result.append(KeyInfo(i, t, defined, track.eases[i],
                                   True, loc or sb.where(path), loc is not None))
         else:
             key = written[i - implicit]
@@ -435,9 +437,9 @@ def _key_line(label: str, key: KeyInfo, kind: str) -> str:
         where = str(key.location)
     extra = ""
     if key.group is not None:
-        extra += (f" (its key frame at {seconds(key.time - key.offset)} + "
-                  f"{seconds(key.offset)}, its share of group '{key.group}''s stagger)"
-                  if key.offset else f" (through group '{key.group}')")
+        extra += (f" (key frame at {seconds(key.time - key.offset)}, staggered "
+                  f"+{seconds(key.offset)} in group {key.group})"
+                  if key.offset else f" (through group {key.group})")
     if key.delta is not None:
         extra += f" (by {show_value(kind, key.delta)} from the previous key)"
     return (f"  {label} key {key.index + 1} at {seconds(key.time)}: "
@@ -470,7 +472,7 @@ def format_explain(data: dict) -> str:
     lines = [f"{name} at {seconds(t)} ({frame_text(t, fps)} at {fps_text(fps)} fps)"]
     if len(data.get("cameras", ())) > 1 or data.get("cut"):
         cut = data["cut"]
-        since = (f"cut to at {seconds(cut[0])}, {cut[2]}" if cut else "from the start")
+        since = (f"since the cut at {seconds(cut[0])}, {cut[2]}" if cut else "from the start")
         lines.append(f"  live camera: {data['live_camera']} ({since})")
     if not data["keyed"]:
         where = data["definition"] or data["defined_at"]

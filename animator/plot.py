@@ -259,7 +259,8 @@ def _describe(timeline: Timeline, name: str) -> str:
     track = timeline.tracks.get(name)
     if track is None:
         return "not keyed"
-    parts = [f"{len(track.times)} keys", f"curve {track.options.curve}"]
+    count = len(track.times)
+    parts = [f"{count} key{'s' if count != 1 else ''}", f"curve {track.options.curve}"]
     if track.paced:  # the keys' own eases are ignored; the track's shapes the whole
         parts.append(f"ease {track.options.ease} over the whole path")
     else:
@@ -285,7 +286,8 @@ def _describe(timeline: Timeline, name: str) -> str:
         parts.append(o.direction)
     if o.noise is not None:
         amplitude = ", ".join(f"{a:g}" for a in o.noise.amplitude)
-        parts.append(f"noise {amplitude} at {o.noise.frequency:g}/s")
+        parts.append(f"noise {amplitude} at {o.noise.frequency:g}/s (dashed: the noise "
+                     "alone, right axis)")
     return " · ".join(parts)
 
 
@@ -340,7 +342,7 @@ def figure(timeline: Timeline, names: list[str] | None = None, *, title: str | N
     rows = max(1, len(curves))
     strip = len(timeline.scene.cameras) > 1 or bool(timeline.cuts)
     row_h, head, foot = 2.1, 1.55, 0.35  # inches
-    strip_h = 0.75 if strip else 0.0
+    strip_h = 1.25 if strip else 0.0
     height = head + strip_h + rows * row_h + foot
     fig = Figure(figsize=(width, height), dpi=100, facecolor="white")
     FigureCanvasAgg(fig)
@@ -360,12 +362,13 @@ def figure(timeline: Timeline, names: list[str] | None = None, *, title: str | N
         return fig
     end = float(max(timeline.duration, timeline.frame_time(timeline.frame_count - 1)))
     if strip:
-        _draw_cameras(fig, timeline, end, (head + 0.12) / height, (strip_h - 0.3) / height)
+        _draw_cameras(fig, timeline, end, (head - 0.05) / height, 0.4 / height)
     for row, curve in enumerate(curves):
         value_ax = fig.add_subplot(grid[row, 0])
         speed_ax = fig.add_subplot(grid[row, 1], sharex=value_ax)
         _draw_value(value_ax, curve, timeline)
         _draw_handles(value_ax, curve, timeline)
+        _draw_noise(value_ax, curve, timeline)
         _draw_speed(speed_ax, curve)
         for ax in (value_ax, speed_ax):
             _time_axis(ax, curve, end)
@@ -402,6 +405,29 @@ def _draw_cameras(fig, timeline: Timeline, end: float, top: float, height: float
     ax.set_title("live camera", loc="left", fontsize=9, color="#444", pad=3)
     for side in ("top", "right", "left"):
         ax.spines[side].set_visible(False)
+
+
+def _draw_noise(ax, curve: Curve, timeline: Timeline) -> None:
+    """A noisy track's noise alone, on its own axis at the right (thin lines): small
+    beside the values it moves, it would not show on theirs."""
+    track = timeline.tracks.get(curve.name)
+    if track is None or track.options.noise is None or curve.kind == "discrete":
+        return
+    noise = track.noise_at(curve.seconds)
+    twin = ax.twinx()
+    twin.set_gid(f"noise:{curve.name}")
+    for c in range(noise.shape[1]):
+        if not np.any(noise[:, c]):
+            continue  # amplitude 0 in this channel
+        name = curve.channels[c] if c < len(curve.channels) else ""
+        line, = twin.plot(curve.seconds, noise[:, c], color=CHANNEL_COLORS.get(name, "#333340"),
+                          linewidth=0.7, alpha=0.55, linestyle="--", zorder=2)
+        line.set_gid(f"noise:{curve.name}:{name}")
+    top = float(np.abs(noise).max()) or 1.0
+    twin.set_ylim(-1.15 * top, 1.15 * top)
+    twin.tick_params(axis="y", labelsize=7, colors="#888")
+    for side in ("top", "left"):
+        twin.spines[side].set_visible(False)
 
 
 def _draw_handles(ax, curve: Curve, timeline: Timeline) -> None:

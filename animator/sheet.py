@@ -145,8 +145,10 @@ def shots(sb: Storyboard, between: int = 0) -> list[_Shot]:
     frames = sb.keyframes
     several = bool(getattr(sb, "cameras", None)) or any(kf.cut_to for kf in frames)
 
-    def seen(t: Fraction) -> list[str]:
-        return [f"camera {sb.live_camera(t)}"] if several else []
+    def seen(t: Fraction, keyframe=None) -> list[str]:
+        if not several or (keyframe is not None and keyframe.cut_to):
+            return []  # its "cut to ..." line says it
+        return [f"live camera: {sb.live_camera(t)}"]
 
     if not frames:
         return [_Shot(Fraction(0), "key", None, "no key frames",
@@ -175,8 +177,8 @@ def shots(sb: Storyboard, between: int = 0) -> list[_Shot]:
             what = ["the start" if time == 0 and i == 0 else
                     "keys nothing (everything tweens through)"]
         named = f" · {kf.name}" if kf.name and kf.label else ""
-        lines = [f"key {i + 1}{named} · {_seconds(time)} · {_frame(time, fps)}" +
-                 ("  (just before the cut)" if shown != time else "")] + seen(shown) + what
+        lines = [f"key {i + 1} · {_seconds(time)} · {_frame(time, fps)}{named}" +
+                 ("  (just before the cut)" if shown != time else "")] + seen(shown, kf) + what
         result.append(_Shot(shown, "key", i, heading, tuple(lines)))
         if i + 1 < len(frames):
             in_betweens(time, frames[i + 1].time)
