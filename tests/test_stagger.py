@@ -129,3 +129,12 @@ def test_a_stagger_that_overtakes_the_next_key_is_an_error():
     message = str(info.value)
     assert message.startswith("g.yaml:15:") and "b4.scale is keyed at 1.2 s" in message
     assert "before its previous key at 1.3 s (line 13)" in message
+
+
+def test_a_staggered_key_after_the_end_of_the_video_is_an_error():
+    text = BOARD.replace("output: {fps: 10}", "output: {fps: 10, duration: 3.5s}")
+    with pytest.raises(animator.errors.StoryboardError) as info:
+        loads(text, "g.yaml")
+    assert str(info.value).startswith("g.yaml:15:13: ")  # the group's position
+    assert "b5.position's key lands at 3.6 s (its share of the stagger)" in str(info.value)
+    assert "after the end of the video (output.duration 3.5s, line 2)" in str(info.value)

@@ -105,19 +105,91 @@ _FALLBACK_UP = np.array([0.0, 0.0, -1.0])
 def aim_rotation(direction: np.ndarray, axis: np.ndarray, up: np.ndarray) -> np.ndarray | None:
     """The rotation taking local `axis` to world `direction` with local `up` as near
     world +Y as it can be (Blender's Track To); None for a zero direction."""
-    d = np.asarray(direction, dtype=np.float64)
-    norm = np.linalg.norm(d)
-    if not norm > 1e-12:
-        return None
-    d = d / norm
+    rotations, ok = aim_rotations(np.asarray(direction, dtype=np.float64)[None], axis, up)
+    return rotations[0] if ok[0] else None
+
+
+def aim_rotations(directions: np.ndarray, axis: np.ndarray, up: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """aim_rotation for (m, 3) directions: (m, 3, 3) rotations, and which rows had a
+    direction (a zero one gives the identity, marked False)."""
+    d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
+    norm = np.linalg.norm(d, axis=1)
+    ok = norm > 1e-12
+    d = np.where(ok[:, None], d / np.where(ok, norm, 1.0)[:, None], [0.0, 0.0, -1.0])
     y = np.array([0.0, 1.0, 0.0])
-    p = y - (y @ d) * d
-    if np.linalg.norm(p) < 1e-9:  # looking straight up or down
-        p = _FALLBACK_UP - (_FALLBACK_UP @ d) * d
-    p = p / np.linalg.norm(p)
-    world = np.column_stack([d, p, np.cross(d, p)])
+    p = y - (d @ y)[:, None] * d
+    flat = np.linalg.norm(p, axis=1) < 1e-9  # looking straight up or down
+    fallback = _FALLBACK_UP - (d @ _FALLBACK_UP)[:, None] * d
+    p = np.where(flat[:, None], fallback, p)
+    p = p / np.linalg.norm(p, axis=1, keepdims=True)
+    world = np.stack([d, p, np.cross(d, p)], axis=-1)
     local = np.column_stack([axis, up, np.cross(axis, up)])
-    return world @ local.T
+    return world @ local.T, ok
+
+
+def world_positions(template: SceneTemplate, values: dict[str, Any], count: int,
+                    name: str, directions: dict[str, Any] | None = None) -> np.ndarray:
+    """(count, 3): object `name`'s world position at `count` times at once; `values`
+    holds (count, d) arrays for the properties that change (others one value), as the
+    timeline samples them. Only `name` and what it depends on (its parents, what they
+    aim at) are worked out; `directions` as in world_matrices (one per object)."""
+    by_name = {obj.name: obj for obj in template.objects}
+    needed: set[str] = set()
+
+    def need(n: str) -> None:
+        if n in needed:
+            return
+        needed.add(n)
+        obj = by_name[n]
+        if obj.parent:
+            need(obj.parent)
+        if obj.aim is not None and isinstance(obj.aim.at, str):
+            need(obj.aim.at)
+
+    need(name)
+    worlds: dict[str, np.ndarray] = {}
+    for obj in template.objects:
+        if obj.name not in needed:
+            continue
+        local = np.broadcast_to(np.eye(4), (count, 4, 4)).copy()
+        local[:, :3, :3] = _rotations(values, obj, count) * \
+            _rows(values[f"{obj.name}.scale"], count)[:, None, :]
+        local[:, :3, 3] = _rows(values[f"{obj.name}.position"], count)
+        world = worlds[obj.parent] @ local if obj.parent else local
+        if obj.aim is not None:
+            position = world[:, :3, 3]
+            if obj.aim.along:
+                direction = (directions or {}).get(obj.name)
+                d = None if direction is None else np.broadcast_to(direction, (count, 3))
+            else:
+                target = worlds[obj.aim.at][:, :3, 3] if isinstance(obj.aim.at, str) \
+                    else np.broadcast_to(obj.aim.at, (count, 3))
+                d = target - position
+            if d is not None:
+                rotations, ok = aim_rotations(d, obj.aim.axis, obj.aim.up)
+                scale = np.linalg.norm(world[:, :3, :3], axis=1)
+                world = world.copy()
+                world[ok, :3, :3] = rotations[ok] * scale[ok, None, :]
+        worlds[obj.name] = world
+    return worlds[name][:, :3, 3].copy()
+
+
+def _rows(value: Any, count: int) -> np.ndarray:
+    v = np.asarray(value, dtype=np.float64)
+    return np.broadcast_to(v, (count, v.shape[-1])) if v.ndim == 1 else v
+
+
+def _rotations(values: dict[str, Any], obj: ObjectTemplate, count: int) -> np.ndarray:
+    """(count, 3, 3) rotations of an object (rotation_matrix for many times)."""
+    if obj.uses_orientation:
+        q = _rows(values[f"{obj.name}.orientation"], count)
+        return Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_matrix().reshape(count, 3, 3)
+    order = obj.rotation_order
+    angles = _rows(values[f"{obj.name}.rotation"], count)
+    index = {"x": 0, "y": 1, "z": 2}
+    picked = angles[:, [index[a] for a in order]]
+    return Rotation.from_euler(order, picked, degrees=True).as_matrix().reshape(count, 3, 3)
 
 
 def _aimed(world: np.ndarray, aim: AimTemplate, worlds: dict[str, np.ndarray],

@@ -42,7 +42,7 @@ import numpy as np
 
 from animator.properties import CONTINUOUS
 from animator.scene.build import (
-    SceneTemplate, TargetBlend, build_frame_state, resolve_target, world_matrices,
+    SceneTemplate, TargetBlend, build_frame_state, resolve_target, world_positions,
 )
 from animator.scene.color import linear_to_srgb
 from animator.scene.state import FrameState
@@ -416,17 +416,19 @@ class Timeline:
                                  directions=directions)
 
     # --- aims along the path --------------------------------------------------------
-    #: the time step of the velocity's central difference, and the chord used for the
-    #: direction an object arrives at rest with (or leaves rest along)
+    #: the time step of the velocity's differences, and the chord used for the
+    #: direction an object eases to a stop with (or out of rest with)
     PATH_STEP = 1e-5
     REST_CHORD = 1e-4
 
-    def _world_position(self, name: str, t: float, directions: dict) -> np.ndarray:
+    def _world_positions(self, name: str, times, directions: dict) -> np.ndarray:
+        """(m, 3): an object's world position at many times at once (its transform
+        tracks sampled together; scene.build.world_positions does the rest)."""
+        times = np.asarray(times, dtype=np.float64)
         values = dict(self.base)
         for track_name in self.scene.transform_tracks:
-            values[track_name] = self.tracks[track_name].value_at(t)
-        worlds = world_matrices(self.scene, values, directions)
-        return worlds[name][:3, 3].copy()
+            values[track_name] = self.tracks[track_name].evaluate(times)[0]
+        return world_positions(self.scene, values, len(times), name, directions)
 
     def _path_directions(self, t: TimeLike) -> dict[str, np.ndarray | None]:
         """The world direction each `aim: {along: path}` object moves in at t (parents
@@ -436,68 +438,67 @@ class Timeline:
         directions: dict[str, np.ndarray | None] = {}
         t = float(t)
         for name in self.scene.along:
-            def position(tau: float, name=name) -> np.ndarray:
-                return self._world_position(name, tau, directions)
+            def positions(times, name=name) -> np.ndarray:
+                return self._world_positions(name, times, directions)
 
-            directions[name] = self._path_direction(position, t)
+            directions[name] = self._path_direction(positions, t)
         return directions
 
-    def _path_direction(self, position, t: float) -> np.ndarray | None:
+    def _path_direction(self, positions, t: float) -> np.ndarray | None:
         """The unit velocity at t: a central difference, or a one-sided one of second
         order where one side holds (the start of a motion, the moment it stops)."""
         h = self.PATH_STEP
-        before, here, after = position(t - h), position(t), position(t + h)
+        far_before, before, here, after, far_after = positions(
+            [t - 2 * h, t - h, t, t + h, t + 2 * h])
         tiny = 1e-12 * (1.0 + float(np.linalg.norm(here)))
         moves_before = float(np.linalg.norm(here - before)) > tiny
         moves_after = float(np.linalg.norm(after - here)) > tiny
         if moves_before and moves_after:
             velocity = after - before
         elif moves_after:
-            velocity = 4 * after - 3 * here - position(t + 2 * h)
+            velocity = 4 * after - 3 * here - far_after
         elif moves_before:
-            velocity = 3 * here - 4 * before + position(t - 2 * h)
+            velocity = 3 * here - 4 * before + far_before
         else:
-            return self._rest_direction(position, t, here)
+            return self._rest_direction(positions, t, here)
         norm = float(np.linalg.norm(velocity))
         return velocity / norm if norm > 0 else None
 
-    def _rest_direction(self, position, t: float, rest: np.ndarray) -> np.ndarray | None:
-        """At rest at t: the chord it arrived along (searching back for where it was
-        last elsewhere, then bisecting for the moment it stopped), else the chord it
-        leaves along."""
+    def _rest_direction(self, positions, t: float, rest: np.ndarray) -> np.ndarray | None:
+        """At rest at t: how it arrived (the latest time it was elsewhere, found on a
+        widening grid back from t, then the edge of the rest narrowed on finer grids),
+        else how it leaves; each grid is sampled in one batch."""
         end = max(float(self.duration), t)
         scale = 1e-12 * (1.0 + float(np.linalg.norm(rest)))
 
-        def moved(tau: float) -> bool:
-            return float(np.linalg.norm(position(tau) - rest)) > scale
+        def moved(times: np.ndarray) -> np.ndarray:
+            return np.linalg.norm(positions(times) - rest, axis=1) > scale
 
         for sign in (-1.0, 1.0):
             limit = t if sign < 0 else end - t
-            step, found = 1e-3, None
-            while limit > 0:
-                tau = t + sign * min(step, limit)
-                if moved(tau):
-                    found = tau
-                    break
-                if step >= limit:
-                    break
-                step *= 2
-            if found is None:
+            if limit <= 0:
                 continue
-            elsewhere, still = found, t  # bisect for the edge of the rest
-            for _ in range(48):
-                middle = 0.5 * (elsewhere + still)
-                if moved(middle):
-                    elsewhere = middle
-                else:
-                    still = middle
+            reach = np.minimum(1e-3 * 2.0 ** np.arange(0, 64), limit)
+            reach = np.unique(reach)
+            away = moved(t + sign * reach)
+            if not away.any():
+                continue
+            k = int(np.argmax(away))  # the nearest time (going out from t) it was elsewhere
+            elsewhere, still = t + sign * reach[k], t + sign * (reach[k - 1] if k else 0.0)
+            for _ in range(6):  # narrow the edge of the rest: 1/32 of the gap each time
+                grid = np.linspace(still, elsewhere, 33)
+                away = moved(grid)
+                k = int(np.argmax(away))
+                if k == 0:  # the edge is where it was: as fine as it gets
+                    break
+                elsewhere, still = grid[k], grid[k - 1]
             h, chord = self.PATH_STEP, self.REST_CHORD
             if sign < 0:  # how it arrived at `still`
-                far = rest - position(still - chord)
-                near = 3 * rest - 4 * position(still - h) + position(still - 2 * h)
+                a, b, c, d = positions([still - chord, still - 2 * h, still - h, still])
+                far, near = d - a, 3 * d - 4 * c + b
             else:  # how it leaves `still`
-                far = position(still + chord) - rest
-                near = 4 * position(still + h) - 3 * rest - position(still + 2 * h)
+                a, b, c, d = positions([still, still + h, still + 2 * h, still + chord])
+                far, near = d - a, 4 * b - 3 * a - c
             norm_far = float(np.linalg.norm(far))
             if norm_far == 0:
                 continue
