@@ -1,10 +1,14 @@
 """From property values at one time to a FrameState: matrices, morphs, normals.
 
 A SceneTemplate holds what never changes during a storyboard (meshes prepared for
-drawing, parents, the render settings), as plain arrays so a compiled timeline
-pickles. `build_frame_state` combines it with the values of every property at one
-time: it applies parents (glTF's world = parent * T * R * S), blends morph targets
-on the topology mesh, and recomputes normals only when a morph moved vertices.
+drawing, parents, aims, the cameras, the render settings), as plain arrays so a
+compiled timeline pickles. `build_frame_state` combines it with the values of every
+property at one time: it applies parents (glTF's world = parent * T * R * S), then
+aims (Blender's Track To: the world rotation is replaced, world position and scale
+kept), blends morph targets on the topology mesh, and recomputes normals only when a
+morph moved vertices. Object names are resolved to world positions here only: camera
+look_at targets and aim targets. Empties (`mesh: none`) have a world matrix and are
+not drawn.
 """
 from __future__ import annotations
 
@@ -21,17 +25,29 @@ from animator.scene.state import CameraState, FrameState, LightState, MaterialSt
 
 
 @dataclass(frozen=True, eq=False)
+class AimTemplate:
+    """An object's aim: `at` an object's name or a (3,) point, or `along` its path;
+    `axis` and `up` the local unit axes that point and stay up."""
+
+    at: str | np.ndarray | None
+    along: bool
+    axis: np.ndarray  # (3,)
+    up: np.ndarray  # (3,)
+
+
+@dataclass(frozen=True, eq=False)
 class ObjectTemplate:
     name: str
     parent: str | None
     rotation_order: str
     uses_orientation: bool
-    material: str
+    material: str | None  # None for an empty
     topo_vertices: np.ndarray  # (N, 3)
     morph_deltas: dict[str, np.ndarray]  # morph name -> target - base, (N, 3)
-    render_mesh: RenderMesh
-    base_positions: np.ndarray  # render vertices, unmorphed
-    base_normals: np.ndarray
+    render_mesh: RenderMesh | None  # None for an empty: nothing to draw
+    base_positions: np.ndarray | None  # render vertices, unmorphed
+    base_normals: np.ndarray | None
+    aim: AimTemplate | None = None
     # the mesh file's base color texture: used when the object's material has none
     mesh_texture: Texture | None = None
     # with the file's own normals (render_mesh.file_normals): morph name -> the
@@ -49,7 +65,7 @@ class SceneTemplate:
     encoding: str
     tone: str
     line_color: np.ndarray | None
-    objects: tuple[ObjectTemplate, ...]  # parents first
+    objects: tuple[ObjectTemplate, ...]  # parents (and aim targets) first
     lights: tuple[tuple[str, str], ...]  # (name, type)
     materials: tuple[str, ...]
     textures: dict[str, Texture] = field(default_factory=dict)  # material -> its texture
@@ -59,6 +75,10 @@ class SceneTemplate:
     # exact Fraction); samples 1 is off
     blur_samples: int = 1
     blur_shutter: Any = 0.5
+    cameras: tuple[str, ...] = ("camera",)  # "camera", then those of `cameras:`
+    along: tuple[str, ...] = ()  # objects aimed along their path, parents first
+    #: the tracks that move world matrices (positions, rotations, orientations, scales)
+    transform_tracks: tuple[str, ...] = ()
 
 
 def rotation_matrix(values: dict[str, Any], obj: ObjectTemplate) -> np.ndarray:
@@ -73,26 +93,150 @@ def rotation_matrix(values: dict[str, Any], obj: ObjectTemplate) -> np.ndarray:
     return Rotation.from_euler(order, [angles[index[a]] for a in order], degrees=True).as_matrix()
 
 
-def world_matrices(template: SceneTemplate, values: dict[str, Any]) -> dict[str, np.ndarray]:
-    """Object name -> 4x4 object-to-world matrix, parents applied."""
+def world_matrices(template: SceneTemplate, values: dict[str, Any],
+                   directions: dict[str, Any] | None = None) -> dict[str, np.ndarray]:
+    """Object name -> 4x4 object-to-world matrix, parents and aims applied.
+
+    `directions`: the world direction each object aimed along its path moves in (from
+    the timeline, which knows other times); one missing or None keeps its rotation."""
     worlds: dict[str, np.ndarray] = {}
     for obj in template.objects:
         local = np.eye(4)
         local[:3, :3] = rotation_matrix(values, obj) * np.asarray(values[f"{obj.name}.scale"])
         local[:3, 3] = values[f"{obj.name}.position"]
-        worlds[obj.name] = worlds[obj.parent] @ local if obj.parent else local
+        world = worlds[obj.parent] @ local if obj.parent else local
+        if obj.aim is not None:
+            world = _aimed(world, obj.aim, worlds, (directions or {}).get(obj.name))
+        worlds[obj.name] = world
     return worlds
+
+
+#: Where the up axis goes when the aimed axis is along world Y (as the camera's up).
+_FALLBACK_UP = np.array([0.0, 0.0, -1.0])
+
+
+def aim_rotation(direction: np.ndarray, axis: np.ndarray, up: np.ndarray) -> np.ndarray | None:
+    """The rotation taking local `axis` to world `direction` with local `up` as near
+    world +Y as it can be (Blender's Track To); None for a zero direction."""
+    rotations, ok = aim_rotations(np.asarray(direction, dtype=np.float64)[None], axis, up)
+    return rotations[0] if ok[0] else None
+
+
+def aim_rotations(directions: np.ndarray, axis: np.ndarray, up: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """aim_rotation for (m, 3) directions: (m, 3, 3) rotations, and which rows had a
+    direction (a zero one gives the identity, marked False)."""
+    d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
+    norm = np.linalg.norm(d, axis=1)
+    ok = norm > 1e-12
+    d = np.where(ok[:, None], d / np.where(ok, norm, 1.0)[:, None], [0.0, 0.0, -1.0])
+    y = np.array([0.0, 1.0, 0.0])
+    p = y - (d @ y)[:, None] * d
+    flat = np.linalg.norm(p, axis=1) < 1e-9  # looking straight up or down
+    fallback = _FALLBACK_UP - (d @ _FALLBACK_UP)[:, None] * d
+    p = np.where(flat[:, None], fallback, p)
+    p = p / np.linalg.norm(p, axis=1, keepdims=True)
+    world = np.stack([d, p, np.cross(d, p)], axis=-1)
+    local = np.column_stack([axis, up, np.cross(axis, up)])
+    return world @ local.T, ok
+
+
+def world_positions(template: SceneTemplate, values: dict[str, Any], count: int,
+                    name: str, directions: dict[str, Any] | None = None) -> np.ndarray:
+    """(count, 3): object `name`'s world position at `count` times at once; `values`
+    holds (count, d) arrays for the properties that change (others one value), as the
+    timeline samples them. Only `name` and what it depends on (its parents, what they
+    aim at) are worked out; `directions` as in world_matrices (one per object)."""
+    by_name = {obj.name: obj for obj in template.objects}
+    needed: set[str] = set()
+
+    def need(n: str) -> None:
+        if n in needed:
+            return
+        needed.add(n)
+        obj = by_name[n]
+        if obj.parent:
+            need(obj.parent)
+        if obj.aim is not None and isinstance(obj.aim.at, str):
+            need(obj.aim.at)
+
+    need(name)
+    worlds: dict[str, np.ndarray] = {}
+    for obj in template.objects:
+        if obj.name not in needed:
+            continue
+        local = np.broadcast_to(np.eye(4), (count, 4, 4)).copy()
+        local[:, :3, :3] = _rotations(values, obj, count) * \
+            _rows(values[f"{obj.name}.scale"], count)[:, None, :]
+        local[:, :3, 3] = _rows(values[f"{obj.name}.position"], count)
+        world = worlds[obj.parent] @ local if obj.parent else local
+        if obj.aim is not None:
+            position = world[:, :3, 3]
+            if obj.aim.along:
+                direction = (directions or {}).get(obj.name)
+                d = None if direction is None else np.broadcast_to(direction, (count, 3))
+            else:
+                target = worlds[obj.aim.at][:, :3, 3] if isinstance(obj.aim.at, str) \
+                    else np.broadcast_to(obj.aim.at, (count, 3))
+                d = target - position
+            if d is not None:
+                rotations, ok = aim_rotations(d, obj.aim.axis, obj.aim.up)
+                scale = np.linalg.norm(world[:, :3, :3], axis=1)
+                world = world.copy()
+                world[ok, :3, :3] = rotations[ok] * scale[ok, None, :]
+        worlds[obj.name] = world
+    return worlds[name][:, :3, 3].copy()
+
+
+def _rows(value: Any, count: int) -> np.ndarray:
+    v = np.asarray(value, dtype=np.float64)
+    return np.broadcast_to(v, (count, v.shape[-1])) if v.ndim == 1 else v
+
+
+def _rotations(values: dict[str, Any], obj: ObjectTemplate, count: int) -> np.ndarray:
+    """(count, 3, 3) rotations of an object (rotation_matrix for many times)."""
+    if obj.uses_orientation:
+        q = _rows(values[f"{obj.name}.orientation"], count)
+        return Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_matrix().reshape(count, 3, 3)
+    order = obj.rotation_order
+    angles = _rows(values[f"{obj.name}.rotation"], count)
+    index = {"x": 0, "y": 1, "z": 2}
+    picked = angles[:, [index[a] for a in order]]
+    return Rotation.from_euler(order, picked, degrees=True).as_matrix().reshape(count, 3, 3)
+
+
+def _aimed(world: np.ndarray, aim: AimTemplate, worlds: dict[str, np.ndarray],
+           direction: Any) -> np.ndarray:
+    """A world matrix with its rotation replaced by the aim's (position and the
+    scale along its own axes kept)."""
+    position = world[:3, 3]
+    if aim.along:
+        if direction is None:
+            return world
+        d = np.asarray(direction, dtype=np.float64)
+    else:
+        target = worlds[aim.at][:3, 3] if isinstance(aim.at, str) else aim.at
+        d = np.asarray(target, dtype=np.float64) - position
+    rotation = aim_rotation(d, aim.axis, aim.up)
+    if rotation is None:
+        return world
+    scale = np.linalg.norm(world[:3, :3], axis=0)
+    out = world.copy()
+    out[:3, :3] = rotation * scale
+    return out
 
 
 @dataclass(frozen=True)
 class TargetBlend:
-    """A point between two targets (each a point or an object's name) at progress u:
-    what a target tweened between object names is at a time, before the objects'
-    world positions are known (resolve_point turns it into the point)."""
+    """A point between two targets (each a point or an object's name) at progress u,
+    plus an `offset` (a track's noise; None: none): what a target tweened between
+    object names is at a time, before the objects' world positions are known
+    (resolve_point turns it into the point)."""
 
     a: Any
     b: Any
     u: float
+    offset: Any = None
 
 
 def resolve_point(value: Any, worlds: dict[str, np.ndarray]) -> np.ndarray:
@@ -100,7 +244,8 @@ def resolve_point(value: Any, worlds: dict[str, np.ndarray]) -> np.ndarray:
     if isinstance(value, TargetBlend):
         a = resolve_point(value.a, worlds)
         b = resolve_point(value.b, worlds)
-        return a + (b - a) * value.u
+        point = a + (b - a) * value.u
+        return point if value.offset is None else point + np.asarray(value.offset)
     if isinstance(value, str):
         return worlds[value][:3, 3].copy()
     return np.asarray(value, dtype=np.float64)
@@ -144,10 +289,13 @@ def _object_state(obj: ObjectTemplate, values: dict[str, Any], world: np.ndarray
     )
 
 
-def build_frame_state(template: SceneTemplate, values: dict[str, Any]) -> FrameState:
-    """The FrameState for one time, from the value of every property at that time
-    (camera.look_at may name objects: it is resolved here, with the world matrices)."""
-    worlds = world_matrices(template, values)
+def build_frame_state(template: SceneTemplate, values: dict[str, Any], *,
+                      camera: str = "camera", directions: dict[str, Any] | None = None
+                      ) -> FrameState:
+    """The FrameState for one time, from the value of every property at that time,
+    seen through the live `camera` (look_at and aims may name objects: they are
+    resolved here, with the world matrices; `directions`: see world_matrices)."""
+    worlds = world_matrices(template, values, directions)
     materials = {name: MaterialState(**{
         p.field: (template.textures.get(name) if p.in_state
                   else _state_value(p, values[f"{name}.{p.name}"]))
@@ -156,6 +304,8 @@ def build_frame_state(template: SceneTemplate, values: dict[str, Any]) -> FrameS
     objects = []
     for obj in template.objects:
         world = worlds[obj.name]
+        if obj.render_mesh is None:
+            continue  # an empty: nothing to draw
         if not values[f"{obj.name}.visible"] or abs(np.linalg.det(world[:3, :3])) < 1e-12:
             continue  # hidden, or scaled to nothing
         objects.append(_object_state(obj, values, world, materials))
@@ -164,25 +314,30 @@ def build_frame_state(template: SceneTemplate, values: dict[str, Any]) -> FrameS
                                  for p in _LIGHT_FIELDS if p.name != "type"})
         for name, kind in template.lights
     )
-    position = np.asarray(values["camera.position"], dtype=np.float64)
-    target = resolve_point(values["camera.look_at"], worlds)
-    if np.linalg.norm(target - position) < 1e-12:  # looking at itself: keep looking down -Z
-        target = position + np.array([0.0, 0.0, -1.0])
-    near = max(float(values["camera.near"]), 1e-6)
-    camera = CameraState(
-        position=position, target=target,
-        up=np.asarray(values["camera.up"], dtype=np.float64),
-        fov=float(values["camera.fov"]), near=near,
-        far=max(float(values["camera.far"]), near * (1 + 1e-6)),
-        projection=str(values["camera.projection"]),
-        height=float(values["camera.height"]),
-    )
     return FrameState(
         size=template.size, background=template.background, ambient=template.ambient,
         cull=template.cull, antialias=template.antialias, encoding=template.encoding,
-        tone=template.tone, line_color=template.line_color, camera=camera,
-        lights=lights, objects=tuple(objects), transparent=template.transparent,
-        dither=template.dither,
+        tone=template.tone, line_color=template.line_color,
+        camera=camera_state(values, worlds, camera), lights=lights, objects=tuple(objects),
+        transparent=template.transparent, dither=template.dither,
+    )
+
+
+def camera_state(values: dict[str, Any], worlds: dict[str, np.ndarray],
+                 name: str = "camera") -> CameraState:
+    """The CameraState of the camera called `name` (its properties are `NAME.*`)."""
+    position = np.asarray(values[f"{name}.position"], dtype=np.float64)
+    target = resolve_point(values[f"{name}.look_at"], worlds)
+    if np.linalg.norm(target - position) < 1e-12:  # looking at itself: keep looking down -Z
+        target = position + np.array([0.0, 0.0, -1.0])
+    near = max(float(values[f"{name}.near"]), 1e-6)
+    return CameraState(
+        position=position, target=target,
+        up=np.asarray(values[f"{name}.up"], dtype=np.float64),
+        fov=float(values[f"{name}.fov"]), near=near,
+        far=max(float(values[f"{name}.far"]), near * (1 + 1e-6)),
+        projection=str(values[f"{name}.projection"]),
+        height=float(values[f"{name}.height"]),
     )
 
 
