@@ -1,8 +1,9 @@
 """The `animator` command: argument parsing and exit codes, no logic of its own.
 
 Subcommands: render, still, validate (the spine); sheet, curves (pictures for
-people); info, explain, bake (looking inside without rendering); schema (the JSON
-Schema of the format). render, still and sheet take --watch.
+people); preview (a live page to scrub, play and inspect); info, explain, bake (looking
+inside without rendering); schema (the JSON Schema of the format). render, still and
+sheet take --watch.
 
 Exit codes: 0 done; 2 the storyboard (or the command line) is wrong; 3 the
 environment failed (ffmpeg, the disk); 130 interrupted; 1 a bug in animator.
@@ -180,6 +181,15 @@ def _cmd_curves(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_preview(args: argparse.Namespace) -> int:
+    from animator.preview.server import serve
+
+    if args.port is not None and not 0 <= args.port <= 65535:
+        raise UsageError(f"--port takes 0 (any free port) to 65535, got {args.port}")
+    return serve(args.storyboard, host=args.host, port=args.port,
+                 open_browser=not args.no_browser)
+
+
 def _cmd_info(args: argparse.Namespace) -> int:
     import json
 
@@ -329,6 +339,23 @@ def build_parser() -> argparse.ArgumentParser:
                    help="only this property (repeatable; patterns like 'ball.*' work)")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(run=_cmd_curves)
+
+    p = sub.add_parser("preview", help="a live page to scrub, play and inspect a storyboard",
+                       description="Serve a page on this machine that shows the storyboard "
+                                   "frame by frame as you scrub or play it, with its key "
+                                   "frames, its curves and explain under the pointer; it "
+                                   "reloads on every save. Runs until Ctrl-C. The page and "
+                                   "its API: docs/preview.md.")
+    p.add_argument("storyboard")
+    p.add_argument("--port", type=int, metavar="N",
+                   help="the port (default 8750, or a free one when that is taken; "
+                        "0: any free port)")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="the address to listen on (default 127.0.0.1: this machine only; "
+                        "any other is reachable from elsewhere, and a warning says so)")
+    p.add_argument("--no-browser", action="store_true",
+                   help="do not open the page in the default browser")
+    p.set_defaults(run=_cmd_preview)
 
     p = sub.add_parser("info", help="duration, frames, objects, tracks, eases and curves")
     p.add_argument("storyboard")
