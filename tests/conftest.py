@@ -43,3 +43,27 @@ def write_board(tmp_path: Path, monkeypatch) -> Callable[..., Path]:
         return path
 
     return write
+
+
+@pytest.fixture(scope="session")
+def preview_board(tmp_path_factory) -> Path:
+    """A copy of storyboards/bounce.yaml that the preview's tests may edit (and put back)."""
+    import shutil
+
+    from preview_server import ROOT
+
+    path = tmp_path_factory.mktemp("preview") / "bounce.yaml"
+    shutil.copy(ROOT / "storyboards" / "bounce.yaml", path)
+    return path
+
+
+@pytest.fixture(scope="session")
+def preview_server(preview_board):
+    """One `animator preview` of `preview_board` (tests/preview_server.py) for the
+    preview's API and page tests: a server start costs seconds (the imports, the
+    kernels), so they share it."""
+    from preview_server import PreviewProcess
+
+    with PreviewProcess(preview_board) as server:
+        server.wait_until_drawing()
+        yield server

@@ -12,6 +12,7 @@ One module per job:
               timelines at the sizes the page asks for
   data.py     what the API answers, as plain JSON-ready data
   params.py   the API's query parameters, checked (400 with a message otherwise)
+  png.py      frames as PNG, fast (unfiltered rows, zlib level 1)
   gate.py     one render at a time; per client, the newest waiting request wins
   events.py   server-sent events to every open page
   watcher.py  polls the storyboard's files; reloads the project after a save

@@ -33,11 +33,8 @@ import traceback
 import webbrowser
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from importlib import resources
-from io import BytesIO
 from typing import Callable, TextIO
 from urllib.parse import urlsplit
-
-import numpy as np
 
 from animator.errors import ExternalFailure
 from animator.preview import data as api_data
@@ -45,16 +42,13 @@ from animator.preview.events import CLOSED, EventHub, message
 from animator.preview.gate import RenderGate
 from animator.preview.params import (BadRequest, client_of, query, time_of, track_of,
                                      width_of)
+from animator.preview.png import encode_png
 from animator.preview.project import Project
 from animator.preview.watcher import Watcher
 
 DEFAULT_HOST = "127.0.0.1"
 #: Tried first when no --port is given; a free port is taken when it is in use.
 DEFAULT_PORT = 8750
-#: zlib level of the frames' PNGs: level 1 encodes a 1280x720 frame several times
-#: faster than Pillow's default (6) for a somewhat larger file; on this machine's
-#: loopback the bytes cost less than the time (docs/preview.md).
-PNG_LEVEL = 1
 #: Seconds between the comments that keep an idle event stream open.
 KEEPALIVE = 15.0
 
@@ -82,16 +76,6 @@ def read_assets() -> dict[str, tuple[bytes, str]]:
     folder = resources.files("animator.preview").joinpath("static")
     return {path: (folder.joinpath(name).read_bytes(), kind)
             for path, (name, kind) in ASSETS.items()}
-
-
-def encode_png(image: np.ndarray) -> bytes:
-    """A frame as PNG bytes (lossless: decoded, the pixels of render_frame)."""
-    from PIL import Image
-
-    out = BytesIO()
-    Image.fromarray(np.ascontiguousarray(image, dtype=np.uint8), "RGB").save(
-        out, "PNG", compress_level=PNG_LEVEL)
-    return out.getvalue()
 
 
 def _is_ip(name: str) -> bool:

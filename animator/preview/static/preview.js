@@ -421,12 +421,14 @@
     return { div, g, w, h, x, time, cursor: div.querySelector(".cursor"), hover: div.querySelector(".hover") };
   }
 
+  // values lo..hi (the labels) drawn with 8 % to spare above and below
   function yScale(box, lo, hi) {
+    const low = lo, high = hi;
     if (!(hi > lo)) { const mid = Number.isFinite(lo) ? lo : 0; lo = mid - 1; hi = mid + 1; }
     const pad = (hi - lo) * 0.08;
     lo -= pad; hi += pad;
     const top = PLOT_PAD.top, bottom = box.h - PLOT_PAD.bottom;
-    return { y: (v) => bottom - ((v - lo) / (hi - lo)) * (bottom - top), lo, hi };
+    return { y: (v) => bottom - ((v - lo) / (hi - lo)) * (bottom - top), lo: low, hi: high };
   }
 
   function timeAxis(box) {
@@ -469,6 +471,7 @@
     g.textBaseline = "top";
     const fmt = (v) => (Math.abs(v) >= 1000 || (Math.abs(v) < 0.01 && v !== 0) ? v.toExponential(1) : +v.toFixed(3));
     g.fillText(`${fmt(scale.hi)}${unit || ""}`, PLOT_PAD.left + 2, 0);
+    if (scale.lo === scale.hi) return;
     g.textBaseline = "bottom";
     g.fillText(`${fmt(scale.lo)}`, PLOT_PAD.left + 2, box.h - PLOT_PAD.bottom - 1);
   }
