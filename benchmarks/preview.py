@@ -34,7 +34,8 @@ ROOT = HERE.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(1, str(ROOT / "tests"))  # the server and browser helpers of the tests
 
-from preview_browser import FLAGS, chromium_path, launch, unavailable, until, wait_for_paint  # noqa: E402
+from preview_browser import (FLAGS, THUMBNAILS_LOADED, chromium_path, launch,  # noqa: E402
+                             unavailable, until, wait_for_paint)
 from preview_server import PreviewProcess  # noqa: E402
 
 
@@ -77,6 +78,8 @@ def scrub_latency(browser, scrubs: int) -> None:
         wait_for_paint(page, 0)
         current = 0
         latencies = []
+        page.evaluate("performance.setResourceTimingBufferSize(20000)")
+        measured_from = None
         for i in range(scrubs + 5):  # the first five warm the page and the server
             target = rng.choice([f for f in range(count) if f != current])
             # the middle of the frame's stretch of the timeline
@@ -85,30 +88,42 @@ def scrub_latency(browser, scrubs: int) -> None:
             wait_for_paint(page, target)
             record = page.evaluate("preview.paints[preview.paints.length - 1]")
             assert record["kind"] == "scrub" and record["frame"] == target, record
+            if i == 4:
+                measured_from = page.evaluate("performance.now()")
             if i >= 5:
                 latencies.append(record["paintedAt"] - record["eventAt"])
             current = target
         print(f"scrub -> frame painted, bounce.yaml 640x360, {len(latencies)} scrubs: "
               f"median {statistics.median(latencies):.1f} ms, "
               f"p95 {percentile(latencies, 0.95):.1f} ms "
-              f"(min {min(latencies):.1f}, max {max(latencies):.1f})", flush=True)
-
-        # a fast scrub: moves 4 ms apart, not waiting for frames
-        before = page.evaluate("preview.paints.length ? preview.paints[preview.paints.length - 1].seq : 0")
-        targets = [int(i * (count - 1) / scrubs) for i in range(1, scrubs + 1)]
-        for target in targets:
-            x, _ = track_point(page, target / fps, duration)
-            page.mouse.move(x, y)
-            page.wait_for_timeout(4)
-        last_event = page.evaluate("performance.now()")
-        wait_for_paint(page, targets[-1])
-        painted = page.evaluate(f"preview.paints.filter(p => p.seq > {before})")
-        final = painted[-1]
-        page.mouse.up()
-        print(f"fast scrub, {len(targets)} moves 4 ms apart: {len(painted)} frames painted; "
-              f"the last {final['paintedAt'] - last_event:.1f} ms after the last move "
-              f"({final['paintedAt'] - final['eventAt']:.1f} ms after its own event)",
+              f"(min {min(latencies):.1f}, max {max(latencies):.1f}; "
+              f"{server_timing(page, measured_from, page.evaluate('performance.now()'))})",
               flush=True)
+
+        # a fast scrub: one drag across the whole timeline in `scrubs` pointer moves, as
+        # fast as the browser takes them, not waiting for frames
+        page.mouse.up()
+        x0, _ = track_point(page, 0, duration)
+        x1, _ = track_point(page, duration, duration)
+        page.mouse.move(x0 + 1, y)
+        page.mouse.down()
+        wait_for_paint(page, 0)
+        before = page.evaluate("preview.state()")
+        first_paint = page.evaluate(
+            "preview.paints.length ? preview.paints[preview.paints.length - 1].seq : 0")
+        started = page.evaluate("performance.now()")
+        page.mouse.move(x1, y, steps=scrubs)
+        moved = page.evaluate("performance.now()")
+        wait_for_paint(page, count - 1)
+        after = page.evaluate("preview.state()")
+        painted = page.evaluate(f"preview.paints.filter(p => p.seq > {first_paint})")
+        page.mouse.up()
+        print(f"fast scrub, one drag over the timeline in {scrubs} moves "
+              f"({moved - started:.0f} ms): "
+              f"{after['requests'] - before['requests']} requests, "
+              f"{after['superseded'] - before['superseded']} answered 204 (replaced by a newer "
+              f"one), {len(painted)} frames painted; the last frame painted "
+              f"{painted[-1]['paintedAt'] - moved:.1f} ms after the last move", flush=True)
         context.close()
 
 
@@ -122,6 +137,7 @@ def playback(browser, seconds: float) -> None:
         fps = board["fps"]
         page.keyboard.press("Home")
         wait_for_paint(page, 0)
+        page.evaluate("performance.setResourceTimingBufferSize(20000)")
         page.keyboard.press("Space")
         started = page.evaluate("performance.now()")
         page.wait_for_timeout(seconds * 1000)
@@ -138,20 +154,34 @@ def playback(browser, seconds: float) -> None:
         size = page.evaluate("[document.querySelector('#frame').width, "
                              "document.querySelector('#frame').height]")
         turnaround = [p["drawnAt"] - p["requestedAt"] for p in window]
+        timing = server_timing(page, started + 1000, ended)
         print(f"playback, lecture.yaml {size[0]}x{size[1]} at {board['fps_text']} fps, "
               f"{span:.1f} s counted: {achieved:.1f} frames/s painted ({len(window)} of "
               f"{due} due; {max(0, due - len(window))} dropped); request to drawn: median "
-              f"{statistics.median(turnaround):.1f} ms; the page showed "
+              f"{statistics.median(turnaround):.1f} ms ({timing}); the page showed "
               f"{result['lastFps']:.1f} fps", flush=True)
         context.close()
 
 
+def server_timing(page, start: float, end: float) -> str:
+    """The medians of the frames' Server-Timing parts (waiting for the turn, drawing,
+    PNG) for the /api/frame requests that started between `start` and `end`."""
+    entries = page.evaluate(
+        f"""performance.getEntriesByType('resource').filter(e => e.name.includes('/api/frame')
+            && e.startTime >= {start} && e.startTime <= {end})
+            .map(e => Object.fromEntries(e.serverTiming.map(s => [s.name, s.duration])))""")
+    drawn = [e for e in entries if "render" in e]  # 204s (superseded) carry no timing
+    parts = [f"{name} {statistics.median(e[name] for e in drawn):.1f}"
+             for name in ("wait", "render", "png") if drawn]
+    return "server: " + ", ".join(parts) + " ms" if parts else "no server timing"
+
+
 def screenshot(browser, path: Path) -> None:
-    with PreviewProcess(ROOT / "storyboards" / "bounce.yaml") as server:
+    with PreviewProcess("storyboards/bounce.yaml") as server:  # as the README runs it
         server.wait_until_drawing()
         context, page = open_page(browser, server.url, 1360, 860)
         until(page, "() => preview.state().curvesDrawn === 4", timeout=60_000)
-        until(page, "() => [...document.querySelectorAll('.thumb img')].every(i => i.complete && i.naturalWidth)")
+        until(page, THUMBNAILS_LOADED)
         page.evaluate("preview.setTime(1.2)")
         wait_for_paint(page, 36)
         plot = page.locator('.curve[data-track="ball.position"] .plot.value').bounding_box()

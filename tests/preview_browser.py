@@ -100,6 +100,10 @@ def until(page, expression: str, arg=None, timeout: float = 30_000) -> None:
         page.wait_for_timeout(15)
 
 
+THUMBNAILS_LOADED = ("() => [...document.querySelectorAll('.thumb img')]"
+                     ".every(i => i.complete && i.naturalWidth)")
+
+
 def wait_for_paint(page, frame: int | None = None, timeout: float = 60_000) -> None:
     """Until the frame `frame` (or any) is on the canvas and painted."""
     until(page, """(frame) => {

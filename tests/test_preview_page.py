@@ -9,6 +9,7 @@ serve every test in this file, in order.
 from __future__ import annotations
 
 import io
+import json
 import os
 import time
 from pathlib import Path
@@ -17,7 +18,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from preview_browser import canvas_pixels, launch, skip_or_fail, until, wait_for_paint
+from preview_browser import (THUMBNAILS_LOADED, canvas_pixels, launch, skip_or_fail, until,
+                             wait_for_paint)
 from preview_server import ROOT
 
 pytestmark = pytest.mark.browser
@@ -38,9 +40,9 @@ def board(preview_board) -> Path:
 
 
 @pytest.fixture(scope="module")
-def server(preview_server):
-    skip_or_fail()
-    return preview_server
+def server(request):
+    skip_or_fail()  # before the server starts: skipping costs nothing
+    return request.getfixturevalue("preview_server")
 
 
 @pytest.fixture(scope="module")
@@ -86,8 +88,7 @@ def track_x(page, t: float) -> tuple[float, float]:
 
 
 def test_the_page_loads_with_no_console_errors(page):
-    until(page, "() => [...document.querySelectorAll('.thumb img')].every(i => i.complete && i.naturalWidth)",
-        timeout=60_000)
+    until(page, THUMBNAILS_LOADED, timeout=60_000)
     assert page.console_errors == []
     assert page.evaluate("preview.errors") == []
     assert page.title() == "A ball drops, bounces and rolls · animator preview"
@@ -178,12 +179,11 @@ def test_explain_follows_the_pointer_and_a_click_on_a_curve_jumps(page, server):
     # the plot's time axis: 4 px of padding each side
     x = box["x"] + 4 + (box["width"] - 8) * 1.0 / 4.0
     page.mouse.move(x, box["y"] + box["height"] / 2)
-    until(page, "() => document.querySelector('#explain-text').textContent.startsWith('ball.position at 1 s')")
+    until(page, "() => document.querySelector('#explain-text').textContent"
+                ".startsWith('ball.position at 1 s')")
     text = page.locator("#explain-text").inner_text()
     assert "between key 1 at 0 s" in text and "ease out-bounce" in text
     status, _, body = server.get("/api/explain?track=ball.position&frame=30")
-    import json
-
     assert text == json.loads(body)["text"]
     page.mouse.click(x, box["y"] + box["height"] / 2)
     wait_for_paint(page, 30)

@@ -33,6 +33,7 @@
     frame: 0,             // the frame the playhead is on (null between frames)
     client: makeClientId(),
     seq: 0,               // requests sent
+    superseded: 0,        // of them, answered 204: a newer request of this page took their place
     shownSeq: 0,          // the request whose picture is on the canvas
     shown: null,          // {time, frame, width, seq} of the picture on the canvas
     playing: false,
@@ -98,7 +99,7 @@
     const requestedAt = performance.now();
     const url = `/api/frame?${frameQuery(t)}&width=${width}&client=${state.client}`;
     return fetch(url).then((response) => {
-      if (response.status === 204) return null;  // a newer request took its place
+      if (response.status === 204) { state.superseded++; return null; }  // a newer one took its place
       if (!response.ok) {
         return response.json().then((body) => { throw new Error(body.error || response.statusText); });
       }
@@ -794,6 +795,7 @@
       generation: state.board && state.board.generation, lastFps: state.lastFps,
       due: state.play && state.play.due, requested: state.play && state.play.requested,
       curvesDrawn: [...state.curves.values()].filter((c) => c.value).length,
+      requests: state.seq, superseded: state.superseded,
     }),
     paints,
     errors: consoleErrors,
