@@ -254,7 +254,10 @@ def test_no_path_reaches_the_file_system(server, path):
 
 
 def test_only_get_is_answered(server):
-    assert server.get("/api/frame?t=1", method="POST")[0] == 405
+    for method in ("POST", "PUT", "DELETE", "PATCH", "OPTIONS"):
+        status, headers, _ = server.get("/api/frame?t=1", method=method,
+                                        headers={"Origin": "http://example.com"})
+        assert status == 405 and "access-control-allow-origin" not in headers, method
     assert server.get("/", method="HEAD")[0] == 200
 
 

@@ -215,7 +215,7 @@ class Handler(BaseHTTPRequestHandler):
         self._handle()
 
     def _refuse(self, verb: str) -> None:
-        self._text(405, f"animator preview answers GET only, not {verb}")
+        self._text(405, f"animator preview answers GET (and HEAD) only, not {verb}")
 
     def do_POST(self) -> None:
         self._refuse("POST")
@@ -225,6 +225,12 @@ class Handler(BaseHTTPRequestHandler):
 
     def do_DELETE(self) -> None:
         self._refuse("DELETE")
+
+    def do_PATCH(self) -> None:
+        self._refuse("PATCH")
+
+    def do_OPTIONS(self) -> None:  # a CORS preflight gets no Access-Control-* either
+        self._refuse("OPTIONS")
 
     def _handle(self) -> None:
         server = self.server
