@@ -333,14 +333,16 @@ API: dict[str, Callable[[Handler, str, str], None]] = {
 }
 
 
-def bind(project: Project, host: str, port: int | None) -> PreviewServer:
+def bind(project: Project, host: str, port: int | None,
+         hub: EventHub | None = None) -> PreviewServer:
     """The server listening on host:port (port None: DEFAULT_PORT, or any free port
     when that one is taken; 0: any free port)."""
     try:
-        return PreviewServer((host, DEFAULT_PORT if port is None else port), project)
+        return PreviewServer((host, DEFAULT_PORT if port is None else port), project,
+                             hub=hub)
     except OSError as error:
         if port is None and error.errno == errno.EADDRINUSE:
-            return bind(project, host, 0)
+            return bind(project, host, 0, hub)
         if error.errno == errno.EADDRINUSE:
             raise ExternalFailure(f"port {port} on {host} is in use; choose another with "
                                   "--port N (or leave --port out: a free one is found)") from None
@@ -369,14 +371,14 @@ def serve(path: str, *, host: str = DEFAULT_HOST, port: int | None = None,
     err = sys.stderr if err is None else err
     project = Project(path)
     project.load()
-    server = bind(project, host, port)
+    watcher = Watcher(project, EventHub(), out=err)  # the files as loaded, from now on
+    server = bind(project, host, port, watcher.hub)
     url = url_of(host, server.port)
     print(f"preview: {url}", file=out, flush=True)
     if not is_loopback(host):
         print(f"animator: warning: the preview listens on {host}, port {server.port}: "
               "anyone who can reach this machine there can see the storyboard's pictures "
               "and curves (leave out --host to keep it on 127.0.0.1)", file=err, flush=True)
-    watcher = Watcher(project, server.hub, out=err)
     watcher.start()
     threading.Thread(target=_warm_up, args=(server,), daemon=True,
                      name="animator-preview-warm-up").start()

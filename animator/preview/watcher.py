@@ -30,13 +30,16 @@ class Watcher(threading.Thread):
         self.project, self.hub, self.interval = project, hub, interval
         self.out = sys.stderr if out is None else out
         self._stop_event = threading.Event()
+        # the files as they were at the last load: taken now (made just after the load),
+        # so a save before the thread starts is still a change
+        self._files = project.files()
+        self._done = signature(self._files)
 
     def stop(self) -> None:
         self._stop_event.set()
 
     def run(self) -> None:
-        files = self.project.files()
-        done = signature(files)  # the files as they were at the last load
+        files, done = self._files, self._done
         previous = done
         while not self._stop_event.wait(self.interval):
             now = signature(files)
