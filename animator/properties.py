@@ -57,8 +57,34 @@ NAME_PATTERN = "^[A-Za-z][A-Za-z0-9_-]*$"
 KEYFRAME_KEYS = ("at", "label", "ease")
 #: Keys of a morph weight's wrapper: not morph names.
 MORPH_RESERVED = ("value", "ease")
-#: The frame rate's upper bound (frames per second).
+#: The frame rate's bounds (frames per second): from one frame every ten seconds (a
+#: slide show) to 1000.
+MIN_FPS = Fraction(1, 10)
 MAX_FPS = 1000
+#: The latest time a storyboard may write (`at`, `output.duration`), in seconds: a day.
+MAX_TIME = 86400
+#: The largest coordinate or length a storyboard may write, in scene units (positions,
+#: points, directions, primitive sizes, mesh file vertices, camera near, far and
+#: height, light range): far beyond any scene, far inside what float arithmetic holds.
+MAX_COORDINATE = 1e9
+#: The largest scale factor (each component of an object's scale, either sign).
+MAX_SCALE = 1e6
+#: The farthest a vertex may get from the origin once scales, parents and morphs are
+#: applied (checked on frames spread over the video, animator.extent).
+MAX_WORLD = 1e12
+#: The smallest orthographic view height (2 / height must stay a sane number).
+MIN_HEIGHT = 1e-6
+#: The narrowest field of view, in degrees; under FOV_WARN the loader warns (radians?).
+MIN_FOV = 0.01
+FOV_WARN = 5
+#: A bare number of seconds (no unit) above this for `at` or `output.duration` is
+#: warned about: probably milliseconds or frames.
+BARE_TIME_WARN = 600
+#: The most faces the objects of one storyboard may have together, and about how many
+#: bytes each face costs when a frame is drawn (its vertices, normals, edges and the
+#: renderer's buffers), for the message.
+MAX_SCENE_FACES = 20_000_000
+BYTES_PER_FACE = 400
 #: The largest output width or height, in pixels.
 MAX_SIZE = 8192
 
@@ -116,6 +142,9 @@ class Property:
     #: a value above this is legal but warned about, with `warn_text`
     warn_above: float | None = None
     warn_text: str = ""
+    #: a value below this is legal but warned about, with `warn_below_text`
+    warn_below: float | None = None
+    warn_below_text: str = ""
 
     @property
     def tween_kind(self) -> str | None:
@@ -145,6 +174,8 @@ def _p(owner: str, name: str, kind: str, default: Any = None, doc: str = "",
 
 _KEY = dict(keyable=True)
 _ADD = dict(keyable=True, additive=True)
+#: points and lengths: every component (or the number) within MAX_COORDINATE
+_POINT = dict(low=-MAX_COORDINATE, high=MAX_COORDINATE)
 _REFLECTIVITY = ("reflectivities above 1 reflect more light than arrives")
 
 PROPERTIES: tuple[Property, ...] = (
@@ -152,10 +183,11 @@ PROPERTIES: tuple[Property, ...] = (
     _p("output", "size", "size", (640, 480),
        "[width, height] in pixels, each 1 to 8192; MP4 needs both even"),
     _p("output", "fps", "fps", Fraction(30),
-       "Frames per second, greater than 0 and at most 1000: a number or a fraction N/D "
-       "such as 30000/1001"),
+       "Frames per second, from 1/10 to 1000: a number or a fraction N/D such as "
+       "30000/1001", low=MIN_FPS, high=MAX_FPS),
     _p("output", "duration", "time", None,
-       "The video's length; default: the time of the last key frame (0 gives one frame)"),
+       "The video's length; default: the time of the last key frame (0 gives one frame)",
+       low=0, high=MAX_TIME, unit="s"),
     _p("output", "loop", "boolean", False,
        "true leaves out the last frame so the video loops seamlessly"),
     _p("output", "background", "color", (0.0, 0.0, 0.0), "The background color"),
@@ -183,30 +215,32 @@ PROPERTIES: tuple[Property, ...] = (
        "The color of wireframe and hidden-line edges; null: each material's color",
        nullable=True),
     # camera
-    _p("camera", "position", "vector", (0.0, 0.0, 5.0), "Where the camera is", **_ADD),
-    _p("camera", "look_at", "target", (0.0, 0.0, 0.0),
-       "A point, or an object's name (its world position)", **_KEY),
-    _p("camera", "up", "vector", (0.0, 1.0, 0.0),
-       "Up; when parallel to the view, [0, 0, -1] is used", nonzero=True, **_KEY),
-    _p("camera", "fov", "number", 45.0, "Vertical field of view in degrees (perspective)",
-       low=0, high=180, low_open=True, high_open=True, unit="degrees", **_ADD),
-    _p("camera", "near", "number", 0.1, "The near plane's distance", low=0, low_open=True,
+    _p("camera", "position", "vector", (0.0, 0.0, 5.0), "Where the camera is", **_POINT,
        **_ADD),
+    _p("camera", "look_at", "target", (0.0, 0.0, 0.0),
+       "A point, or an object's name (its world position)", **_POINT, **_KEY),
+    _p("camera", "up", "vector", (0.0, 1.0, 0.0),
+       "Up; when parallel to the view, [0, 0, -1] is used", nonzero=True, **_POINT, **_KEY),
+    _p("camera", "fov", "number", 45.0, "Vertical field of view in degrees (perspective)",
+       low=MIN_FOV, high=180, high_open=True, unit="degrees", warn_below=FOV_WARN,
+       warn_below_text="fov is in degrees, so this is a very narrow view", **_ADD),
+    _p("camera", "near", "number", 0.1, "The near plane's distance", low=0, low_open=True,
+       high=MAX_COORDINATE, **_ADD),
     _p("camera", "far", "number", 100.0, "The far plane's distance, greater than near",
-       low=0, low_open=True, **_ADD),
+       low=0, low_open=True, high=MAX_COORDINATE, **_ADD),
     _p("camera", "projection", "choice", "perspective",
        "perspective or orthographic (not keyable)", choices=PROJECTIONS),
     _p("camera", "height", "number", 2.0, "The orthographic view height in scene units",
-       low=0, low_open=True, **_ADD),
+       low=MIN_HEIGHT, high=MAX_COORDINATE, **_ADD),
     # lights
     _p("light", "type", "choice", "directional", "directional or point (not keyable)",
        choices=LIGHT_TYPES),
     _p("light", "direction", "direction", (1.0, -1.0, -1.0),
-       "The way the light travels", light_types=("directional",), **_KEY),
+       "The way the light travels", light_types=("directional",), **_POINT, **_KEY),
     _p("light", "position", "vector", (0.0, 0.0, 0.0), "Where the light is",
-       light_types=("point",), **_ADD),
+       light_types=("point",), **_POINT, **_ADD),
     _p("light", "range", "number", 10.0, "Falloff 1 / (1 + (d / range)^2)",
-       low=0, low_open=True, light_types=("point",), **_ADD),
+       low=0, low_open=True, high=MAX_COORDINATE, light_types=("point",), **_ADD),
     _p("light", "color", "color", (1.0, 1.0, 1.0), "The light's color", low=0, **_KEY),
     _p("light", "intensity", "number", 1.0, "Multiplies the color", low=0, **_ADD),
     # materials
@@ -226,7 +260,7 @@ PROPERTIES: tuple[Property, ...] = (
        "A primitive's name, a primitive with parameters, or {file: path}"),
     _p("object", "material", "special", None,
        "A material's name, an inline material, or null (the default material)"),
-    _p("object", "position", "vector", (0.0, 0.0, 0.0), "Position", **_ADD),
+    _p("object", "position", "vector", (0.0, 0.0, 0.0), "Position", **_POINT, **_ADD),
     _p("object", "rotation", "euler", (0.0, 0.0, 0.0),
        "Euler degrees [x, y, z], applied in rotation_order (xyz: R = Rz Ry Rx)", **_ADD),
     _p("object", "orientation", "quaternion", None,
@@ -235,7 +269,7 @@ PROPERTIES: tuple[Property, ...] = (
     _p("object", "rotation_order", "choice", "xyz", "The order of the Euler rotations",
        choices=ROTATION_ORDERS),
     _p("object", "scale", "scale", (1.0, 1.0, 1.0), "Scale: one number or [x, y, z]",
-       **_ADD),
+       low=-MAX_SCALE, high=MAX_SCALE, **_ADD),
     _p("object", "parent", "special", None, "Another object's name; null: none"),
     _p("object", "visible", "boolean", True, "Drawn or not (not inherited; switches)",
        **_KEY),

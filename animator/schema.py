@@ -438,7 +438,7 @@ def schema() -> dict:
                  "minItems": 2, "maxItems": 2},
         "fps": {"description": properties.get("output", "fps").doc,
                 "default": 30,
-                "anyOf": [{"type": "number", "exclusiveMinimum": 0,
+                "anyOf": [{"type": "number", "minimum": float(properties.MIN_FPS),
                            "maximum": properties.MAX_FPS},
                           {"type": "string",
                            "pattern": r"^\s*(\d+\s*/\s*\d+|\+?(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?)"

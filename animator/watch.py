@@ -40,12 +40,13 @@ def signature(paths: Iterable[Path]) -> Signature:
 
 
 def storyboard_files(sb) -> list[Path]:
-    """The storyboard's file and the mesh files it loaded (relative to its folder)."""
+    """The storyboard's file and the files it loaded: mesh files and morph targets."""
     folder = Path(sb.path).parent
     files = [Path(sb.path)]
     for obj in sb.objects.values():
         if getattr(obj.mesh, "digest", ""):
             files.append(folder / obj.mesh.source)
+    files.extend(Path(f) for f in getattr(sb, "files", ()) if Path(f) not in files)
     return files
 
 

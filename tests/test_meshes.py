@@ -148,7 +148,7 @@ def test_objects_share_one_mesh_per_spec(tmp_path):
     ("{cylinder: {sections: 4096}}", ["1024"], 33),
     ("{torus: {major_sections: 2}}", ["[3, 1024]"], 36),
     ("{cone: {sections: 2.5}}", ["whole number"], 29),
-    ("{cylinder: {radius: 0}}", ["cylinder radius must be greater than 0"], 31),
+    ("{cylinder: {radius: 0}}", ["cylinder radius must be in (0, 1e9]"], 31),
     ("{box: {size: [1, 0, 1]}}", ["positive numbers"], 28),
     ("{box: {size: [1, 1]}}", ["[x, y, z] with 3 numbers"], 24),
     ("{plane: {size: [1, 2, 3]}}", ["[x, z] with 2 numbers"], 26),
@@ -373,9 +373,11 @@ def test_glb_with_external_uri_outside(tmp_path):
 @pytest.mark.parametrize("name, content, fragment", [
     ("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n", "has no faces"),
     ("empty.obj", "", "has no faces"),
-    ("far.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", "refers to vertex 8, but the file has 3"),
+    ("far.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n",
+     "line 4: face index 9, but the file has 3 vertices (1..3)"),
     ("zero.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", "line 4: face indices start at 1"),
-    ("neg.obj", "v 0 0 0\nf -1 -2 -3\n", "refers to vertex -2"),
+    ("neg.obj", "v 0 0 0\nf -1 -2 -3\n",
+     "line 2: face index -2 counts back past the first vertex (only 1 vertex comes before"),
     ("word.obj", "v 0 0 0\nf a b c\n", "line 2: face index 'a' is not an integer"),
     ("line.obj", "v 0 0 0\nv 1 0 0\nf 1 2\n", "line 3: a face needs at least 3 vertices"),
     ("short.obj", "v 0 0\n", "line 1: a vertex needs x, y and z"),
@@ -491,4 +493,163 @@ def test_common_names_for_primitives_suggest_the_contracts_name(tmp_path, writte
     path = tmp_path / "x.yaml"
     path.write_text(f"objects:\n  a: {{mesh: {written}}}\n")
     with pytest.raises(StoryboardError, match=f"did you mean '{meant}'"):
+        load(path)
+
+
+# ---------------------------------------------------------------- what a fuzz campaign found (issue 19)
+
+QUAD = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+
+
+@pytest.mark.parametrize("faces, fragment", [
+    ("f 1 2 99\n", "line 5: face index 99, but the file has 4 vertices (1..4)"),
+    ("f -1 -2 -9\n", "line 5: face index -9 counts back past the first vertex (only 4 "
+                     "vertices come before this line)"),
+    ("f 1 2 3\nf 4 3 1\nf 1 5 2\n", "line 7: face index 5, but the file has 4 vertices"),
+])
+def test_obj_face_indices_out_of_range_are_named_as_the_file_writes_them(tmp_path, faces,
+                                                                          fragment):
+    (tmp_path / "q.obj").write_text(QUAD + faces)
+    mesh_error(tmp_path, "{file: q.obj}", "mesh file 'q.obj': " + fragment)
+
+
+def test_obj_faces_may_name_vertices_written_after_them(tmp_path):
+    (tmp_path / "late.obj").write_text("f 1 2 3\n" + TRI.replace("f 1 2 3\n", ""))
+    assert len(one_mesh(tmp_path, "{file: late.obj}").faces) == 1
+
+
+def _binary_stl(triangles: int, claimed: int) -> bytes:
+    body = b"".join(struct.pack("<12fH", 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0)
+                    for _ in range(triangles))
+    return b"\0" * 80 + struct.pack("<I", claimed) + body
+
+
+@pytest.mark.parametrize("triangles, claimed", [(2, 3), (2, 1), (1, 10**9)])
+def test_a_binary_stl_whose_count_does_not_match_its_size_says_so(tmp_path, triangles,
+                                                                   claimed):
+    (tmp_path / "t.stl").write_bytes(_binary_stl(triangles, claimed))
+    err = mesh_error(tmp_path, "{file: t.stl}",
+                     f"mesh file 't.stl': its header says {claimed:,} triangles, which take "
+                     f"{84 + 50 * claimed:,} bytes in a binary STL, but the file has "
+                     f"{84 + 50 * triangles:,} bytes")
+    assert "charset" not in err.message and "module" not in err.message
+
+
+def test_a_binary_stl_of_the_right_size_loads(tmp_path):
+    (tmp_path / "t.stl").write_bytes(_binary_stl(2, 2))
+    assert len(one_mesh(tmp_path, "{file: t.stl}").faces) == 2
+
+
+PLY_HEADER = """\
+ply
+format {fmt} 1.0
+element vertex 3
+property float x
+property float y
+property float z
+element face {faces}
+property list uchar int vertex_indices
+end_header
+"""
+
+
+@pytest.mark.parametrize("faces, fragment", [
+    (10**9, "it has 1,000,000,000 faces; at most 5,000,000 are allowed"),
+    (10, "its header declares element vertex 3 and element face 10, which take at least 166 "
+         "bytes, but only 49 follow the header"),
+])
+def test_a_binary_ply_claiming_more_faces_than_it_holds_is_refused(tmp_path, faces, fragment):
+    body = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0) + struct.pack("<B3i", 3, 0, 1, 2)
+    (tmp_path / "big.ply").write_bytes(
+        PLY_HEADER.format(fmt="binary_little_endian", faces=faces).encode() + body)
+    mesh_error(tmp_path, "{file: big.ply}", "mesh file 'big.ply': " + fragment)
+
+
+def test_an_ascii_ply_claiming_more_faces_than_it_holds_is_refused(tmp_path):
+    (tmp_path / "big.ply").write_text(PLY_HEADER.format(fmt="ascii", faces=1000)
+                                      + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")
+    mesh_error(tmp_path, "{file: big.ply}", "(1,003 lines), but only 4 lines follow")
+    (tmp_path / "ok.ply").write_text(PLY_HEADER.format(fmt="ascii", faces=1)
+                                     + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")
+    assert len(one_mesh(tmp_path, "{file: ok.ply}").faces) == 1
+
+
+def test_mesh_vertices_beyond_the_coordinate_limit_are_refused(tmp_path):
+    (tmp_path / "far.obj").write_text("v 0 0 0\nv 1e300 0 0\nv 0 1 0\nf 1 2 3\n")
+    mesh_error(tmp_path, "{file: far.obj}", "a vertex coordinate is 1e300; coordinates must "
+                                            "stay within -1e9 and 1e9")
+
+
+def _load_in_a_process(board_path, timeout: float = 60):
+    """`animator validate` in its own process: a hang is a failed test, not a stuck run."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    return subprocess.run([sys.executable, "-m", "animator", "validate", str(board_path)],
+                          capture_output=True, text=True, timeout=timeout,
+                          env={**os.environ, "PYTHONPATH": str(root)})
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs here")
+def test_a_fifo_as_a_mesh_file_is_refused_without_opening_it(tmp_path):
+    os.mkfifo(tmp_path / "pipe.obj")
+    path = board(tmp_path, "objects:\n  thing:\n    mesh: {file: pipe.obj}\n")
+    done = _load_in_a_process(path)  # reading the FIFO would block forever
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.strip() == (f"{path}:3:18: mesh file 'pipe.obj' is not a regular file "
+                                   "(a pipe, device or socket); give a mesh file")
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs here")
+def test_a_fifo_as_a_gltf_buffer_is_refused_without_opening_it(tmp_path):
+    document = _gltf_files(tmp_path)
+    (tmp_path / "gltf_buffer_0.bin").unlink()
+    os.mkfifo(tmp_path / "gltf_buffer_0.bin")
+    (tmp_path / "model.gltf").write_text(json.dumps(document))
+    path = board(tmp_path, "objects:\n  thing:\n    mesh: {file: model.gltf}\n")
+    done = _load_in_a_process(path)
+    assert done.returncode == 2, done.stderr
+    assert "uri 'gltf_buffer_0.bin' is not a regular file" in done.stderr
+
+
+def _many(count: int, mesh: str) -> str:
+    """`count` objects of the mesh `mesh` (with {i}: a parameter that differs), one a line."""
+    return "objects:\n" + "".join(f"  o{i}: {{mesh: {mesh.format(i=i)}}}\n"
+                                   for i in range(count))
+
+
+def test_a_scene_of_too_many_faces_is_refused_before_any_mesh_is_built(tmp_path, monkeypatch):
+    from animator.storyboard import meshes
+
+    built = []
+    for name, build in list(meshes._BUILDERS.items()):
+        monkeypatch.setitem(meshes._BUILDERS, name,
+                            lambda *a, _b=build, _n=name, **k: built.append(_n) or _b(*a, **k))
+    # 20 icospheres of subdivision 8: 1,310,720 faces each, the 16th crosses 20 M
+    path = board(tmp_path, _many(20, "{{icosphere: {{subdivisions: 8, radius: 1.{i}}}}}"))
+    with pytest.raises(StoryboardError) as info:
+        load(path)
+    assert str(info.value) == (
+        f"{path}:17:3: object 'o15' brings the scene to 20,971,520 faces (about 8 GB to draw "
+        "a frame); a storyboard may have at most 20,000,000 faces in all: use fewer "
+        "subdivisions or sections, or fewer objects")
+    assert built == []
+    # 40 tori of 1024 x 1024 sections: 2,097,152 faces each, the 10th crosses it
+    path = board(tmp_path, _many(40, "{{torus: {{major_sections: 1024, minor_sections: 1024,"
+                                     " major_radius: 1.{i}}}}}"))
+    with pytest.raises(StoryboardError, match=r":11:3: object 'o9' brings the scene to "
+                                              r"20,971,520 faces"):
+        load(path)
+    assert built == []
+
+
+def test_mesh_files_count_towards_the_scene_s_faces(tmp_path, monkeypatch):
+    from animator import properties
+
+    monkeypatch.setattr(properties, "MAX_SCENE_FACES", 3)
+    (tmp_path / "tri.obj").write_text(TRI)
+    path = board(tmp_path, _many(4, "{{file: tri.obj}}"))
+    with pytest.raises(StoryboardError, match=r":5:3: object 'o3' brings the scene to 4 faces"):
         load(path)

@@ -49,9 +49,13 @@ def test_every_property_is_described_and_of_a_known_kind(prop):
 def test_bounds_keep_open_ends_inside():
     fov = properties.get("camera", "fov")
     low, high = fov.bounds
-    assert 0 < low < 1e-6 and 180 - 1e-6 < high < 180
+    assert low == properties.MIN_FOV and 180 - 1e-6 < high < 180  # closed low, open high
+    near, _ = properties.get("camera", "near").bounds
+    assert 0 < near < 1e-6
     assert properties.get("light", "intensity").bounds == (0, None)
-    assert properties.get("object", "position").bounds == (None, None)
+    assert properties.get("object", "position").bounds == (-properties.MAX_COORDINATE,
+                                                           properties.MAX_COORDINATE)
+    assert properties.get("object", "rotation").bounds == (None, None)
 
 
 def test_light_types_decide_what_a_light_has():

@@ -590,7 +590,7 @@ def test_frame_size_message_and_limit(tmp_path):
 
 
 @pytest.mark.parametrize("text, line, col, fragment", [
-    ("output: {fps: 0}", 1, 15, "greater than 0"),
+    ("output: {fps: 0}", 1, 15, "output.fps must be from 1/10"),
     ("output: {fps: 1/0}", 1, 15, "output.fps must be"),
     ("output: {fps: fast}", 1, 15, "output.fps must be"),
     ("output: {loop: 1}", 1, 16, "output.loop must be true or false"),
@@ -606,18 +606,18 @@ def test_frame_size_message_and_limit(tmp_path):
     ("render: {cull: front}", 1, 16, "'back' or 'none'"),
     ("render: {encoding: rgb}", 1, 20, "did you mean 'srgb'"),
     ("render: {tone: negative}", 1, 16, "'radiometric' or 'printer'"),
-    ("camera: {fov: 180}", 1, 15, "camera.fov must be in (0, 180) degrees"),
+    ("camera: {fov: 180}", 1, 15, "camera.fov must be in [0.01, 180) degrees"),
     ("camera: {fov: '45'}", 1, 15, "without quotes"),
-    ("camera: {near: 0}", 1, 16, "greater than 0"),
+    ("camera: {near: 0}", 1, 16, "camera.near must be in (0, 1e9]"),
     ("camera: {near: 2, far: 1}", 1, 24, "camera.far must be greater than camera.near"),
-    ("camera: {height: -1}", 1, 18, "greater than 0"),
+    ("camera: {height: -1}", 1, 18, "in [1e-6, 1e9]"),
     ("camera: {projection: fisheye}", 1, 22, "'perspective' or 'orthographic'"),
     ("camera: {position: [0, 0]}", 1, 20, "[x, y, z] with 3 numbers, got [0, 0]"),
     ("camera: {position: [0, 0, x]}", 1, 27, "is not a number"),
     ("camera: {up: [0, 0, 0]}", 1, 14, "camera up [0, 0, 0] must not be zero"),
     ("lights: {sun: {direction: [0, 0, 0]}}", 1, 27, "must not be zero"),
     ("lights: {sun: {type: spot}}", 1, 22, "'directional' or 'point'"),
-    ("lights: {sun: {type: point, range: 0}}", 1, 36, "greater than 0"),
+    ("lights: {sun: {type: point, range: 0}}", 1, 36, "range must be in (0, 1e9]"),
     ("lights: {sun: {intensity: -1}}", 1, 27, "at least 0"),
     ("lights: {sun: {range: 3}}", 1, 16, "is directional, so it has no range"),
     ("lights: {sun: {type: point, direction: [1, 1, 1]}}", 1, 29, "point light"),
@@ -704,7 +704,7 @@ def test_wrong_types_in_key_frames(tmp_path):
     error(tmp_path, base + "    ball: [0, 0, 0]\n", 5, 11, "must be a mapping of properties")
     error(tmp_path, base + "    ball: {position: {value: [0, 0, 0], eas: x}}\n", 5, 41,
           "unknown key 'eas'")
-    error(tmp_path, base + "    camera: {fov: 200}\n", 5, 19, "(0, 180)")
+    error(tmp_path, base + "    camera: {fov: 200}\n", 5, 19, "[0.01, 180)")
     error(tmp_path, base + "    camera: {up: [0, 0, 0]}\n", 5, 18,
           "camera up [0, 0, 0] must not be zero")
     error(tmp_path, base + "    camera: {near: 5, far: 1}\n", 5, 23, "greater than camera.near")
@@ -845,8 +845,8 @@ def test_output_file_inside_a_folder_is_fine(tmp_path):
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.decimals(min_value=0, max_value=10**6, allow_nan=False, allow_infinity=False,
-                   places=6),
+@given(st.decimals(min_value=0, max_value=86400, allow_nan=False, allow_infinity=False,
+                   places=6),  # up to properties.MAX_TIME: later times are refused
        st.sampled_from(["", "s", "ms", "f"]))
 def test_any_decimal_time_is_read_exactly(value, unit):
     from animator.storyboard.units import time
@@ -872,3 +872,144 @@ def test_the_default_light_never_takes_an_authored_name(tmp_path):
         """))
     assert list(sb.lights) == ["default-light-1"]
     assert list(animator.timeline(sb).value("default-light.position", 0.5)) == [0.5, 1.0, 1.5]
+
+
+# ---------------------------------------------------------------- limits, tags, hints (issue 19)
+
+@pytest.mark.parametrize("text, line, col, fragment", [
+    # a field of view or view height whose projection overflows (the renderer crashed)
+    ("camera: {fov: 1e-320}", 1, 15, "camera.fov must be in [0.01, 180) degrees, got 1e-320"),
+    ("camera: {projection: orthographic, height: 1e-320}", 1, 44,
+     "camera.height must be in [1e-6, 1e9], got 1e-320"),
+    ("camera: {far: 1e300}", 1, 15, "camera.far must be in (0, 1e9]"),
+    ("lights: {lamp: {type: point, range: 1e12}}", 1, 37, "in (0, 1e9]"),
+    # times, coordinates and lengths (OverflowError and LinAlgError tracebacks before)
+    ("keyframes:\n  - at: 1e400", 2, 9,
+     "key frame time (at) must be at most 86400 s (24 hours, the limit of times), got 1e400s"),
+    ("output: {duration: 1e1000s}", 1, 20, "output.duration must be at most 86400 s"),
+    ("camera: {look_at: [0, 0, -1e308]}", 1, 26,
+     "camera.look_at must stay within -1e9 and 1e9 (the limit of coordinates), got -1e308"),
+    ("camera: {position: [1e10, 0, 5]}", 1, 21, "within -1e9 and 1e9"),
+    ("lights: {lamp: {type: point, position: [0, 1e300, 0]}}", 1, 44, "within -1e9 and 1e9"),
+    ("lights: {sun: {direction: [1e300, -1, -1]}}", 1, 28, "within -1e9 and 1e9"),
+    ("objects:\n  b: {mesh: box, position: [0, 0, 2e9]}", 2, 35, "within -1e9 and 1e9"),
+    ("objects:\n  b: {mesh: box, scale: 1e7}", 2, 25, "in [-1e6, 1e6]"),
+    ("objects:\n  b: {mesh: box, scale: [1, -2e6, 1]}", 2, 29, "within -1e6 and 1e6"),
+    ("objects:\n  b: {mesh: {icosphere: {radius: 1e300}}}", 2, 34, "in (0, 1e9]"),
+    ("objects:\n  b: {mesh: {box: {size: [1, 1e10, 1]}}}", 2, 30, "within -1e9 and 1e9"),
+    # the frame rate's range (ffmpeg failed, exit 3, after validating)
+    ("output: {fps: 1e-320}", 1, 15,
+     "output.fps must be from 1/10 (one frame every 10 s) to 1000 frames per second"),
+    ("output: {fps: 1/20}", 1, 15, "from 1/10"),
+])
+def test_numbers_past_their_limits_are_refused_at_their_line(tmp_path, text, line, col,
+                                                             fragment):
+    error(tmp_path, text + "\n", line, col, fragment)
+
+
+def test_numbers_at_their_limits_are_accepted(tmp_path):
+    sb = load_text(tmp_path, """
+        output: {fps: 1/10, duration: 86400s}
+        camera: {fov: 0.01, far: 1e9, look_at: [0, 0, -1e9]}
+        objects:
+          b: {mesh: box, position: [1e9, -1e9, 0], scale: [1e6, -1e6, 1]}
+    """)
+    assert sb.output.fps == Fraction(1, 10) and sb.output.duration == 86400
+    assert sb.camera.fov == 0.01 and sb.objects["b"].scale == (1e6, -1e6, 1)
+
+
+def test_version_with_a_tag_is_refused(tmp_path):
+    error(tmp_path, "version: !!str 1\n", 1, 10, "YAML tag '!!str' is not allowed")
+
+
+@pytest.mark.parametrize("text, col, tag", [
+    ("title: !!str 12", 8, "!!str"),
+    ("objects: !!map {b: {mesh: box}}", 10, "!!map"),
+    ("output: {size: !!seq [64, 48]}", 16, "!!seq"),
+    ("output: {fps: !!int 30}", 15, "!!int"),
+    ("title: ! plain", 8, "!"),
+])
+def test_every_tag_written_in_the_file_is_refused(tmp_path, text, col, tag):
+    error(tmp_path, text + "\n", 1, col, f"YAML tag '{tag}' is not allowed")
+
+
+def test_an_unquoted_hex_color_in_a_flow_mapping_says_the_hash_starts_a_comment(tmp_path):
+    err = error(tmp_path, """
+        materials:
+          paper: {color: #d8c3a5}
+        objects:
+          b: {mesh: box, material: paper}
+    """, 2, 18, "'#' starts a YAML comment", "flow mapping opened at line 2",
+          'quote the color: "#d8c3a5"')
+    assert "YAML syntax error" not in err.message
+
+
+def test_an_unquoted_hex_color_in_a_flow_list(tmp_path):
+    error(tmp_path, """
+        output: {background: [#fff, 1]}
+        objects:
+          b: {mesh: box}
+    """, 1, 23, "'#' starts a YAML comment", "flow list",
+          'quote the color: "#fff"')
+
+
+def test_a_quoted_hash_in_a_flow_mapping_is_not_blamed(tmp_path):
+    err = error(tmp_path, """
+        title: "a # b"
+        output: {size: [64, 48], fps: "#30"
+        objects:
+          b: {mesh: box}
+    """, 3, None, "YAML syntax error")
+    assert "comment" not in err.message
+
+
+def _warnings(tmp_path, text: str) -> list[str]:
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        load(write(tmp_path, text))
+    return [str(w.message) for w in caught if issubclass(w.category, StoryboardWarning)]
+
+
+def test_a_bare_time_over_600_seconds_is_warned_about_with_its_likely_meaning(tmp_path):
+    found = _warnings(tmp_path, """
+        objects:
+          b: {mesh: box}
+        keyframes:
+          - at: 0
+          - at: 1500
+            b: {position: [1, 0, 0]}
+    """)
+    assert found == [
+        f"{tmp_path / 'scene.yaml'}:5:9: key frame time (at) is 1500 with no unit, so 1500 "
+        "seconds (25 minutes, 45,001 frames at 30 fps); if you meant milliseconds, write "
+        "'1500ms' (or '1500f' for frames); write '1500s' to keep seconds"]
+
+
+def test_bare_durations_warn_too_and_written_units_never_do(tmp_path):
+    found = _warnings(tmp_path, """
+        output: {duration: 900}
+        objects:
+          b: {mesh: box}
+        keyframes:
+          - at: 600
+          - at: 700s
+          - at: 800000ms
+    """)
+    assert len(found) == 1 and ":1:20: output.duration is 900 with no unit" in found[0]
+
+
+def test_a_field_of_view_under_5_degrees_is_warned_about_as_maybe_radians(tmp_path):
+    found = _warnings(tmp_path, """
+        camera: {fov: 0.7}
+        objects:
+          b: {mesh: box}
+        keyframes:
+          - at: 1
+            camera: {fov: 4}
+    """)
+    assert found == [
+        f"{tmp_path / 'scene.yaml'}:1:15: camera.fov is 0.7: fov is in degrees, so this is "
+        "a very narrow view; if you meant radians, 0.7 rad is 40.1 degrees: write that",
+        f"{tmp_path / 'scene.yaml'}:6:19: camera.fov in key frame at 1s is 4: fov is in "
+        "degrees, so this is a very narrow view"]
+    assert _warnings(tmp_path, "camera: {fov: 5}\nobjects:\n  b: {mesh: box}\n") == []

@@ -199,7 +199,7 @@ class _Reader:
             return light_value(prop, node, what)
         if kind == "material":
             return material_value(prop, node, what, self.ctx)
-        value = camera_value(prop, node, "camera up" if prop == "up" else what)
+        value = camera_value(prop, node, "camera up" if prop == "up" else what, self.ctx)
         if prop == "look_at" and isinstance(value, str):
             check_look_at(value, node, self.scene.objects, self.ctx)
         return value

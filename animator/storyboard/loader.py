@@ -83,6 +83,7 @@ def loads(text: str, file: str = "<storyboard>", folder: str | os.PathLike | Non
     elif keyframes:
         output = _replace(output, duration=keyframes[-1].time)
     _check_frame_count(output, document.locations, len(keyframes), file)
+    _warn_bare_times(root, output.fps, ctx)
     if output.loop and output.duration == 0:
         ctx.warn(root.get("output").loc,  # type: ignore[union-attr]
                  "output.loop is true but the video lasts 0 s: there is nothing to loop")
@@ -91,6 +92,7 @@ def loads(text: str, file: str = "<storyboard>", folder: str | os.PathLike | Non
         path=file, name=Path(file).stem, title=title, output=output, render=render,
         camera=camera, lights=lights, materials=materials, objects=objects,
         keyframes=keyframes, source_text=text, locations=document.locations,
+        files=tuple(str(base / name) for name in ctx.meshes.files),
     )
 
 
@@ -117,6 +119,43 @@ def _check_frame_count(output, locations: dict, keyframe_count: int, file: str) 
     raise StoryboardError(
         f"{float(output.duration):g} s at {output.fps} fps is {count:,} frames; the limit is "
         f"{MAX_FRAMES:,} frames (about {MAX_FRAMES // 30 // 60} minutes at 30 fps)", where)
+
+
+def _warn_bare_times(root: Map, fps, ctx: Context) -> None:
+    """A time written without a unit is seconds; over BARE_TIME_WARN of them, for the
+    first `at` and for output.duration, it was probably meant as milliseconds (or
+    frames): say what it means, once."""
+    import math
+
+    from animator.properties import BARE_TIME_WARN
+    from animator.storyboard.units import bare_seconds, time as read_time
+    from animator.storyboard.yaml_source import Seq
+
+    written = []
+    out = root.get("output")
+    if isinstance(out, Map) and "duration" in out:
+        written.append(("output.duration", out.get("duration")))
+    frames = root.get("keyframes")
+    if isinstance(frames, Seq):
+        written.extend(("key frame time (at)", item.get("at")) for item in frames.items
+                       if isinstance(item, Map) and "at" in item)
+    warned = set()
+    for what, node in written:
+        if what in warned or node is None or not bare_seconds(node):
+            continue
+        try:
+            seconds = read_time(node, what, fps)
+        except StoryboardError:  # read in its own way (and checked) elsewhere
+            continue
+        if seconds <= BARE_TIME_WARN:
+            continue
+        warned.add(what)
+        text = node.text.strip()
+        count = math.floor(seconds * fps) + 1
+        ctx.warn(node.loc, f"{what} is {text} with no unit, so {text} seconds "
+                           f"({float(seconds) / 60:.3g} minutes, {count:,} frames at {fps} "
+                           f"fps); if you meant milliseconds, write '{text}ms' (or "
+                           f"'{text}f' for frames); write '{text}s' to keep seconds")
 
 
 def _replace(output, **changes):

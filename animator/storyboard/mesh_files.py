@@ -33,12 +33,14 @@ from urllib.parse import unquote
 
 import numpy as np
 
+from animator import properties
 from animator.errors import Location, StoryboardError
-from animator.storyboard import paths
+from animator.storyboard import paths, units
 from animator.storyboard.model import Mesh
 from animator.storyboard.names import suggestion
 
 MAX_FACES = 5_000_000
+MAX_COORDINATE = properties.MAX_COORDINATE
 FORMATS = {".obj": "OBJ", ".stl": "STL", ".ply": "PLY", ".off": "OFF",
            ".gltf": "glTF", ".glb": "GLB"}
 
@@ -69,6 +71,9 @@ def load_mesh_file(text: str, folder: Path, loc: Location | None) -> Mesh:
         raise fail(f"mesh file '{text}' does not exist (looked in {path.parent}){hint}")
     if path.is_dir():
         raise fail(f"mesh file '{text}' is a folder, not a file")
+    if not path.is_file():  # a FIFO or a device would block or never end: never opened
+        raise fail(f"mesh file '{text}' is not a regular file (a pipe, device or socket); "
+                   "give a mesh file")
     kind = FORMATS.get(path.suffix.lower())
     if kind is None:
         raise fail(f"mesh file '{text}' has an unsupported format '{path.suffix}'; "
@@ -86,6 +91,7 @@ def load_mesh_file(text: str, folder: Path, loc: Location | None) -> Mesh:
             _check_gltf_references(data, path, folder, binary=kind == "GLB")
             vertices, faces = _load_gltf(data, path, folder, kind)
         else:
+            _check_declared_size(data, kind)
             vertices, faces = _load_simple(data, kind)
         vertices, faces = validate(vertices, faces)
     except MeshFileError as error:
@@ -129,6 +135,11 @@ def validate(vertices, faces) -> tuple[np.ndarray, np.ndarray]:
                             f"{len(vertices)} vertices (indices 0..{len(vertices) - 1})")
     if not np.isfinite(vertices).all():
         raise MeshFileError("some vertex coordinates are not finite (NaN or infinity)")
+    if len(vertices) and np.abs(vertices).max() > MAX_COORDINATE:
+        limit = units.limit_text(MAX_COORDINATE)
+        raise MeshFileError(f"a vertex coordinate is {units.limit_text(np.abs(vertices).max())}"
+                            f"; coordinates must stay within -{limit} and {limit} (the limit "
+                            "of coordinates)")
     return vertices, faces
 
 
@@ -139,6 +150,7 @@ def parse_obj(data: bytes) -> tuple[np.ndarray, np.ndarray]:
     text = data.decode("utf-8", "replace")
     vertices: list[list[float]] = []
     faces: list[tuple[int, int, int]] = []
+    ahead: list[tuple[int, int]] = []  # (line, index) of indices past the vertices so far
     pending = ""
     pending_line = 0
     for number, raw in enumerate(text.splitlines(), 1):
@@ -176,11 +188,21 @@ def parse_obj(data: bytes) -> tuple[np.ndarray, np.ndarray]:
                 if index == 0:
                     raise MeshFileError(f"line {where}: face indices start at 1 "
                                         "(0 is not a vertex)")
+                if index < 0 and len(vertices) + index < 0:
+                    before = f"{len(vertices)} vert{'ex comes' if len(vertices) == 1 else 'ices come'}"
+                    raise MeshFileError(f"line {where}: face index {index} counts back past "
+                                        f"the first vertex (only {before} before this line)")
+                if index > len(vertices):
+                    ahead.append((where, index))  # a vertex written later, or none
                 corners.append(index - 1 if index > 0 else len(vertices) + index)
             for i in range(1, len(corners) - 1):
                 faces.append((corners[0], corners[i], corners[i + 1]))
             if len(faces) > MAX_FACES:
                 raise MeshFileError(f"it has more than {MAX_FACES:,} faces")
+    for where, index in ahead:
+        if index > len(vertices):
+            raise MeshFileError(f"line {where}: face index {index}, but the file has "
+                                f"{len(vertices)} vertices (1..{len(vertices)})")
     vertex_array = np.array(vertices, dtype=np.float64).reshape(-1, 3)
     face_array = np.array(faces, dtype=np.int64).reshape(-1, 3)
     return vertex_array, face_array
@@ -206,6 +228,76 @@ def _check_obj_references(data: bytes, path: Path, folder: Path) -> None:
 
 
 # ---------------------------------------------------------------- trimesh formats
+
+_PLY_SIZES = {"char": 1, "uchar": 1, "int8": 1, "uint8": 1, "short": 2, "ushort": 2,
+              "int16": 2, "uint16": 2, "int": 4, "uint": 4, "int32": 4, "uint32": 4,
+              "float": 4, "float32": 4, "double": 8, "float64": 8}
+
+
+def _check_declared_size(data: bytes, kind: str) -> None:
+    """Counts in a header that the file cannot hold are refused before trimesh reads it
+    (it would trust them): a binary STL's triangle count, a PLY's element counts."""
+    if kind == "STL":
+        _check_stl(data)
+    elif kind == "PLY":
+        _check_ply(data)
+
+
+def _check_stl(data: bytes) -> None:
+    head = data[:512].lstrip().lower()
+    if head.startswith(b"solid") and b"facet" in data[:4096].lower():
+        return  # ASCII STL: it has no count to trust
+    if len(data) < 84:
+        raise MeshFileError(f"it is not an STL file: a binary STL has an 84-byte header, "
+                            f"this file has {len(data)} bytes")
+    count = int.from_bytes(data[80:84], "little")
+    if len(data) != 84 + 50 * count:
+        raise MeshFileError(f"its header says {count:,} triangles, which take "
+                            f"{84 + 50 * count:,} bytes in a binary STL, but the file has "
+                            f"{len(data):,} bytes (truncated, or not an STL file)")
+
+
+def _check_ply(data: bytes) -> None:
+    end = data.find(b"end_header")
+    if not data.startswith(b"ply") or end < 0:
+        return  # trimesh says what is wrong
+    header = data[:end].decode("ascii", "replace").splitlines()
+    body = data[data.find(b"\n", end) + 1:] if b"\n" in data[end:] else b""
+    fmt = next((line.split()[1] for line in header if line.startswith("format ")
+                and len(line.split()) > 1), "")
+    elements: list[tuple[str, int, int]] = []  # name, count, least bytes per element
+    for line in header:
+        words = line.split()
+        if not words:
+            continue
+        if words[0] == "element" and len(words) == 3 and words[2].isdigit():
+            elements.append((words[1], int(words[2]), 0))
+        elif words[0] == "property" and elements and len(words) >= 3:
+            name, count, least = elements[-1]
+            if words[1] == "list" and len(words) >= 5:
+                # the length, then (for a face, at least 3) entries
+                entries = 3 if name == "face" else 0
+                least += _PLY_SIZES.get(words[2], 1) + entries * _PLY_SIZES.get(words[3], 1)
+            else:
+                least += _PLY_SIZES.get(words[1], 1)
+            elements[-1] = (name, count, least)
+    for name, count, _ in elements:
+        if name == "face" and count > MAX_FACES:
+            raise MeshFileError(f"it has {count:,} faces; at most {MAX_FACES:,} are "
+                                "allowed")
+    declared = " and ".join(f"element {name} {count:,}" for name, count, _ in elements)
+    if fmt.startswith("binary"):
+        need = sum(count * least for _, count, least in elements)
+        if need > len(body):
+            raise MeshFileError(f"its header declares {declared}, which take at least "
+                                f"{need:,} bytes, but only {len(body):,} follow the header")
+    elif fmt == "ascii":
+        need = sum(count for _, count, _ in elements)
+        lines = sum(1 for line in body.splitlines() if line.strip())
+        if need > lines:
+            raise MeshFileError(f"its header declares {declared} ({need:,} lines), but only "
+                                f"{lines:,} lines follow the header")
+
 
 def _load_simple(data: bytes, kind: str) -> tuple[np.ndarray, np.ndarray]:
     import trimesh
@@ -286,8 +378,12 @@ def _folder_resolver(base: Path, folder: Path):
             problem = paths.check_relative_inside(name, self.base, folder, "uri")
             if problem:
                 raise MeshFileError(problem)
+            target = self.base / name
+            if target.exists() and not target.is_file():  # a FIFO would block forever
+                raise MeshFileError(f"uri '{name}' is not a regular file (a folder, pipe, "
+                                    "device or socket)")
             try:
-                return (self.base / name).read_bytes()
+                return target.read_bytes()
             except OSError as error:
                 raise MeshFileError(f"uri '{name}' cannot be read: "
                                     f"{error.strerror or error}") from None

@@ -27,7 +27,8 @@ from typing import Callable
 
 import numpy as np
 
-from animator.errors import Location
+from animator.errors import Location, StoryboardError
+from animator.properties import MAX_COORDINATE
 from animator.storyboard import units
 from animator.storyboard.mesh_files import MAX_FACES, load_mesh_file, make_mesh
 from animator.storyboard.model import Mesh
@@ -152,6 +153,7 @@ def _fmt(value) -> str:
 
 
 def _face_count(name: str, p: dict) -> int:
+    """How many faces primitive `name` with parameters `p` has (before building it)."""
     if name == "icosphere":
         return 20 * 4 ** p["subdivisions"]
     if name == "uv_sphere":
@@ -160,7 +162,11 @@ def _face_count(name: str, p: dict) -> int:
         return 2 * p["major_sections"] * p["minor_sections"]
     if name == "capsule":
         return 2 * p["sections"] * (2 * p["rings"])
-    return 0
+    if name == "cylinder":
+        return 4 * p["sections"]
+    if name == "cone":
+        return 2 * p["sections"]
+    return {"box": 12, "plane": 2}[name]
 
 
 def primitive(name: str, **params) -> Mesh:
@@ -200,7 +206,7 @@ class MeshCache:
 def _read_param(param: Param, node: Node, prim: str) -> object:
     what = f"{prim} {param.name}"
     if param.kind == "length":
-        return units.number(node, what, low=0, low_open=True)
+        return units.number(node, what, low=0, low_open=True, high=MAX_COORDINATE)
     if param.kind == "count":
         return units.integer(node, what, MIN_SECTIONS, MAX_SECTIONS)
     if param.kind == "subdivisions":
@@ -213,9 +219,9 @@ def _read_param(param: Param, node: Node, prim: str) -> object:
     count = 3 if param.kind == "size3" else 2
     shape = "[x, y, z]" if count == 3 else "[x, z]"
     if isinstance(node, Scalar) and node.kind == "number":
-        s = units.number(node, what, low=0, low_open=True)
+        s = units.number(node, what, low=0, low_open=True, high=MAX_COORDINATE)
         return (s,) * count
-    values = units.numbers(node, what, count, shape)
+    values = units.numbers(node, what, count, shape, MAX_COORDINATE)
     for item, v in zip(node.items, values):  # type: ignore[union-attr]
         if v <= 0:
             raise units.fail(item, f"{what} must be {shape} with positive numbers, "
@@ -225,6 +231,11 @@ def _read_param(param: Param, node: Node, prim: str) -> object:
 
 def primitive_from_node(name: str, node: Node | None, name_loc: Location,
                         cache: MeshCache) -> Mesh:
+    return cache.primitive(name, primitive_values(name, node, name_loc))
+
+
+def primitive_values(name: str, node: Node | None, name_loc: Location) -> dict:
+    """The checked parameters of primitive `name` (defaults filled in), unbuilt."""
     spec = PRIMITIVES[name]
     names = [p.name for p in spec]
     values: dict = {}
@@ -256,7 +267,28 @@ def primitive_from_node(name: str, node: Node | None, name_loc: Location,
     if faces > MAX_FACES:  # pragma: no cover - the limits above keep primitives smaller
         raise units.fail(name_loc, f"{name} would have {faces:,} faces; at most "
                                    f"{MAX_FACES:,} are allowed")
-    return cache.primitive(name, full)
+    return full
+
+
+def primitive_faces(node: Node | None) -> int | None:
+    """The face count of a `mesh:` value that names a primitive, worked out without
+    building it; None for a mesh file or a value that is not right (its reader says
+    why, in its turn)."""
+    import warnings
+
+    with warnings.catch_warnings():  # its reader warns, in its turn
+        warnings.simplefilter("ignore")
+        try:
+            if isinstance(node, Scalar) and node.kind == "str" and node.text in PRIMITIVES:
+                return _face_count(node.text, primitive_values(node.text, None, node.loc))
+            if isinstance(node, Map) and len(node.keys()) == 1 and \
+                    node.keys()[0] in PRIMITIVES:
+                name = node.keys()[0]
+                return _face_count(name, primitive_values(name, node.get(name),
+                                                          node.key_loc(name)))
+        except StoryboardError:
+            return None
+    return None
 
 
 # names people reach for that the contract spells otherwise

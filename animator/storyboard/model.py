@@ -115,6 +115,9 @@ class Storyboard:
     # dotted path in the YAML ("output.size", "objects.ball.mesh", "keyframes.2.at")
     # -> where it was written; for errors and warnings found after loading
     locations: dict[str, Location] = field(default_factory=dict)
+    # every file the storyboard read besides itself (mesh files and morph targets), as
+    # paths: what an output must never overwrite, what --watch watches
+    files: tuple[str, ...] = ()
 
     def where(self, path: str) -> Location | None:
         """The location of a dotted YAML path, or of its nearest written parent."""

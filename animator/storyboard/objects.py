@@ -13,7 +13,7 @@ from animator import properties
 from animator.errors import Location
 from animator.storyboard import units
 from animator.storyboard.context import Context
-from animator.storyboard.meshes import mesh_from_node
+from animator.storyboard.meshes import mesh_from_node, primitive_faces
 from animator.storyboard.model import Material, Object, TrackOptions
 from animator.storyboard.names import article, NAME_RE, one_of, suggestion
 from animator.storyboard.reader import check_keys, mapping
@@ -73,9 +73,14 @@ def read_objects(node: Node | None, ctx: Context,
     if node is None:
         return {}
     section = mapping(node, "objects", example="{ball: {mesh: icosphere}}")
+    _check_scene_faces(section)  # before any mesh is built
     drafts = {}
+    faces = 0
     for name, entry in section.entries.items():
         drafts[name] = read_object(name, entry.value, entry.key_loc, ctx, materials)
+        faces += len(drafts[name].fields["mesh"].faces)  # mesh files too, once read
+        if faces > properties.MAX_SCENE_FACES:
+            raise fail(entry.key_loc, _too_many_faces(name, faces))
     for draft in drafts.values():
         parent = draft.fields.get("parent")
         if parent is not None and parent not in drafts:
@@ -84,6 +89,25 @@ def read_objects(node: Node | None, ctx: Context,
             raise fail(draft.parent_loc, f"object '{draft.name}' has parent '{parent}', "
                                          f"which is not an object{also}")
     return drafts
+
+
+def _too_many_faces(name: str, faces: int) -> str:
+    gigabytes = faces * properties.BYTES_PER_FACE / 2**30
+    return (f"object '{name}' brings the scene to {faces:,} faces (about {gigabytes:.0f} GB "
+            f"to draw a frame); a storyboard may have at most "
+            f"{properties.MAX_SCENE_FACES:,} faces in all: use fewer subdivisions or "
+            "sections, or fewer objects")
+
+
+def _check_scene_faces(section: Map) -> None:
+    """The primitives' faces, counted from their parameters before anything is built:
+    refused at the object that takes the scene past MAX_SCENE_FACES."""
+    faces = 0
+    for name, entry in section.entries.items():
+        if isinstance(entry.value, Map) and "mesh" in entry.value:
+            faces += primitive_faces(entry.value.get("mesh")) or 0
+            if faces > properties.MAX_SCENE_FACES:
+                raise fail(entry.key_loc, _too_many_faces(name, faces))
 
 
 def read_object(name: str, node: Node | None, loc: Location, ctx: Context,

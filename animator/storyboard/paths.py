@@ -4,7 +4,8 @@ A mesh path must be relative and, after resolving symlinks, inside the folder; s
 everything a mesh file references: OBJ `mtllib` files and the texture maps inside
 them, glTF `uri`s of buffers and images (`data:` URIs are fine). These checks read the
 references themselves, before any loader sees the file. `output.file` must be
-relative without `..` (it is written relative to the current directory).
+a plain relative path: no `..`, no `:` (a URL or a drive), no control characters (it is
+written relative to the current directory).
 
 Each check returns None when the path is fine, or a message saying what is wrong.
 """
@@ -52,10 +53,19 @@ def check_relative_inside(text: str, base: Path, folder: Path, what: str) -> str
 
 
 def check_output_file(text: str) -> str | None:
+    """output.file must be a plain relative path: no drive, no URL (`file:...`,
+    `tcp://...`: ffmpeg would read one as a protocol), no '..', no control characters."""
     if not text.strip():
         return "output.file must not be empty"
     if "\x00" in text:
         return "output.file holds a NUL character"
+    if any(ord(c) < 32 or ord(c) == 127 for c in text):
+        return (f"output.file {text!r} holds a control character (a newline or a tab); "
+                "give a plain file name")
+    if ":" in text and not is_absolute(text):
+        return (f"output.file '{text}' holds ':', as a URL (file:, tcp://, ...) does; "
+                "output.file is a plain path relative to the current directory, like "
+                "renders/x.mp4")
     if is_absolute(text):
         return (f"output.file '{text}' must be a relative path (it is written relative "
                 "to the current directory); absolute paths are not allowed")

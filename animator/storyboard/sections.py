@@ -112,9 +112,9 @@ def read_render(node: Node | None, ctx: Context) -> RenderSettings:
 
 # ---------------------------------------------------------------- camera
 
-def camera_value(prop: str, node: Node, what: str):
+def camera_value(prop: str, node: Node, what: str, ctx: Context | None = None):
     """One camera property's value (used by the definition and by key frames)."""
-    return read_value(properties.get("camera", prop), node, what)
+    return read_value(properties.get("camera", prop), node, what, ctx)
 
 
 def read_camera(node: Node | None, ctx: Context) -> Camera:
@@ -125,7 +125,7 @@ def read_camera(node: Node | None, ctx: Context) -> Camera:
     for prop in CAMERA_KEYS:
         what = "camera up" if prop == "up" else f"camera.{prop}"
         if (v := _value(cam, prop, f"camera.{prop}")) is not None:
-            fields[prop] = camera_value(prop, v, what)
+            fields[prop] = camera_value(prop, v, what, ctx)
     if "tracks" in cam:
         fields["tracks"] = read_tracks(
             cam.get("tracks"), "camera tracks", "the camera", CAMERA_TRACKS,

@@ -14,7 +14,7 @@ from fractions import Fraction
 from typing import Iterable
 
 from animator.errors import Location, StoryboardError
-from animator.properties import MAX_FPS, TIME_PATTERN
+from animator.properties import MAX_FPS, MAX_TIME, MIN_FPS, TIME_PATTERN
 from animator.storyboard.css_colors import CSS_COLORS
 from animator.storyboard.names import one_of, suggestion
 from animator.storyboard.yaml_source import Map, Node, Scalar, Seq, kind_name, \
@@ -73,16 +73,31 @@ def number(node: Node, what: str, *, low: float | None = None, high: float | Non
     """A finite number as a float, optionally within [low, high] (or open ends)."""
     value = exact(node, what)
     result = _to_float(node, value, what)
-    too_low = low is not None and (value <= low if low_open else value < low)
-    too_high = high is not None and (value >= high if high_open else value > high)
+    lo, hi = _as_written(low), _as_written(high)  # 0.01 is 1/100, as a number written is
+    too_low = lo is not None and (value <= lo if low_open else value < lo)
+    too_high = hi is not None and (value >= hi if high_open else value > hi)
     if too_low or too_high:
         raise fail(node, f"{what} must be {_range_text(low, high, low_open, high_open, unit)}"
                          f", got {node.text}")
     return result
 
 
+def _as_written(bound) -> Fraction | None:
+    """A bound as the exact decimal it is written as (0.01 is 1/100, not the float)."""
+    if bound is None or isinstance(bound, Fraction):
+        return bound
+    return Fraction(repr(float(bound))) if isinstance(bound, float) else Fraction(bound)
+
+
 def _fmt(x: float) -> str:
-    return str(int(x)) if float(x).is_integer() else repr(float(x))
+    """A bound as people write it: 180, 0.01, 1e9, 1e-6."""
+    if float(x).is_integer() and abs(x) < 1e6:
+        return str(int(x))
+    text = f"{float(x):g}" if abs(x) >= 1e6 or abs(x) < 1e-4 else repr(float(x))
+    return text.replace("e+0", "e").replace("e+", "e").replace("e-0", "e-")
+
+
+limit_text = _fmt
 
 
 def _range_text(low, high, low_open, high_open, unit="") -> str:
@@ -134,8 +149,10 @@ def choice(node: Node, what: str, options: Iterable[str]) -> str:
 
 # ---------------------------------------------------------------- vectors
 
-def numbers(node: Node, what: str, count: int, shape: str) -> list[float]:
-    """A list of exactly `count` finite numbers; `shape` is e.g. '[x, y, z]'."""
+def numbers(node: Node, what: str, count: int, shape: str,
+            limit: float | None = None) -> list[float]:
+    """A list of exactly `count` finite numbers (each within +-`limit`, if given);
+    `shape` is e.g. '[x, y, z]'."""
     if not isinstance(node, Seq) or len(node.items) != count:
         raise fail(node, f"{what} must be {shape} with {count} numbers, got {render(node)}")
     result = []
@@ -145,25 +162,28 @@ def numbers(node: Node, what: str, count: int, shape: str) -> list[float]:
                              f"{render(node)} ({kind_name(item)} is not a number)")
         if isinstance(item.value, float):
             raise fail(item, f"{what} must hold finite numbers, got {item.text}")
+        if limit is not None and abs(item.value) > limit:
+            raise fail(item, f"{what} must stay within -{_fmt(limit)} and {_fmt(limit)} "
+                             f"(the limit of coordinates), got {item.text}")
         result.append(_to_float(item, item.value, what))
     return result
 
 
-def vec3(node: Node, what: str, *, nonzero: bool = False) -> Vec3:
-    x, y, z = numbers(node, what, 3, "[x, y, z]")
+def vec3(node: Node, what: str, *, nonzero: bool = False, limit: float | None = None) -> Vec3:
+    x, y, z = numbers(node, what, 3, "[x, y, z]", limit)
     if nonzero and x == 0 and y == 0 and z == 0:
         raise fail(node, f"{what} {render(node)} must not be zero")
     return (x, y, z)
 
 
-def scale(node: Node, what: str) -> Vec3:
-    """One number (uniform) or [x, y, z]."""
+def scale(node: Node, what: str, limit: float | None = None) -> Vec3:
+    """One number (uniform) or [x, y, z] (each within +-`limit`, if given)."""
     if isinstance(node, Scalar) and node.kind == "number":
-        s = number(node, what)
+        s = number(node, what, low=None if limit is None else -limit, high=limit)
         return (s, s, s)
     if not isinstance(node, Seq):
         raise fail(node, f"{what} must be a number or [x, y, z], got {kind_name(node)}")
-    return vec3(node, what)
+    return vec3(node, what, limit=limit)
 
 
 def angle(node: Node, what: str) -> float:
@@ -254,8 +274,9 @@ def fps(node: Node, what: str = "output.fps") -> Fraction:
     if value is None:
         raise fail(node, f"{what} must be a number of frames per second like 30 or a "
                          f"fraction like 30000/1001, got {render(node)}")
-    if not 0 < value <= MAX_FPS:
-        raise fail(node, f"{what} must be greater than 0 and at most {MAX_FPS}, "
+    if not MIN_FPS <= value <= MAX_FPS:
+        raise fail(node, f"{what} must be from {MIN_FPS} (one frame every "
+                         f"{1 / MIN_FPS} s) to {MAX_FPS} frames per second, "
                          f"got {render(node)}")
     return value
 
@@ -299,7 +320,18 @@ def time(node: Node, what: str, frame_rate: Fraction) -> Fraction:
         raise fail(node, f"{what} must be a time: {TIME_FORMS}; got {kind_name(node)}")
     if value < 0:
         raise fail(node, f"{what} must not be negative, got {time_text(node)}")
+    if value > MAX_TIME:
+        raise fail(node, f"{what} must be at most {MAX_TIME} s ({MAX_TIME // 3600} hours, "
+                         f"the limit of times), got {time_text(node)}")
     return value
+
+
+def bare_seconds(node: Node) -> bool:
+    """True if the time `node` is a number written without a unit (seconds)."""
+    if isinstance(node, Scalar) and node.kind == "number":
+        return True
+    return isinstance(node, Scalar) and node.kind == "str" and bool(_TIME.match(node.text)) \
+        and not _TIME.match(node.text).group("unit")
 
 
 def time_text(node: Node) -> str:

@@ -13,14 +13,16 @@ from animator.storyboard.units import fail
 from animator.storyboard.yaml_source import Node, Scalar, Seq, render
 
 
-def look_at(node: Node, what: str) -> tuple[float, float, float] | str:
-    """A point, or an object's name (checked by the caller)."""
+def look_at(node: Node, what: str, limit: float | None = None
+            ) -> tuple[float, float, float] | str:
+    """A point (each coordinate within +-`limit`), or an object's name (checked by the
+    caller)."""
     if isinstance(node, Scalar) and node.kind == "str":
         return node.text
     if not isinstance(node, Seq):
         raise fail(node, f"{what} must be a point [x, y, z] or an object's name, "
                          f"got {render(node)}")
-    return units.vec3(node, what)
+    return units.vec3(node, what, limit=limit)
 
 
 def read_value(prop: Property, node: Node, what: str, ctx: Context | None = None):
@@ -31,15 +33,18 @@ def read_value(prop: Property, node: Node, what: str, ctx: Context | None = None
                              low_open=prop.low_open, high_open=prop.high_open, unit=prop.unit)
         if prop.warn_above is not None and value > prop.warn_above and ctx is not None:
             ctx.warn(node.loc, f"{what} is {node.text}: {prop.warn_text}")
+        if prop.warn_below is not None and value < prop.warn_below and ctx is not None:
+            ctx.warn(node.loc, f"{what} is {node.text}: {prop.warn_below_text}"
+                               f"{_radians_hint(value) if prop.unit == 'degrees' else ''}")
         return value
     if kind == "integer":
         return units.integer(node, what, prop.low, prop.high)  # type: ignore[arg-type]
     if kind in ("vector", "euler"):
-        return units.vec3(node, what, nonzero=prop.nonzero)
+        return units.vec3(node, what, nonzero=prop.nonzero, limit=prop.high)
     if kind == "direction":
-        return units.vec3(node, what, nonzero=True)
+        return units.vec3(node, what, nonzero=True, limit=prop.high)
     if kind == "scale":
-        return units.scale(node, what)
+        return units.scale(node, what, limit=prop.high)
     if kind == "quaternion":
         return units.orientation(node, what)
     if kind == "color":
@@ -49,5 +54,15 @@ def read_value(prop: Property, node: Node, what: str, ctx: Context | None = None
     if kind == "boolean":
         return units.boolean(node, what)
     if kind == "target":
-        return look_at(node, what)
+        return look_at(node, what, prop.high)
     raise AssertionError(f"{prop.owner}.{prop.name} ({kind}) is read by its own code")
+
+
+def _radians_hint(degrees: float) -> str:
+    """'; if you meant radians, 0.7 rad is 40.1 degrees' for an angle that reads as one."""
+    import math
+
+    if not 0 < degrees <= math.pi or math.degrees(degrees) < 5:
+        return ""  # only where the radians would make a usual angle
+    return (f"; if you meant radians, {degrees:g} rad is {math.degrees(degrees):.3g} "
+            "degrees: write that")

@@ -11,7 +11,8 @@ float; `.inf`, `-.inf` and `.nan` are numbers too (as floats) so that callers ca
 them with a clear message. YAML 1.1's other number spellings (`0x1f`, `0o17`, `1_000`,
 `1:30`) are kept as strings: a storyboard writes numbers in decimal. Booleans are YAML's
 (`true`/`false`, also `yes`/`no`/`on`/`off`), `~`/`null`/empty are null, timestamps stay
-strings. Any other tag (`!!python/...`, `!!binary`, `!!set`, `!custom`) is an error.
+strings. Any tag written in the file (`!!str 1`, `!!python/...`, `!!binary`, `!custom`)
+is an error.
 
 Duplicate keys in one mapping are an error; merge keys (`<<: *base`) work as in YAML
 1.1, with the mapping's own keys taking precedence. Anchors and aliases work; recursive
@@ -188,9 +189,7 @@ class _Builder:
         raise AssertionError
 
     def bad_tag(self, node: yaml.Node) -> None:
-        self.fail(f"YAML tag '{_short_tag(node.tag)}' is not allowed: a storyboard holds "
-                  "only plain mappings, lists, strings, numbers and booleans",
-                  node.start_mark)
+        self.fail(_TAG_MESSAGE.format(tag=_short_tag(node.tag)), node.start_mark)
 
     def scalar(self, node: yaml.ScalarNode, loc: Location) -> Scalar:
         tag, text = node.tag, node.value
@@ -275,6 +274,62 @@ class _Builder:
         return f"{path}.{key}" if path else key
 
 
+class _TagWritten(Exception):
+    """A tag written in the file (raised while composing, turned into a StoryboardError)."""
+
+    def __init__(self, tag: str, mark) -> None:
+        super().__init__(tag)
+        self.tag = tag
+        self.mark = mark
+
+
+class _Loader(yaml.SafeLoader):
+    """The safe loader, refusing every tag written in the file (`!!str 1`, `!!python/...`,
+    `!custom`, `! x`) as it meets it: a storyboard's values are typed by how they are
+    written, never by a tag."""
+
+    def compose_node(self, parent, index):
+        event = self.peek_event()
+        if not isinstance(event, yaml.AliasEvent) and getattr(event, "tag", None) is not None:
+            raise _TagWritten(event.tag, event.start_mark)
+        return super().compose_node(parent, index)
+
+
+_TAG_MESSAGE = ("YAML tag '{tag}' is not allowed: a storyboard holds only plain mappings, "
+                "lists, strings, numbers and booleans")
+_FLOW_END = re.compile(r"^expected ',' or '[}\]]'")
+_COMMENT = re.compile(r"(?:^|(?<=[\s\[{,]))#")  # where YAML reads '#' as a comment
+_HEX_AFTER = re.compile(r"#([0-9A-Fa-f]{3}(?:[0-9A-Fa-f]{3})?)\b")
+
+
+def _comment_in_flow(error: yaml.YAMLError, file: str, text: str) -> StoryboardError | None:
+    """An unclosed flow mapping or list whose line holds a '#' where a comment may start
+    (after a space, a bracket or a comma): the '#' began a comment (`{color: #d8c3a5}`), so YAML never saw the closing bracket. The
+    error YAML reports is on a later line; this one points at the '#'."""
+    problem = getattr(error, "problem", None) or ""
+    start = getattr(error, "context_mark", None)
+    end = getattr(error, "problem_mark", None)
+    if not _FLOW_END.match(problem) or start is None or end is None:
+        return None
+    lines = text.splitlines()
+    for number in range(start.line, min(end.line + 1, len(lines))):
+        line = lines[number]
+        begin = start.column if number == start.line else 0
+        for found in _COMMENT.finditer(line, begin):
+            before = line[begin:found.start()]
+            if before.count('"') % 2 or before.count("'") % 2:
+                continue  # inside a quoted string
+            kind = "mapping" if _FLOW_END.match(problem).group().endswith("'}'") else "list"
+            hexed = _HEX_AFTER.match(line, found.start())
+            fix = (f'quote the color: "#{hexed.group(1)}"' if hexed
+                   else "quote the value that starts with '#'")
+            return StoryboardError(
+                f"'#' starts a YAML comment here, so the rest of this line is not read and "
+                f"the flow {kind} opened at line {start.line + 1} is never closed; {fix}",
+                Location(file, number + 1, found.start() + 1))
+    return None
+
+
 def _yaml_error(error: yaml.YAMLError, file: str, text: str) -> StoryboardError:
     mark = getattr(error, "problem_mark", None) or getattr(error, "context_mark", None)
     if isinstance(error, yaml.reader.ReaderError):
@@ -284,6 +339,9 @@ def _yaml_error(error: yaml.YAMLError, file: str, text: str) -> StoryboardError:
         return StoryboardError(f"YAML: the file holds a character YAML does not allow "
                                f"({error.character!r}): {error.reason}",
                                Location(file, line, col))
+    comment = _comment_in_flow(error, file, text)
+    if comment is not None:
+        return comment
     problem = getattr(error, "problem", None) or str(error)
     context = getattr(error, "context", None)
     message = f"YAML syntax error: {problem}"
@@ -301,7 +359,10 @@ def _yaml_error(error: yaml.YAMLError, file: str, text: str) -> StoryboardError:
 def parse(text: str, file: str) -> Document:
     """Compose `text` safely and return its located value tree (None if empty)."""
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        node = yaml.compose(text, Loader=_Loader)
+    except _TagWritten as written:
+        raise StoryboardError(_TAG_MESSAGE.format(tag=_short_tag(written.tag)),
+                              _loc(file, written.mark)) from None
     except yaml.YAMLError as error:
         raise _yaml_error(error, file, text) from None
     except RecursionError:
