@@ -1060,3 +1060,72 @@ def test_wireframe_refuses_face_edges_that_do_not_fit():
             render(frame([dataclasses.replace(good, face_edges=bad)]))
     fine = dataclasses.replace(good, face_edges=sph.faces_unique_edges.astype(np.int32))
     assert (render(frame([fine])) == render(frame([good]))).all()
+
+
+# ---------------------------------------------------------------- what a fuzz campaign found (issue 19)
+
+def test_a_camera_whose_projection_overflows_is_a_clean_error():
+    q = [obj(quad(-1, 1, -1, 1), material("wireframe"))]
+    for cam in (camera(fov=1e-320), camera(projection="orthographic", height=1e-320)):
+        with pytest.raises(ValueError, match="projection is not finite"):
+            render(frame(q, cam=cam))
+
+
+def _bad(value: float) -> ObjectState:
+    """A quad, one corner of it at `value` (NaN or an infinity)."""
+    mesh = quad(-1, 1, -1, 1)
+    thing = obj(mesh, material("wireframe"))
+    vertices = np.array(thing.vertices)
+    vertices[2, :2] = value
+    return ObjectState(name="bad", world=np.eye(4), vertices=vertices, faces=thing.faces,
+                       vertex_normals=thing.vertex_normals, edges=thing.edges,
+                       material=thing.material)
+
+
+@pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf])
+def test_the_line_kernels_never_index_with_coordinates_that_are_not_finite(value):
+    from animator.render import lines
+
+    # straight to the kernels: edge 0 has a NaN / infinite end, edge 1 is fine
+    clip = np.array([[0.0, 0.0, 0.0, 1.0], [value, 0.5, 0.0, 1.0], [0.5, 0.5, 0.0, 1.0]])
+    edges = np.array([[0, 1], [0, 2]], np.int32)
+    seg = np.zeros((2, 6))
+    valid = np.zeros(2, np.int8)
+    lines.project_lines(edges, np.ones(2, np.int8), clip, 100.0, 64, 48, 0.0, 0.0, seg, valid)
+    assert valid.tolist() == [0, 1]
+    rows = np.zeros((2, 2), np.int64)
+    lines.line_rows(seg, valid, 1, 48, rows)
+    assert rows[0, 0] > rows[0, 1]  # no rows for the edge not drawn
+    assert 0 <= rows[1, 0] <= rows[1, 1] <= 47
+
+
+def test_a_frame_with_vertices_that_are_not_finite_draws_what_is_finite():
+    # In a process of its own: a crash (the kernels indexing with NaN) is a failed test,
+    # not a dead test run. Every shading, NaN and both infinities.
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    script = f"""
+import sys
+sys.path[:0] = [{str(here)!r}, {str(here.parent)!r}]
+from dataclasses import replace
+import test_render as t
+from animator.render import render
+from builders import frame, material, obj
+
+for shading in ("wireframe", "hidden-line", "flat", "gouraud", "phong"):
+    good = obj(t.quad(-0.5, 0.5, -0.5, 0.5, z=-1.0), material(shading))
+    alone = render(frame([good]))
+    for value in ("nan", "inf", "-inf"):
+        bad = replace(t._bad(float(value)), material=material(shading))
+        both = render(frame([bad, good]))
+        nothing = render(frame([bad]))
+        print(shading, value, int(alone.sum() > 0), int(nothing.sum() <= both.sum()))
+"""
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    rows = [line.split() for line in done.stdout.splitlines()]
+    assert len(rows) == 15 and all(row[2:] == ["1", "1"] for row in rows), done.stdout

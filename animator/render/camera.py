@@ -134,8 +134,13 @@ def eye_for(cam: CameraState, width: int, height: int) -> Eye:
         # scaling a view-space point by (1 - eps) towards the eye keeps its pixel and
         # moves z_ndc by -eps * 2 f n / ((f - n) w)
         pull_w, pull_c = LINE_DEPTH_PULL * 2.0 * far * near / (far - near), 0.0
+    view_proj = proj @ view
+    if not (np.isfinite(view_proj).all() and np.isfinite([pull_w, pull_c]).all()):
+        raise ValueError(f"the camera's projection is not finite (fov {cam.fov}, height "
+                         f"{cam.height}, near {near}, far {far}, at {list(position)}): "
+                         "too extreme to draw")
     return Eye(
-        view_proj=np.ascontiguousarray(proj @ view),
+        view_proj=np.ascontiguousarray(view_proj),
         position=position,
         back=np.ascontiguousarray(-forward),
         orthographic=ortho,

@@ -2,7 +2,8 @@
 hidden-line objects.
 
 `project_lines` skips the edges flagged not to be drawn (a wireframe's back edges under
-`cull: back`, see pipeline.front_face_edges), clips each edge in homogeneous clip space
+`cull: back`, see pipeline.front_face_edges) and those with a coordinate that is not
+finite (no pixel index is ever computed from one), clips each edge in homogeneous clip space
 (near plane and the guard band, Liang-Barsky), rejects what lies outside the view,
 projects to float screen coordinates and pulls the depth a little toward the eye
 (camera.LINE_DEPTH_PULL), so an edge wins against its own faces. `bin_lines` lists the
@@ -31,6 +32,10 @@ def project_lines(edges, edraw, clip, G, width, height, pull_w, pull_c, seg, val
         b = edges[e, 1]
         ax, ay, az, aw = clip[a, 0], clip[a, 1], clip[a, 2], clip[a, 3]
         bx, by, bz, bw = clip[b, 0], clip[b, 1], clip[b, 2], clip[b, 3]
+        if not (np.isfinite(ax) and np.isfinite(ay) and np.isfinite(az) and np.isfinite(aw)
+                and np.isfinite(bx) and np.isfinite(by) and np.isfinite(bz)
+                and np.isfinite(bw)):
+            continue  # NaN or infinity (a degenerate camera): never indexed with
         if _outcode(ax, ay, az, aw) & _outcode(bx, by, bz, bw):
             continue
         t0 = 0.0
@@ -59,7 +64,14 @@ def project_lines(edges, edraw, clip, G, width, height, pull_w, pull_c, seg, val
             seg[e, 3 * side] = (x * iw + 1.0) * hw
             seg[e, 3 * side + 1] = (1.0 - y * iw) * hh
             seg[e, 3 * side + 2] = z * iw - pull_w * iw - pull_c
-        valid[e] = 1
+        ok = True
+        for k in range(6):
+            v = seg[e, k]
+            if k % 3 == 2:
+                ok = ok and np.isfinite(v)
+            else:  # a pixel coordinate: within the guard band's 2^19 pixels (NaN is not)
+                ok = ok and abs(v) < 1e12
+        valid[e] = 1 if ok else 0
 
 
 @njit(**_OPTS)

@@ -104,9 +104,12 @@ def _outcode(x, y, z, w):
 
 @njit(inline="always")
 def _inside_clip(x, y, z, w, G):
-    """In front of the near plane and inside the guard band: safe to project."""
+    """In front of the near plane and inside the guard band: safe to project (never
+    for a coordinate that is not finite: such a vertex's faces go to clip_faces, which
+    drops them)."""
     gw = G * w
-    return z >= -w and x <= gw and x >= -gw and y <= gw and y >= -gw
+    return z >= -w and x <= gw and x >= -gw and y <= gw and y >= -gw and \
+        np.isfinite(gw) and np.isfinite(x) and np.isfinite(y) and np.isfinite(z)
 
 
 @njit(inline="always")
@@ -321,12 +324,16 @@ def clip_faces(todo, faces, fmat, mkind, moffset, clip, G, width, height, S, cul
     n = 0
     for k in range(todo.shape[0]):
         f = todo[k]
+        finite = True
         for c in range(3):
             i = faces[f, c]
             for j in range(4):
                 pv[c, j] = clip[i, j]
+                finite = finite and np.isfinite(pv[c, j])
             for j in range(3):
                 pv[c, 4 + j] = 1.0 if j == c else 0.0
+        if not finite:  # NaN or infinity (a degenerate camera): the face is not drawn
+            continue
         m = 3
         for p in range(5):
             if m < 3:
