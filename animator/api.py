@@ -12,6 +12,8 @@ storyboard).
 from __future__ import annotations
 
 import os
+import re
+import weakref
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -47,8 +49,49 @@ def default_output(storyboard: Storyboard) -> Path:
     return Path(storyboard.output.file or f"renders/{storyboard.name}.mp4")
 
 
-def check_output(storyboard: Storyboard, out_path: str | os.PathLike | None = None) -> Path:
-    """The output path, once its format can be written at the storyboard's size.
+#: An address with a scheme (`tcp://...`, `file:...`, `pipe:1`); one letter is a drive.
+_URL = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]+:")
+
+
+def _same_file(a: Path, b: str | os.PathLike) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # one of them does not exist
+        return False
+
+
+def target_problem(storyboard: Storyboard, path: str | os.PathLike, *,
+                   folder: bool = False, beside: str = "") -> str | None:
+    """Why animator must not write `path` for this storyboard, or None: it is a URL
+    (ffmpeg would open it), its name is too long (with `beside`, the suffix of a file
+    written next to it), it is the storyboard itself or a file the storyboard reads,
+    or it exists and is not a regular file (a device, a pipe, a socket; `folder`: a
+    folder is what is written there)."""
+    from animator.output.files import name_problem
+
+    text = os.fspath(path)
+    path = Path(path)
+    if _URL.match(text):
+        return (f"'{text}' is a URL; animator writes files, never to an address: give a "
+                "file path")
+    problem = name_problem(path, beside)
+    if problem:
+        return problem
+    for source in (storyboard.path, *storyboard.files):
+        if _same_file(path, source):
+            what = "the storyboard itself" if source == storyboard.path else \
+                f"a file the storyboard reads ({source})"
+            return f"'{text}' is {what}: writing there would destroy it; choose another name"
+    if path.exists() and not path.is_file() and not (folder and path.is_dir()):
+        kind = "a folder" if path.is_dir() else "not a regular file (a device, a pipe or a socket)"
+        return f"cannot write '{text}': it is {kind}; give a file name"
+    return None
+
+
+def check_output(storyboard: Storyboard, out_path: str | os.PathLike | None = None, *,
+                 manifest: bool = False) -> Path:
+    """The output path, once its format can be written at the storyboard's size and it
+    is safe to write (target_problem; with `manifest`, OUTPUT.frames.sha256 too).
 
     A problem with `-o` is the command line's (UsageError); one with output.file or
     output.size is the storyboard's, at its line (StoryboardError).
@@ -56,7 +99,10 @@ def check_output(storyboard: Storyboard, out_path: str | os.PathLike | None = No
     from animator.output.video import format_problem, size_problem
 
     path = Path(out_path) if out_path is not None else default_output(storyboard)
-    problem = format_problem(path)
+    problem = target_problem(storyboard, out_path if out_path is not None else path,
+                             folder=path.suffix == "",
+                             beside=".frames.sha256" if manifest else "") \
+        or format_problem(path)
     if problem:
         if out_path is not None:
             raise UsageError(problem)
@@ -65,6 +111,27 @@ def check_output(storyboard: Storyboard, out_path: str | os.PathLike | None = No
     if problem:
         raise StoryboardError(problem, storyboard.where("output.size"))
     return path
+
+
+_scenes_checked: "weakref.WeakSet[Storyboard]" = weakref.WeakSet()
+
+
+def check_scene(storyboard: Storyboard) -> None:
+    """What makes rendering pointless or impossible, as a StoryboardError at its line:
+    no objects (every frame would be the background alone), or an object that reaches
+    beyond what the renderer can draw (animator.extent). Once per Storyboard."""
+    from animator.errors import Location
+    from animator.extent import check_extent
+
+    if storyboard in _scenes_checked:
+        return
+    if not storyboard.objects:
+        raise StoryboardError(
+            "the storyboard has no objects, so every frame would be the background alone; "
+            "add one under objects:, e.g. ball: {mesh: icosphere}",
+            storyboard.where("objects") or Location(storyboard.path, 1, 1))
+    check_extent(storyboard, timeline(storyboard))
+    _scenes_checked.add(storyboard)
 
 
 def frames(tl: Timeline, indices: Iterable[int]) -> Iterator[np.ndarray]:
@@ -142,7 +209,8 @@ def render_video(storyboard: Storyboard, out_path: str | os.PathLike | None = No
     from animator.output.video import VideoWriter, write_video, writer_for
     from animator.progress import Progress
 
-    path = check_output(storyboard, out_path)
+    path = check_output(storyboard, out_path, manifest=manifest)
+    check_scene(storyboard)
     tl = timeline(storyboard)
     indices = frame_range if frame_range is not None else range(tl.frame_count)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)

@@ -169,7 +169,8 @@ def test_validate_and_render_print_them_and_still_succeed(tmp_path, monkeypatch,
 
 def test_the_loaders_warnings_use_the_same_form(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    (tmp_path / "bright.yaml").write_text("materials:\n  clay: {diffuse: 1.5}\n")
+    (tmp_path / "bright.yaml").write_text("materials:\n  clay: {diffuse: 1.5}\n"
+                                          "objects:\n  b: {mesh: box, material: clay}\n")
     assert main(["validate", "bright.yaml"]) == 0
     err = capsys.readouterr().err
     assert "bright.yaml:2:19: warning: material 'clay' diffuse is 1.5" in err

@@ -6,6 +6,7 @@ file, and an earlier file at the target stays as it was.
 """
 from __future__ import annotations
 
+import hashlib
 import os
 from pathlib import Path
 from typing import Callable
@@ -15,6 +16,36 @@ import numpy as np
 from animator.errors import ExternalFailure
 
 
+#: The longest file name (in bytes) on the file systems animator writes to.
+NAME_MAX = 255
+
+
+def sibling(path: Path, prefix: str, suffix: str) -> Path:
+    """The file beside `path` named prefix + its name + suffix (a temporary file, a work
+    folder), the name shortened, with a hash of it kept, where the whole would be longer
+    than NAME_MAX bytes: an output name that fits is never refused for its helpers'."""
+    whole = f"{prefix}{path.name}{suffix}"
+    if len(whole.encode()) <= NAME_MAX:
+        return path.with_name(whole)
+    digest = hashlib.sha256(path.name.encode()).hexdigest()[:12]
+    room = NAME_MAX - len(prefix.encode()) - len(suffix.encode()) - len(digest) - 1
+    short = path.name.encode()[:max(room, 0)].decode("utf-8", "ignore")
+    return path.with_name(f"{prefix}{short}~{digest}{suffix}")
+
+
+def name_problem(path: str | os.PathLike, also: str = "") -> str | None:
+    """Why `path`'s file name cannot be written (longer than NAME_MAX bytes), or None;
+    `also`: a suffix animator adds for a file beside it (`.frames.sha256`)."""
+    name = Path(path).name
+    size = len((name + also).encode())
+    if size <= NAME_MAX:
+        return None
+    shown = name if len(name) <= 40 else name[:37] + "..."
+    added = f" with '{also}'" if also else ""
+    return (f"the file name '{shown}'{added} is {size} bytes long; file names can be at "
+            f"most {NAME_MAX}")
+
+
 def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path:
     """Call `write(temp)` for a temporary file beside `path`, then move it onto `path`.
 
@@ -22,7 +53,7 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path
     failure, Ctrl-C included, the temporary file is removed and `path` is untouched.
     """
     path = Path(path)
-    temp = path.with_name(f".{path.name}.partial-{os.getpid()}{path.suffix}")
+    temp = sibling(path, ".", f".partial-{os.getpid()}{path.suffix}")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         write(temp)
