@@ -306,13 +306,16 @@ def _animator(args: list[str], cwd: Path, **env) -> tuple[float, int | None, str
 
 
 def _ffmpeg_command(size, fps, quality: str, raw: Path, out: Path) -> list[str]:
-    """The very command VideoWriter runs, reading `raw` instead of its pipe."""
+    """The very command a chunked render's VideoWriter runs for its segments (their
+    x264 threads and parameters: output.farm._segment_writer), reading `raw` instead
+    of its pipe."""
+    from animator.output.farm import SEGMENT_THREADS
     from animator.output.video import QUALITY, VideoWriter, ffmpeg_exe
 
     stub = types.SimpleNamespace(size=tuple(size), fps=Fraction(fps),
                                  settings=QUALITY[quality], partial_path=out, quality=quality,
-                                 pix_fmt=VideoWriter.pix_fmt, threads=None, x264_params=None,
-                                 force_key_frames=None, muxer=None)
+                                 pix_fmt=VideoWriter.pix_fmt, threads=SEGMENT_THREADS,
+                                 x264_params="open-gop=0")
     command = VideoWriter._command(stub, ffmpeg_exe())
     command[command.index("-i") + 1] = str(raw)
     return command

@@ -210,8 +210,8 @@ def test_a_resume_without_a_manifest_keeps_every_finished_chunk(board, tmp_path,
 
 
 @pytest.mark.video
-def test_a_render_in_this_process_runs_one_encoder_for_all_its_chunks(board, tmp_path,
-                                                                     monkeypatch, reference):
+def test_a_render_in_this_process_encodes_each_chunk_with_an_encoder_of_its_own(
+        board, tmp_path, monkeypatch, reference):
     from animator.output import video
 
     started = []
@@ -225,7 +225,8 @@ def test_a_render_in_this_process_runs_one_encoder_for_all_its_chunks(board, tmp
     out = tmp_path / "one.mp4"
     assert main(["render", str(board), "-o", str(out), "--workers", "1", *CHUNK,
                  "--manifest", "-q"]) == 0
-    assert len(started) == 1  # not one per chunk: the encoder never waits for a new one
+    # a fresh encoder per chunk, so a segment's bytes depend on its chunk alone
+    assert started == [f"chunk-{i:04d}.mp4" for i in range(CHUNKS)]
     assert manifest(out) == reference
 
 
@@ -264,7 +265,9 @@ def test_the_frame_count_read_from_a_segment_is_the_decoded_count(timeline, sour
     encoding = farm.Encoding(size=(64, 48), fps=timeline.fps, quality="good")
     segment = tmp_path / "seg.mp4"
     farm.render_segment(source, farm.Chunk(0, 3, 10), encoding, segment)
-    assert farm._mp4_frame_count(segment) == count_frames(segment) == 7
+    from animator.output.video import mp4_frame_count
+
+    assert mp4_frame_count(segment) == count_frames(segment) == 7
 
 
 @pytest.mark.video
@@ -376,3 +379,326 @@ def test_a_local_worker_dying_keeps_the_finished_segments_for_the_next_run(
     assert not out.exists() and len(work_folders(tmp_path, "out.mp4")) == 1
     assert main(args) == 0
     assert manifest(out) == reference
+
+
+# -- what a fuzz campaign found (issue 19) -----------------------------------------------
+
+def sha256(path: Path) -> str:
+    import hashlib
+
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _command(board, out, *extra) -> list[str]:
+    return [sys.executable, "-m", "animator", "render", str(board), "-o", str(out), *CHUNK,
+            "-q", *extra]
+
+
+def _env(**extra) -> dict:
+    return {**os.environ, "PYTHONPATH": str(ROOT), **extra}
+
+
+def _wait_for(condition, proc, what: str, limit: float = 180) -> None:
+    deadline = time.monotonic() + limit  # a first run may compile the kernels
+    while not condition():
+        assert proc.poll() is None, f"the render ended before {what}"
+        assert time.monotonic() < deadline, f"no {what} in {limit} s"
+        time.sleep(0.01)
+
+
+def _segments(folder: Path, name: str) -> list[Path]:
+    return sorted(folder.glob(f".{name}.chunks-*/chunk-*.mp4"))
+
+
+def _children() -> dict[int, list[int]]:
+    children: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                stat = Path(f"/proc/{entry}/stat").read_text()
+            except OSError:
+                continue
+            children.setdefault(int(stat.rsplit(")", 1)[1].split()[1]), []).append(int(entry))
+    return children
+
+
+def descendants(pid: int) -> set[int]:
+    """Every process below `pid` now (its workers, their encoders, ...)."""
+    children, found, todo = _children(), set(), [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            found.add(child)
+            todo.append(child)
+    return found
+
+
+def running(pids: set[int]) -> set[int]:
+    """Those of `pids` still running (not gone, not a zombie waiting to be reaped)."""
+    alive = set()
+    for pid in pids:
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if state != "Z":
+            alive.add(pid)
+    return alive
+
+
+def _all_gone(pids: set[int], limit: float = 15) -> set[int]:
+    deadline = time.monotonic() + limit
+    while running(pids) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return running(pids)
+
+
+def _workers_of(pid: int) -> list[int]:
+    found = []
+    for child in _children().get(pid, []):
+        try:
+            line = Path(f"/proc/{child}/cmdline").read_bytes()
+        except OSError:
+            continue
+        if b"spawn_main" in line:
+            found.append(child)
+    return found
+
+
+def _sigint_held_or_ignored(pid: int) -> bool | None:
+    """Whether process `pid` has SIGINT blocked or ignored (None: it has gone)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return None
+    masks = {line.split(":")[0]: int(line.split(":")[1], 16) for line in status.splitlines()
+             if line.startswith(("SigBlk:", "SigIgn:"))}
+    bit = 1 << (signal.SIGINT - 1)
+    return bool((masks["SigBlk"] | masks["SigIgn"]) & bit)
+
+
+@pytest.fixture
+def uninterrupted(board, tmp_path):
+    """The MP4 of an uninterrupted render in this process, and its sha256."""
+    out = tmp_path / "ref.mp4"
+    assert main(["render", str(board), "-o", str(out), "--workers", "1", *CHUNK, "-q"]) == 0
+    return sha256(out)
+
+
+@pytest.mark.video
+def test_a_resumed_render_is_byte_identical_whatever_the_interruption_and_the_workers(
+        board, tmp_path, uninterrupted, monkeypatch):
+    found = {}
+    # killed (SIGKILL) in this process's render after its first segment, resumed here
+    out = tmp_path / "killed.mp4"
+    proc = subprocess.Popen(_command(board, out, "--workers", "1"), cwd=tmp_path,
+                            env=_env(**{farm._PAUSE_HOOK: "0.3"}))
+    try:
+        _wait_for(lambda: _segments(tmp_path, out.name), proc, "a first segment")
+        time.sleep(0.4)
+    finally:
+        proc.kill()
+        proc.wait()
+    kept = len(_segments(tmp_path, out.name))
+    assert 1 <= kept < CHUNKS
+    assert main(["render", str(board), "-o", str(out), *CHUNK, "-q"]) == 0
+    found["killed, resumed here"] = sha256(out)
+    # a worker of two dying at chunk 3, resumed on two workers
+    out = tmp_path / "died.mp4"
+    monkeypatch.setenv(farm._DIE_HOOK, f"3:{tmp_path / 'died'}")
+    assert main(["render", str(board), "-o", str(out), "--workers", "2", *CHUNK, "-q"]) == 3
+    monkeypatch.delenv(farm._DIE_HOOK)
+    assert main(["render", str(board), "-o", str(out), "--workers", "2", *CHUNK, "-q"]) == 0
+    found["a worker died, resumed on 2"] = sha256(out)
+    # every segment rendered, the join interrupted, a third of them removed, resumed here
+    out = tmp_path / "parts.mp4"
+    work = _interrupted(board, out, monkeypatch)
+    for i in (0, 4, 7):
+        (work / f"chunk-{i:04d}.mp4").unlink()
+    assert main(["render", str(board), "-o", str(out), *CHUNK, "-q"]) == 0
+    found["segments removed, resumed here"] = sha256(out)
+    # on two workers from the start
+    out = tmp_path / "two.mp4"
+    assert main(["render", str(board), "-o", str(out), "--workers", "2", *CHUNK, "-q"]) == 0
+    found["2 workers"] = sha256(out)
+    assert found == {what: uninterrupted for what in found}
+
+
+@pytest.mark.video
+@pytest.mark.parametrize("when, how", [("starting", "Ctrl-C"), ("rendering", "Ctrl-C"),
+                                       ("rendering", "SIGTERM")])
+def test_stopping_a_render_on_workers_stops_every_process_it_started(board, tmp_path, when,
+                                                                     how):
+    out = tmp_path / "out.mp4"
+    proc = subprocess.Popen(_command(board, out, "--workers", "2"), cwd=tmp_path,
+                            env=_env(**{farm._PAUSE_HOOK: "0.5"}), start_new_session=True,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        if when == "starting":  # the first worker is on its way up
+            _wait_for(lambda: _workers_of(proc.pid), proc, "a worker", limit=60)
+            worker = _workers_of(proc.pid)[0]
+            for _ in range(20):  # from its start on, a Ctrl-C can never reach it
+                assert _sigint_held_or_ignored(worker) in (True, None)
+                time.sleep(0.01)
+        else:
+            _wait_for(lambda: _segments(tmp_path, out.name), proc, "a first segment")
+        below = descendants(proc.pid)
+        if how == "Ctrl-C":  # as a terminal sends it: to the whole process group
+            os.killpg(proc.pid, signal.SIGINT)
+        else:
+            proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 130
+    said = "stopped (SIGTERM)" if how == "SIGTERM" else "interrupted"
+    assert err == f"animator: {said}; earlier output left as it was\n"
+    assert _all_gone(below) == set()
+    assert not out.exists()
+    assert not list(tmp_path.glob(".out.mp4.chunks-*/.*partial-*"))
+
+
+@pytest.mark.video
+def test_workers_die_with_a_killed_render(board, tmp_path):
+    out = tmp_path / "out.mp4"
+    proc = subprocess.Popen(_command(board, out, "--workers", "2"), cwd=tmp_path,
+                            env=_env(**{farm._PAUSE_HOOK: "0.5"}), start_new_session=True)
+    try:
+        _wait_for(lambda: _segments(tmp_path, out.name), proc, "a first segment")
+        below = descendants(proc.pid)
+        assert len(_workers_of(proc.pid)) == 2
+        proc.kill()  # no time to stop anything
+        proc.wait()
+        assert _all_gone(below) == set()
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
+@pytest.mark.video
+def test_a_worker_killed_midway_ends_the_render_with_exit_3_and_nothing_left_running(
+        board, tmp_path, uninterrupted):
+    out = tmp_path / "out.mp4"
+    proc = subprocess.Popen(_command(board, out, "--workers", "2"), cwd=tmp_path,
+                            env=_env(**{farm._PAUSE_HOOK: "0.5"}), start_new_session=True,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        _wait_for(lambda: len(_segments(tmp_path, out.name)) >= 2, proc, "two segments")
+        below = descendants(proc.pid)
+        os.kill(_workers_of(proc.pid)[0], signal.SIGKILL)
+        _, err = proc.communicate(timeout=60)  # it hung here before
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 3
+    assert err == ("animator: a worker process died; the segments finished so far are kept: "
+                   "run the same command again to resume\n")
+    assert _all_gone(below) == set()
+    assert main(["render", str(board), "-o", str(out), "--workers", "2", *CHUNK, "-q"]) == 0
+    assert sha256(out) == uninterrupted
+
+
+@pytest.mark.video
+def test_a_second_render_of_the_same_output_stops_at_once_naming_the_first(board, tmp_path,
+                                                                           calls, capsys):
+    import socket
+
+    out = tmp_path / "out.mp4"
+    first = subprocess.Popen(_command(board, out, "--workers", "1"), cwd=tmp_path,
+                             env=_env(**{farm._PAUSE_HOOK: "0.5"}))
+    try:
+        _wait_for(lambda: list(tmp_path.glob(".out.mp4.chunks-*/plan.json")), first,
+                  "a work folder")
+        [work] = work_folders(tmp_path, "out.mp4")
+        rendered, _ = calls
+        assert main(["render", str(board), "-o", str(out), "--workers", "1", *CHUNK, "-q"]) == 3
+        assert rendered == []  # not a frame
+        assert capsys.readouterr().err == (
+            f"animator: another render is writing {out} (process {first.pid} on "
+            f"{socket.gethostname()} holds {work / 'lock'}); let it finish or stop it, then "
+            "run this again\n")
+        assert first.wait(timeout=120) == 0  # the first one was not disturbed
+    finally:
+        if first.poll() is None:
+            first.kill()
+            first.wait()
+    assert count_frames(out) == FRAMES
+
+
+def _reaped() -> int:
+    proc = subprocess.Popen(["true"])
+    proc.wait()
+    return proc.pid
+
+
+@pytest.mark.video
+@pytest.mark.parametrize("flock", [True, False])
+def test_a_lock_left_by_a_dead_render_is_taken_over(board, tmp_path, monkeypatch, flock):
+    import json
+    import socket
+
+    out = tmp_path / "out.mp4"
+    work = _interrupted(board, out, monkeypatch)
+    (work / "lock").write_text(json.dumps({"pid": _reaped(), "host": socket.gethostname()}))
+    if not flock:  # a file system without flock: the pid inside decides
+        import fcntl
+
+        def no_flock(*args):
+            raise OSError(37, "No locks available")
+
+        monkeypatch.setattr(fcntl, "flock", no_flock)
+    assert main(["render", str(board), "-o", str(out), *CHUNK, "-q"]) == 0
+    assert count_frames(out) == FRAMES
+
+
+def test_without_flock_a_lock_of_a_live_process_on_this_host_holds(tmp_path, monkeypatch):
+    import fcntl
+    import json
+    import socket
+
+    def no_flock(*args):
+        raise OSError(37, "No locks available")
+
+    monkeypatch.setattr(fcntl, "flock", no_flock)
+    sleeper = subprocess.Popen(["sleep", "30"])
+    try:
+        (tmp_path / "lock").write_text(json.dumps({"pid": sleeper.pid,
+                                                   "host": socket.gethostname()}))
+        with pytest.raises(ExternalFailure, match=f"process {sleeper.pid} on"):
+            farm._lock(tmp_path, tmp_path / "out.mp4")
+    finally:
+        sleeper.kill()
+        sleeper.wait()
+    os.close(farm._lock(tmp_path, tmp_path / "out.mp4"))  # dead now: taken over
+    assert json.loads((tmp_path / "lock").read_text())["pid"] == os.getpid()
+
+
+def test_a_full_disk_leaves_no_work_folder_behind(board, tmp_path, monkeypatch, capsys):
+    from animator.output import files
+
+    real = files.atomic_write
+
+    def full(path, write):
+        if Path(path).name == "plan.json":
+            raise ExternalFailure(f"could not write {path}: No space left on device")
+        return real(path, write)
+
+    monkeypatch.setattr(files, "atomic_write", full)
+    out = tmp_path / "out.mp4"
+    assert main(["render", str(board), "-o", str(out), *CHUNK, "-q"]) == 3
+    assert "No space left on device" in capsys.readouterr().err
+    assert work_folders(tmp_path, "out.mp4") == []
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["b.yaml"]
+
+
+def test_a_long_output_name_gets_a_work_folder_whose_name_fits():
+    out = Path("renders") / ("x" * 251 + ".mp4")
+    work = farm.work_folder(out, "0123456789abcdef" * 4)
+    assert len(work.name.encode()) == 255 and work.name.endswith(".chunks-0123456789abcdef")
+    assert work.parent == out.parent and work.name.startswith(".xxx")
+    other = farm.work_folder(Path("renders") / ("x" * 250 + "y.mp4"), "0123456789abcdef" * 4)
+    assert other.name != work.name  # the full name's hash tells them apart

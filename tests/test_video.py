@@ -562,13 +562,15 @@ def test_progress_draws_bar_rate_and_eta():
     clock = FakeClock()
     stream = io.StringIO()
     progress = Progress(301, enabled=True, stream=stream, clock=clock)
+    clock.now += 0.5
+    progress.update(1)  # the first frame: its time (start-up, compiling) is not counted
     clock.now += 2.0
-    progress.update(120)
-    text = stream.getvalue()
-    assert text.startswith("\r")
+    progress.update(119)
+    text = stream.getvalue().rsplit("\r", 1)[-1]
+    assert stream.getvalue().startswith("\r")
     assert "120/301 frames" in text
-    assert "60.0 fps" in text
-    assert "ETA 0:04" in text  # 181 frames at 60 fps: 3.02 s, rounded up
+    assert "59.5 fps" in text  # 119 frames in 2 s
+    assert "ETA 0:04" in text  # 181 frames at 59.5 fps: 3.04 s, rounded up
     assert "[" + "#" * 7 + "." * 13 + "]" in text  # 120/301 of 20 cells
     progress.close()
     assert stream.getvalue().endswith("\n")
@@ -607,3 +609,94 @@ def test_progress_defaults_to_stderr(capsys):
     progress.update()
     progress.close()
     assert "1/1 frames" in capsys.readouterr().err
+
+
+
+# ---------------------------------------------------------------- what a fuzz campaign found (issue 19)
+
+def test_the_eta_counts_only_the_frames_after_the_first():
+    # a first run: a minute of compiling inside the first frame, then 8 frames a second
+    clock = FakeClock()
+    progress = Progress(301, enabled=True, stream=io.StringIO(), clock=clock)
+    assert progress.line().endswith("-- fps  ETA estimating")
+    clock.now += 60.0
+    progress.update()
+    assert progress.line().endswith("1/301 frames  -- fps  ETA estimating")
+    for _ in range(10):
+        clock.now += 0.125
+        progress.update()
+    # 290 frames at 8 a second; counting the minute it would say 0.18 fps, ETA 27:..
+    assert progress.line().endswith("11/301 frames  8.0 fps  ETA 0:37")
+    # a resumed render: its first update is the chunks already there
+    clock = FakeClock()
+    progress = Progress(300, enabled=True, stream=io.StringIO(), clock=clock)
+    progress.update(200)
+    assert progress.line().endswith("ETA estimating")
+    clock.now += 5.0
+    progress.update(50)
+    assert progress.line().endswith("250/300 frames  10.0 fps  ETA 0:05")
+
+
+def _ffmpeg_commands(monkeypatch) -> list[list[str]]:
+    """Every command line animator hands ffmpeg from now on (Popen and run, in every
+    module that starts it)."""
+    seen: list[list[str]] = []
+    real_popen = subprocess.Popen
+
+    class Spy(real_popen):
+        def __init__(self, args, *a, **k):
+            if isinstance(args, (list, tuple)) and args and "ffmpeg" in os.path.basename(
+                    str(args[0])):
+                seen.append([str(x) for x in args])
+            super().__init__(args, *a, **k)
+
+    monkeypatch.setattr(subprocess, "Popen", Spy)  # subprocess.run starts a Popen too
+    return seen
+
+
+def _paths_in(command: list[str]) -> list[str]:
+    """The arguments that name files: after -i, the output (the last), and a list's."""
+    found = [command[i + 1] for i, a in enumerate(command[:-1]) if a == "-i"]
+    if command[-1] != "-":
+        found.append(command[-1])
+    return found
+
+
+@pytest.mark.video
+@pytest.mark.parametrize("name", ["out.mp4", "out.gif", "out.webm"])
+def test_every_file_handed_to_ffmpeg_is_a_file_url_of_an_absolute_path(tmp_path, monkeypatch,
+                                                                       name):
+    from builders import small_board
+
+    from animator.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "b.yaml").write_text(small_board())
+    seen = _ffmpeg_commands(monkeypatch)
+    assert main(["render", "b.yaml", "-o", name, "-q", "--chunk-frames", "4"]) == 0
+    assert seen
+    for command in seen:
+        for path in _paths_in(command):
+            assert path == "-" or path.startswith(f"file:{tmp_path}/"), command
+    if name.endswith(".mp4"):
+        join = next(c for c in seen if "concat" in c)
+        assert join[join.index("-protocol_whitelist") + 1] == "file,pipe"
+        assert join.index("-protocol_whitelist") < join.index("-i")
+
+
+@pytest.mark.video
+def test_a_name_that_reads_as_a_protocol_is_written_as_a_local_file(tmp_path, monkeypatch):
+    import socket
+
+    monkeypatch.chdir(tmp_path)
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen(1)
+        server.settimeout(0.5)
+        port = server.getsockname()[1]
+        target = Path(f"tcp:/127.0.0.1:{port}/x.mp4")  # what Path makes of tcp://...
+        frames = [np.full((48, 64, 3), 40 * i, np.uint8) for i in range(3)]
+        write_video(frames, target, size=(64, 48), fps=10, expected_frames=3)
+        with pytest.raises(socket.timeout):
+            server.accept()  # ffmpeg never connected
+    assert count_frames(tmp_path / target) == 3

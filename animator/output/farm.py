@@ -2,12 +2,15 @@
 
 An MP4 render is cut into chunks of consecutive frames (:func:`plan_chunks`; the plan
 depends only on the frames rendered and the chunk length, never on the worker count).
-Each chunk is rendered and encoded to its own H.264 segment with the same encoder
-settings (closed GOPs, every segment starting on an IDR frame); the segments are then
-joined losslessly by ffmpeg's concat demuxer with stream copy, after checking that their
-stream parameters (codec, profile, level, pixel format, colour, size, frame rate, time
-base, and the SPS/PPS bytes themselves) agree, and the joined file must decode to exactly
-the expected frame count before it replaces the target.
+Each chunk is rendered and encoded to its own H.264 segment by an encoder of its own,
+started fresh, with the same settings everywhere (:func:`_segment_writer`: one x264
+thread, closed GOPs), so a segment's bytes depend only on its chunk's frames: a render
+resumed after any interruption, on any number of workers, is byte for byte the
+uninterrupted one. The segments are then joined losslessly by ffmpeg's concat demuxer
+with stream copy, after checking that their stream parameters (codec, profile, level,
+pixel format, colour, size, frame rate, time base, and the SPS/PPS bytes themselves)
+agree, and the joined file must decode to exactly the expected frame count before it
+replaces the target.
 
 Resume: the segments live in a work folder beside the output,
 ``.NAME.chunks-HASH``, where HASH (:func:`render_key`) covers everything that decides
@@ -18,18 +21,22 @@ is written under a temporary name and renamed only when it is complete (with the
 SHA-256 of each of its raw frames beside it, ``chunk-NNNN.sha256``, written first;
 NO_DIGEST lines when the render writes no manifest), so
 a later render with the same HASH renders only the chunks that are missing. A changed
-storyboard has another HASH and never sees the old segments. ``fresh=True`` removes the
+storyboard has another HASH and never sees the old segments. ``fresh=True`` empties the
 work folder first. The work folder is removed after a successful join (and after a
-failure that left no finished segment).
+failure that left no finished segment). While a render runs it holds the folder's
+``lock`` (an flock, with its pid and host written inside): a second render of the
+same frames to the same output stops at once (ExternalFailure) naming the first.
 
 Executors (:func:`render_chunked`): in this process, the default (kernels on every
-core; one ffmpeg per run of consecutive missing chunks, whose segment muxer writes one
-segment per chunk: :func:`_render_run`); local worker processes (``workers=N``:
-numba's threads set to 1 in each, x264's threads to cores // N, so kernels and
-encoders do not oversubscribe the cores; an encoder per chunk); or a Dask distributed
-scheduler (``scheduler=ADDRESS``: one thread per worker process; a worker gets the
-pickled Timeline and its chunk, and sends the segment back as bytes; a chunk whose
-worker dies is run again on another worker).
+core; each chunk's encoder is started while the chunk before renders, frames reach it
+from a thread of their own, and a finished chunk's encoder is ended, checked and
+named on another thread while the next chunk renders: :func:`_render_here`); local
+worker processes (``workers=N``: numba's threads set to 1 in each; Ctrl-C, SIGTERM or
+a dead worker stop them all, their encoders with them, and a worker dies with its
+parent: :func:`_render_local`); or a Dask distributed scheduler
+(``scheduler=ADDRESS``: one thread per worker process; a worker gets the pickled
+Timeline and its chunk, and sends the segment back as bytes; a chunk whose worker
+dies is run again on another worker).
 
 A worker needs nothing but a FrameSource (api.TimelineFrames: the compiled Timeline,
 plain data that pickles, and how to draw its frames) and a Chunk. This module renders
@@ -41,9 +48,14 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import queue
 import shutil
+import signal
+import socket
 import subprocess
+import sys
 import tempfile
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 from fractions import Fraction
@@ -84,6 +96,12 @@ __all__ = [
 #: that an interruption loses little and two workers share a 10 s render evenly; long
 #: enough that each segment's first (IDR) frame costs little.
 CHUNK_FRAMES = 48
+
+#: x264's threads for every segment, whoever encodes it: x264's output depends on its
+#: thread count, so one number everywhere keeps segments byte-identical across
+#: executors, worker counts and machines. One thread: several chunks' encoders run
+#: side by side instead (the one finishing, the one being fed, the next one starting).
+SEGMENT_THREADS = 1
 
 #: How many times Dask runs a chunk again after an exception in it (a worker dying is
 #: handled by the scheduler itself: the chunk goes to another worker).
@@ -183,9 +201,11 @@ def render_key(identity: Iterable[tuple[str, bytes | str]], encoding: Encoding,
 
 
 def work_folder(out_path: str | os.PathLike, key: str) -> Path:
-    """The work folder of the render with this key, beside its output."""
-    out = Path(out_path)
-    return out.with_name(f".{out.name}.chunks-{key[:16]}")
+    """The work folder of the render with this key, beside its output (its name
+    shortened where a long output name would not leave room: files.sibling)."""
+    from animator.output.files import sibling
+
+    return sibling(Path(out_path), ".", f".chunks-{key[:16]}")
 
 
 def manifest_path(out_path: str | os.PathLike) -> Path:
@@ -204,13 +224,14 @@ def write_manifest(out_path: str | os.PathLike, digests: Iterable[tuple[int, str
 
 # -- one chunk -------------------------------------------------------------------------
 
-def _segment_writer(path: Path, encoding: Encoding, frames: int, x264_threads: int):
-    """The MP4 writer with the segment's settings: closed GOPs, bounded threads."""
+def _segment_writer(path: Path, encoding: Encoding, frames: int):
+    """A fresh encoder for one segment, with the settings every segment shares (closed
+    GOPs, SEGMENT_THREADS), counted from its index when done (the join decodes it)."""
     from animator.output.video import VideoWriter
 
     return VideoWriter(path, size=encoding.size, fps=encoding.fps, quality=encoding.quality,
-                       expected_frames=frames, threads=x264_threads,
-                       x264_params="open-gop=0")
+                       expected_frames=frames, threads=SEGMENT_THREADS,
+                       x264_params="open-gop=0", verify="count")
 
 
 def _test_hook(chunk: Chunk) -> None:
@@ -229,22 +250,25 @@ def _test_hook(chunk: Chunk) -> None:
 
 
 def render_segment(source: FrameSource, chunk: Chunk, encoding: Encoding, segment: Path,
-                   *, x264_threads: int = 1, hash_frames: bool = True,
+                   *, hash_frames: bool = True,
                    progress: Callable[[int], None] | None = None) -> list[str]:
     """Render ``chunk`` to the H.264 segment ``segment`` and its frames' digests beside it.
 
     The digests (``.sha256``; NO_DIGEST lines unless ``hash_frames``) are written
-    first; the segment takes its name only when it is complete and decodes to the
-    chunk's frame count. Returns the digests.
+    first; the segment takes its name only when it is complete and holds the chunk's
+    frame count. Returns the digests.
     """
+    from animator.output.video import FrameFeeder
+
     _test_hook(chunk)
     digests = []
-    with _segment_writer(segment, encoding, len(chunk.frames), x264_threads) as writer:
-        for frame in source.frames(chunk.frames):
-            writer.write(frame)
-            digests.append(frame_digest(frame) if hash_frames else NO_DIGEST)
-            if progress is not None:
-                progress(1)
+    with _segment_writer(segment, encoding, len(chunk.frames)) as writer:
+        with FrameFeeder(writer) as feeder:  # the next frame renders while this one is sent
+            for frame in source.frames(chunk.frames):
+                feeder.put(frame)
+                digests.append(frame_digest(frame) if hash_frames else NO_DIGEST)
+                if progress is not None:
+                    progress(1)
         _write_digests(segment, digests)
     return digests
 
@@ -253,119 +277,234 @@ def render_segment_bytes(source: FrameSource, chunk: Chunk, encoding: Encoding,
                          hash_frames: bool = True) -> tuple[int, bytes, list[str]]:
     """For a remote worker: the chunk's segment as bytes, and its frames' digests.
 
-    One thread: numba's kernels and x264 each use one (a Dask worker process runs one
-    task at a time with ``--nthreads 1``).
+    numba's kernels use one thread (a Dask worker process runs one task at a time with
+    ``--nthreads 1``), as x264 does in every segment.
     """
     import numba
 
     numba.set_num_threads(1)
     with tempfile.TemporaryDirectory(prefix="animator-chunk-") as tmp:
         segment = Path(tmp) / f"{chunk.name}.mp4"
-        digests = render_segment(source, chunk, encoding, segment, x264_threads=1,
-                                 hash_frames=hash_frames)
+        digests = render_segment(source, chunk, encoding, segment, hash_frames=hash_frames)
         return chunk.index, segment.read_bytes(), digests
 
 
-# -- a run of chunks through one encoder (this process) ----------------------------------
+# -- the chunks in this process ----------------------------------------------------------
 
-def _stream_writer(work: Path, run: Sequence[Chunk], encoding: Encoding):
-    """One ffmpeg for a run of consecutive chunks (video.SegmentStreamWriter)."""
-    from animator.output.video import SegmentStreamWriter
-
-    return SegmentStreamWriter(
-        work / f"segments-{run[0].index:04d}.txt", size=encoding.size, fps=encoding.fps,
-        quality=encoding.quality, expected_frames=sum(len(c.frames) for c in run),
-        cuts=[c.start - run[0].start for c in run[1:]],
-        # every chunk of a run but its last has the first one's length
-        chunk_frames=len(run[0].frames), pattern=str(work / ".partial-seg-%04d.mp4"),
-        first_number=run[0].index)
+def _finish_segment(writer, chunk: Chunk, digests: list[str]) -> tuple[int, list[str]]:
+    """End a chunk's encoder: its digests beside it, then the segment under its name."""
+    _write_digests(writer.path, digests)
+    writer.close()
+    return chunk.index, digests
 
 
-def _render_run(source: FrameSource, run: Sequence[Chunk], encoding: Encoding, work: Path,
-                hash_frames: bool, progress: Callable[[int], None] | None) -> dict[int, list[str]]:
-    """Render consecutive chunks here, through one encoder, kernels on every core.
+class _SegmentFeeder:
+    """Hands frames to the chunks' encoders on a thread of its own (as video.FrameFeeder
+    does for one writer), and each chunk's encoder, once it has all its frames, to a
+    second thread that ends it, checks it and names it (_finish_segment): the renderer
+    waits for neither. An error on either thread is raised by the next put() or by
+    close()."""
 
-    The encoder never waits for a new process between chunks. Each segment ffmpeg
-    lists as complete gets its digest file, then its chunk's name; a render
-    interrupted at any point keeps those and loses only the chunk it was in."""
-    from animator.output.video import FrameFeeder
+    def __init__(self, depth: int = 2) -> None:
+        self._queue: queue.Queue = queue.Queue(maxsize=depth)
+        self._error: BaseException | None = None
+        self._stopped = False
+        self._finisher = ThreadPoolExecutor(max_workers=1, thread_name_prefix="segment-end")
+        self._finishing: list = []
+        self._thread = threading.Thread(target=self._run, name="segment-feeder", daemon=True)
+        self._thread.start()
 
-    digests: dict[int, list[str]] = {c.index: [] for c in run}
-    finished: dict[int, list[str]] = {}
+    def _run(self) -> None:
+        while True:
+            item = self._queue.get()
+            if item is None:
+                return
+            writer, frame, finish = item
+            if self._error is not None or self._stopped:
+                if finish is not None:
+                    writer.abort()  # some of its frames were dropped
+                continue
+            try:
+                if finish is None:
+                    writer.write(frame)
+                else:
+                    self._finishing.append(self._finisher.submit(_finish_segment, writer,
+                                                                 *finish))
+            except BaseException as err:  # raised in the caller's thread
+                self._error = err
 
-    def collect(writer) -> None:
-        for name in writer.completed()[len(finished):]:
-            if len(finished) == len(run):
-                raise ExternalFailure(f"ffmpeg wrote more segments than the {len(run)} "
-                                      f"chunks asked for in {work}")
-            chunk = run[len(finished)]
-            partial = work / name
-            count = _mp4_frame_count(partial)
-            if name != f".partial-seg-{chunk.index:04d}.mp4" or count != len(chunk.frames):
-                raise ExternalFailure(
-                    f"ffmpeg's segment {name} holds {count} frames where chunk "
-                    f"{chunk.index} has {len(chunk.frames)}; render again with --fresh")
-            _write_digests(_segment_path(work, chunk), digests[chunk.index])
-            os.replace(partial, _segment_path(work, chunk))
-            finished[chunk.index] = digests[chunk.index]
+    def _check(self) -> None:
+        if self._error is not None:
+            raise self._error
+        for future in self._finishing:
+            if future.done() and future.exception() is not None:
+                raise future.exception()
 
-    writer = _stream_writer(work, run, encoding)
-    with writer:
-        with FrameFeeder(writer) as feeder:  # the next frame renders while this one is sent
-            for chunk in run:
-                _test_hook(chunk)
-                for frame in source.frames(chunk.frames):
-                    feeder.put(frame)
-                    digests[chunk.index].append(frame_digest(frame) if hash_frames
-                                                else NO_DIGEST)
-                    if progress is not None:
-                        progress(1)
-                    collect(writer)
-    collect(writer)
-    if len(finished) != len(run):
-        raise ExternalFailure(f"ffmpeg finished {len(finished)} of the {len(run)} segments "
-                              f"in {work}")
-    writer.partial_path.unlink(missing_ok=True)
-    return finished
+    def put(self, writer, frame) -> None:
+        """Queue one frame for `writer` (waits while `depth` items are queued)."""
+        self._check()
+        self._queue.put((writer, frame, None))
+
+    def finish(self, writer, chunk: Chunk, digests: list[str]) -> None:
+        """`writer` has all its frames: end it and name its segment, once they are sent."""
+        self._check()
+        self._queue.put((writer, None, (chunk, digests)))
+
+    def close(self) -> dict[int, list[str]]:
+        """Wait until every segment is finished; its digests by chunk (or the error)."""
+        self._queue.put(None)
+        self._thread.join()
+        self._finisher.shutdown(wait=True)
+        if self._error is not None:
+            raise self._error
+        return dict(future.result() for future in self._finishing)
+
+    def stop(self) -> None:
+        """Drop what is queued (its encoders aborted); let the chunks already complete
+        finish, so that they are kept."""
+        self._stopped = True
+        while True:
+            try:
+                self._queue.put_nowait(None)
+                break
+            except queue.Full:
+                try:
+                    writer, _, finish = self._queue.get_nowait()
+                    if finish is not None:
+                        writer.abort()
+                except queue.Empty:
+                    pass
+        self._thread.join()
+        self._finisher.shutdown(wait=True)
 
 
-def _mp4_frame_count(path: Path) -> int:
-    """The sample count of an MP4's (only) video track, read from its stsz box."""
-    data = path.read_bytes()
-    at = data.find(b"stsz")
-    if at < 4 or len(data) < at + 16:
-        return -1
-    return int.from_bytes(data[at + 12:at + 16], "big")
+def _render_here(source: FrameSource, todo: Sequence[Chunk], encoding: Encoding, work: Path,
+                 hash_frames: bool, progress: Callable[[int], None] | None
+                 ) -> dict[int, list[str]]:
+    """Render the chunks here, kernels on every core, each through an encoder of its own.
+
+    The next chunk's encoder is started as soon as this chunk's first frame is drawn,
+    so no chunk waits for an ffmpeg to start; a render interrupted at any point keeps
+    every chunk that was complete and loses only the one it was in."""
+    feeder = _SegmentFeeder()
+    current = spare = None
+    try:
+        for n, chunk in enumerate(todo):
+            _test_hook(chunk)
+            current = spare if spare is not None else _segment_writer(
+                _segment_path(work, chunk), encoding, len(chunk.frames))
+            spare = None
+            digests: list[str] = []
+            for k, frame in enumerate(source.frames(chunk.frames)):
+                feeder.put(current, frame)
+                digests.append(frame_digest(frame) if hash_frames else NO_DIGEST)
+                if progress is not None:
+                    progress(1)
+                if k == 0 and n + 1 < len(todo):
+                    after = todo[n + 1]
+                    spare = _segment_writer(_segment_path(work, after), encoding,
+                                            len(after.frames))
+            feeder.finish(current, chunk, digests)
+            current = None
+        return feeder.close()
+    except BaseException:
+        feeder.stop()
+        for writer in (current, spare):
+            if writer is not None:
+                writer.abort()
+        raise
 
 
-def _runs(todo: Sequence[Chunk]) -> list[list[Chunk]]:
-    """The chunks to render, as runs of consecutive chunks."""
-    runs: list[list[Chunk]] = []
-    for chunk in todo:
-        if runs and runs[-1][-1].index + 1 == chunk.index:
-            runs[-1].append(chunk)
-        else:
-            runs.append([chunk])
-    return runs
-
+# -- local worker processes ---------------------------------------------------------------
 
 # Local worker processes: the frame source is sent once, when each process starts.
 _worker_source: FrameSource | None = None
 
+_STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
-def _init_local_worker(source: FrameSource) -> None:
+
+def _die_with_parent(parent: int) -> None:
+    """This process ends when the process `parent` does, even when that one is killed
+    (SIGKILL leaves it no time to stop its workers): on Linux the kernel sends SIGKILL
+    (prctl PR_SET_PDEATHSIG); elsewhere a thread watches the parent's pid."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):  # pragma: no cover - no prctl
+            pass
+    if os.getppid() != parent:  # it died before the watch began
+        os._exit(1)
+    if not sys.platform.startswith("linux"):  # pragma: no cover
+        def watch() -> None:
+            import time
+
+            while os.getppid() == parent:
+                time.sleep(0.5)
+            _stop_worker(signal.SIGTERM, None)
+
+        threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+
+
+def _stop_worker(signum, frame) -> None:
+    """A worker told to stop (SIGTERM from its parent): its encoders first, then itself.
+    Its half-written segment is the parent's to remove. Nothing is imported here (the
+    signal may arrive in the middle of an import): no video module, no encoder yet."""
+    video = sys.modules.get("animator.output.video")
+    kill = getattr(video, "kill_encoders", None)
+    if kill is not None:
+        kill()
+    os._exit(128 + signum)
+
+
+def _init_local_worker(source: FrameSource, parent: int) -> None:
     global _worker_source
     import numba
 
+    # A terminal's Ctrl-C reaches the whole process group: the parent decides what
+    # happens (it stops every worker). SIGINT and SIGTERM were blocked while this
+    # process started (_render_local), so neither has been acted on yet.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _stop_worker)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOP_SIGNALS)
+    _die_with_parent(parent)
     numba.set_num_threads(1)
     _worker_source = source
 
 
 def _local_worker_task(chunk: Chunk, encoding: Encoding, segment: str,
-                       x264_threads: int, hash_frames: bool) -> tuple[int, list[str]]:
+                       hash_frames: bool) -> tuple[int, list[str]]:
     assert _worker_source is not None
     return chunk.index, render_segment(_worker_source, chunk, encoding, Path(segment),
-                                       x264_threads=x264_threads, hash_frames=hash_frames)
+                                       hash_frames=hash_frames)
+
+
+def _stop_workers(pool) -> None:
+    """Stop a process pool's workers now: the pool told to cancel what has not started
+    (its own manager thread does it: cancelling futures from here races with it), then
+    SIGTERM to every worker (each kills its encoders and exits), SIGKILL to any still
+    there after a few seconds, and the pool's manager thread waited for."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    manager = getattr(pool, "_executor_manager_thread", None)
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        if proc.exitcode is None:
+            try:
+                proc.terminate()
+            except (OSError, ValueError, AttributeError):  # pragma: no cover
+                pass
+    for proc in procs:
+        try:
+            proc.join(5)
+            if proc.exitcode is None:
+                proc.kill()
+                proc.join(5)
+        except (OSError, ValueError, AttributeError, AssertionError):  # pragma: no cover
+            pass
+    if manager is not None:
+        manager.join(10)
 
 
 # -- the work folder ---------------------------------------------------------------------
@@ -397,17 +536,45 @@ def _write_digests(segment: Path, digests: Sequence[str]) -> None:
     atomic_write(segment.with_suffix(".sha256"), lambda temp: temp.write_text(text))
 
 
-def _open_work_folder(work: Path, key: str, chunks: Sequence[Chunk], encoding: Encoding,
-                      fresh: bool) -> None:
-    from animator.output.files import atomic_write
+def _clear(work: Path, keep: str = "lock") -> None:
+    """Empty the work folder, but for the lock it holds."""
+    for entry in work.iterdir():
+        if entry.name == keep:
+            continue
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry)
+        else:
+            entry.unlink(missing_ok=True)
 
-    if fresh and work.exists():
-        shutil.rmtree(work)
+
+def _take_work_folder(work: Path, out_path: Path) -> int:
+    """Create (or find) the work folder and lock it: the lock's file descriptor
+    (ExternalFailure if the folder cannot be made, or another render holds it)."""
+    created = not work.exists()
     try:
         work.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise ExternalFailure(f"cannot create the work folder {work}: {err.strerror or err}") \
             from None
+    try:
+        return _lock(work, out_path)
+    except ExternalFailure:
+        if created:  # made here for nothing (a full disk); empty, so rmdir will do
+            try:
+                work.rmdir()
+            except OSError:
+                pass
+        raise
+
+
+def _prepare_work_folder(work: Path, key: str, chunks: Sequence[Chunk], encoding: Encoding,
+                         fresh: bool) -> None:
+    """The locked work folder made ready: emptied if `fresh` (or if it holds another
+    plan), half-written files of an interrupted render removed, the plan written."""
+    from animator.output.files import atomic_write
+
+    if fresh:
+        _clear(work)
     for stale in work.glob(".*partial-*"):  # left by an interrupted encoder
         stale.unlink(missing_ok=True)
     plan = work / "plan.json"
@@ -420,10 +587,68 @@ def _open_work_folder(work: Path, key: str, chunks: Sequence[Chunk], encoding: E
         except (OSError, ValueError):
             stored = None
         if stored != record:  # not ours after all: start this folder again
-            shutil.rmtree(work)
-            work.mkdir(parents=True)
+            _clear(work)
     if not plan.exists():
         atomic_write(plan, lambda temp: temp.write_text(json.dumps(record, indent=1)))
+
+
+def _lock(work: Path, out_path: Path) -> int:
+    """Hold the work folder's lock (flock on ``lock``, which names this process: pid
+    and host) for as long as the descriptor returned stays open. The kernel lets go
+    when its process ends however it ends, so a lock left by a dead render is simply
+    taken. Where flock is not available, a lock file naming a live process on this host
+    counts as held, one naming a dead one is taken over."""
+    path = work / "lock"
+    me = {"pid": os.getpid(), "host": socket.gethostname()}
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as err:
+        raise ExternalFailure(f"cannot lock the work folder {work}: {err.strerror or err}") \
+            from None
+    try:
+        import fcntl
+
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = _lock_holder(path)
+        os.close(fd)
+        raise ExternalFailure(_busy(out_path, work, holder)) from None
+    except (ImportError, OSError):  # no flock here: go by the pid written inside
+        holder = _lock_holder(path)
+        if holder and holder != me and holder.get("host") == me["host"] and \
+                _alive(holder.get("pid")):
+            os.close(fd)
+            raise ExternalFailure(_busy(out_path, work, holder)) from None
+    os.ftruncate(fd, 0)
+    os.write(fd, json.dumps(me).encode())
+    return fd
+
+
+def _lock_holder(path: Path) -> dict:
+    try:
+        holder = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return {}
+    return holder if isinstance(holder, dict) else {}
+
+
+def _alive(pid) -> bool:
+    if not isinstance(pid, int) or pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _busy(out_path: Path, work: Path, holder: dict) -> str:
+    who = (f"process {holder['pid']} on {holder.get('host', 'an unknown host')}"
+           if holder.get("pid") else "another process")
+    return (f"another render is writing {out_path} ({who} holds {work / 'lock'}); let it "
+            "finish or stop it, then run this again")
 
 
 # -- joining -------------------------------------------------------------------------------
@@ -438,14 +663,19 @@ def _avcc(path: Path) -> bytes:
     return data[at - 4: at - 4 + size]
 
 
+def _concat_quoted(text: str) -> str:
+    """`text` inside single quotes in a concat list (a quote is closed, escaped, reopened)."""
+    return text.replace("'", "'\\''")
+
+
 def stream_parameters(path: str | os.PathLike) -> dict[str, str]:
     """What must agree between segments for a stream copy join: ffmpeg's description of
     the video stream (without the bit rate, which varies) and the SPS/PPS bytes."""
     import re
 
-    from animator.output.video import ffmpeg_exe
+    from animator.output.video import ffmpeg_exe, ffmpeg_path
 
-    result = subprocess.run([ffmpeg_exe(), "-hide_banner", "-nostdin", "-i", os.fspath(path)],
+    result = subprocess.run([ffmpeg_exe(), "-hide_banner", "-nostdin", "-i", ffmpeg_path(path)],
                             stdin=subprocess.DEVNULL, capture_output=True)
     lines = [line.strip() for line in result.stderr.decode("utf-8", "replace").splitlines()
              if "Video:" in line]
@@ -465,7 +695,8 @@ def join_segments(segments: Sequence[Path], out_path: Path, expected_frames: int
     Their stream parameters must agree; the joined file must decode to
     ``expected_frames``. A temporary file beside the target takes its name at the end.
     """
-    from animator.output.video import count_frames, ffmpeg_exe, last_line
+    from animator.output.video import _partial_path, count_frames, ffmpeg_exe, ffmpeg_path, \
+        last_line
 
     # one ffmpeg probe per segment, run side by side (each is mostly ffmpeg's start-up)
     with ThreadPoolExecutor(max_workers=min(len(segments), 2 * usable_cores())) as pool:
@@ -480,12 +711,15 @@ def join_segments(segments: Sequence[Path], out_path: Path, expected_frames: int
                 f"render again with --fresh")
     work = segments[0].parent
     listing = work / "concat.txt"
-    listing.write_text("".join(f"file '{s.name}'\n" for s in segments))
-    partial = out_path.with_name(f".{out_path.stem}.partial-{os.getpid()}{out_path.suffix}")
+    # each segment as a file: URL; the list may name no other protocol
+    listing.write_text("".join(f"file '{_concat_quoted(ffmpeg_path(s))}'\n"
+                               for s in segments))
+    partial = _partial_path(out_path)
     command = [ffmpeg_exe(), "-hide_banner", "-nostdin", "-loglevel", "error", "-y",
-               "-f", "concat", "-safe", "0", "-i", str(listing),
+               "-f", "concat", "-safe", "0", "-protocol_whitelist", "file,pipe",
+               "-i", ffmpeg_path(listing),
                "-map", "0:v:0", "-c", "copy", "-movflags", "+faststart",
-               "-f", "mp4", str(partial)]
+               "-f", "mp4", ffmpeg_path(partial)]
     try:
         result = subprocess.run(command, stdin=subprocess.DEVNULL, capture_output=True)
         if result.returncode != 0:
@@ -516,12 +750,29 @@ def usable_cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _render_here(source, todo, encoding, work, hash_frames,
-                 progress) -> dict[int, list[str]]:
-    done = {}
-    for run in _runs(todo):
-        done.update(_render_run(source, run, encoding, work, hash_frames, progress))
-    return done
+class _SignalsHeld:
+    """SIGINT and SIGTERM held back (blocked, not lost) in this thread while worker
+    processes are started: a started process inherits the block, so it cannot be
+    interrupted halfway through its start-up (a terminal's Ctrl-C reaches the whole
+    process group) before it has chosen to leave the signals to its parent
+    (_init_local_worker). Held ones are acted on here when the block ends.
+
+    multiprocessing's resource tracker unblocks both signals in the thread that starts
+    it, so it is started first, and `block()` blocks them again before each worker."""
+
+    def __enter__(self):
+        if os.name == "posix":
+            from multiprocessing import resource_tracker
+
+            resource_tracker.ensure_running()
+        self._old = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+        return self
+
+    def block(self) -> None:
+        signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+
+    def __exit__(self, *exc) -> None:
+        signal.pthread_sigmask(signal.SIG_SETMASK, self._old)
 
 
 def _render_local(source, todo, encoding, work, workers, hash_frames, progress) -> dict[int, list[str]]:
@@ -529,16 +780,21 @@ def _render_local(source, todo, encoding, work, workers, hash_frames, progress) 
     from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
 
-    x264_threads = max(1, usable_cores() // workers)
     by_index = {c.index: c for c in todo}
     done = {}
-    # spawn, not fork: numba's thread pool and ffmpeg's pipes do not survive a fork.
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_init_local_worker, initargs=(source,))
+    pool = None
     futures: list = []
     try:
-        futures = [pool.submit(_local_worker_task, c, encoding, str(_segment_path(work, c)),
-                               x264_threads, hash_frames) for c in todo]
+        with _SignalsHeld() as held:  # every worker starts in here (in submit)
+            # spawn, not fork: numba's thread pool and ffmpeg's pipes do not survive a fork
+            pool = ProcessPoolExecutor(max_workers=workers,
+                                       mp_context=multiprocessing.get_context("spawn"),
+                                       initializer=_init_local_worker,
+                                       initargs=(source, os.getpid()))
+            for c in todo:
+                held.block()
+                futures.append(pool.submit(_local_worker_task, c, encoding,
+                                           str(_segment_path(work, c)), hash_frames))
         pending = set(futures)
         while pending:
             finished, pending = wait(pending, return_when=FIRST_EXCEPTION)
@@ -553,11 +809,8 @@ def _render_local(source, todo, encoding, work, workers, hash_frames, progress) 
                 if progress is not None:
                     progress(len(by_index[index].frames))
     except BaseException:
-        for future in futures:
-            future.cancel()
-        for proc in multiprocessing.active_children():
-            proc.terminate()  # the pool's workers; their encoders die with their pipes
-        pool.shutdown(wait=True, cancel_futures=True)
+        if pool is not None:
+            _stop_workers(pool)
         raise
     pool.shutdown(wait=True)
     return done
@@ -614,28 +867,29 @@ def render_chunked(source: FrameSource, identity: Iterable[tuple[str, bytes | st
     """Render frames ``frames`` of ``source`` to the MP4 ``out_path`` in chunks.
 
     ``identity``: what decides the frames besides animator itself (render_key).
-    ``workers``: None or 1 renders here (kernels on every core, one encoder for each
-    run of consecutive chunks); N > 1 in N local processes. Returns ``(frame index,
+    ``workers``: None or 1 renders here (kernels on every core, an encoder per chunk,
+    overlapped); N > 1 in N local processes. Returns ``(frame index,
     sha256 of its raw frame)`` for every frame, in order; the digests are NO_DIGEST
     unless ``manifest`` (hashing every frame costs about 2 ms a 720p frame).
     """
     chunks = plan_chunks(frames, chunk_frames or CHUNK_FRAMES)
     key = render_key(identity, encoding, chunks)
     work = work_folder(out_path, key)
-    _open_work_folder(work, key, chunks, encoding, fresh)
-
+    lock = None
     digests: dict[int, list[str]] = {}
-    todo = []
-    for chunk in chunks:
-        found = _finished_digests(work, chunk, need=manifest)
-        if found is None:
-            todo.append(chunk)
-        else:
-            digests[chunk.index] = found
-            if progress is not None:
-                progress.update(len(chunk.frames))
-    step = progress.update if progress is not None else None
     try:
+        lock = _take_work_folder(work, out_path)
+        _prepare_work_folder(work, key, chunks, encoding, fresh)
+        todo = []
+        for chunk in chunks:
+            found = _finished_digests(work, chunk, need=manifest)
+            if found is None:
+                todo.append(chunk)
+            else:
+                digests[chunk.index] = found
+                if progress is not None:
+                    progress.update(len(chunk.frames))
+        step = progress.update if progress is not None else None
         if todo:
             if scheduler:
                 digests.update(_render_dask(source, todo, encoding, work, scheduler,
@@ -650,8 +904,14 @@ def render_chunked(source: FrameSource, identity: Iterable[tuple[str, bytes | st
                                                  manifest, step))
         join_segments([_segment_path(work, c) for c in chunks], out_path, len(frames))
     except BaseException:
-        if not any(_finished_digests(work, c) for c in chunks):
-            shutil.rmtree(work, ignore_errors=True)  # nothing worth keeping
+        if lock is not None:  # ours to tidy: what the encoders left half-written
+            for stale in work.glob(".*partial-*"):
+                stale.unlink(missing_ok=True)
+            if not any(_finished_digests(work, c) for c in chunks):
+                shutil.rmtree(work, ignore_errors=True)  # nothing worth keeping
         raise
+    finally:
+        if lock is not None:
+            os.close(lock)
     shutil.rmtree(work, ignore_errors=True)
     return [(i, d) for c in chunks for i, d in zip(c.frames, digests[c.index])]

@@ -47,8 +47,10 @@ if TYPE_CHECKING:
 __all__ = [
     "QUALITY",
     "SUFFIXES",
-    "SegmentStreamWriter",
     "ffmpeg_exe",
+    "ffmpeg_path",
+    "kill_encoders",
+    "mp4_frame_count",
     "last_line",
     "FrameFeeder",
     "FrameWriter",
@@ -162,8 +164,35 @@ def _check_quality(quality: str) -> X264Settings:
 
 
 def _partial_path(path: Path) -> Path:
-    """The hidden temporary file beside ``path`` that ffmpeg writes first."""
-    return path.with_name(f".{path.stem}.partial-{os.getpid()}{path.suffix}")
+    """The hidden temporary file beside ``path`` that ffmpeg writes first (its name
+    shortened where a long target's would not fit: files.sibling)."""
+    from animator.output.files import sibling
+
+    return sibling(path.with_suffix(""), ".", f".partial-{os.getpid()}{path.suffix}")
+
+
+def ffmpeg_path(path: str | os.PathLike[str]) -> str:
+    """A file as ffmpeg is told it: ``file:`` and the absolute path, so that no name
+    (``tcp://...``, ``pipe:1``, ``concat:a|b``) is ever read as another protocol."""
+    return "file:" + os.path.abspath(os.fspath(path))
+
+
+#: Every process animator runs ffmpeg in, while it runs (what a worker kills when it is
+#: told to stop: output.farm).
+_running: set[subprocess.Popen] = set()
+_running_lock = threading.Lock()
+
+
+def kill_encoders() -> None:
+    """Kill every ffmpeg this process started that is still running."""
+    with _running_lock:
+        running = list(_running)
+    for proc in running:
+        if proc.poll() is None:
+            try:
+                proc.kill()
+            except OSError:  # pragma: no cover - it has just exited
+                pass
 
 
 def _remove(path: Path) -> None:
@@ -359,16 +388,15 @@ class VideoWriter(_AllOrNothing):
         expected_frames: int,
         x264_params: str | None = None,
         threads: int | None = None,
-        force_key_frames: str | None = None,
-        muxer: list[str] | None = None,
+        verify: str = "decode",
     ) -> None:
-        """`x264_params` (e.g. "open-gop=0"), `threads` (x264's), `force_key_frames` (an
-        ffmpeg expression) and `muxer` (the output's ffmpeg options and target, in place
-        of a faststart MP4 at the temporary path) are for chunked renders (output.farm)."""
+        """`x264_params` (e.g. "open-gop=0") and `threads` (x264's) are for chunked
+        renders (output.farm), as is `verify="count"`: the finished file's frames are
+        counted from its index (the stsz box) instead of decoded, for a segment that the
+        join decodes anyway."""
         self.x264_params = x264_params
         self.threads = threads
-        self.force_key_frames = force_key_frames
-        self.muxer = muxer
+        self.verify = verify
         self.path = Path(path)
         self.size = _check_size(size)
         problem = self.size_problem(self.size)
@@ -405,10 +433,8 @@ class VideoWriter(_AllOrNothing):
             "-c:v", "libx264", "-preset", self.settings.preset, "-crf", str(self.settings.crf),
             *(["-threads", str(self.threads)] if self.threads else []),
             *(["-x264-params", self.x264_params] if self.x264_params else []),
-            *(["-force_key_frames", self.force_key_frames] if self.force_key_frames else []),
             *_MP4_TAGS,
-            *(self.muxer if self.muxer is not None else
-              ["-movflags", "+faststart", "-f", "mp4", str(self.partial_path)]),
+            "-movflags", "+faststart", "-f", "mp4", ffmpeg_path(self.partial_path),
         ]
 
     def _start(self) -> None:
@@ -446,6 +472,8 @@ class VideoWriter(_AllOrNothing):
         except OSError as err:
             _remove(self.partial_path)
             raise ExternalFailure(f"cannot start ffmpeg ({command[0]}): {err.strerror or err}") from None
+        with _running_lock:
+            _running.add(self._proc)
         # Drain stderr on a thread so a chatty ffmpeg can never fill the pipe and stall.
         # (A plain function, not a method: the thread must not keep the writer alive.)
         self._reader = threading.Thread(
@@ -513,10 +541,20 @@ class VideoWriter(_AllOrNothing):
         except OSError:
             pass  # ffmpeg died; its exit code below says why
         code = proc.wait()
+        self._forget()
         if self._reader is not None:
             self._reader.join()
         if code != 0:
             raise self._fail(f"ffmpeg failed writing {what} (exit code {code})")
+
+    def _forget(self) -> None:
+        with _running_lock:
+            _running.discard(self._proc)
+
+    def _decoded_frames(self) -> int:
+        if self.verify == "count":
+            return mp4_frame_count(self.partial_path)
+        return count_frames(self.partial_path)
 
     def close(self) -> None:
         """Finish the file, verify it, and move it onto the target (or raise)."""
@@ -525,7 +563,7 @@ class VideoWriter(_AllOrNothing):
         try:
             self.end_encoder(str(self.path))
             try:
-                decoded = count_frames(self.partial_path)
+                decoded = self._decoded_frames()
             except ExternalFailure as err:
                 self.abort()
                 raise ExternalFailure(f"the new {self.path} does not decode: {err}") from None
@@ -569,52 +607,9 @@ class VideoWriter(_AllOrNothing):
                 self._reader.join(timeout=5)
             if proc.stderr is not None:
                 proc.stderr.close()
+            self._forget()
         _remove(self.partial_path)
 
-
-
-class SegmentStreamWriter(VideoWriter):
-    """One ffmpeg for a run of consecutive chunks of a chunked MP4 render: its segment
-    muxer cuts the stream into one MP4 per chunk (`cuts`: the frame numbers, counted
-    from the run's first, where a new segment starts; each on a forced IDR frame,
-    closed GOPs), named `pattern` % number from `first_number`, and appends each
-    segment's name to the list file (the writer's temporary path) once the segment is
-    complete. `close` waits for the last segment; checking and naming the segments is
-    the caller's (output.farm)."""
-
-    def __init__(self, listing: str | os.PathLike[str], size: tuple[int, int],
-                 fps: Fraction | int, quality: str, *, expected_frames: int,
-                 cuts: list[int], chunk_frames: int, pattern: str, first_number: int,
-                 ) -> None:
-        self._listing_partial = _partial_path(Path(listing))
-        muxer = [
-            "-f", "segment", "-segment_format", "mp4", "-reset_timestamps", "1",
-            *(["-segment_frames", ",".join(map(str, cuts))] if cuts else
-              ["-segment_time", "100000000"]),
-            "-segment_list", str(self._listing_partial), "-segment_list_type", "flat",
-            "-segment_start_number", str(first_number), pattern,
-        ]
-        super().__init__(listing, size, fps, quality, expected_frames=expected_frames,
-                         x264_params="open-gop=0",
-                         force_key_frames=f"expr:eq(mod(n,{chunk_frames}),0)", muxer=muxer)
-
-    def completed(self) -> list[str]:
-        """The names of the segments ffmpeg has finished, in order."""
-        try:
-            return self.partial_path.read_text().split()
-        except OSError:
-            return []
-
-    def close(self) -> None:
-        """Wait for ffmpeg to finish the last segment (the caller checks them)."""
-        if self._finished:
-            return
-        try:
-            self.end_encoder(f"the segments of {self.path}")
-        except BaseException:
-            self.abort()
-            raise
-        self._finished = True
 
 
 class WebmSettings(NamedTuple):
@@ -692,7 +687,7 @@ class WebmWriter(VideoWriter):
             "-deadline", settings.deadline, "-cpu-used", str(settings.cpu_used),
             "-row-mt", "1",
             *_MP4_TAGS,
-            "-f", "webm", str(self.partial_path),
+            "-f", "webm", ffmpeg_path(self.partial_path),
         ]
 
 
@@ -742,7 +737,7 @@ class GifWriter(VideoWriter):
             "-i", "-",
             "-filter_complex", graph,
             "-loop", "0",  # forever
-            "-f", "gif", str(self.partial_path),
+            "-f", "gif", ffmpeg_path(self.partial_path),
         ]
 
 
@@ -821,7 +816,9 @@ class PngSequenceWriter(_AllOrNothing):
         self.first_frame = int(first_frame)
         self.digits = max(4, len(str(self.first_frame + self.expected_frames - 1)))
         self.frames_written = 0
-        self.partial_path = self.path.with_name(f".{self.path.name}.partial-{os.getpid()}")
+        from animator.output.files import sibling
+
+        self.partial_path = sibling(self.path, ".", f".partial-{os.getpid()}")
         self._shape = (self.size[1], self.size[0], 3)
         self._finished = False
         try:
@@ -893,7 +890,9 @@ class PngSequenceWriter(_AllOrNothing):
             problem = png_folder_problem(self.path)  # it may have changed meanwhile
             if problem:
                 raise ExternalFailure(problem)
-            old = self.path.with_name(f".{self.path.name}.old-{os.getpid()}")
+            from animator.output.files import sibling
+
+            old = sibling(self.path, ".", f".old-{os.getpid()}")
             try:
                 if self.path.exists():
                     os.replace(self.path, old)
@@ -1013,6 +1012,16 @@ def write_video(
                 progress.update()
 
 
+def mp4_frame_count(path: str | os.PathLike[str]) -> int:
+    """The sample count of an MP4's (only) video track, read from its stsz box (-1 if it
+    has none: not a finished MP4)."""
+    data = Path(path).read_bytes()
+    at = data.find(b"stsz")
+    if at < 4 or len(data) < at + 16:
+        return -1
+    return int.from_bytes(data[at + 12:at + 16], "big")
+
+
 def count_frames(path: str | os.PathLike[str]) -> int:
     """How many frames the first video stream of ``path`` decodes to (every frame
     decoded; without the deblocking filter, which changes pixels, not the count, and
@@ -1020,7 +1029,7 @@ def count_frames(path: str | os.PathLike[str]) -> int:
     command = [
         ffmpeg_exe(), "-hide_banner", "-nostdin", "-loglevel", "error",
         "-skip_loop_filter", "all",
-        "-i", os.fspath(path), "-map", "0:v:0",
+        "-i", ffmpeg_path(path), "-map", "0:v:0",
         "-fps_mode", "passthrough",  # count what is in the file, no CFR dup/drop
         "-f", "null", "-progress", "pipe:1", "-nostats", "-",
     ]
