@@ -5,7 +5,8 @@ people); info, explain, bake (looking inside without rendering); schema (the JSO
 Schema of the format). render, still and sheet take --watch.
 
 Exit codes: 0 done; 2 the storyboard (or the command line) is wrong; 3 the
-environment failed (ffmpeg, the disk); 130 interrupted; 1 a bug in animator.
+environment failed (ffmpeg, the disk, another render holding the output); 130
+interrupted (Ctrl-C, or SIGTERM, handled the same way); 1 a bug in animator.
 Warnings go to stderr as `FILE:LINE:COL: warning: ...` and never change the code.
 """
 from __future__ import annotations
@@ -13,7 +14,9 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import signal
 import sys
+import threading
 import traceback
 import warnings
 from fractions import Fraction
@@ -51,6 +54,54 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
     print(warning_line(message), file=sys.stderr)
 
 
+def _compiling_notice():
+    """On a terminal, one line on stderr when numba starts compiling the renderer's
+    kernels (the first run, or after animator changed): what the wait is. Numba's
+    compile event fires only for a real compilation, never for a cached kernel.
+    Returns the listener installed (None off a terminal)."""
+    if _said_compiling or not _is_terminal(sys.stderr):
+        return None
+    from numba.core import event
+
+    from animator.progress import COMPILING
+
+    class Notice(event.Listener):
+        def on_start(self, ev) -> None:
+            global _said_compiling
+            if not _said_compiling and _is_terminal(sys.stderr):
+                _said_compiling = True
+                # on a line of its own, over a progress bar if one is drawn
+                sys.stderr.write(f"\r\x1b[Kanimator: {COMPILING}\n")
+                sys.stderr.flush()
+
+        def on_end(self, ev) -> None:
+            pass
+
+    listener = Notice()
+    event.register("numba:compile", listener)
+    return listener
+
+
+_said_compiling = False
+
+
+def _is_terminal(stream) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, OSError, ValueError):
+        return False
+
+
+def _check_target(sb, out) -> None:
+    """`-o` (or a default output) that must not be written: a URL, the storyboard, a
+    device... (api.target_problem)."""
+    from animator.api import target_problem
+
+    problem = target_problem(sb, out)
+    if problem:
+        raise UsageError(problem)
+
+
 def _authoring_warnings(sb) -> None:
     """The authoring checks (animator.checks), printed as warnings."""
     from animator.api import timeline
@@ -82,10 +133,11 @@ def _watching(args: argparse.Namespace, once) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from animator.api import check_output, load, timeline
+    from animator.api import check_output, check_scene, load, timeline
 
     sb = load(args.storyboard)
     check_output(sb)  # what `render` would refuse (an odd size for MP4, say)
+    check_scene(sb)
     tl = timeline(sb)
     _authoring_warnings(sb)
     faces = sum(len(o.mesh.faces) for o in sb.objects.values())
@@ -96,9 +148,11 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 
 def _cmd_still(args: argparse.Namespace) -> int:
-    from animator.api import load, render_frame
+    from animator.api import check_scene, load, render_frame
     from animator.output.files import write_png
     from animator.watch import storyboard_files
+
+    _compiling_notice()
 
     def once() -> tuple[str, list]:
         sb = load(args.storyboard)
@@ -106,6 +160,8 @@ def _cmd_still(args: argparse.Namespace) -> int:
         out = Path(args.output) if args.output else Path("renders") / f"{sb.name}-{float(t):g}s.png"
         if out.suffix.lower() != ".png":
             raise UsageError(f"a still is written as PNG; '{out}' does not end in .png")
+        _check_target(sb, out)
+        check_scene(sb)
         write_png(render_frame(sb, t), out)
         return str(out), storyboard_files(sb)
 
@@ -113,9 +169,11 @@ def _cmd_still(args: argparse.Namespace) -> int:
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from animator.api import load, render_video, timeline
+    from animator.api import check_scene, load, render_video, timeline
     from animator.frames import parse_frame_range
     from animator.watch import storyboard_files
+
+    _compiling_notice()
 
     def once() -> tuple[str, list]:
         sb = load(args.storyboard)
@@ -125,6 +183,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
                 frame_range = parse_frame_range(args.frames, timeline(sb).frame_count)
             except ValueError as e:
                 raise UsageError(str(e)) from None
+        check_scene(sb)  # before the warnings about a scene that cannot be drawn
         _authoring_warnings(sb)
         out = render_video(sb, args.output, frame_range=frame_range,
                            progress=False if args.quiet or args.watch else None,
@@ -136,7 +195,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 
 def _cmd_sheet(args: argparse.Namespace) -> int:
-    from animator.api import load
+    from animator.api import check_scene, load
     from animator.sheet import MAX_BETWEEN, MAX_WIDTH, MIN_WIDTH, default_sheet_path, write_sheet
     from animator.watch import storyboard_files
 
@@ -148,9 +207,13 @@ def _cmd_sheet(args: argparse.Namespace) -> int:
     if args.output and Path(args.output).suffix.lower() != ".png":
         raise UsageError(f"a sheet is written as PNG; '{args.output}' does not end in .png")
 
+    _compiling_notice()
+
     def once() -> tuple[str, list]:
         sb = load(args.storyboard)
         out = Path(args.output) if args.output else default_sheet_path(sb)
+        _check_target(sb, out)
+        check_scene(sb)
         sheet = write_sheet(sb, out, between=args.between, width=args.width)
         panels = len(sheet.panels)
         return (f"{out} ({panels} panel{'s' if panels != 1 else ''} of "
@@ -170,6 +233,7 @@ def _cmd_curves(args: argparse.Namespace) -> int:
     out = Path(args.output) if args.output else default_curves_path(sb.name)
     if out.suffix.lower() not in (".png", ".svg", ".pdf"):
         raise UsageError(f"curves are written as .png, .svg or .pdf; '{out}' is not")
+    _check_target(sb, out)
     subtitle = (f"{sb.path} · {seconds(sb.output.duration)}, {tl.frame_count} frames at "
                 f"{fps_text(sb.output.fps)} fps\n"
                 "dots and ticks: the frames · diamonds and dashed lines: the keys · "
@@ -227,6 +291,8 @@ def _cmd_bake(args: argparse.Namespace) -> int:
         raise UsageError(f"bake writes .csv or .npz (or - for CSV on stdout); "
                          f"'{args.output}' is neither")
     baked = bake(tl, names, frames)
+    if args.output and args.output != "-":
+        _check_target(sb, Path(args.output))
     if not args.output or args.output == "-":
         sys.stdout.write(bake_csv(baked, tl))
         return 0
@@ -360,20 +426,37 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the program is, as Ctrl-C's KeyboardInterrupt is: the same
+    clean-up runs (encoders and workers stopped, temporary files removed)."""
+
+
+def _terminate(signum, frame) -> None:
+    raise Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     warnings.showwarning = _show_warning
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _terminate)
     try:
-        return args.run(args)
+        code = args.run(args)
+        sys.stdout.flush()  # here, where a reader that has gone is caught, not at exit
+        return code
     except AnimatorError as e:
         print(f"animator: {e}" if not isinstance(e, StoryboardError) else str(e), file=sys.stderr)
         return e.exit_code
-    except KeyboardInterrupt:
-        print("animator: interrupted; earlier output left as it was", file=sys.stderr)
+    except KeyboardInterrupt as e:
+        how = "stopped (SIGTERM)" if isinstance(e, Terminated) else "interrupted"
+        print(f"animator: {how}; earlier output left as it was", file=sys.stderr)
         return 130
     except BrokenPipeError:  # the reader stopped reading (`animator bake ... | head`)
+        # Python's advice (the signal module's docs, "Note on SIGPIPE"): point stdout at
+        # devnull, so the flush at exit finds somewhere to put what is left in its buffer
         devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())  # so the exit flush does not fail again
+        os.dup2(devnull, sys.stdout.fileno())
         return 0
     except OSError as e:  # disk full, permissions: the environment, not the storyboard
         print(f"animator: {ExternalFailure(str(e))}", file=sys.stderr)
@@ -383,3 +466,6 @@ def main(argv: list[str] | None = None) -> int:
         print("animator: internal error (a bug in animator; please report it with the "
               "traceback above)", file=sys.stderr)
         return 1
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)

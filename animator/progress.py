@@ -15,6 +15,9 @@ from typing import Callable, TextIO
 #: The shortest time between two redraws, in seconds (about ten redraws a second).
 REDRAW_INTERVAL = 0.1
 BAR_WIDTH = 20
+#: What a terminal is told while numba compiles the renderer's kernels (the first run
+#: after installing, or after animator changed), which takes a minute or so.
+COMPILING = "compiling the renderer, first run only"
 
 
 def _is_terminal(stream: TextIO) -> bool:
@@ -35,6 +38,11 @@ def format_duration(seconds: float) -> str:
 
 class Progress:
     """Counts finished frames and shows ``[####....] done/total frames  fps  ETA``.
+
+    The rate (and so the ETA) counts only the frames finished after the first update:
+    the first frame of a run carries the start-up (and, on a first run, a minute of
+    compiling), and a resumed render's first update is the chunks found finished. Until
+    a second update there is no rate: ``ETA estimating``.
 
     ``enabled=None`` means: on only if ``stream`` is a terminal. When disabled it writes
     nothing at all, not even the final newline. ``clock`` is for tests.
@@ -60,10 +68,13 @@ class Progress:
         self._last_draw = -math.inf
         self._last_len = 0
         self._closed = False
+        self._first: tuple[float, int] | None = None  # (time, frames done) at update 1
 
     def update(self, n: int = 1) -> None:
         """Record ``n`` more finished frames; redraws if enough time has passed."""
         self.done += n
+        if self._first is None:
+            self._first = (self._clock(), self.done)
         if not self.enabled or self._closed:
             return
         now = self._clock()
@@ -77,13 +88,13 @@ class Progress:
         fraction = 1.0 if total == 0 else min(max(self.done / total, 0.0), 1.0)
         filled = int(fraction * BAR_WIDTH)
         bar = "#" * filled + "." * (BAR_WIDTH - filled)
-        elapsed = now - self._start
-        if self.done > 0 and elapsed > 0:
-            fps = self.done / elapsed
+        first = self._first
+        if first is not None and self.done > first[1] and now > first[0]:
+            fps = (self.done - first[1]) / (now - first[0])
             rate = f"{fps:.1f} fps"
             eta = f"ETA {format_duration(max(total - self.done, 0) / fps)}"
         else:
-            rate, eta = "-- fps", "ETA --:--"
+            rate, eta = "-- fps", "ETA estimating"
         return f"[{bar}] {self.done}/{total} frames  {rate}  {eta}"
 
     def _draw(self, now: float) -> None:

@@ -1,6 +1,7 @@
 """The `animator` command end to end: files written, exit codes, one-line errors."""
 from __future__ import annotations
 
+import io
 import subprocess
 import sys
 from pathlib import Path
@@ -11,7 +12,7 @@ from PIL import Image
 
 from animator.cli import main
 from animator.output.video import count_frames
-from builders import small_board
+from builders import Yaml, small_board
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -141,3 +142,211 @@ def test_a_reader_that_stops_reading_is_not_an_error(board):
                             cwd=ROOT)
     assert result.returncode == 0, result.stderr
     assert result.stderr == ""
+
+
+# ---------------------------------------------------------------- what a fuzz campaign found (issue 19)
+
+def _run(args: list[str], cwd: Path, env: dict | None = None, timeout: float = 300):
+    """The command in a process of its own: a crash is an exit code, not a dead run."""
+    import os
+
+    return subprocess.run([sys.executable, "-m", "animator", *args], capture_output=True,
+                          text=True, cwd=cwd, timeout=timeout,
+                          env={**(env if env is not None else os.environ),
+                               "PYTHONPATH": str(ROOT)})
+
+
+def _clean_environment() -> dict:
+    """This environment without what a newcomer's shell would not have set."""
+    import os
+
+    return {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+
+
+@pytest.mark.parametrize("args", [["info", "--json", "{b}"], ["bake", "{b}"]])
+def test_a_reader_that_stops_reading_is_not_an_error_with_buffered_output(board, args):
+    # as a newcomer's shell runs it: without PYTHONUNBUFFERED, so what main() printed
+    # is still in stdout's buffer when it returns
+    env = _clean_environment()
+    argv = [a.format(b=board) for a in args]
+    script = ("import os, sys\n"
+              "from animator.cli import main\n"
+              "r, w = os.pipe(); os.close(r); os.dup2(w, 1)\n"
+              f"sys.exit(main({argv!r}))\n")
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                            cwd=ROOT, env={**env, "PYTHONPATH": str(ROOT)})
+    assert (result.returncode, result.stderr) == (0, "")
+
+
+@pytest.mark.parametrize("output, fragment", [
+    ("file:/tmp/elsewhere/x.gif", "holds ':', as a URL (file:, tcp://, ...) does"),
+    ("'tcp://127.0.0.1:9/x.gif'", "holds ':', as a URL"),
+    ("renders/a\\nb.mp4", "holds a control character"),
+])
+def test_output_file_must_be_a_plain_relative_path(board, capsys, output, fragment):
+    board.write_text(small_board(output={"file": Yaml_(output)}))
+    assert main(["render", str(board), "-q"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"{board}:2:") and fragment in err, err
+
+
+def Yaml_(text: str):
+    """`text` as a YAML string: as it is if single-quoted, else double-quoted."""
+    return Yaml(text if text.startswith("'") else f'"{text}"')
+
+
+@pytest.mark.video
+def test_an_output_url_never_reaches_the_network(board, tmp_path, capsys):
+    import socket
+
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen(1)
+        server.settimeout(0.5)
+        port = server.getsockname()[1]
+        url = f"tcp://127.0.0.1:{port}/x.gif"
+        board.write_text(small_board(output={"file": Yaml_(f"'{url}'")}))
+        assert main(["render", str(board), "-q"]) == 2  # output.file
+        board.write_text(SMALL)
+        assert main(["render", str(board), "-o", url, "-q"]) == 2  # -o
+        assert f"'{url}' is a URL; animator writes files" in capsys.readouterr().err
+        with pytest.raises(socket.timeout):
+            server.accept()  # nobody called
+
+
+def test_an_output_may_not_be_the_storyboard_or_a_file_it_reads(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    board = tmp_path / "s.png"  # a storyboard may be called anything
+    board.write_text(small_board())
+    text = board.read_text()
+    assert main(["still", str(board), "-o", str(board)]) == 2
+    assert "is the storyboard itself: writing there would destroy it" in capsys.readouterr().err
+    assert board.read_text() == text
+    (tmp_path / "tri.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    (tmp_path / "squash.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 2 0\nf 1 2 3\n")
+    board.write_text(small_board(objects={"ball": {
+        "mesh": {"icosphere": None, "file": "tri.obj"}, "morphs": {"s": {"file": "squash.obj"}}}}))
+    for target in ("tri.obj", "squash.obj"):
+        assert main(["render", str(board), "-o", f"./{target}", "-q"]) == 2
+        assert f"is a file the storyboard reads ({tmp_path / target})" in \
+            capsys.readouterr().err
+    assert (tmp_path / "tri.obj").read_text().startswith("v 0 0 0")
+
+
+def test_an_output_that_is_a_device_is_refused(board, tmp_path, capsys):
+    import os
+
+    (tmp_path / "null.mp4").symlink_to(os.devnull)
+    assert main(["render", str(board), "-o", "null.mp4", "-q"]) == 2
+    assert "it is not a regular file (a device, a pipe or a socket)" in capsys.readouterr().err
+    if hasattr(os, "mkfifo"):
+        os.mkfifo(tmp_path / "fifo.png")
+        assert main(["still", str(board), "-o", "fifo.png", "-q"]) == 2
+        assert "not a regular file" in capsys.readouterr().err
+    board.write_text(small_board(output={"file": "null.mp4"}))
+    assert main(["validate", str(board)]) == 2
+    assert capsys.readouterr().err.startswith(f"{board}:2:")
+
+
+def test_an_output_name_longer_than_a_file_name_can_be_is_refused_before_rendering(
+        board, capsys):
+    assert main(["render", str(board), "-o", "x" * 252 + ".mp4", "-q"]) == 2
+    assert "is 256 bytes long; file names can be at most 255" in capsys.readouterr().err
+    assert main(["render", str(board), "-o", "x" * 240 + ".mp4", "--manifest", "-q"]) == 2
+    assert "with '.frames.sha256' is 258 bytes long" in capsys.readouterr().err
+
+
+@pytest.mark.video
+def test_an_output_name_of_255_bytes_renders(board, tmp_path):
+    name = "x" * 251 + ".mp4"
+    assert main(["render", str(board), "-o", name, "-q", "--chunk-frames", "4"]) == 0
+    assert count_frames(tmp_path / name) == 11
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([name, board.name])
+
+
+@pytest.mark.parametrize("section, shading", [
+    ("camera: {fov: 1e-320}", "wireframe"),
+    ("camera: {projection: orthographic, height: 1e-320}", "hidden-line"),
+])
+def test_a_degenerate_camera_is_refused_not_a_crash(tmp_path, section, shading):
+    line = 4
+    board = tmp_path / "b.yaml"
+    board.write_text(small_board(render={"shading": shading}, camera=None)
+                     .replace("objects:", section + "\nobjects:"))
+    done = _run(["still", str(board), "-o", "x.png"], tmp_path)
+    assert done.returncode == 2, done.stderr  # a segmentation fault (-11) before
+    assert done.stderr.startswith(f"{board}:{line}:") and len(done.stderr.splitlines()) == 1
+
+
+@pytest.mark.parametrize("change, line", [
+    ({"output": {"duration": None}, "keyframes": [{"at": "0s"}, {"at": Yaml("1e400")}]}, 8),
+    ({"output": {"duration": "1e1000s"}}, 2),
+    ({"camera": {"look_at": [0, 0, Yaml("-1e308")]}}, 3),
+    ({"output": {"fps": Yaml("1e-320")}}, 2),
+])
+def test_extreme_numbers_are_one_line_at_their_place_not_a_traceback(tmp_path, capsys, change,
+                                                                     line):
+    board = tmp_path / "b.yaml"
+    board.write_text(small_board(**change))
+    for command in (["validate", str(board)], ["still", str(board), "-o", str(tmp_path / "x.png")]):
+        assert main(command) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"{board}:{line}:") and len(err.splitlines()) == 1, err
+        assert "Traceback" not in err
+
+
+def test_an_empty_storyboard_is_an_error_not_a_black_video(tmp_path, capsys):
+    board = tmp_path / "empty.yaml"
+    board.write_text("# nothing yet\n# still nothing\n")
+    assert main(["validate", str(board)]) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"{board}:1:1: the storyboard has no objects, so every frame would be the background "
+        "alone; add one under objects:, e.g. ball: {mesh: icosphere}")
+    board.write_text("output: {size: [64, 48]}\nobjects: {}\n")
+    assert main(["still", str(board), "-o", str(tmp_path / "x.png")]) == 2
+    assert capsys.readouterr().err.startswith(f"{board}:2:1: the storyboard has no objects")
+    assert not (tmp_path / "x.png").exists()
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_compiling_says_so_once_on_a_terminal(monkeypatch):
+    from numba import njit
+
+    from animator import cli
+    from animator.progress import COMPILING
+
+    assert COMPILING == "compiling the renderer, first run only"
+    terminal = _Terminal()
+    monkeypatch.setattr(sys, "stderr", terminal)
+    monkeypatch.setattr(cli, "_said_compiling", False)
+    listener = cli._compiling_notice()
+    try:
+        njit(lambda x: x + 1)(1)  # a fresh function: numba compiles it
+        njit(lambda x: x + 2)(1)
+    finally:
+        _remove(listener)
+    assert terminal.getvalue() == f"\r\x1b[Kanimator: {COMPILING}\n"
+
+
+def _remove(listener) -> None:
+    from numba.core import event
+
+    if listener is not None:
+        event.unregister("numba:compile", listener)
+
+
+def test_compiling_is_not_announced_off_a_terminal(monkeypatch):
+    from numba import njit
+
+    from animator import cli
+
+    quiet = io.StringIO()
+    monkeypatch.setattr(sys, "stderr", quiet)
+    monkeypatch.setattr(cli, "_said_compiling", False)
+    _remove(cli._compiling_notice())
+    njit(lambda x: x + 3)(1)
+    assert quiet.getvalue() == ""
