@@ -908,12 +908,13 @@ def test_numbers_past_their_limits_are_refused_at_their_line(tmp_path, text, lin
 
 
 def test_numbers_at_their_limits_are_accepted(tmp_path):
-    sb = load_text(tmp_path, """
-        output: {fps: 1/10, duration: 86400s}
-        camera: {fov: 0.01, far: 1e9, look_at: [0, 0, -1e9]}
-        objects:
-          b: {mesh: box, position: [1e9, -1e9, 0], scale: [1e6, -1e6, 1]}
-    """)
+    with pytest.warns(StoryboardWarning, match="fov is 0.01: fov is in degrees"):
+        sb = load_text(tmp_path, """
+            output: {fps: 1/10, duration: 86400s}
+            camera: {fov: 0.01, far: 1e9, look_at: [0, 0, -1e9]}
+            objects:
+              b: {mesh: box, position: [1e9, -1e9, 0], scale: [1e6, -1e6, 1]}
+        """)
     assert sb.output.fps == Fraction(1, 10) and sb.output.duration == 86400
     assert sb.camera.fov == 0.01 and sb.objects["b"].scale == (1e6, -1e6, 1)
 

@@ -125,7 +125,9 @@ def eye_for(cam: CameraState, width: int, height: int) -> Eye:
     view = np.eye(4)
     view[0, :3], view[1, :3], view[2, :3] = right, true_up, -forward
     view[:3, 3] = -view[:3, :3] @ position
-    proj = projection_matrix(cam, aspect)
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):  # checked below
+        proj = projection_matrix(cam, aspect)
+        view_proj = proj @ view
     if ortho:
         dist = _norm(np.asarray(cam.target, dtype=np.float64) - position)
         pull = LINE_DEPTH_PULL * max(dist, near)
@@ -134,7 +136,6 @@ def eye_for(cam: CameraState, width: int, height: int) -> Eye:
         # scaling a view-space point by (1 - eps) towards the eye keeps its pixel and
         # moves z_ndc by -eps * 2 f n / ((f - n) w)
         pull_w, pull_c = LINE_DEPTH_PULL * 2.0 * far * near / (far - near), 0.0
-    view_proj = proj @ view
     if not (np.isfinite(view_proj).all() and np.isfinite([pull_w, pull_c]).all()):
         raise ValueError(f"the camera's projection is not finite (fov {cam.fov}, height "
                          f"{cam.height}, near {near}, far {far}, at {list(position)}): "
