@@ -41,7 +41,8 @@ def signature(paths: Iterable[Path]) -> Signature:
 
 def storyboard_files(sb) -> list[Path]:
     """The storyboard's file and the files it loaded (relative to its folder): mesh
-    files and what they reference (MTL files, textures), texture files, the sound."""
+    files and what they reference (MTL files, textures), morph targets, texture files,
+    the sound."""
     folder = Path(sb.path).parent
     files = [Path(sb.path)]
     for obj in sb.objects.values():
@@ -55,6 +56,7 @@ def storyboard_files(sb) -> list[Path]:
     audio = getattr(sb.output, "audio", None)
     if audio is not None:
         files.append(Path(audio.path))
+    files.extend(Path(f) for f in getattr(sb, "files", ()))
     return list(dict.fromkeys(files))
 
 

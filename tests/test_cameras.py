@@ -93,7 +93,7 @@ def test_frame_state_finds_objects_by_name_when_others_hide():
     ("keyframes:\n  - at: 1s\n    cut_to: ball\n", 7, 13, "'ball' is an object"),
     (f"cameras:\n  camera: {CLOSEUP}\n", 6, 3, "is the top-level camera"),
     (f"cameras:\n  ball: {CLOSEUP}\n", 9, 3, "used by both a camera (line 6) and an object"),
-    ("cameras:\n  far: {fov: 200}\n", 6, 14, "far.fov must be in (0, 180) degrees"),
+    ("cameras:\n  far: {fov: 200}\n", 6, 14, "far.fov must be in [0.01, 180) degrees"),
     (f"cameras:\n  closeup: {CLOSEUP}\nkeyframes:\n  - at: 1s\n    closeup: {{fav: 3}}\n",
      9, 15, "did you mean 'fov'?"),
 ])

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from animator.errors import ExternalFailure
+from animator.output.files import ffmpeg_path
 
 #: The sound track's sample rate (Opus's, and a rate AAC takes).
 SAMPLE_RATE = 48000
@@ -64,11 +65,6 @@ class AudioTrack:
         (video from input 0, sound from input `input_index`)."""
         return ["-map", "0:v:0", "-map", f"{input_index}:a:0", "-af", self.filter(),
                 *CODECS[suffix]]
-
-
-def ffmpeg_path(path: str | os.PathLike) -> str:
-    """A local file as ffmpeg takes it: absolute, behind the `file:` protocol."""
-    return "file:" + os.path.abspath(os.fspath(path))
 
 
 def takes_audio(suffix: str) -> bool:

@@ -120,9 +120,9 @@ def read_render(node: Node | None, ctx: Context) -> RenderSettings:
 
 # ---------------------------------------------------------------- camera
 
-def camera_value(prop: str, node: Node, what: str):
+def camera_value(prop: str, node: Node, what: str, ctx: Context | None = None):
     """One camera property's value (used by the definition and by key frames)."""
-    return read_value(properties.get("camera", prop), node, what)
+    return read_value(properties.get("camera", prop), node, what, ctx)
 
 
 def read_camera(node: Node | None, ctx: Context, name: str = "camera",
@@ -136,7 +136,7 @@ def read_camera(node: Node | None, ctx: Context, name: str = "camera",
     for prop in CAMERA_KEYS:
         what = f"{label} up" if prop == "up" else f"{name}.{prop}"
         if (v := _value(cam, prop, f"{name}.{prop}")) is not None:
-            fields[prop] = camera_value(prop, v, what)
+            fields[prop] = camera_value(prop, v, what, ctx)
     if "tracks" in cam:
         fields["tracks"] = read_tracks(
             cam.get("tracks"), f"{label} tracks", f"the {label}" if name == "camera" else label,

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from animator.errors import Location
+from animator.properties import MAX_TIME
 from animator.storyboard.names import suggestion
 from animator.storyboard.units import TIME_FORMS, exact, fail, time_from_text, time_text
 from animator.storyboard.yaml_source import Node, Scalar, kind_name
@@ -50,11 +51,20 @@ def _duration(node: Node, text: str, what: str, fps: Fraction) -> Fraction:
 
 def at_time(node: Node | None, what: str, fps: Fraction, previous: Fraction | None,
             names: dict[str, Named], index: int, times: dict[str, Fraction]) -> Fraction:
-    """The time a key frame's `at` resolves to.
+    """The time a key frame's `at` resolves to, at most MAX_TIME.
 
     `previous`: the previous key frame's time (None for the first); `names`: every
     key frame's name in the storyboard; `times`: the names resolved so far (those
     listed before this key frame)."""
+    value = _resolve_at(node, what, fps, previous, names, index, times)
+    if value > MAX_TIME:
+        raise fail(node, f"{what} must be at most {MAX_TIME} s ({MAX_TIME // 3600} hours, "
+                         f"the limit of times), got {time_text(node)}")  # type: ignore[arg-type]
+    return value
+
+
+def _resolve_at(node: Node | None, what: str, fps: Fraction, previous: Fraction | None,
+                names: dict[str, Named], index: int, times: dict[str, Fraction]) -> Fraction:
     if not isinstance(node, Scalar) or node.kind not in ("number", "str"):
         raise fail(node, f"{what} must be {AT_FORMS}; got {kind_name(node)}")
     text = node.text.strip()
