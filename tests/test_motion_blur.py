@@ -155,3 +155,61 @@ def test_blurred_frames_are_the_same_on_every_worker(tmp_path, monkeypatch):
     assert lines == expected
     plain = loads(small_board(), "t.yaml")
     assert frame_digest(animator.render_frame(plain, F(1, 2))) != lines[5].split()[1]
+
+
+# a still scene seen by two cameras, with cuts: blur has nothing to smear, so every
+# blurred frame must be one camera's plain picture, never the two laid over each other
+CUTS = """
+output: {{size: [48, 36], fps: 10, duration: 2s{loop}}}
+render: {{shading: flat, motion_blur: {{samples: 4, shutter: 1}}}}
+camera: {{position: [0, 2, 6], look_at: [0, 0.5, 0]}}
+cameras:
+  closeup: {{position: [2, 1.5, 2], look_at: ball, fov: 35}}
+objects:
+  ground: {{mesh: {{plane: {{size: [6, 6]}}}}, material: {{color: "#557799"}}}}
+  ball: {{mesh: {{icosphere: {{subdivisions: 2, radius: 0.6}}}}, position: [0, 0.6, 0],
+         material: {{color: tomato}}}}
+keyframes:
+  - at: 1s
+    cut_to: closeup
+{more}"""
+
+
+def _unblurred(text: str):
+    return loads(text.replace("motion_blur: {samples: 4, shutter: 1}",
+                              "motion_blur: {samples: 1}"), "cuts.yaml")
+
+
+def test_a_blurred_frame_never_mixes_the_cameras_either_side_of_a_cut():
+    text = CUTS.format(loop="", more="")
+    sb, plain = loads(text, "cuts.yaml"), _unblurred(text)
+    tl = animator.timeline(sb)
+    for frame, camera in ((9, "camera"), (10, "closeup"), (11, "closeup")):
+        t = tl.frame_time(frame)
+        assert {tl.live_camera(s) for s in blur.timeline_times(tl, t)} == {camera}
+        np.testing.assert_array_equal(animator.render_frame(sb, t),
+                                      animator.render_frame(plain, t))
+    # the sub-frames that would cross the cut stay on their frame's side of it: at the
+    # cut's frame they wait for it, just before it they stop short of it
+    assert blur.timeline_times(tl, F(1)) == [F(1), F(1), F(1) + F(1, 80), F(1) + F(3, 80)]
+    before = blur.timeline_times(tl, F(98, 100))
+    assert before[:3] == [F(98, 100) + d for d in (-F(3, 80), -F(1, 80), F(1, 80))]
+    assert before[3] == 1 - blur.BEFORE_CUT and tl.live_camera(before[3]) == "camera"
+
+
+def test_a_looping_blur_wraps_round_only_within_one_camera():
+    # closeup is live from 1 s to the end, camera from 0: frame 0 must not take
+    # closeup's picture from the end of the loop
+    text = CUTS.format(loop=", loop: true", more="")
+    sb, plain = loads(text, "cuts.yaml"), _unblurred(text)
+    tl = animator.timeline(sb)
+    times = blur.timeline_times(tl, F(0))
+    assert {tl.live_camera(s) for s in times} == {"camera"} and min(times) == 0
+    np.testing.assert_array_equal(animator.render_frame(sb, 0), animator.render_frame(plain, 0))
+    # cut back to camera before the end: the seam is inside one camera's shot, so the
+    # blur wraps round it as before
+    back = CUTS.format(loop=", loop: true", more="  - at: 1.5s\n    cut_to: camera\n")
+    tl = animator.timeline(loads(back, "cuts.yaml"))
+    times = blur.timeline_times(tl, F(0))
+    assert times == blur.sample_times(F(0), 4, F(1), F(10), F(2), True)
+    assert max(times) > F(19, 10)
