@@ -156,3 +156,38 @@ keyframes:
                   eases=("linear",) * 4, options=track.options, handles=track.handles)
     np.testing.assert_allclose(eased, plain.evaluate(np.array([t0 + u * (t1 - t0)]))[0][0],
                                atol=1e-12)
+
+
+def test_a_free_handle_has_as_many_channels_as_its_property(tmp_path):
+    """texture.offset is [u, v]: its free handles' value offsets have two channels
+    (the loader gives them as the property's shape; the timeline takes that width)."""
+    from dataclasses import replace
+
+    from PIL import Image
+
+    Image.new("RGB", (2, 2), "white").save(tmp_path / "checker.png")
+    sb = loads("""
+materials:
+  tiles: {texture: checker.png, tracks: {texture.offset: {curve: bezier}}}
+objects:
+  floor: {mesh: plane, material: tiles}
+keyframes:
+  - at: 1s
+    tiles: {texture: {offset: [0.5, 0]}}
+  - at: 2s
+    tiles: {texture: {offset: [1, 1]}}
+""", str(tmp_path / "t.yaml"))
+    first = sb.keyframes[0]
+    key = replace(first.keys[0], handle_left=(Fraction(-1, 5), (0.1, -0.25)))
+    sb = replace(sb, keyframes=(replace(first, keys=(key,)),) + sb.keyframes[1:])
+    track = animator.timeline(sb).tracks["tiles.texture.offset"]
+    assert [k[:2] for k in track.handles] == [("auto-clamped",) * 2, ("free", "auto-clamped"),
+                                              ("auto-clamped",) * 2]
+    np.testing.assert_allclose(track.curve.left[1, 0], [0.8, 0.8])
+    np.testing.assert_allclose(track.curve.left[1, 1], [0.6, -0.25])
+    np.testing.assert_allclose(track.evaluate(np.array([1.0]))[0][0], [0.5, 0.0])
+    # the loader reads such a handle as [x, y, z] today: its third number is no channel
+    key = replace(key, handle_left=(Fraction(-1, 5), (0.1, -0.25, 7.0)))
+    sb = replace(sb, keyframes=(replace(first, keys=(key,)),) + sb.keyframes[1:])
+    np.testing.assert_allclose(animator.timeline(sb).tracks["tiles.texture.offset"]
+                               .curve.left[1, 1], [0.6, -0.25])

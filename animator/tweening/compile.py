@@ -145,11 +145,12 @@ def _noisy(sb: Storyboard) -> list[str]:
     return names
 
 
-def _key_handles(kind: str, options: TrackOptions, keys: list, implicit: bool
-                 ) -> tuple | None:
+def _key_handles(kind: str, options: TrackOptions, keys: list, implicit: bool,
+                 width: int) -> tuple | None:
     """curve: bezier: each key's (left type, right type, free left, free right); a
     free handle's value offsets are in the working space, where the channel tweens
-    (linear light for a color under encoding: srgb)."""
+    (linear light for a color under encoding: srgb), one per channel of the track's
+    `width` (1 for a number, 2 for texture.offset and texture.repeat, 3 otherwise)."""
     if options.curve != "bezier" or kind not in curves.PER_CHANNEL:
         return None
     default = options.handles
@@ -164,16 +165,19 @@ def _key_handles(kind: str, options: TrackOptions, keys: list, implicit: bool
                      np.asarray(key.handle_right[1], dtype=np.float64))
         rows.append(("free" if left is not None else kind_of,
                      "free" if right is not None else kind_of, left, right))
-    width = 1 if kind == "number" else 3
     return tuple((lt, rt, _broadcast(lf, width), _broadcast(rf, width))
                  for lt, rt, lf, rf in rows)
 
 
 def _broadcast(handle, width: int):
+    """A free handle's value offsets, one per channel (a single number for them all).
+    The loader reads a texture.offset / texture.repeat handle as [x, y, z] for now
+    (storyboard/keyframes.py free_handle); only its first `width` numbers are channels."""
     if handle is None:
         return None
     dt, dv = handle
-    return dt, np.broadcast_to(dv, (width,)).astype(np.float64)
+    dv = np.asarray(dv, dtype=np.float64).reshape(-1)
+    return dt, np.broadcast_to(dv[:width], (width,)).astype(np.float64)
 
 
 def _written_colors(sb: Storyboard, kinds: dict[str, str]) -> dict[str, Any]:
@@ -301,7 +305,8 @@ def compile_timeline(sb: Storyboard) -> Timeline:
             target=target, kind=kind, times=tuple(times), values=tuple(values),
             eases=tuple(eases), options=options, bounds=bounds[target],
             written=tuple(shown) if kind == "color" else None,
-            handles=_key_handles(kind, options, keys, implicit),
+            handles=_key_handles(kind, options, keys, implicit,
+                                 int(np.size(values[0]))),
         )
     return Timeline(
         name=sb.name, fps=sb.output.fps, duration=sb.output.duration, loop=sb.output.loop,
