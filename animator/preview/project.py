@@ -35,7 +35,7 @@ class Loaded:
     storyboard: Storyboard
     timeline: Timeline
     generation: int  # 1 for the first load, one more for every later good save
-    files: tuple[Path, ...]  # the storyboard and the mesh files it read
+    files: tuple[Path, ...]  # the storyboard and the files it read (watch.storyboard_files)
 
 
 def error_data(error: BaseException, path: str | os.PathLike) -> dict:
@@ -108,7 +108,7 @@ class Project:
             return self._errors
 
     def files(self) -> list[Path]:
-        """The files to watch: the storyboard, and the mesh files of its last good load."""
+        """The files to watch: the storyboard, and the files its last good load read."""
         with self._lock:
             files = list(self._good.files) if self._good else []
         return files or [Path(self.path)]
