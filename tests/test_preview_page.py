@@ -204,10 +204,14 @@ def test_a_bad_save_shows_the_error_over_the_last_picture_and_a_good_one_clears_
         assert shown.startswith(f"{board}:{line}:12: unknown key 'colour'")
         assert np.array_equal(canvas_pixels(page), before)  # the last good picture
     finally:
+        painted = page.evaluate("preview.paints[preview.paints.length - 1].seq")
         save(board, TEXT.replace("rubber: {color: tomato", "rubber: {color: royalblue"))
     try:
         page.wait_for_selector("#error", state="hidden", timeout=10_000)
         until(page, f"() => preview.state().generation === {generation + 1}")
+        # the reloaded storyboard's picture: a paint after the last one before the save
+        until(page, "(seq) => preview.paints[preview.paints.length - 1].seq > seq", painted,
+              timeout=30_000)
         wait_for_paint(page, 30)
         assert state(page)["time"] == 1  # the time is kept
         after = canvas_pixels(page)
@@ -230,3 +234,4 @@ def test_a_narrow_window_fits_the_frame_and_renders_it_smaller(page):
     atlas, stage = page.locator("#atlas").bounding_box(), page.locator("#stage").bounding_box()
     assert atlas["y"] >= stage["y"] + stage["height"] - 1  # the curves go under the frame
     assert page.console_errors == []
+
