@@ -235,3 +235,56 @@ def test_a_narrow_window_fits_the_frame_and_renders_it_smaller(page):
     assert atlas["y"] >= stage["y"] + stage["height"] - 1  # the curves go under the frame
     assert page.console_errors == []
 
+
+def test_a_transparent_frame_is_shown_over_a_checkerboard_not_over_the_last_one(
+        browser, tmp_path, monkeypatch):
+    """A transparent storyboard's frames are RGBA: where a frame is clear the page
+    shows the sheet's checkerboard, never what the previous frame had there. (The
+    renderer gives alpha 255 everywhere for now, so the test clears the left half of
+    every frame after frame 0 itself.)"""
+    import threading
+
+    import animator.api
+    from animator.preview.project import Project
+    from animator.preview.server import PreviewServer
+    from builders import small_board
+
+    path = tmp_path / "clear.yaml"
+    path.write_text(small_board(output={"background": "transparent", "file": "c.webm"}))
+    real = animator.api.render_frame
+
+    def left_half_clear_after_the_start(storyboard, t):
+        image = real(storyboard, t).copy()
+        assert image.shape[2] == 4
+        if t > 0:
+            image[:, : image.shape[1] // 2, 3] = 0
+        return image
+
+    monkeypatch.setattr(animator.api, "render_frame", left_half_clear_after_the_start)
+    project = Project(path)
+    project.load()
+    server = PreviewServer(("127.0.0.1", 0), project)
+    threading.Thread(target=server.serve_forever, kwargs={"poll_interval": 0.05},
+                     daemon=True).start()
+    context = browser.new_context(viewport={"width": 1400, "height": 950},
+                                  device_scale_factor=1)
+    try:
+        page = context.new_page()
+        page.goto(f"http://127.0.0.1:{server.port}/")
+        until(page, "() => window.preview && preview.state().generation === 1", timeout=60_000)
+        page.select_option("#size", "1")
+        wait_for_paint(page, 0)
+        first = canvas_pixels(page)
+        left = first[:, :32]
+        assert (left[..., 0] > 150).any()  # the ball reaches into the left half at 0 s
+        page.keyboard.press("ArrowRight")
+        wait_for_paint(page, 1)
+        pixels = canvas_pixels(page)
+        assert pixels.shape == first.shape == (48, 64, 3)
+        greys = {(236, 236, 236), (206, 206, 206)}
+        assert {tuple(p) for p in pixels[:, :32].reshape(-1, 3)} == greys
+        assert np.array_equal(pixels[:, 32:], real(project.good.timeline, 0.1)[:, 32:, :3])
+    finally:
+        context.close()
+        server.shutdown()
+        server.server_close()

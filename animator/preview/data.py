@@ -68,7 +68,8 @@ def storyboard_data(loaded: Loaded, errors: tuple[dict, ...]) -> dict:
         "generation": loaded.generation,
         "size": list(out.size), "fps": float(out.fps), "fps_text": fps_text(out.fps),
         "duration": float(out.duration), "frame_count": tl.frame_count,
-        "loop": bool(out.loop), "keyframes": keyframes, "tracks": list(tl.tracks),
+        "loop": bool(out.loop), "transparent": bool(tl.scene.transparent),
+        "keyframes": keyframes, "tracks": list(tl.tracks),
         "errors": list(errors),
     }
 

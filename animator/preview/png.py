@@ -6,7 +6,9 @@ costs 8-12 ms for a 640x360 frame (level 1); unfiltered rows deflated at level 1
 about 1.5 ms and, for rendered frames (flat backgrounds, smooth shading), come out no
 larger. PNG is lossless, so the decoded pixels are render_frame's exactly (a test
 decodes them with Pillow). The file is the smallest the format allows: IHDR (8-bit
-RGB, not interlaced), one IDAT, IEND; no color chunks, so browsers do not convert.
+RGB, or RGBA for a transparent storyboard's frames, straight alpha as `animator still`
+writes them; not interlaced), one IDAT, IEND; no color chunks, so browsers do not
+convert.
 """
 from __future__ import annotations
 
@@ -23,15 +25,19 @@ def _chunk(kind: bytes, data: bytes) -> bytes:
     return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
 
 
+#: PNG's color type for 3 channels (RGB) and 4 (RGBA, straight alpha).
+COLOR_TYPES = {3: 2, 4: 6}
+
+
 def encode_png(image: np.ndarray, level: int = LEVEL) -> bytes:
-    """An (H, W, 3) uint8 image as the bytes of a PNG file."""
+    """An (H, W, 3) or (H, W, 4) uint8 image (RGB, RGBA) as the bytes of a PNG file."""
     image = np.asarray(image)
-    if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8:
-        raise ValueError(f"encode_png takes an (H, W, 3) uint8 image, not {image.dtype} "
-                         f"{image.shape}")
-    height, width, _ = image.shape
-    rows = np.zeros((height, 1 + 3 * width), dtype=np.uint8)  # a 0 (no filter) per row
-    rows[:, 1:] = image.reshape(height, 3 * width)
-    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)  # 8-bit RGB
+    if image.ndim != 3 or image.shape[2] not in COLOR_TYPES or image.dtype != np.uint8:
+        raise ValueError(f"encode_png takes an (H, W, 3) or (H, W, 4) uint8 image, not "
+                         f"{image.dtype} {image.shape}")
+    height, width, channels = image.shape
+    rows = np.zeros((height, 1 + channels * width), dtype=np.uint8)  # 0 (no filter) first
+    rows[:, 1:] = image.reshape(height, channels * width)
+    header = struct.pack(">IIBBBBB", width, height, 8, COLOR_TYPES[channels], 0, 0, 0)
     return (SIGNATURE + _chunk(b"IHDR", header) +
             _chunk(b"IDAT", zlib.compress(rows.tobytes(), level)) + _chunk(b"IEND", b""))

@@ -23,6 +23,19 @@
     sheet: $("sheet"), explain: $("explain"), explainText: $("explain-text"), curves: $("curves"),
   };
   const ctx = el.frame.getContext("2d", { alpha: false });
+  // behind a transparent storyboard's frames (RGBA, straight alpha): the checkerboard
+  // the storyboard sheet shows them over, so no part of the last frame shows through
+  const checker = (() => {
+    const tile = document.createElement("canvas");
+    tile.width = tile.height = 16;
+    const g = tile.getContext("2d");
+    g.fillStyle = "rgb(236, 236, 236)";
+    g.fillRect(0, 0, 16, 16);
+    g.fillStyle = "rgb(206, 206, 206)";
+    g.fillRect(8, 0, 8, 8);
+    g.fillRect(0, 8, 8, 8);
+    return ctx.createPattern(tile, "repeat");
+  })();
   const CHANNEL_COLORS = { x: "#e0574f", y: "#55b063", z: "#5a8ae6", w: "#9a9a9a",
     r: "#e0574f", g: "#55b063", b: "#5a8ae6", "": "#d8dbe2" };
   const PLOT_PAD = { left: 4, right: 4, top: 8, bottom: 14 };
@@ -115,6 +128,10 @@
     if (el.frame.width !== bitmap.width || el.frame.height !== bitmap.height) {
       el.frame.width = bitmap.width;
       el.frame.height = bitmap.height;
+    }
+    if (state.board && state.board.transparent) {
+      ctx.fillStyle = checker;
+      ctx.fillRect(0, 0, el.frame.width, el.frame.height);
     }
     ctx.drawImage(bitmap, 0, 0);
     bitmap.close();
