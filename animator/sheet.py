@@ -146,9 +146,10 @@ def shots(sb: Storyboard, between: int = 0) -> list[_Shot]:
     several = bool(getattr(sb, "cameras", None)) or any(kf.cut_to for kf in frames)
 
     def seen(t: Fraction, keyframe=None) -> list[str]:
-        if not several or (keyframe is not None and keyframe.cut_to):
+        live = sb.live_camera(t)
+        if not several or (keyframe is not None and keyframe.cut_to == live):
             return []  # its "cut to ..." line says it
-        return [f"live camera: {sb.live_camera(t)}"]
+        return [f"live camera: {live}"]  # (before a cut shown just before it: the old one)
 
     if not frames:
         return [_Shot(Fraction(0), "key", None, "no key frames",

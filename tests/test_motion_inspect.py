@@ -103,6 +103,27 @@ def test_the_sheet_shows_a_stagger_once_with_its_spread_and_the_start(board):
     assert "cut to side" in planned[2].lines
 
 
+def test_a_cut_shown_just_before_it_names_the_camera_its_picture_is_from():
+    """Two key frames at one time, the first with the cut_to: the first panel is the
+    moment before the cut, so its picture is the old camera's, and its caption says so
+    beside the cut it makes."""
+    sb = loads("""cameras:
+  closeup: {position: [2, 1, 3]}
+objects:
+  a: {mesh: box}
+keyframes:
+  - at: 1s
+    cut_to: closeup
+    a: {position: [1, 0, 0]}
+  - at: 1s
+    a: {position: [0, 1, 0]}
+""", "c.yaml")
+    before, after = shots(sb)[1:]
+    assert before.time < 1 and sb.live_camera(before.time) == "camera"
+    assert "live camera: camera" in before.lines and "cut to closeup" in before.lines
+    assert after.time == 1 and "live camera: closeup" in after.lines
+
+
 def test_the_sheet_of_a_storyboard_starting_at_0_has_no_extra_panel():
     sb = loads("objects: {b: {mesh: box}}\nkeyframes:\n  - at: 0s\n  - at: 1s\n"
                "    b: {position: [1, 0, 0]}\n", "s.yaml")
