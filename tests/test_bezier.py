@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import animator
+from animator.errors import StoryboardError
 from animator.storyboard.loader import loads
 from animator.tweening import bezier
 from animator.tweening.options import TrackOptions
@@ -186,8 +187,42 @@ keyframes:
     np.testing.assert_allclose(track.curve.left[1, 0], [0.8, 0.8])
     np.testing.assert_allclose(track.curve.left[1, 1], [0.6, -0.25])
     np.testing.assert_allclose(track.evaluate(np.array([1.0]))[0][0], [0.5, 0.0])
-    # the loader reads such a handle as [x, y, z] today: its third number is no channel
-    key = replace(key, handle_left=(Fraction(-1, 5), (0.1, -0.25, 7.0)))
-    sb = replace(sb, keyframes=(replace(first, keys=(key,)),) + sb.keyframes[1:])
-    np.testing.assert_allclose(animator.timeline(sb).tracks["tiles.texture.offset"]
+    # the loader reads such a handle as [u, v], the property's shape
+    written = loads("""
+materials:
+  tiles: {texture: checker.png, tracks: {texture.offset: {curve: bezier}}}
+objects:
+  floor: {mesh: plane, material: tiles}
+keyframes:
+  - at: 1s
+    tiles: {texture: {offset: {value: [0.5, 0], handle_left: [-0.2s, [0.1, -0.25]]}}}
+  - at: 2s
+    tiles: {texture: {offset: [1, 1]}}
+""", str(tmp_path / "t.yaml"))
+    assert written.keyframes[0].keys[0].handle_left == (Fraction(-1, 5), (0.1, -0.25))
+    np.testing.assert_allclose(animator.timeline(written).tracks["tiles.texture.offset"]
                                .curve.left[1, 1], [0.6, -0.25])
+    with pytest.raises(StoryboardError, match=r"t.yaml:8:.*handle_left value offset of "
+                                              r"tiles.texture.offset.*\[u, v\] with 2 numbers"):
+        loads("""
+materials:
+  tiles: {texture: checker.png, tracks: {texture.offset: {curve: bezier}}}
+objects:
+  floor: {mesh: plane, material: tiles}
+keyframes:
+  - at: 1s
+    tiles: {texture: {offset: {value: [0.5, 0], handle_left: [-0.2s, [0.1, -0.25, 7]]}}}
+""", str(tmp_path / "t.yaml"))
+
+
+def test_bezier_on_a_direction_is_an_error_on_lights_too():
+    with pytest.raises(StoryboardError, match=r"t.yaml:2:56: light 'sun' tracks.direction "
+                                              r"curve: bezier .* use linear, smooth"):
+        loads("""lights:
+  sun: {type: directional, tracks: {direction: {curve: bezier}}}
+objects:
+  ball: {mesh: icosphere}
+keyframes:
+  - at: 1s
+    sun: {direction: [0, -1, 0]}
+""", "t.yaml")

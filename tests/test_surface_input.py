@@ -66,6 +66,23 @@ def test_a_keyed_texture_file_and_an_unknown_texture_key_exit_2(folder, capsys):
     assert "must map 'offset' or 'repeat'" in capsys.readouterr().err
 
 
+def test_by_adds_to_a_texture_offset_defined_or_not(folder):
+    """{by: ...} on texture.offset starts from the texture's offset, or from the
+    default [0, 0] where the material has no texture."""
+    from animator import load, timeline
+
+    for texture, start in ((Yaml("{file: t/a.png, offset: [0.25, 0]}"), [0.25, 0.0]),
+                           (None, [0.0, 0.0])):
+        material = {"texture": texture} if texture is not None else {"color": "white"}
+        path = folder(small_board(materials={"m": material},
+                                  objects={"ball": {"material": "m"}},
+                                  keyframes=[{"at": "0s"}, {"at": "1s", "m": {
+                                      "texture": {"offset": {"by": [0.5, 1]}}}}]))
+        tl = timeline(load(path))
+        np.testing.assert_allclose(tl.value("m.texture.offset", 1),
+                                   [start[0] + 0.5, start[1] + 1.0])
+
+
 def test_dither_is_resolved_by_the_encoding():
     from animator import timeline
     from animator.storyboard.loader import loads

@@ -102,6 +102,11 @@ class Scene:
             return value if value is not None else properties.get("object", prop).default
         holder = {"light": self.lights.get(name), "material": self.materials.get(name),
                   "camera": self.camera if name == "camera" else self.cameras.get(name)}[kind]
+        if kind == "material" and prop.startswith("texture."):  # in the material's texture:
+            texture = holder.texture
+            part = prop.partition(".")[2]
+            return getattr(texture, part) if texture is not None else \
+                properties.get("material", prop).default
         return getattr(holder, prop)
 
 
@@ -537,9 +542,11 @@ class _Reader:
 
     def free_handle(self, node: Node, side: str, spec: properties.Property, what: str):
         """[time offset, value offset] -> (Fraction, tuple of floats)."""
-        width = 1 if spec.kind in ("number", "integer") else 3
-        shape = "a number" if width == 1 else "[x, y, z]" if spec.kind != "color" else "[r, g, b]"
-        example = "[-0.3s, 0.5]" if width == 1 else "[-0.3s, [0, 0.5, 0]]"
+        width = 1 if spec.kind in ("number", "integer") else 2 if spec.kind == "uv" else 3
+        shape = ("a number" if width == 1 else "[u, v]" if width == 2 else
+                 "[r, g, b]" if spec.kind == "color" else "[x, y, z]")
+        example = ("[-0.3s, 0.5]" if width == 1 else "[-0.3s, [0, 0.5]]" if width == 2 else
+                   "[-0.3s, [0, 0.5, 0]]")
         if side == "handle_right":
             example = example.replace("-0.3s", "0.25s")
         if not isinstance(node, Seq) or len(node.items) != 2:
@@ -560,6 +567,8 @@ class _Reader:
             offset = units.scale(value_node, label)
         elif spec.kind == "color":
             offset = tuple(units.numbers(value_node, label, 3, "[r, g, b]"))
+        elif spec.kind == "uv":
+            offset = tuple(units.numbers(value_node, label, 2, "[u, v]"))
         else:
             if not isinstance(value_node, Seq):
                 raise fail(value_node, f"{label} must be {shape} (the property's shape), got "

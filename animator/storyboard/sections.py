@@ -204,7 +204,7 @@ def read_light(name: str, node: Node | None, ctx: Context, loc) -> Light:
             light.get("tracks"), f"{what} tracks", f"light '{name}'", keyable,
             light.key_loc("tracks"), ctx,
             problem=lambda p: wrong_light_key(kind, p, name) or _not_keyable(
-                p, properties.not_keyable("light")))
+                p, properties.not_keyable("light")), owner_kind="light")
     for prop in LIGHT_KEYS:
         if prop == "type":
             continue
