@@ -367,15 +367,22 @@ def _when(timeline: Timeline, runs: list[tuple[int, int]]) -> str:
     return ", ".join(parts) + more
 
 
-def _camera_location(sb: Storyboard, t: Fraction, obj: str) -> Location | None:
-    """Where to look for the camera's move there: the camera key the move arrives at,
-    else the object's, else the definitions."""
-    for targets in (("camera.position", "camera.look_at"), (f"{obj}.position",)):
+def _camera_location(sb: Storyboard, t: Fraction, obj: str,
+                     camera: str = "camera") -> Location | None:
+    """Where to look for the live camera's move there: its key the move arrives at,
+    else the object's, else the definitions (the camera's, then the object's)."""
+    for targets in ((f"{camera}.position", f"{camera}.look_at"), (f"{obj}.position",)):
         keys = [k for k in sb.keys() if k.target in targets]
         if keys:
             after = [k for k in keys if k.time >= t]
             return (after[0] if after else keys[-1]).location
-    return sb.where("camera") or sb.where(f"objects.{obj}")
+    defined = sb.where("camera") if camera == "camera" else sb.where(f"cameras.{camera}")
+    return defined or sb.where(f"objects.{obj}")
+
+
+def _the_camera(camera: str) -> str:
+    """How a message names a camera: 'the camera', or 'camera NAME' of several."""
+    return "the camera" if camera == "camera" else f"camera '{camera}'"
 
 
 def _clear_of_near_plane(view: _View, obj, bounds: dict) -> bool:
@@ -405,6 +412,7 @@ def camera_checks(sb: Storyboard, timeline: Timeline, max_frames: int = MAX_FRAM
     bounds: dict[int, tuple[np.ndarray, np.ndarray, float]] = {}
     for i in sampled:
         state = timeline.at(timeline.frame_time(i))
+        live = timeline.live_camera(timeline.frame_time(i))
         view = _View.of(state)
         for obj in state.objects:
             if len(obj.vertices) == 0 or len(obj.faces) == 0:
@@ -421,21 +429,23 @@ def camera_checks(sb: Storyboard, timeline: Timeline, max_frames: int = MAX_FRAM
                 closed[name] = _closed(sb, name)
             what = near_plane_cut(view, v, np.asarray(obj.faces), closed[name])
             if what == "cut":
-                cut.setdefault(name, []).append(i)
+                cut.setdefault((live, name), []).append(i)
             elif what == "inside":
-                inside.setdefault(name, []).append(i)
+                inside.setdefault((live, name), []).append(i)
     findings = []
-    for name, frames in cut.items():
+    for (camera, name), frames in cut.items():
         runs = _ranges(frames, sampled)
-        findings.append(Finding(_camera_location(sb, timeline.frame_time(frames[0]), name), (
-            f"the camera passes through the near plane of '{name}' at "
+        at = _camera_location(sb, timeline.frame_time(frames[0]), name, camera)
+        findings.append(Finding(at, (
+            f"{_the_camera(camera)} passes through the near plane of '{name}' at "
             f"{_when(timeline, runs)}: the object is drawn cut open there. Move the "
-            "camera (or the object) apart, or lower camera.near")))
-    for name, frames in inside.items():
+            f"camera (or the object) apart, or lower {camera}.near")))
+    for (camera, name), frames in inside.items():
         runs = _ranges(frames, sampled)
-        findings.append(Finding(_camera_location(sb, timeline.frame_time(frames[0]), name), (
-            f"the camera is inside '{name}' at {_when(timeline, runs)}: its faces are seen "
-            "from behind there (culled, or lit from inside with cull: none)")))
+        at = _camera_location(sb, timeline.frame_time(frames[0]), name, camera)
+        findings.append(Finding(at, (
+            f"{_the_camera(camera)} is inside '{name}' at {_when(timeline, runs)}: its faces "
+            "are seen from behind there (culled, or lit from inside with cull: none)")))
     checked = "every frame" if len(sampled) == timeline.frame_count else \
         f"{len(sampled)} frames spread over the video"
     for name, entered in seen.items():

@@ -115,6 +115,24 @@ def test_a_camera_through_an_object_is_named_with_its_frames(fly_through):
     assert not [m for m in messages if "'ground'" in m]  # seen, and never cut
 
 
+def test_the_live_camera_is_the_one_named():
+    """With several cameras, a warning names the camera live at those frames, at its
+    own line, and its own near plane."""
+    sb = loads("""objects:
+  ball: {mesh: icosphere}
+cameras:
+  inside: {position: [0, 0, 0.2]}
+keyframes:
+  - at: 0s
+  - at: 1s
+    cut_to: inside
+  - at: 2s
+""", "e1.yaml")
+    (finding,) = camera_checks(sb, timeline(sb))
+    assert str(finding.location) == "e1.yaml:4:3"
+    assert finding.message.startswith("camera 'inside' is inside 'ball' at 1 s to 2 s")
+
+
 def test_an_object_never_in_view_is_named(fly_through):
     sb, findings = fly_through
     never = [f for f in findings if "never enters" in f.message]
