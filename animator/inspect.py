@@ -40,6 +40,14 @@ CHANNELS = {
 }
 
 
+def channel_names(kind: str, width: int) -> tuple[str, ...]:
+    """The names of a value's channels, as bake's columns and the curve atlas write
+    them: x, y, z (u, v for the two of a texture offset or repeat), r, g, b; w, x, y, z."""
+    if width == 2 and kind == "vector":
+        return ("u", "v")
+    return CHANNELS.get(kind, tuple(str(i) for i in range(width)))[:width]
+
+
 # ---------------------------------------------------------------- small helpers
 
 def seconds(t: Fraction) -> str:
@@ -565,8 +573,7 @@ def columns_of(timeline: Timeline, name: str) -> list[str]:
         else 3
     if width == 1:
         return [name]
-    channels = CHANNELS.get(kind, tuple(str(i) for i in range(width)))
-    return [f"{name}.{c}" for c in channels[:width]]
+    return [f"{name}.{c}" for c in channel_names(kind, width)]
 
 
 def bake(timeline: Timeline, names: list[str] | None = None,

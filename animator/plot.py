@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from animator.errors import ExternalFailure
+from animator.inspect import channel_names
 from animator.output.files import atomic_write
 from animator.tweening.track import Timeline
 
@@ -40,13 +41,10 @@ BEFORE = Fraction(1, 1000)
 #: A step between two samples is a jump when it is this many times both its neighbours.
 JUMP_RATIO = 8.0
 
-CHANNELS = {
-    "vector": ("x", "y", "z"), "euler": ("x", "y", "z"), "direction": ("x", "y", "z"),
-    "target": ("x", "y", "z"), "color": ("r", "g", "b"), "quaternion": ("w", "x", "y", "z"),
-}
 OVERSHOOT = "#f0a020"
 CHANNEL_COLORS = {"x": "#d6453d", "y": "#3f9e4d", "z": "#3b6fd1", "w": "#7a7a7a",
-                  "r": "#d6453d", "g": "#3f9e4d", "b": "#3b6fd1", "": "#333340"}
+                  "r": "#d6453d", "g": "#3f9e4d", "b": "#3b6fd1", "u": "#d6453d",
+                  "v": "#3f9e4d", "": "#333340"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -222,7 +220,7 @@ def curve_data(timeline: Timeline, name: str, grid: int = GRID,
                      key_times, key_values, np.full(n, np.nan), "", (),
                      np.zeros((n, 1), dtype=bool))
     m = values.reshape(n, -1).astype(np.float64)
-    channels = CHANNELS.get(kind, ("",)) if m.shape[1] > 1 else ("",)
+    channels = channel_names(kind, m.shape[1]) if m.shape[1] > 1 else ("",)
     jumps = _jumps(kind, m, times)
     speed = _speed(kind, m, times, jumps)
     jump_times = tuple(times[i + 1] for i in np.flatnonzero(jumps))

@@ -255,3 +255,17 @@ keyframes:
     data = explain_data(sb, animator.timeline(sb), "ball.position", Fraction(1, 2))
     assert data["ease"] == "in-out-sine"
     assert data["u"] == pytest.approx(0.5 - 0.5 * math.cos(math.pi * 0.25))
+
+
+def test_a_texture_offset_bakes_as_u_and_v():
+    from animator.inspect import bake_csv, columns_of
+
+    sb = loads("materials:\n  tiles: {color: white}\nobjects:\n  floor: {mesh: plane, "
+               "material: tiles}\nkeyframes:\n  - at: 1s\n    tiles: {texture: {offset: "
+               "[0.5, 0.25]}}\n", "t.yaml")
+    tl = animator.timeline(sb)
+    assert columns_of(tl, "tiles.texture.offset") == ["tiles.texture.offset.u",
+                                                      "tiles.texture.offset.v"]
+    csv = bake_csv(bake(tl, ["tiles.texture.offset"], range(30, 31)), tl)
+    assert csv.splitlines() == ["frame,time,tiles.texture.offset.u,tiles.texture.offset.v",
+                                "30,1.0,0.5,0.25"]

@@ -37,7 +37,7 @@
     return ctx.createPattern(tile, "repeat");
   })();
   const CHANNEL_COLORS = { x: "#e0574f", y: "#55b063", z: "#5a8ae6", w: "#9a9a9a",
-    r: "#e0574f", g: "#55b063", b: "#5a8ae6", "": "#d8dbe2" };
+    r: "#e0574f", g: "#55b063", b: "#5a8ae6", u: "#e0574f", v: "#55b063", "": "#d8dbe2" };
   const PLOT_PAD = { left: 4, right: 4, top: 8, bottom: 14 };
 
   const state = {
