@@ -13,6 +13,7 @@ options of one property's track). Its `kind` says how the value is written and r
 
   number, integer   a number, within its bounds (`low`/`high`, open or closed)
   vector            [x, y, z] (`nonzero`: not [0, 0, 0])
+  uv                [u, v] (one number: both), for texture offsets and repeats
   scale             one number or [x, y, z]
   euler             Euler degrees [x, y, z], each angle tweened on its own
   quaternion        {axis, angle} or {quaternion}: tweened by slerp
@@ -40,8 +41,19 @@ from typing import Any
 
 SHADINGS = ("wireframe", "hidden-line", "flat", "gouraud", "phong", "blinn-phong")
 LIGHT_TYPES = ("directional", "point", "spot")
-CURVES = ("linear", "smooth", "step", "tcb")
+CURVES = ("linear", "smooth", "step", "tcb", "bezier")
 LOOPS = ("hold", "cycle", "ping-pong")
+#: Bezier handle types (Blender's Auto Clamped, Auto, Vector); a key's handle_left /
+#: handle_right make that side a free handle.
+HANDLE_TYPES = ("auto-clamped", "auto", "vector")
+#: Blender's Auto Handle Smoothing: Continuous Acceleration, or None.
+SMOOTHINGS = ("continuous", "none")
+#: A track's playback direction (Web Animations' playback direction).
+DIRECTIONS = ("normal", "reverse", "alternate", "alternate-reverse")
+#: Where a stagger starts (GSAP's `from` for a list).
+STAGGER_FROM = ("start", "end", "center", "edges", "random")
+#: The local axes an aim may point (and keep up): +-x, +-y, +-z.
+AIM_AXES = ("x", "-x", "y", "-y", "z", "-z", "+x", "+y", "+z")
 PACES = ("uniform",)
 QUALITIES = ("draft", "good", "best")
 PROJECTIONS = ("perspective", "orthographic")
@@ -49,16 +61,50 @@ CULLS = ("back", "none")
 ENCODINGS = ("srgb", "linear")
 TONES = ("radiometric", "printer")
 ROTATION_ORDERS = ("xyz", "xzy", "yxz", "yzx", "zxy", "zyx")
+TEXTURE_FILTERS = ("nearest", "bilinear", "trilinear")
+TEXTURE_WRAPS = ("repeat", "clamp", "mirror")
+#: The keys of a material's `texture:` mapping (the file, and how it is laid on).
+TEXTURE_KEYS = ("file", "repeat", "offset", "filter", "wrap")
+#: The word `output.background` takes for straight alpha from coverage.
+TRANSPARENT = "transparent"
 #: Names no object, light or material may take (they mean something in a key frame).
-RESERVED = ("camera", "at", "label", "ease")
+RESERVED = ("camera", "at", "label", "ease", "name", "stagger", "groups", "cut_to")
 #: Entity names: letters, digits, '_' and '-', starting with a letter.
 NAME_PATTERN = "^[A-Za-z][A-Za-z0-9_-]*$"
 #: Keys of a key frame that are not entity names.
-KEYFRAME_KEYS = ("at", "label", "ease")
+KEYFRAME_KEYS = ("at", "label", "ease", "name", "cut_to")
+#: Keys of a keyed value's wrapper ({value: ..., ease: ...} or {by: ..., ease: ...}).
+WRAPPER_KEYS = ("value", "by", "ease", "handles", "handle_left", "handle_right")
 #: Keys of a morph weight's wrapper: not morph names.
-MORPH_RESERVED = ("value", "ease")
-#: The frame rate's upper bound (frames per second).
+MORPH_RESERVED = ("value", "ease", "by")
+#: The frame rate's bounds (frames per second): from one frame every ten seconds (a
+#: slide show) to 1000.
+MIN_FPS = Fraction(1, 10)
 MAX_FPS = 1000
+#: The latest time a storyboard may write (`at`, `output.duration`), in seconds: a day.
+MAX_TIME = 86400
+#: The largest coordinate or length a storyboard may write, in scene units (positions,
+#: points, directions, primitive sizes, mesh file vertices, camera near, far and
+#: height, light range): far beyond any scene, far inside what float arithmetic holds.
+MAX_COORDINATE = 1e9
+#: The largest scale factor (each component of an object's scale, either sign).
+MAX_SCALE = 1e6
+#: The farthest a vertex may get from the origin once scales, parents and morphs are
+#: applied (checked on frames spread over the video, animator.extent).
+MAX_WORLD = 1e12
+#: The smallest orthographic view height (2 / height must stay a sane number).
+MIN_HEIGHT = 1e-6
+#: The narrowest field of view, in degrees; under FOV_WARN the loader warns (radians?).
+MIN_FOV = 0.01
+FOV_WARN = 5
+#: A bare number of seconds (no unit) above this for `at` or `output.duration` is
+#: warned about: probably milliseconds or frames.
+BARE_TIME_WARN = 600
+#: The most faces the objects of one storyboard may have together, and about how many
+#: bytes each face costs when a frame is drawn (its vertices, normals, edges and the
+#: renderer's buffers), for the message.
+MAX_SCENE_FACES = 20_000_000
+BYTES_PER_FACE = 400
 #: The largest output width or height, in pixels.
 MAX_SIZE = 8192
 
@@ -77,6 +123,7 @@ TIME_PATTERN_NONNEGATIVE = rf"^\s*\+?{TIME_DIGITS}\s*(?:s|ms|f)?\s*$"
 #: A value kind's tween kind: how the timeline moves it between keys.
 TWEEN_KINDS = {
     "number": "number", "integer": "number", "vector": "vector", "scale": "vector",
+    "uv": "vector",
     "euler": "euler", "quaternion": "quaternion", "direction": "direction",
     "color": "color", "choice": "discrete", "boolean": "discrete", "target": "target",
 }
@@ -116,6 +163,17 @@ class Property:
     #: a value above this is legal but warned about, with `warn_text`
     warn_above: float | None = None
     warn_text: str = ""
+    #: not keyable, yet a frame state holds it (a material's texture)
+    in_state: bool = False
+
+    @property
+    def field(self) -> str:
+        """Its field name in the models and frame states: `texture.offset` is
+        `texture_offset` (its track is still `tiles.texture.offset`)."""
+        return self.name.replace(".", "_")
+    #: a value below this is legal but warned about, with `warn_below_text`
+    warn_below: float | None = None
+    warn_below_text: str = ""
 
     @property
     def tween_kind(self) -> str | None:
@@ -145,6 +203,8 @@ def _p(owner: str, name: str, kind: str, default: Any = None, doc: str = "",
 
 _KEY = dict(keyable=True)
 _ADD = dict(keyable=True, additive=True)
+#: points and lengths: every component (or the number) within MAX_COORDINATE
+_POINT = dict(low=-MAX_COORDINATE, high=MAX_COORDINATE)
 _REFLECTIVITY = ("reflectivities above 1 reflect more light than arrives")
 
 PROPERTIES: tuple[Property, ...] = (
@@ -152,18 +212,24 @@ PROPERTIES: tuple[Property, ...] = (
     _p("output", "size", "size", (640, 480),
        "[width, height] in pixels, each 1 to 8192; MP4 needs both even"),
     _p("output", "fps", "fps", Fraction(30),
-       "Frames per second, greater than 0 and at most 1000: a number or a fraction N/D "
-       "such as 30000/1001"),
+       "Frames per second, from 1/10 to 1000: a number or a fraction N/D such as "
+       "30000/1001", low=MIN_FPS, high=MAX_FPS),
     _p("output", "duration", "time", None,
-       "The video's length; default: the time of the last key frame (0 gives one frame)"),
+       "The video's length; default: the time of the last key frame (0 gives one frame)",
+       low=0, high=MAX_TIME, unit="s"),
     _p("output", "loop", "boolean", False,
        "true leaves out the last frame so the video loops seamlessly"),
-    _p("output", "background", "color", (0.0, 0.0, 0.0), "The background color"),
+    _p("output", "background", "color", (0.0, 0.0, 0.0),
+       "The background color, or transparent: straight alpha from coverage (PNG, WebM, "
+       "MOV, GIF)"),
     _p("output", "file", "string", None,
        "Where `animator render` writes, relative to the current directory (no '..', not "
        "absolute); default renders/<name>.mp4. The suffix picks the format"),
     _p("output", "quality", "choice", "good", "Encoder settings: draft, good or best",
        choices=QUALITIES),
+    _p("output", "audio", "special", None,
+       "A sound track: a file, or {file, offset, volume}; muxed into MP4 (AAC) and WebM "
+       "(Opus), cut at the video's end, silence after the sound ends"),
     # render
     _p("render", "shading", "choice", "phong", "How faces are drawn, unless a material says",
        choices=SHADINGS),
@@ -182,6 +248,14 @@ PROPERTIES: tuple[Property, ...] = (
     _p("render", "line_color", "color", None,
        "The color of wireframe and hidden-line edges; null: each material's color",
        nullable=True),
+    _p("render", "dither", "boolean", None,
+       "A fixed pattern of at most half a level added before 8-bit rounding, so slow "
+       "gradients do not band; null: true under encoding srgb, false under linear",
+       nullable=True),
+    _p("render", "motion_blur", "special", None,
+       "{samples, shutter}: each frame the mean, in linear light, of `samples` renders "
+       "spread over `shutter` frame intervals (samples 1: off; it costs samples renders "
+       "a frame)"),
     _p("render", "shadows", "special", None,
        "Shadow maps for the lights with shadows: true: {map_size, softness}"),
     # render.shadows
@@ -192,31 +266,33 @@ PROPERTIES: tuple[Property, ...] = (
        "The percentage-closer filter's radius in shadow-map texels (0: hard edges), 0 to 8",
        low=0, high=8),
     # camera
-    _p("camera", "position", "vector", (0.0, 0.0, 5.0), "Where the camera is", **_ADD),
-    _p("camera", "look_at", "target", (0.0, 0.0, 0.0),
-       "A point, or an object's name (its world position)", **_KEY),
-    _p("camera", "up", "vector", (0.0, 1.0, 0.0),
-       "Up; when parallel to the view, [0, 0, -1] is used", nonzero=True, **_KEY),
-    _p("camera", "fov", "number", 45.0, "Vertical field of view in degrees (perspective)",
-       low=0, high=180, low_open=True, high_open=True, unit="degrees", **_ADD),
-    _p("camera", "near", "number", 0.1, "The near plane's distance", low=0, low_open=True,
+    _p("camera", "position", "vector", (0.0, 0.0, 5.0), "Where the camera is", **_POINT,
        **_ADD),
+    _p("camera", "look_at", "target", (0.0, 0.0, 0.0),
+       "A point, or an object's name (its world position)", **_POINT, **_KEY),
+    _p("camera", "up", "vector", (0.0, 1.0, 0.0),
+       "Up; when parallel to the view, [0, 0, -1] is used", nonzero=True, **_POINT, **_KEY),
+    _p("camera", "fov", "number", 45.0, "Vertical field of view in degrees (perspective)",
+       low=MIN_FOV, high=180, high_open=True, unit="degrees", warn_below=FOV_WARN,
+       warn_below_text="fov is in degrees, so this is a very narrow view", **_ADD),
+    _p("camera", "near", "number", 0.1, "The near plane's distance", low=0, low_open=True,
+       high=MAX_COORDINATE, **_ADD),
     _p("camera", "far", "number", 100.0, "The far plane's distance, greater than near",
-       low=0, low_open=True, **_ADD),
+       low=0, low_open=True, high=MAX_COORDINATE, **_ADD),
     _p("camera", "projection", "choice", "perspective",
        "perspective or orthographic (not keyable)", choices=PROJECTIONS),
     _p("camera", "height", "number", 2.0, "The orthographic view height in scene units",
-       low=0, low_open=True, **_ADD),
+       low=MIN_HEIGHT, high=MAX_COORDINATE, **_ADD),
     # lights
     _p("light", "type", "choice", "directional", "directional, point or spot (not keyable)",
        choices=LIGHT_TYPES),
     _p("light", "direction", "direction", (1.0, -1.0, -1.0),
        "The way the light travels (a spot: the axis of its cone)",
-       light_types=("directional", "spot"), **_KEY),
+       light_types=("directional", "spot"), **_POINT, **_KEY),
     _p("light", "position", "vector", (0.0, 0.0, 0.0), "Where the light is",
-       light_types=("point", "spot"), **_ADD),
+       light_types=("point", "spot"), **_POINT, **_ADD),
     _p("light", "range", "number", 10.0, "Falloff 1 / (1 + (d / range)^2)",
-       low=0, low_open=True, light_types=("point", "spot"), **_ADD),
+       low=0, low_open=True, high=MAX_COORDINATE, light_types=("point", "spot"), **_ADD),
     _p("light", "inner_angle", "number", 0.0,
        "The spot's half-angle of full intensity in degrees, below outer_angle",
        low=0, high=90, high_open=True, unit="degrees", light_types=("spot",), **_ADD),
@@ -244,12 +320,21 @@ PROPERTIES: tuple[Property, ...] = (
        "Light the surface gives off itself, unlit and unshadowed", low=0, **_KEY),
     _p("material", "emission_strength", "number", 1.0, "Multiplies the emission", low=0,
        **_ADD),
+    _p("material", "texture", "special", None,
+       "An image (PNG or JPEG) multiplying the color: a file, or {file, repeat, offset, "
+       "filter, wrap}", in_state=True),
+    _p("material", "texture.offset", "uv", (0.0, 0.0),
+       "Added to the UVs after repeat: the texel at uv * repeat + offset", definable=False,
+       **_ADD),
+    _p("material", "texture.repeat", "uv", (1.0, 1.0),
+       "How many times the image repeats across the UV square, in u and v",
+       definable=False, **_ADD),
     # objects
     _p("object", "mesh", "special", None,
        "A primitive's name, a primitive with parameters, or {file: path}"),
     _p("object", "material", "special", None,
        "A material's name, an inline material, or null (the default material)"),
-    _p("object", "position", "vector", (0.0, 0.0, 0.0), "Position", **_ADD),
+    _p("object", "position", "vector", (0.0, 0.0, 0.0), "Position", **_POINT, **_ADD),
     _p("object", "rotation", "euler", (0.0, 0.0, 0.0),
        "Euler degrees [x, y, z], applied in rotation_order (xyz: R = Rz Ry Rx)", **_ADD),
     _p("object", "orientation", "quaternion", None,
@@ -258,7 +343,7 @@ PROPERTIES: tuple[Property, ...] = (
     _p("object", "rotation_order", "choice", "xyz", "The order of the Euler rotations",
        choices=ROTATION_ORDERS),
     _p("object", "scale", "scale", (1.0, 1.0, 1.0), "Scale: one number or [x, y, z]",
-       **_ADD),
+       low=-MAX_SCALE, high=MAX_SCALE, **_ADD),
     _p("object", "parent", "special", None, "Another object's name; null: none"),
     _p("object", "visible", "boolean", True, "Drawn or not (not inherited; switches)",
        **_KEY),
@@ -272,6 +357,9 @@ PROPERTIES: tuple[Property, ...] = (
        "Morph targets by name: meshes with the same vertices in the same order"),
     _p("object", "morph", "number", 0.0, "Morph weights by name, e.g. {squash: 0.7}",
        definable=False, **_ADD),
+    _p("object", "aim", "special", None,
+       "Turn the object to point at something: {at: NAME or [x, y, z], axis: -z, up: y} "
+       "(Blender's Track To) or {along: path, axis, up}; its rotation is then not keyed"),
     # track options
     _p("track", "curve", "choice", "linear",
        "The path through the keys: linear, smooth (never overshoots its keys), step, or "
@@ -289,6 +377,23 @@ PROPERTIES: tuple[Property, ...] = (
     _p("track", "continuity", "number", 0.0, "Kochanek-Bartels continuity (curve: tcb), "
                                              "usually -1..1"),
     _p("track", "bias", "number", 0.0, "Kochanek-Bartels bias (curve: tcb), usually -1..1"),
+    _p("track", "handles", "choice", "auto-clamped",
+       "curve: bezier: the keys' handle type (a key's own handles, handle_left and "
+       "handle_right override it)", choices=HANDLE_TYPES),
+    _p("track", "smoothing", "choice", "continuous",
+       "curve: bezier: Blender's Auto Handle Smoothing, continuous (Continuous "
+       "Acceleration) or none", choices=SMOOTHINGS),
+    _p("track", "delay", "time", Fraction(0),
+       "The keys play this much later; before, the value the first iteration starts from "
+       "holds"),
+    _p("track", "iterations", "special", Fraction(1),
+       "How many times the keys play (fractions allowed), or infinite"),
+    _p("track", "direction", "choice", "normal",
+       "normal, reverse, alternate or alternate-reverse (as in CSS animations)",
+       choices=DIRECTIONS),
+    _p("track", "noise", "special", None,
+       "Smooth noise added to every channel: {amplitude, frequency: 1, seed: 0, "
+       "octaves: 1}"),
 )
 
 OWNERS = ("output", "render", "render.shadows", "camera", "light", "material", "object",
@@ -343,7 +448,8 @@ def light_types_with(name: str) -> tuple[str, ...]:
 def state_fields(owner: str) -> tuple[Property, ...]:
     """What a frame state's light or material holds: its keyable values (a light's
     type too), in the table's order."""
-    return tuple(p for p in of(owner) if p.keyable or (owner == "light" and p.name == "type"))
+    return tuple(p for p in of(owner) if p.keyable or p.in_state
+                 or (owner == "light" and p.name == "type"))
 
 
 def record(name: str, owner: str, module: str, doc: str, *, first: tuple = (),
@@ -360,18 +466,18 @@ def record(name: str, owner: str, module: str, doc: str, *, first: tuple = (),
     props = only if only is not None else tuple(p for p in of(owner) if p.definable)
     for prop in props:
         if prop.name in required:
-            fields.append((prop.name, Any))
+            fields.append((prop.field, Any))
             continue
         default = (defaults or {}).get(prop.name, prop.default)
         if isinstance(default, type(field())):
-            fields.append((prop.name, Any, default))
+            fields.append((prop.field, Any, default))
         elif arrays and isinstance(default, tuple):
             import numpy as np
 
-            fields.append((prop.name, Any, field(
+            fields.append((prop.field, Any, field(
                 default_factory=lambda d=default: np.array(d, dtype=np.float64))))
         else:
-            fields.append((prop.name, Any, field(default=default)))
+            fields.append((prop.field, Any, field(default=default)))
     fields.extend(last)
     cls = make_dataclass(name, fields, frozen=True,
                          namespace={"__module__": module, "__doc__": doc})

@@ -3,7 +3,9 @@
 The timeline produces one per frame time; the renderer consumes it. Arrays are plain
 numpy; colors are in the renderer's working space (linear light for `srgb` encoding,
 the storyboard's numbers as they are for `linear`), lights' colors not yet multiplied
-by intensity. Only visible objects appear.
+by intensity. Only objects drawn at this time appear in `objects` (not the hidden, the
+scaled to nothing, the empties), so their indices change as objects hide and show:
+look one up by name with `object(name)`.
 """
 from __future__ import annotations
 
@@ -41,7 +43,9 @@ def _state(name: str, owner: str, doc: str) -> type:
 LightState = _state("LightState", "light", "One light of a frame.")
 #: One material: color ((3,) working space), diffuse, specular, shininess, shading
 #: (wireframe | hidden-line | flat | gouraud | phong | blinn-phong), emission ((3,)
-#: working space), emission_strength, and every other material property of
+#: working space), emission_strength, texture (a
+#: scene.texture.Texture or None), texture_offset and texture_repeat ((2,) float64:
+#: the texel at uv * repeat + offset), and every other material property of
 #: animator.properties.
 MaterialState = _state("MaterialState", "material", "One material of a frame.")
 
@@ -54,7 +58,8 @@ class ObjectState:
     sharper than the object's `smooth` angle), so Gouraud and Phong can use
     `vertex_normals` as they are. `edges` are the topology mesh's unique edges, as
     index pairs into `vertices`, each shared edge once: what wireframe draws.
-    `face_edges`, when given, names each face's three edges (corners 0-1, 1-2, 2-0) as
+    `uvs` are the render vertices' texture coordinates (the render mesh is split along
+    UV seams too, so a vertex has one UV). `face_edges`, when given, names each face's three edges (corners 0-1, 1-2, 2-0) as
     rows of `edges`, -1 for one that is not there; a wireframe under `cull: back`
     draws the edges of its front faces only. When it is None the renderer works it
     out, taking vertices at the same position for one topology vertex.
@@ -68,6 +73,9 @@ class ObjectState:
     edges: np.ndarray  # (E, 2) int32
     material: MaterialState
     face_edges: np.ndarray | None = None  # (M, 3) int32 rows of `edges`, -1: none
+    # (N, 2) float64 per render vertex: OpenGL's UV space, (0, 0) the image's
+    # bottom-left; None when the mesh has none (then a texture is not sampled)
+    uvs: np.ndarray | None = None
     cast_shadows: bool = True  # drawn into the shadow maps
     receive_shadows: bool = True  # darkened where a shadow map says it is shadowed
 
@@ -82,8 +90,22 @@ class FrameState:
     encoding: str  # srgb | linear
     tone: str  # radiometric | printer
     line_color: np.ndarray | None  # (3,) working space; None: each material's color
-    camera: CameraState
+    camera: CameraState  # the live camera's
     lights: tuple[LightState, ...]
-    objects: tuple[ObjectState, ...]
+    objects: tuple[ObjectState, ...]  # the objects drawn at this time
+    # output.background: transparent: the renderer gives (H, W, 4) straight alpha
+    # from coverage, `background` then only fills what alpha 0 hides
+    transparent: bool = False
+    dither: bool = False  # render.dither, resolved (true under srgb by default)
     shadow_map_size: int = 2048  # texels along a shadow map's side (render.shadows)
     shadow_softness: float = 1.0  # the shadow filter's radius in texels (0: hard)
+
+    def object(self, name: str) -> ObjectState:
+        """The drawn object called `name`; KeyError if it is not drawn at this time
+        (hidden, scaled to nothing, an empty, or no such object)."""
+        for obj in self.objects:
+            if obj.name == name:
+                return obj
+        drawn = ", ".join(o.name for o in self.objects) or "none"
+        raise KeyError(f"object '{name}' is not drawn at this time (hidden, scaled to "
+                       f"nothing, an empty, or not an object); drawn: {drawn}")

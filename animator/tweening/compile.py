@@ -15,15 +15,22 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from animator import properties
-from animator.scene.build import ObjectTemplate, SceneTemplate
+from animator.scene.build import AimTemplate, ObjectTemplate, SceneTemplate
 from animator.scene.color import srgb_to_linear
 from animator.scene.mesh import build_render_mesh
+from animator.scene.texture import Texture, build_texture
 from animator.tweening import curves
 from animator.tweening.options import TrackOptions
 from animator.tweening.track import Timeline, Track
 
 if TYPE_CHECKING:
     from animator.storyboard.model import Storyboard
+
+
+def is_empty(obj) -> bool:
+    """`mesh: none` (animator.storyboard.model.is_empty; the timeline does not import
+    the storyboard layer)."""
+    return obj.mesh.source == "none" and len(obj.mesh.faces) == 0
 
 _compiled: "weakref.WeakKeyDictionary[Storyboard, Timeline]" = weakref.WeakKeyDictionary()
 
@@ -63,6 +70,10 @@ def _tracked(owner: str) -> tuple[properties.Property, ...]:
                  and (p.keyable or owner == "camera"))
 
 
+#: The keyable material properties written inside `texture:` (not definable alone).
+_TEXTURE_VALUES = tuple(p for p in properties.of("material") if p.keyable and not p.definable)
+
+
 def _base_values(sb: Storyboard) -> tuple[dict[str, Any], dict[str, str], dict[str, tuple]]:
     """Every property's defined value, its tween kind, and its physical bounds."""
     enc = sb.render.encoding
@@ -99,20 +110,74 @@ def _base_values(sb: Storyboard) -> tuple[dict[str, Any], dict[str, str], dict[s
             if prop.name == "shading" and value is None:
                 value = sb.render.shading
             put(f"{mat.name}.{prop.name}", prop, value)
-    for prop in _tracked("camera"):
-        put(f"camera.{prop.name}", prop, getattr(sb.camera, prop.name))
+        for prop in _TEXTURE_VALUES:  # texture.offset, texture.repeat: in `texture:`
+            part = prop.name.partition(".")[2]
+            value = getattr(mat.texture, part) if mat.texture is not None else prop.default
+            put(f"{mat.name}.{prop.name}", prop, value)
+    for name, camera in [("camera", sb.camera), *sb.cameras.items()]:
+        for prop in _tracked("camera"):
+            put(f"{name}.{prop.name}", prop, getattr(camera, prop.name))
     return base, kinds, bounds
 
 
 def _options(sb: Storyboard, target: str) -> TrackOptions:
     """The `tracks:` options of the entity's definition for this property."""
     entity, _, prop = target.partition(".")
-    if entity == "camera":
-        holder = sb.camera
+    if entity == "camera" or entity in sb.cameras:
+        holder = sb.camera_named(entity)
     else:
         holder = sb.objects.get(entity) or sb.lights.get(entity) or sb.materials.get(entity)
     tracks = getattr(holder, "tracks", None) or {}
     return tracks.get(prop, TrackOptions())
+
+
+def _noisy(sb: Storyboard) -> list[str]:
+    """Every property whose track options ask for noise (keyed or not)."""
+    names = []
+    holders = [(o.name, o) for o in sb.objects.values()] + \
+        [(light.name, light) for light in sb.lights.values()] + \
+        [(m.name, m) for m in sb.materials.values()] + \
+        [("camera", sb.camera)] + list(sb.cameras.items())
+    for name, holder in holders:
+        for prop, options in (getattr(holder, "tracks", None) or {}).items():
+            if options.noise is not None:
+                names.append(f"{name}.{prop}")
+    return names
+
+
+def _key_handles(kind: str, options: TrackOptions, keys: list, implicit: bool,
+                 width: int) -> tuple | None:
+    """curve: bezier: each key's (left type, right type, free left, free right); a
+    free handle's value offsets are in the working space, where the channel tweens
+    (linear light for a color under encoding: srgb), one per channel of the track's
+    `width` (1 for a number, 2 for texture.offset and texture.repeat, 3 otherwise)."""
+    if options.curve != "bezier" or kind not in curves.PER_CHANNEL:
+        return None
+    default = options.handles
+    rows = [(default, default, None, None)] if implicit else []
+    for key in keys:
+        kind_of = key.handles or default
+        left = right = None
+        if key.handle_left is not None:
+            left = (float(key.handle_left[0]), np.asarray(key.handle_left[1], dtype=np.float64))
+        if key.handle_right is not None:
+            right = (float(key.handle_right[0]),
+                     np.asarray(key.handle_right[1], dtype=np.float64))
+        rows.append(("free" if left is not None else kind_of,
+                     "free" if right is not None else kind_of, left, right))
+    return tuple((lt, rt, _broadcast(lf, width), _broadcast(rf, width))
+                 for lt, rt, lf, rf in rows)
+
+
+def _broadcast(handle, width: int):
+    """A free handle's value offsets, one per channel (a single number for them all).
+    The loader reads a texture.offset / texture.repeat handle as [x, y, z] for now
+    (storyboard/keyframes.py free_handle); only its first `width` numbers are channels."""
+    if handle is None:
+        return None
+    dt, dv = handle
+    dv = np.asarray(dv, dtype=np.float64).reshape(-1)
+    return dt, np.broadcast_to(dv[:width], (width,)).astype(np.float64)
 
 
 def _written_colors(sb: Storyboard, kinds: dict[str, str]) -> dict[str, Any]:
@@ -128,28 +193,80 @@ def _written_colors(sb: Storyboard, kinds: dict[str, str]) -> dict[str, Any]:
     return written
 
 
-def _scene_template(sb: Storyboard) -> SceneTemplate:
+_AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+
+
+def _axis(name: str) -> np.ndarray:
+    v = np.array(_AXES[name.lstrip("-")])
+    return -v if name.startswith("-") else v
+
+
+def _aim_template(aim) -> AimTemplate | None:
+    if aim is None:
+        return None
+    at = aim.at if isinstance(aim.at, str) or aim.at is None else \
+        np.asarray(aim.at, dtype=np.float64)
+    return AimTemplate(at=at, along=aim.along, axis=_axis(aim.axis), up=_axis(aim.up))
+
+
+def _scene_template(sb: Storyboard, tracks: dict[str, Track]) -> SceneTemplate:
     enc = sb.render.encoding
     orientations = _orientation_names(sb)
+    built: dict[tuple, Texture] = {}  # one Texture per image, filter and wrap
+
+    def texture(image, filter: str, wrap: str) -> Texture:
+        key = (image.digest, filter, wrap)
+        if key not in built:
+            built[key] = build_texture(image.pixels, enc, filter, wrap, image.source)
+        return built[key]
+
     objects = []
     for o in sb.objects.values():
-        rm = build_render_mesh(o.mesh.vertices, o.mesh.faces, o.smooth)
-        topo = np.asarray(o.mesh.vertices, dtype=np.float64)
+        mesh = o.mesh
+        topo = np.asarray(mesh.vertices, dtype=np.float64)
+        rm = base_normals = None
+        morph_normals: dict = {}
+        if not is_empty(o):
+            normals = mesh.corner_normals if o.file_normals else None
+            rm = build_render_mesh(mesh.vertices, mesh.faces, o.smooth, mesh.corner_uvs,
+                                   normals)
+            base_normals = rm.file_normals if rm.file_normals is not None else rm.normals(topo)
+            morph_normals = {m: rm.per_vertex(n) - base_normals
+                             for m, n in o.morph_normals.items()} if o.file_normals else {}
         objects.append(ObjectTemplate(
             name=o.name, parent=o.parent, rotation_order=o.rotation_order,
             uses_orientation=f"{o.name}.orientation" in orientations,
             material=o.material, topo_vertices=topo,
             morph_deltas={m: np.asarray(v, dtype=np.float64) - topo for m, v in o.morphs.items()},
-            render_mesh=rm, base_positions=rm.positions(topo), base_normals=rm.normals(topo),
+            render_mesh=rm, base_positions=rm.positions(topo) if rm else None,
+            base_normals=base_normals, aim=_aim_template(o.aim),
+            mesh_texture=(texture(mesh.texture, "trilinear", mesh.texture.wrap)
+                          if rm is not None and mesh.texture is not None
+                          and rm.uvs is not None else None),
+            morph_normal_deltas=morph_normals,
         ))
+    textures = {name: texture(m.texture.image, m.texture.filter, m.texture.wrap)
+                for name, m in sb.materials.items() if m.texture is not None}
+    dither = sb.render.dither if sb.render.dither is not None else enc == "srgb"
+    blur = sb.render.motion_blur
+    transparent = sb.output.background == properties.TRANSPARENT
+    background = (0.0, 0.0, 0.0) if transparent else sb.output.background
+    moving = ("position", "rotation", "orientation", "scale")
+    transform_tracks = tuple(name for name in tracks
+                             if name.partition(".")[0] in sb.objects
+                             and name.partition(".")[2] in moving)
     return SceneTemplate(
-        size=tuple(sb.output.size), background=_working_color(sb.output.background, enc),
+        size=tuple(sb.output.size), background=_working_color(background, enc),
         ambient=sb.render.ambient, cull=sb.render.cull, antialias=sb.render.antialias,
         encoding=enc, tone=sb.render.tone,
         line_color=None if sb.render.line_color is None else _working_color(sb.render.line_color, enc),
         objects=tuple(objects),
         lights=tuple((light.name, light.type) for light in sb.lights.values()),
-        materials=tuple(sb.materials),
+        materials=tuple(sb.materials), textures=textures, transparent=transparent,
+        dither=bool(dither), blur_samples=blur.samples, blur_shutter=blur.shutter,
+        cameras=("camera",) + tuple(sb.cameras),
+        along=tuple(o.name for o in sb.objects.values() if o.aim is not None and o.aim.along),
+        transform_tracks=transform_tracks,
         shadow_map_size=sb.render.shadows.map_size,
         shadow_softness=sb.render.shadows.softness,
     )
@@ -168,11 +285,14 @@ def compile_timeline(sb: Storyboard) -> Timeline:
     for key in sb.keys():  # key frames are in time order; stable within a time
         keyed.setdefault(key.target, []).append(key)
     written = _written_colors(sb, kinds)
+    for target in _noisy(sb):  # noise moves a property with no keys too
+        keyed.setdefault(target, [])
     tracks = {}
     for target, keys in keyed.items():
         kind = kinds[target]
         times, values, eases, shown = [], [], [], []
-        if keys[0].time > 0:  # the implicit key at 0: the property's defined value
+        implicit = not keys or keys[0].time > 0
+        if implicit:  # the implicit key at 0: the property's defined value
             times.append(Fraction(0))
             values.append(base[target])
             eases.append("linear")
@@ -182,12 +302,16 @@ def compile_timeline(sb: Storyboard) -> Timeline:
             values.append(_prepare(kind, key.value, sb.render.encoding))
             eases.append(key.ease)
             shown.append(key.value)
+        options = _options(sb, target)
         tracks[target] = Track(
             target=target, kind=kind, times=tuple(times), values=tuple(values),
-            eases=tuple(eases), options=_options(sb, target), bounds=bounds[target],
+            eases=tuple(eases), options=options, bounds=bounds[target],
             written=tuple(shown) if kind == "color" else None,
+            handles=_key_handles(kind, options, keys, implicit,
+                                 int(np.size(values[0]))),
         )
     return Timeline(
         name=sb.name, fps=sb.output.fps, duration=sb.output.duration, loop=sb.output.loop,
-        base=base, kinds=kinds, tracks=tracks, scene=_scene_template(sb), written=written,
+        base=base, kinds=kinds, tracks=tracks, scene=_scene_template(sb, tracks),
+        written=written, cuts=tuple((time, name) for time, name, _ in sb.cuts()),
     )
