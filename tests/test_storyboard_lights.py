@@ -103,7 +103,7 @@ def test_emission_is_keyed_as_a_color(tmp_path):
      "outer_angle (45) must be above its inner_angle (50)"),
     ("{type: spot, outer_angle: wide}", "wide", "must be a number"),
     ("{type: spot, outer_angel: 30}", "outer_angel", "did you mean 'outer_angle'"),
-    ("{type: spot, range: 0}", "0}", "greater than 0"),
+    ("{type: spot, range: 0}", "0}", "range must be in (0, 1e9]"),
     ("{type: point, inner_angle: 10}", "inner_angle", "a point light, so it has no inner_angle"),
     ("{type: directional, outer_angle: 10}", "outer_angle",
      "is directional, so it has no outer_angle"),
