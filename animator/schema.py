@@ -619,8 +619,11 @@ def schema() -> dict:
                                             r".*[^/\\]$"},
     }), "The video: size, frame rate, duration, looping, background, file, quality",
         nullable=True)
-    render = _mapping(_definition("render", {"motion_blur": _motion_blur()}),
-                      "How frames are drawn", nullable=True)
+    shadows = properties.get("render", "shadows")
+    render = _mapping(_definition("render", {
+        "shadows": _mapping(_definition("render.shadows"), shadows.doc),
+        "motion_blur": _motion_blur(),
+    }), "How frames are drawn", nullable=True)
     camera = _mapping({**_definition("camera"),
                        "tracks": _tracks(list(properties.keyable("camera")), "the camera")},
                       "The camera named camera, live at 0 s", nullable=True)

@@ -23,7 +23,8 @@ from animator.render.camera import Eye, eye_for
 from animator.render.raster import guard_band, project_vertex
 from animator.render.shading import (
     BLINN_PHONG, HIDDEN_LINE, L_TYPE, LIGHT_CODES, LIGHT_COLUMNS, LIGHT_WIDTH, M_COLOR, M_MODE,
-    MATERIAL_COLUMNS, MATERIAL_WIDTH, MAX_EXPONENT, POINT, SHADING_CODES, WIREFRAME, face_cross,
+    MATERIAL_COLUMNS, MATERIAL_WIDTH, MAX_EXPONENT, POINT, SHADING_CODES, SPOT, WIREFRAME,
+    face_cross,
 )
 
 if TYPE_CHECKING:
@@ -40,6 +41,7 @@ class Workspace:
         self._views: dict[str, np.ndarray] = {}  # the last view handed out, by name
         self.generation = 0  # bumped whenever a buffer is replaced
         self.memo: dict = {}  # what gather() may reuse from the last frame
+        self.shadow_memo: dict = {}  # the shadow maps left by the last frame (shadows.py)
 
     def get(self, name: str, shape: tuple[int, ...], dtype, keep: int = 0) -> np.ndarray:
         """A C-contiguous array of `shape`; `keep` leading rows survive a regrowth."""
@@ -239,7 +241,7 @@ class Geometry:
     # per object: (material row, vertex start, vertex end, face start, face end)
     spans: list[tuple[int, int, int, int, int]]
     lights: np.ndarray  # (L, K) the light table (light_table)
-    has_point: bool  # a point light among them
+    has_point: bool  # a point or spot light among them (the shading needs P)
 
 
 def _normal_matrices(m3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -286,6 +288,16 @@ def _light_direction(lights, table, first) -> np.ndarray:
     return np.divide(d, norm, out=np.zeros_like(d), where=norm > 0)
 
 
+def _cone(light) -> tuple[float, float]:
+    """A spot's cos outer_angle and 1 / (cos inner_angle - cos outer_angle) (an outer
+    angle not above the inner one, which only a tween between keys can reach, gives
+    a hard edge at the outer angle)."""
+    outer = math.radians(min(max(float(light.outer_angle), 0.0), 90.0))
+    inner = math.radians(min(max(float(light.inner_angle), 0.0), 90.0))
+    span = math.cos(inner) - math.cos(outer)
+    return math.cos(outer), 1.0 / span if span > 1e-9 else 1e9
+
+
 #: The light table's worked-out columns (the rest are LightState's fields as they are).
 LIGHT_VALUES = {
     "type": lambda lights, table, first: [LIGHT_CODES[light.type] for light in lights],
@@ -293,6 +305,10 @@ LIGHT_VALUES = {
     "color": lambda lights, table, first: (
         np.array([light.color for light in lights], dtype=np.float64).reshape(-1, 3)
         * np.array([float(light.intensity) for light in lights])[:, None]),
+    "cone_cos": lambda lights, table, first: [_cone(light)[0] for light in lights],
+    "cone_scale": lambda lights, table, first: [_cone(light)[1] for light in lights],
+    # the shadow pass sets the lights it draws maps for
+    "shadow": lambda lights, table, first: np.full(len(lights), -1.0),
 }
 
 
@@ -328,10 +344,17 @@ def material_table(materials, aa: int) -> np.ndarray:
         return table[:, first["mode"]] == BLINN_PHONG
 
     # (in the columns' order: exponent, offset and blinn read shininess and mode)
+    def emission(mats, table, first):
+        return (np.array([m.emission for m in mats], dtype=np.float64).reshape(-1, 3)
+                * np.array([float(m.emission_strength) for m in mats])[:, None])
+
+    def receive(mats, table, first):  # the shadow pass sets the rows that receive
+        return np.zeros(len(mats))
+
     table = np.zeros((max(len(materials), 1), MATERIAL_WIDTH))
     _fill(table, MATERIAL_COLUMNS, materials, {
         "shininess": shininess, "exponent": exponent, "mode": mode, "offset": offset,
-        "blinn": blinn})
+        "blinn": blinn, "emission": emission, "receive": receive})
     return table
 
 
@@ -457,5 +480,5 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
         faces=faces, fmat=fmat, edges=edges,
         ecol=ecol, edraw=edraw, linecol=np.array(linecol, dtype=np.float64).reshape(-1, 3),
         mats=mats, mmode=mats[:, M_MODE].astype(np.int64), spans=spans, lights=lights,
-        has_point=bool((lights[:, L_TYPE] == POINT).any()),
+        has_point=bool(((lights[:, L_TYPE] == POINT) | (lights[:, L_TYPE] == SPOT)).any()),
     )

@@ -68,6 +68,8 @@ class SceneTemplate:
     objects: tuple[ObjectTemplate, ...]  # parents (and aim targets) first
     lights: tuple[tuple[str, str], ...]  # (name, type)
     materials: tuple[str, ...]
+    shadow_map_size: int = 2048  # render.shadows
+    shadow_softness: float = 1.0
     textures: dict[str, Texture] = field(default_factory=dict)  # material -> its texture
     transparent: bool = False  # output.background: transparent
     dither: bool = False  # render.dither, resolved
@@ -286,6 +288,8 @@ def _object_state(obj: ObjectTemplate, values: dict[str, Any], world: np.ndarray
         name=obj.name, world=world, vertices=positions, faces=obj.render_mesh.faces,
         vertex_normals=normals, edges=obj.render_mesh.edges, material=material,
         face_edges=obj.render_mesh.face_edges, uvs=obj.render_mesh.uvs,
+        cast_shadows=bool(values[f"{obj.name}.cast_shadows"]),
+        receive_shadows=bool(values[f"{obj.name}.receive_shadows"]),
     )
 
 
@@ -320,6 +324,7 @@ def build_frame_state(template: SceneTemplate, values: dict[str, Any], *,
         tone=template.tone, line_color=template.line_color,
         camera=camera_state(values, worlds, camera), lights=lights, objects=tuple(objects),
         transparent=template.transparent, dither=template.dither,
+        shadow_map_size=template.shadow_map_size, shadow_softness=template.shadow_softness,
     )
 
 

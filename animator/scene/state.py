@@ -36,12 +36,14 @@ def _state(name: str, owner: str, doc: str) -> type:
                              arrays=True)
 
 
-#: One light: type (directional | point), direction ((3,) unit, the way the light
+#: One light: type (directional | point | spot), direction ((3,) unit, the way the light
 #: travels), position ((3,) world), color ((3,) working space, not yet multiplied by
-#: intensity), intensity, range, and every other light property of animator.properties.
+#: intensity), intensity, range, inner_angle and outer_angle (a spot's, degrees),
+#: shadows, and every other light property of animator.properties.
 LightState = _state("LightState", "light", "One light of a frame.")
 #: One material: color ((3,) working space), diffuse, specular, shininess, shading
-#: (wireframe | hidden-line | flat | gouraud | phong | blinn-phong), texture (a
+#: (wireframe | hidden-line | flat | gouraud | phong | blinn-phong), emission ((3,)
+#: working space), emission_strength, texture (a
 #: scene.texture.Texture or None), texture_offset and texture_repeat ((2,) float64:
 #: the texel at uv * repeat + offset), and every other material property of
 #: animator.properties.
@@ -74,6 +76,8 @@ class ObjectState:
     # (N, 2) float64 per render vertex: OpenGL's UV space, (0, 0) the image's
     # bottom-left; None when the mesh has none (then a texture is not sampled)
     uvs: np.ndarray | None = None
+    cast_shadows: bool = True  # drawn into the shadow maps
+    receive_shadows: bool = True  # darkened where a shadow map says it is shadowed
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,6 +97,8 @@ class FrameState:
     # from coverage, `background` then only fills what alpha 0 hides
     transparent: bool = False
     dither: bool = False  # render.dither, resolved (true under srgb by default)
+    shadow_map_size: int = 2048  # texels along a shadow map's side (render.shadows)
+    shadow_softness: float = 1.0  # the shadow filter's radius in texels (0: hard)
 
     def object(self, name: str) -> ObjectState:
         """The drawn object called `name`; KeyError if it is not drawn at this time

@@ -36,7 +36,8 @@ from animator.storyboard.names import article, name_problem, one_of, suggestion
 from animator.storyboard.objects import ObjectDraft, object_value
 from animator.storyboard.reader import check_keys
 from animator.storyboard.sections import (
-    CAMERA_KEYS, LIGHT_KEYS, camera_value, light_value, material_value, wrong_light_key,
+    CAMERA_KEYS, LIGHT_KEYS, camera_value, cone_problem, light_value, material_value,
+    wrong_light_key,
 )
 from animator.storyboard.stagger import offsets as stagger_offsets
 from animator.storyboard.times import Named, at_time, signed_time
@@ -210,6 +211,9 @@ class _Reader:
         self.names = names
         self.times: dict[str, Fraction] = {}  # names resolved so far
         self.warned_pace: set[str] = set()
+        # each spot light's cone (inner_angle, outer_angle) as its latest keys leave it
+        self.cones = {name: (light.inner_angle, light.outer_angle)
+                      for name, light in scene.lights.items() if light.type == "spot"}
         self.last: dict[str, _Last] = {}  # target -> its previous key
 
     # --- one key frame --------------------------------------------------------------
@@ -253,6 +257,7 @@ class _Reader:
             keys.extend(self.entity(entity, kind, entry.value, entry.key_loc, time, here,
                                     frame_ease, frame_ease_loc))
         self.check_near_far(keys, here)
+        self.check_cones(keys, here)
         return Keyframe(time=time, label=label, keys=tuple(keys), location=node.loc,
                         name=name, cut_to=cut_to), at_node
 
@@ -646,6 +651,23 @@ class _Reader:
                                "are ignored; its track's own ease shapes the motion. To ease "
                                "each segment instead, remove pace: uniform; to shape the "
                                "whole path, give its track an ease")
+
+    def check_cones(self, keys: list[Key], here: str) -> None:
+        """A spot's outer_angle stays above its inner_angle at every key (each key
+        frame's values, with the latest earlier keys of the other angle)."""
+        for key in keys:
+            name, _, prop = key.target.partition(".")
+            if name in self.cones and prop in ("inner_angle", "outer_angle"):
+                inner, outer = self.cones[name]
+                self.cones[name] = (key.value, outer) if prop == "inner_angle" \
+                    else (inner, key.value)
+        for key in keys:
+            name, _, prop = key.target.partition(".")
+            if name in self.cones and prop in ("inner_angle", "outer_angle"):
+                inner, outer = self.cones[name]
+                if not outer > inner:
+                    raise fail(key.location, cone_problem(f"light '{name}' in {here}:", inner,
+                                                          outer))
 
     def check_near_far(self, keys: list[Key], here: str) -> None:
         cameras = {k.target.partition(".")[0] for k in keys

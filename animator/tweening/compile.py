@@ -267,6 +267,8 @@ def _scene_template(sb: Storyboard, tracks: dict[str, Track]) -> SceneTemplate:
         cameras=("camera",) + tuple(sb.cameras),
         along=tuple(o.name for o in sb.objects.values() if o.aim is not None and o.aim.along),
         transform_tracks=transform_tracks,
+        shadow_map_size=sb.render.shadows.map_size,
+        shadow_softness=sb.render.shadows.softness,
     )
 
 

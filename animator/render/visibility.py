@@ -1,0 +1,311 @@
+"""Looking a point up in its light's shadow map: the share of the light that reaches it.
+
+The shadow pass (shadows.py) leaves, per frame, the tables the shading reads
+(empty_tables says what each is):
+
+- the map table (one float64 row per depth map, the MP_* columns): where its texels
+  are in the frame's one float32 texel buffer, its size, whether it is orthographic,
+  the light's view (a 3x4 matrix taking a point relative to the eye to the light's
+  view space: X right, Y up, the light looking down -Z), the projection's constants,
+  where its tiles' owners are;
+- the slot table (one row per light with a shadow map this frame, the SL_* columns):
+  the light's row in the light table, its first map and how many (1; 6 for a cube),
+  whether it is directional, its position relative to the eye, its direction;
+- the texels: an orthographic map holds z_ndc of the nearest caster (linear in the
+  distance along the light), a perspective map -near / w, w the caster's depth along
+  the map's axis (also nearer = smaller, and as precise near the light as far from
+  it: float32 keeps 24 bits of 1 / w wherever it is). An empty texel is +inf;
+- per tile of 8 x 8 texels, the one object that came nearest in it, TILE_EMPTY or
+  TILE_MIXED (raster.depth_strip), and per object whether it can shadow itself.
+
+`visibility_rows` finds a point's texel coordinates (u, v: texel i covers [i, i + 1])
+and its own depth s in the map, and filters: the share of the box of side 2 softness
+texels around (u, v) whose texels hold nothing nearer than the point (each texel's
+test weighed by the area of the box over it; softness 0: the one texel under the
+point). A cube map's face is the one the point's direction from the light points
+into most (its largest coordinate); each face covers a little more than its 90
+degrees, so that the filter's box never leaves it and the faces meet without seams.
+Where the box lies in tiles only the point's own object drew in (and it cannot shadow
+itself: flat, or closed and convex), or nobody did, the point is lit at once.
+
+The depth bias (why a lit surface does not shadow itself): each texel's test compares
+with the depth the point's own face (through it, its normal N: the plane the map
+holds, not a smooth normal) has at that texel's center (a receiver-plane depth bias:
+the slope of the surface as the light sees it, times the texel's offset, is taken
+away exactly on planes), less a slope-scaled margin of BIAS_TEXELS + BIAS_SLOPE
+(softness + 1) tan(theta) texels, theta the angle between N and the light (tan theta
+at most TAN_MAX), which covers what the plane does not: curvature, rounding. A face
+turned away from the light is lit (v = 1: its lighting has faded out anyway).
+`shadows.py` says why these values.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from animator.render.raster import TILE_EMPTY, TILE_SHIFT
+
+# the map table's columns
+MP_OFFSET, MP_SIZE, MP_ORTHO = 0, 1, 2
+MP_VIEW = 3  # 12: the 3x4 view matrix (rows X, Y, Z) on points relative to the eye
+MP_PROJ = 15  # 8: orthographic x0, ku, y1, kv, a, b (u = (X - x0) ku, v = (y1 - Y) kv,
+#               s = a (-Z) + b), a / ku (a texel's depth in s), a / kv; perspective t
+#               (tan of the half field of view), near, 1 / t, 2 t / size, 0, 0, 0, 0
+MP_TILES = 23  # where its tiles' owners are in the frame's owner buffer
+MAP_WIDTH = 24
+# the slot table's columns
+SL_LIGHT, SL_MAP, SL_MAPS, SL_DIRECTIONAL = 0, 1, 2, 3
+SL_POS = 4  # 3: the light's position relative to the eye
+SL_DIR = 7  # 3: its unit travel direction (directional)
+SLOT_WIDTH = 10
+
+# the depth bias, in texels of the map at the point (see the module's docstring)
+BIAS_TEXELS = 0.5
+BIAS_SLOPE = 0.25
+TAN_MAX = 12.0
+GROUP = 8  # points whose tiles visibility_rows checks together
+
+
+def empty_tables() -> tuple:
+    """The shadow tables of a frame without shadow maps: the map table, the texels, the
+    slot table, the softness, each raster triangle's unit face normal as seen (float32
+    (R, 3); frame.py fills it in once the triangles are set up), the maps' tile owners
+    (int32, raster.depth_strip), and per material row whether its object cannot shadow
+    itself (int8: a plane, a convex closed mesh)."""
+    return (np.zeros((0, MAP_WIDTH)), np.zeros(0, np.float32), np.zeros((0, SLOT_WIDTH)), 0.0,
+            np.zeros((0, 3), np.float32), np.zeros(0, np.int32), np.zeros(0, np.int8))
+
+
+@njit(inline="always")
+def no_shadows():
+    """empty_tables(), inside a kernel."""
+    return (np.zeros((0, MAP_WIDTH)), np.zeros(0, np.float32), np.zeros((0, SLOT_WIDTH)), 0.0,
+            np.zeros((0, 3), np.float32), np.zeros(0, np.int32), np.zeros(0, np.int8))
+
+
+@njit(inline="always")
+def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me):
+    """The share in [0, 1] of shadow slot `slot`'s light that reaches each of n points
+    P (px, py, pz: float32 rows, relative to the eye) on a face of unit normal N (nx,
+    ny, nz: the face's own, as the map holds it, not a smooth normal), through its
+    map (sh: the map table, the texels, the slot table, the softness, ...), into out.
+    Where the light does not reach anyway (dif or kk not above 0: facing away, outside
+    a spot's cone) it is not looked up, unless `every`; on a face turned away from the
+    light it is 1 (no face shadows itself, and its smooth lighting fades out there).
+    `me`: the points' material row if their object cannot shadow itself (else -3):
+    where the filter's box lies in tiles of the map only `me` drew in, or nothing did
+    (raster.depth_strip's owners), the point is lit without looking at a texel.
+
+    One loop, every array access inline in it: a helper taking the arrays would count
+    their references at each point, atomically, from every thread."""
+    smaps = sh[0]
+    sdata = sh[1]
+    slots = sh[2]
+    rad = sh[3]
+    owners = sh[5]
+    first = np.int64(slots[slot, SL_MAP])
+    cube = slots[slot, SL_MAPS] == 6.0
+    lpx, lpy, lpz = slots[slot, SL_POS], slots[slot, SL_POS + 1], slots[slot, SL_POS + 2]
+    slope = BIAS_SLOPE * (rad + 1.0)
+    area = 1.0 / (4.0 * rad * rad) if rad > 0.0 else 1.0
+    small = 2.0 * rad < (1 << TILE_SHIFT) - 1  # the filter's box spans at most 2 tiles
+    if not cube:
+        # first GROUP points at a time: where the filter boxes of all of them lie in
+        # tiles that nobody or only `me` drew in, they are lit (most of a scene), and
+        # are marked so (2) for the loop below
+        r = np.uint64(first)
+        ortho = smaps[r, MP_ORTHO] != 0.0
+        size = np.int64(smaps[r, MP_SIZE])
+        nt = (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT
+        tbase = np.int64(smaps[r, MP_TILES])
+        near = smaps[r, 16]
+        for g0 in range(0, n, GROUP):
+            g1 = min(g0 + GROUP, n)
+            ulo, uhi, vlo, vhi = np.inf, -np.inf, np.inf, -np.inf
+            seen = True
+            for k in range(g0, g1):
+                out[k] = np.float32(0.0)
+                qx, qy, qz = np.float64(px[k]), np.float64(py[k]), np.float64(pz[k])
+                X = smaps[r, 3] * qx + smaps[r, 4] * qy + smaps[r, 5] * qz + smaps[r, 6]
+                Y = smaps[r, 7] * qx + smaps[r, 8] * qy + smaps[r, 9] * qz + smaps[r, 10]
+                if ortho:
+                    u = (X - smaps[r, 15]) * smaps[r, 16]
+                    v = (smaps[r, 17] - Y) * smaps[r, 18]
+                else:
+                    Z = smaps[r, 11] * qx + smaps[r, 12] * qy + smaps[r, 13] * qz + smaps[r, 14]
+                    seen &= -Z > near
+                    kw = smaps[r, 17] / max(-Z, near)
+                    u = (X * kw + 1.0) * 0.5 * size
+                    v = (1.0 - Y * kw) * 0.5 * size
+                ulo, uhi = min(ulo, u), max(uhi, u)
+                vlo, vhi = min(vlo, v), max(vhi, v)
+            if not seen:
+                continue
+            tx0 = min(max(np.int64(np.floor(ulo - rad)) >> TILE_SHIFT, 0), nt - 1)
+            tx1 = min(max(np.int64(np.floor(uhi + rad)) >> TILE_SHIFT, 0), nt - 1)
+            ty0 = min(max(np.int64(np.floor(vlo - rad)) >> TILE_SHIFT, 0), nt - 1)
+            ty1 = min(max(np.int64(np.floor(vhi + rad)) >> TILE_SHIFT, 0), nt - 1)
+            if (tx1 - tx0 + 1) * (ty1 - ty0 + 1) > 16:
+                continue  # spread over the map: point by point
+            alone = True
+            for ty in range(ty0, ty1 + 1):
+                for tx in range(tx0, tx1 + 1):
+                    who = owners[np.uint64(tbase + ty * nt + tx)]
+                    alone &= (who == TILE_EMPTY) | (who == me)
+            if alone:
+                for k in range(g0, g1):
+                    out[k] = np.float32(2.0)
+    for k in range(n):
+        if not cube and out[k] == np.float32(2.0):
+            out[k] = np.float32(1.0)
+            continue
+        out[k] = np.float32(1.0)
+        if not every and not (dif[k] > 0.0 and kk[k] > 0.0):
+            continue
+        qx, qy, qz = np.float64(px[k]), np.float64(py[k]), np.float64(pz[k])
+        mx, my, mz = np.float64(nx[k]), np.float64(ny[k]), np.float64(nz[k])
+        row = first
+        if cube:  # the face the direction from the light points into most
+            lx, ly, lz = qx - lpx, qy - lpy, qz - lpz
+            ax, ay, az = abs(lx), abs(ly), abs(lz)
+            if ax >= ay and ax >= az:
+                row += 0 if lx > 0.0 else 1
+            elif ay >= az:
+                row += 2 if ly > 0.0 else 3
+            else:
+                row += 4 if lz > 0.0 else 5
+        r = np.uint64(row)
+        X = smaps[r, 3] * qx + smaps[r, 4] * qy + smaps[r, 5] * qz + smaps[r, 6]
+        Y = smaps[r, 7] * qx + smaps[r, 8] * qy + smaps[r, 9] * qz + smaps[r, 10]
+        Z = smaps[r, 11] * qx + smaps[r, 12] * qy + smaps[r, 13] * qz + smaps[r, 14]
+        size = np.int64(smaps[r, MP_SIZE])
+        off = np.int64(smaps[r, MP_OFFSET])
+        ortho = smaps[r, MP_ORTHO] != 0.0
+        iw = 1.0
+        if ortho:
+            u = (X - smaps[r, 15]) * smaps[r, 16]
+            v = (smaps[r, 17] - Y) * smaps[r, 18]
+        else:
+            if not -Z > smaps[r, 16]:  # at or behind the near plane: nothing casts there
+                continue
+            iw = -1.0 / Z
+            kw = smaps[r, 17] * iw
+            u = (X * kw + 1.0) * 0.5 * size
+            v = (1.0 - Y * kw) * 0.5 * size
+        # the tiles under the filter's box: drawn by nobody, or by the point's own object
+        # (which cannot shadow itself): lit
+        nt = (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT
+        # (truncation is the floor above 0, and below it the tile is clamped to 0 anyway)
+        tx0 = min(max(np.int64(u - rad) >> TILE_SHIFT, 0), nt - 1)
+        tx1 = min(max(np.int64(u + rad) >> TILE_SHIFT, 0), nt - 1)
+        ty0 = min(max(np.int64(v - rad) >> TILE_SHIFT, 0), nt - 1)
+        ty1 = min(max(np.int64(v + rad) >> TILE_SHIFT, 0), nt - 1)
+        tbase = np.int64(smaps[r, MP_TILES])
+        if small:  # at most 2 x 2 tiles: the four corners' (no loop, no branch)
+            a0 = owners[np.uint64(tbase + ty0 * nt + tx0)]
+            a1 = owners[np.uint64(tbase + ty0 * nt + tx1)]
+            a2 = owners[np.uint64(tbase + ty1 * nt + tx0)]
+            a3 = owners[np.uint64(tbase + ty1 * nt + tx1)]
+            alone = (((a0 == TILE_EMPTY) | (a0 == me)) & ((a1 == TILE_EMPTY) | (a1 == me))
+                     & ((a2 == TILE_EMPTY) | (a2 == me)) & ((a3 == TILE_EMPTY) | (a3 == me)))
+        else:
+            alone = True
+            for ty in range(ty0, ty1 + 1):
+                for tx in range(tx0, tx1 + 1):
+                    who = owners[np.uint64(tbase + ty * nt + tx)]
+                    alone &= (who == TILE_EMPTY) | (who == me)
+        if alone:
+            continue
+        NX = smaps[r, 3] * mx + smaps[r, 4] * my + smaps[r, 5] * mz
+        NY = smaps[r, 7] * mx + smaps[r, 8] * my + smaps[r, 9] * mz
+        NZ = smaps[r, 11] * mx + smaps[r, 12] * my + smaps[r, 13] * mz
+        if ortho:
+            # the light travels along -Z: N's Z is cos theta; the plane's depth per unit
+            # of X and Y is (NX, NY) / NZ, of length tan theta (at most TAN_MAX)
+            if not NZ > 0.0:
+                continue
+            inv = 1.0 / NZ
+            gx = NX * inv
+            gy = NY * inv
+            tan = np.sqrt(gx * gx + gy * gy)
+            if tan > TAN_MAX:
+                f = TAN_MAX / tan
+                gx *= f
+                gy *= f
+                tan = TAN_MAX
+            dt = smaps[r, 21]  # a texel's depth, in s
+            thr = smaps[r, 19] * (-Z) + smaps[r, 20] - dt * (BIAS_TEXELS + slope * tan)
+            gu = gx * dt
+            gv = -gy * smaps[r, 22]
+        else:
+            # perspective: the light at the view's origin, looking down -Z
+            cq = NX * X + NY * Y + NZ * Z  # N . Q, < 0 where the face turns to the light
+            near = smaps[r, 16]
+            if not cq < 0.0:
+                continue
+            icq = 1.0 / cq
+            # tan theta, from cos theta = -N.Q / |Q|
+            tan = min(np.sqrt(max((X * X + Y * Y + Z * Z) * icq * icq - 1.0, 0.0)), TAN_MAX)
+            dt = near * iw * smaps[r, 18]  # a texel's depth at the point, in s = -near / w
+            # s is affine in (u, v) over the plane N . X = N . Q: its slope per texel
+            g = near * smaps[r, 18] * icq
+            gu = -NX * g
+            gv = NY * g
+            limit = dt * TAN_MAX
+            g2 = gu * gu + gv * gv
+            if g2 > limit * limit:
+                f = limit / np.sqrt(g2)
+                gu *= f
+                gv *= f
+            thr = -near * iw - dt * (BIAS_TEXELS + slope * tan)
+        # the filter: the share of the box of half-width rad around (u, v) whose texels
+        # hold a depth >= the threshold at their centers, thr + (center - (u, v)).(gu, gv)
+        if rad <= 0.0:
+            i = np.int64(np.floor(u))
+            j = np.int64(np.floor(v))
+            if i >= 0 and j >= 0 and i < size and j < size:
+                t = thr + ((i + 0.5) - u) * gu + ((j + 0.5) - v) * gv
+                if not sdata[np.uint64(off + j * size + i)] >= t:
+                    out[k] = np.float32(0.0)
+            continue
+        u0, u1, v0, v1 = u - rad, u + rad, v - rad, v + rad
+        i0 = np.int64(np.floor(u0))
+        i1 = np.int64(np.floor(u1))
+        j0 = np.int64(np.floor(v0))
+        j1 = np.int64(np.floor(v1))
+        fi0 = float(i0)
+        fj0 = float(j0)
+        t00 = thr + ((fi0 + 0.5) - u) * gu + ((fj0 + 0.5) - v) * gv
+        acc = 0.0
+        if i0 >= 0 and j0 >= 0 and i1 < size and j1 < size:  # inside: no test per texel
+            fj = fj0
+            tj = t00
+            for j in range(j0, j1 + 1):
+                wy = min(fj + 1.0, v1) - max(fj, v0)
+                base = np.uint64(off + j * size)
+                fi = fi0
+                t = tj
+                racc = 0.0
+                for i in range(i0, i1 + 1):
+                    wx = min(fi + 1.0, u1) - max(fi, u0)
+                    racc += wx if sdata[base + np.uint64(i)] >= t else 0.0
+                    fi += 1.0
+                    t += gu
+                acc += wy * racc
+                fj += 1.0
+                tj += gv
+        else:  # by the map's edge: texels outside it are lit
+            for j in range(j0, j1 + 1):
+                fj = float(j)
+                wy = min(fj + 1.0, v1) - max(fj, v0)
+                if j < 0 or j >= size:
+                    acc += wy * (u1 - u0)
+                    continue
+                tj = t00 + (fj - fj0) * gv
+                for i in range(i0, i1 + 1):
+                    fi = float(i)
+                    wx = min(fi + 1.0, u1) - max(fi, u0)
+                    if i < 0 or i >= size or sdata[np.uint64(off + j * size + i)] >= \
+                            tj + (fi - fi0) * gu:
+                        acc += wx * wy
+        out[k] = np.float32(acc * area)
