@@ -391,7 +391,9 @@ def solve_time(x1: np.ndarray, x2: np.ndarray, target: np.ndarray,
     """The parameter r in [0, 1] at which 3 q^2 r x1 + 3 q r^2 x2 + r^3 (q = 1 - r)
     equals `target`: the time cubic of a Bezier segment from 0 to 1 whose handle times
     x1, x2 lie in [0, 1] (so it never decreases). Newton's method, falling back to
-    bisection whenever a step would leave the bracket; vectorised."""
+    bisection whenever a step would leave the bracket; vectorised. Each row (the last
+    axis: one sample's channels) stops once all its channels are solved, so a row's
+    result does not depend on the rows solved beside it."""
     r = np.array(target, dtype=np.float64, copy=True)
     lo = np.zeros_like(r)
     hi = np.ones_like(r)
@@ -399,15 +401,18 @@ def solve_time(x1: np.ndarray, x2: np.ndarray, target: np.ndarray,
         q = 1.0 - r
         x = 3 * q * q * r * x1 + 3 * q * r * r * x2 + r * r * r
         f = x - target
-        if not np.any(np.abs(f) > 1e-15):
+        busy = np.abs(f) > 1e-15
+        if r.ndim:
+            busy = np.broadcast_to(busy.any(axis=-1, keepdims=True), r.shape)
+        if not busy.any():
             break
-        hi = np.where(f > 0, r, hi)
-        lo = np.where(f <= 0, r, lo)
+        hi = np.where(busy & (f > 0), r, hi)
+        lo = np.where(busy & (f <= 0), r, lo)
         slope = 3 * q * q * x1 + 6 * q * r * (x2 - x1) + 3 * r * r * (1 - x2)
         with np.errstate(divide="ignore", invalid="ignore"):
             step = r - f / slope
         inside = (slope > 0) & (step > lo) & (step < hi)
-        r = np.where(inside, step, 0.5 * (lo + hi))
+        r = np.where(busy, np.where(inside, step, 0.5 * (lo + hi)), r)
     return r
 
 

@@ -46,6 +46,7 @@ from animator.scene.build import (
 )
 from animator.scene.color import linear_to_srgb
 from animator.scene.state import FrameState
+from animator.tweening.batch import Batch
 from animator.tweening import curves
 from animator.tweening.noise import noise as noise_values
 from animator.tweening.options import TrackOptions
@@ -392,11 +393,36 @@ class Timeline:
 
     def values_at(self, t: TimeLike) -> dict[str, Any]:
         """Every property's value at time t, in working space (a target keyed with
-        object names stays a name or a TargetBlend: see Track.value_at)."""
+        object names stays a name or a TargetBlend: see Track.value_at). The tracks
+        are sampled together (animator.tweening.batch), value for value as
+        `values_one_by_one` samples them."""
+        t = exact_time(t)
+        batch = self.batch
+        values = dict(self.base)
+        values.update(batch.values(t))
+        for name in self._one_by_one:
+            values[name] = self.tracks[name].value_at(t)
+        return values
+
+    def values_one_by_one(self, t: TimeLike) -> dict[str, Any]:
+        """values_at, one Track.value_at per track: the reference the batch is
+        checked against."""
         values = dict(self.base)
         for name, track in self.tracks.items():
             values[name] = track.value_at(t)
         return values
+
+    @property
+    def batch(self) -> Batch:
+        """The batchable tracks grouped for sampling together (built once)."""
+        found = self.__dict__.get("_batch")
+        if found is None:
+            found = Batch.of(self.tracks)
+            object.__setattr__(self, "_batch", found)
+            batched = set(found.names)
+            object.__setattr__(self, "_one_by_one",
+                               tuple(n for n in self.tracks if n not in batched))
+        return found
 
     def live_camera(self, t: TimeLike) -> str:
         """The camera live at time t: the last cut_to at or before t ("camera" before
