@@ -16,7 +16,6 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from animator import properties
 from animator.scene.mesh import RenderMesh
@@ -84,13 +83,64 @@ class SceneTemplate:
 def rotation_matrix(values: dict[str, Any], obj: ObjectTemplate) -> np.ndarray:
     """3x3 rotation of an object: Euler degrees in its order, or a (w, x, y, z) quaternion."""
     if obj.uses_orientation:
-        w, x, y, z = values[f"{obj.name}.orientation"]
-        return Rotation.from_quat([x, y, z, w]).as_matrix()
-    # lowercase = extrinsic: "xyz" turns about world X, then Y, then Z (R = Rz Ry Rx)
-    order = obj.rotation_order
+        return quaternion_matrices(np.asarray(values[f"{obj.name}.orientation"],
+                                              dtype=np.float64)[None])[0]
     angles = np.asarray(values[f"{obj.name}.rotation"], dtype=np.float64)
-    index = {"x": 0, "y": 1, "z": 2}
-    return Rotation.from_euler(order, [angles[index[a]] for a in order], degrees=True).as_matrix()
+    return euler_matrices(obj.rotation_order, angles[None])[0]
+
+
+# Rotations as scipy.spatial.transform.Rotation computes them (from_euler through
+# quaternions, then as_matrix), operation for operation, so the matrices are the same
+# to the last bit (tests/test_scene.py checks it) without importing scipy.spatial.
+_AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
+
+
+def _compose(p: tuple, q: tuple) -> tuple:
+    """The quaternion product p q of (x, y, z, w) component arrays, as scipy's
+    compose_quat writes it (the cross product's terms as numpy.cross computes them)."""
+    px, py, pz, pw = p
+    qx, qy, qz, qw = q
+    cx, cy, cz = py * qz - pz * qy, pz * qx - px * qz, px * qy - py * qx
+    return (pw * qx + qw * px + cx, pw * qy + qw * py + cy, pw * qz + qw * pz + cz,
+            pw * qw - px * qx - py * qy - pz * qz)
+
+
+def _quaternion_to_matrix(x, y, z, w) -> np.ndarray:
+    """(m,) components of unit (x, y, z, w) quaternions -> (m, 3, 3)."""
+    x2, y2, z2, w2 = x * x, y * y, z * z, w * w
+    xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
+    m = np.empty((len(x), 3, 3))
+    m[:, 0, 0] = x2 - y2 - z2 + w2
+    m[:, 0, 1] = 2 * (xy - zw)
+    m[:, 0, 2] = 2 * (xz + yw)
+    m[:, 1, 0] = 2 * (xy + zw)
+    m[:, 1, 1] = -x2 + y2 - z2 + w2
+    m[:, 1, 2] = 2 * (yz - xw)
+    m[:, 2, 0] = 2 * (xz - yw)
+    m[:, 2, 1] = 2 * (yz + xw)
+    m[:, 2, 2] = -x2 - y2 + z2 + w2
+    return m
+
+
+def euler_matrices(order: str, angles: np.ndarray) -> np.ndarray:
+    """(m, 3) Euler angles in degrees about x, y, z -> (m, 3, 3) rotations in `order`
+    (lowercase: extrinsic, "xyz" turns about world X, then Y, then Z: R = Rz Ry Rx)."""
+    angles = np.asarray(angles, dtype=np.float64).reshape(-1, 3)
+    zero = np.zeros(len(angles))
+    q = None
+    for a in order:
+        half = angles[:, _AXIS_INDEX[a]] * (np.pi / 180.0) / 2.0
+        parts = [zero, zero, zero, np.cos(half)]
+        parts[_AXIS_INDEX[a]] = np.sin(half)
+        q = tuple(parts) if q is None else _compose(tuple(parts), q)
+    return _quaternion_to_matrix(*q)
+
+
+def quaternion_matrices(wxyz: np.ndarray) -> np.ndarray:
+    """(m, 4) quaternions (w, x, y, z), normalised here -> (m, 3, 3) rotations."""
+    q = np.asarray(wxyz, dtype=np.float64).reshape(-1, 4)[:, [1, 2, 3, 0]]
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return _quaternion_to_matrix(q[:, 0], q[:, 1], q[:, 2], q[:, 3])
 
 
 def world_matrices(template: SceneTemplate, values: dict[str, Any],
@@ -196,13 +246,8 @@ def _rows(value: Any, count: int) -> np.ndarray:
 def _rotations(values: dict[str, Any], obj: ObjectTemplate, count: int) -> np.ndarray:
     """(count, 3, 3) rotations of an object (rotation_matrix for many times)."""
     if obj.uses_orientation:
-        q = _rows(values[f"{obj.name}.orientation"], count)
-        return Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_matrix().reshape(count, 3, 3)
-    order = obj.rotation_order
-    angles = _rows(values[f"{obj.name}.rotation"], count)
-    index = {"x": 0, "y": 1, "z": 2}
-    picked = angles[:, [index[a] for a in order]]
-    return Rotation.from_euler(order, picked, degrees=True).as_matrix().reshape(count, 3, 3)
+        return quaternion_matrices(_rows(values[f"{obj.name}.orientation"], count))
+    return euler_matrices(obj.rotation_order, _rows(values[f"{obj.name}.rotation"], count))
 
 
 def _aimed(world: np.ndarray, aim: AimTemplate, worlds: dict[str, np.ndarray],
@@ -363,3 +408,183 @@ def _state_value(prop: properties.Property, value: Any) -> Any:
 def _unit(v: np.ndarray) -> np.ndarray:
     n = np.linalg.norm(v)
     return v / n if n > 0 else np.array([1.0, -1.0, -1.0]) / np.sqrt(3.0)
+
+
+# --------------------------------------------------------------------------- #
+# Every object at once
+# --------------------------------------------------------------------------- #
+def _fast_object_state(proto: ObjectState, world: np.ndarray,
+                       material: MaterialState | None = None) -> ObjectState:
+    """A copy of `proto` with another world matrix (and material): ObjectState's fields
+    written straight into a new instance, a tenth of the dataclass's own __init__,
+    which a frame of a hundred objects would otherwise pay a hundred times."""
+    new = object.__new__(ObjectState)
+    fields = new.__dict__
+    fields.update(proto.__dict__)
+    fields["world"] = world
+    if material is not None:
+        fields["material"] = material
+    return new
+
+
+class FrameBuilder:
+    """build_frame_state for one SceneTemplate, with every object at once: the local
+    matrices of all objects in a few numpy calls (one per rotation order), world
+    matrices one depth of parents (and aim targets) at a time, and what does not
+    change between frames built once: the materials and lights whose properties are
+    not keyed (`dynamic` names the properties that are), every object's unmorphed
+    ObjectState but its world matrix. It gives the same FrameState as
+    build_frame_state (tests/test_batch.py)."""
+
+    def __init__(self, template: SceneTemplate, dynamic: frozenset[str] | set[str]):
+        self.template = template
+        objects = template.objects
+        self.names = [o.name for o in objects]
+        self.index = index = {name: i for i, name in enumerate(self.names)}
+        self.parent = np.array([index[o.parent] if o.parent else -1 for o in objects],
+                               dtype=np.int64)
+        depth: list[int] = []
+        for o in objects:  # parents and aim targets come first
+            d = depth[index[o.parent]] + 1 if o.parent else 0
+            if o.aim is not None and isinstance(o.aim.at, str):
+                d = max(d, depth[index[o.aim.at]] + 1)
+            depth.append(d)
+        depth_array = np.array(depth, dtype=np.int64)
+        self.levels = [np.flatnonzero(depth_array == d) for d in range(max(depth, default=-1) + 1)]
+        self.level_parented = [level[self.parent[level] >= 0] for level in self.levels]
+        self.level_roots = [level[self.parent[level] < 0] for level in self.levels]
+        self.level_aims = [[i for i in level.tolist() if objects[i].aim is not None]
+                           for level in self.levels]
+        self.position_names = [f"{n}.position" for n in self.names]
+        self.scale_names = [f"{n}.scale" for n in self.names]
+        self.visible_names = [f"{n}.visible" for n in self.names]
+        self.by_order: dict[str, tuple[np.ndarray, list[str]]] = {}
+        oriented = [i for i, o in enumerate(objects) if o.uses_orientation]
+        self.oriented = (np.array(oriented, dtype=np.int64),
+                         [f"{self.names[i]}.orientation" for i in oriented])
+        for i, o in enumerate(objects):
+            if not o.uses_orientation:
+                self.by_order.setdefault(o.rotation_order, ([], []))
+                self.by_order[o.rotation_order][0].append(i)
+                self.by_order[o.rotation_order][1].append(f"{o.name}.rotation")
+        self.by_order = {k: (np.array(a, dtype=np.int64), b) for k, (a, b) in self.by_order.items()}
+        self.drawn = [i for i, o in enumerate(objects) if o.render_mesh is not None]
+        self.morphed = {i for i in self.drawn if objects[i].morph_deltas}
+        self.dynamic_materials = {
+            name for name in template.materials
+            if any(f"{name}.{p.name}" in dynamic for p in _MATERIAL_FIELDS if not p.in_state)}
+        self.dynamic_lights = {
+            name for name, _ in template.lights
+            if any(f"{name}.{p.name}" in dynamic for p in _LIGHT_FIELDS if p.name != "type")}
+        self.drawn_array = np.array(self.drawn, dtype=np.int64)
+        self.drawn_visible = [self.visible_names[i] for i in self.drawn]
+        #: drawn objects whose ObjectState changes only in its world matrix
+        self.fast = {i for i in self.drawn if i not in self.morphed
+                     and objects[i].material not in self.dynamic_materials}
+        self._materials: dict[str, MaterialState] = {}
+        self._lights: dict[str, LightState] = {}
+        self._protos: dict[int, ObjectState] = {}
+
+    # ---------------------------------------------------------------- matrices
+    def local_matrices(self, values: dict[str, Any]) -> np.ndarray:
+        """(n, 4, 4) every object's T R S."""
+        n = len(self.names)
+        local = np.zeros((n, 4, 4))
+        local[:, 3, 3] = 1.0
+        rotation = np.empty((n, 3, 3))
+        for order, (rows, names) in self.by_order.items():
+            rotation[rows] = euler_matrices(order, np.array([values[k] for k in names],
+                                                            dtype=np.float64).reshape(-1, 3))
+        rows, names = self.oriented
+        if len(rows):
+            rotation[rows] = quaternion_matrices(
+                np.array([values[k] for k in names], dtype=np.float64).reshape(-1, 4))
+        scale = np.array([values[k] for k in self.scale_names], dtype=np.float64).reshape(n, 3)
+        local[:, :3, :3] = rotation * scale[:, None, :]
+        local[:, :3, 3] = np.array([values[k] for k in self.position_names],
+                                   dtype=np.float64).reshape(n, 3)
+        return local
+
+    def world_matrices(self, values: dict[str, Any],
+                       directions: dict[str, Any] | None = None) -> np.ndarray:
+        """(n, 4, 4) object-to-world matrices, parents and aims applied (as
+        world_matrices), one depth at a time."""
+        world = self.local_matrices(values)
+        objects = self.template.objects
+        for parented, aims in zip(self.level_parented, self.level_aims):
+            if len(parented):
+                world[parented] = world[self.parent[parented]] @ world[parented]
+            for i in aims:
+                aim = objects[i].aim
+                worlds = {aim.at: world[self.index[aim.at]]} \
+                    if isinstance(aim.at, str) else {}
+                world[i] = _aimed(world[i], aim, worlds, (directions or {}).get(self.names[i]))
+        return world
+
+    # ---------------------------------------------------------------- states
+    def _material(self, name: str, values: dict[str, Any]) -> MaterialState:
+        found = self._materials.get(name)
+        if found is None or name in self.dynamic_materials:
+            found = MaterialState(**{
+                p.field: (self.template.textures.get(name) if p.in_state
+                          else _state_value(p, values[f"{name}.{p.name}"]))
+                for p in _MATERIAL_FIELDS})
+            self._materials[name] = found
+        return found
+
+    def _light(self, name: str, kind: str, values: dict[str, Any]) -> LightState:
+        found = self._lights.get(name)
+        if found is None or name in self.dynamic_lights:
+            found = LightState(type=kind, **{p.name: _state_value(p, values[f"{name}.{p.name}"])
+                                            for p in _LIGHT_FIELDS if p.name != "type"})
+            self._lights[name] = found
+        return found
+
+    def _object(self, i: int, values: dict[str, Any], world: np.ndarray,
+                materials: dict[str, MaterialState]) -> ObjectState:
+        """Object i's ObjectState the long way (morphed, or its material keyed), or
+        the first time (then kept: later frames copy it with their world matrix)."""
+        obj = self.template.objects[i]
+        if i in self.morphed:
+            return _object_state(obj, values, world, materials)
+        proto = self._protos.get(i)
+        if proto is None:
+            proto = self._protos[i] = _object_state(obj, values, world, materials)
+            return proto
+        material = materials[obj.material]
+        if material.texture is None and obj.mesh_texture is not None:
+            material = replace(material, texture=obj.mesh_texture)
+        return _fast_object_state(proto, world, material)
+
+    def build(self, values: dict[str, Any], *, camera: str = "camera",
+              directions: dict[str, Any] | None = None) -> FrameState:
+        """The FrameState (build_frame_state) from every property's value at one time."""
+        template = self.template
+        world = self.world_matrices(values, directions)
+        materials = {name: self._material(name, values) for name in template.materials}
+        drawn = self.drawn
+        objects: list[ObjectState] = []
+        if drawn:
+            shown = np.array([bool(values[k]) for k in self.drawn_visible], dtype=bool) & \
+                ~(np.abs(np.linalg.det(world[drawn, :3, :3])) < 1e-12)  # not scaled to nothing
+            protos, fast, new = self._protos, self.fast, object.__new__
+            append = objects.append
+            for i in self.drawn_array[shown].tolist():
+                proto = protos.get(i)
+                if proto is not None and i in fast:  # all but its world matrix as before
+                    state = new(ObjectState)
+                    fields = state.__dict__
+                    fields.update(proto.__dict__)
+                    fields["world"] = world[i]
+                    append(state)
+                else:
+                    append(self._object(i, values, world[i], materials))
+        lights = tuple(self._light(name, kind, values) for name, kind in template.lights)
+        worlds = dict(zip(self.names, world))
+        return FrameState(
+            size=template.size, background=template.background, ambient=template.ambient,
+            cull=template.cull, antialias=template.antialias, encoding=template.encoding,
+            tone=template.tone, line_color=template.line_color,
+            camera=camera_state(values, worlds, camera), lights=lights, objects=tuple(objects),
+            transparent=template.transparent, dither=template.dither,
+        )

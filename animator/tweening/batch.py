@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -52,6 +53,15 @@ _BATCHED_CURVES = (curves.LinearCurve, curves.StepCurve, curves.HermiteCurve,
 _SEGMENT_FIELDS = {curves.HermiteCurve: ("m0", "m1"), curves.BezierCurve: ("tx", "ty"),
                    curves.SlerpCurve: ("chord",),
                    curves.QuaternionSpline: ("chord", "w1", "w2", "w3")}
+
+
+@lru_cache(maxsize=512)
+def _ease(spec: str, duration: float):
+    """The ease of a spec over a segment of `duration` seconds (once per pair: a
+    spring that does not settle warns once)."""
+    from animator.tweening import easing
+
+    return easing.get(spec, duration=duration)
 
 
 def batchable(track) -> bool:
@@ -103,6 +113,9 @@ class Batch:
     groups: tuple[_Group, ...]
     discrete: np.ndarray  # indices of the discrete tracks
     discrete_values: np.ndarray  # object (n_keys,) every key's value (discrete tracks)
+    magnitude: int = 0  # the largest of the numerators above
+    #: keys, first, span, delay, active_end as int64 arrays (None if they do not fit)
+    int64: tuple[np.ndarray, ...] | None = None
 
     # ------------------------------------------------------------------ building
     @classmethod
@@ -162,6 +175,13 @@ class Batch:
             discrete_values=discrete_values,
         )
 
+    def __post_init__(self) -> None:
+        exact = (self.key_numerators, self.first, self.span, self.delay, self.active_end)
+        magnitude = max((abs(x) for column in exact for x in column), default=0)
+        object.__setattr__(self, "magnitude", magnitude)
+        if magnitude.bit_length() <= _INT64_BITS:
+            object.__setattr__(self, "int64", tuple(np.array(c, dtype=np.int64) for c in exact))
+
     # ------------------------------------------------------------------ sampling
     def values(self, t: Fraction) -> dict[str, Any]:
         """Every batched track's value at exact time t, as Track.value_at gives it."""
@@ -190,24 +210,21 @@ class Batch:
         common = math.lcm(self.denominator, q)
         scale = common // self.denominator
         here = t.numerator * (common // q)
-        big = max(max(map(abs, self.key_numerators)), max(map(abs, self.delay)),
-                  max(self.active_end)) * scale
-        small = max(big, abs(here)).bit_length() <= _INT64_BITS
+        small = self.int64 is not None and \
+            max(self.magnitude * scale, abs(here)).bit_length() <= _INT64_BITS
         dtype = np.int64 if small else object
-
-        def ints(values) -> np.ndarray:
-            a = np.array(values, dtype=object) * scale
-            return a.astype(np.int64) if small else a
-
-        keys = ints(self.key_numerators)
+        if small:
+            keys, first, span, delay, end = (c * scale if scale != 1 else c for c in self.int64)
+        else:  # Python integers, exact whatever their size
+            keys, first, span, delay, end = (np.array(c, dtype=object) * scale for c in (
+                self.key_numerators, self.first, self.span, self.delay, self.active_end))
         near = common // _SNAP_DENOMINATOR
         n = len(self.names)
         t_all = np.full(n, here, dtype=dtype) if small else \
             np.array([here] * n, dtype=object)
         t_all = self._snap(t_all, keys, near)
         if self.timed.any():
-            t_all = self._timing(t_all, ints(self.first), ints(self.span), ints(self.delay),
-                                 ints(self.active_end))
+            t_all = self._timing(t_all, first, span, delay, end)
         t_all = self._snap(t_all, keys, near)
         # bisect_right: how many keys are at or before the time
         at_or_before = np.add.reduceat((keys <= t_all[self.track_of_key]).astype(np.int64),
@@ -262,8 +279,6 @@ class Batch:
     def _eased(self, tracks: np.ndarray, k1: np.ndarray, p: np.ndarray) -> np.ndarray:
         """u = ease(p) for these tracks, between keys k1 - 1 and k1: each ease (spec,
         segment length) called once on every progress that uses it."""
-        from animator.tweening.track import _ease
-
         which = self.ease_of_key[self.start[tracks] + k1]
         u = np.empty(len(p))
         for e in np.unique(which).tolist():

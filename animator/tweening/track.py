@@ -35,18 +35,17 @@ import bisect
 import difflib
 from dataclasses import dataclass, field
 from fractions import Fraction
-from functools import lru_cache
 from typing import Any, Iterable
 
 import numpy as np
 
 from animator.properties import CONTINUOUS
 from animator.scene.build import (
-    SceneTemplate, TargetBlend, build_frame_state, resolve_target, world_positions,
+    FrameBuilder, SceneTemplate, TargetBlend, build_frame_state, resolve_target, world_positions,
 )
 from animator.scene.color import linear_to_srgb
 from animator.scene.state import FrameState
-from animator.tweening.batch import Batch
+from animator.tweening.batch import Batch, _ease
 from animator.tweening import curves
 from animator.tweening.noise import noise as noise_values
 from animator.tweening.options import TrackOptions
@@ -55,12 +54,6 @@ from animator.tweening.timing import timing_of
 TimeLike = Fraction | int | float
 SNAP = Fraction(1, 10**9)  # a float this close to a key is on it
 FLOAT_SNAP = 1e-9
-
-@lru_cache(maxsize=512)
-def _ease(spec: str, duration: float):
-    from animator.tweening import easing
-
-    return easing.get(spec, duration=duration)
 
 
 def exact_time(t: TimeLike) -> Fraction:
@@ -367,6 +360,14 @@ class Timeline:
     #: (time, camera) of every cut_to, in order; before the first, "camera" is live
     cuts: tuple[tuple[Fraction, str], ...] = ()
 
+    def __getstate__(self) -> dict:
+        """What pickles: the fields, not the batch and the frame builder built from
+        them when sampled (so a timeline pickles the same before and after)."""
+        state = dict(self.__dict__)
+        for cached in ("_batch", "_one_by_one", "_builder"):
+            state.pop(cached, None)
+        return state
+
     # --- timing ---------------------------------------------------------------
     @property
     def frame_count(self) -> int:
@@ -436,10 +437,28 @@ class Timeline:
 
     def at(self, t: TimeLike) -> FrameState:
         """The whole frame state at time t, ready for the renderer."""
+        t = exact_time(t)
         values = self.values_at(t)
+        directions = self._path_directions(t) if self.scene.along else None
+        return self.builder.build(values, camera=self.live_camera(t), directions=directions)
+
+    def at_one_by_one(self, t: TimeLike) -> FrameState:
+        """`at` the way it was first written: every track sampled alone
+        (values_one_by_one), the frame state built object by object
+        (scene.build.build_frame_state). The reference `at` is checked against."""
+        values = self.values_one_by_one(t)
         directions = self._path_directions(t) if self.scene.along else None
         return build_frame_state(self.scene, values, camera=self.live_camera(t),
                                  directions=directions)
+
+    @property
+    def builder(self) -> FrameBuilder:
+        """The scene's FrameBuilder (built once; it keeps what no track changes)."""
+        found = self.__dict__.get("_builder")
+        if found is None:
+            found = FrameBuilder(self.scene, frozenset(self.tracks))
+            object.__setattr__(self, "_builder", found)
+        return found
 
     # --- aims along the path --------------------------------------------------------
     #: the time step of the velocity's differences, and the chord used for the
