@@ -191,26 +191,32 @@ def aim_rotations(directions: np.ndarray, axis: np.ndarray, up: np.ndarray
     return world @ local.T, ok
 
 
+def dependencies(template: SceneTemplate, name: str) -> set[str]:
+    """The objects whose transforms decide object `name`'s world matrix: itself, its
+    parents, what they aim at (and theirs)."""
+    by_name = {obj.name: obj for obj in template.objects}
+    needed: set[str] = set()
+    todo = [name]
+    while todo:
+        n = todo.pop()
+        if n in needed:
+            continue
+        needed.add(n)
+        obj = by_name[n]
+        if obj.parent:
+            todo.append(obj.parent)
+        if obj.aim is not None and isinstance(obj.aim.at, str):
+            todo.append(obj.aim.at)
+    return needed
+
+
 def world_positions(template: SceneTemplate, values: dict[str, Any], count: int,
                     name: str, directions: dict[str, Any] | None = None) -> np.ndarray:
     """(count, 3): object `name`'s world position at `count` times at once; `values`
     holds (count, d) arrays for the properties that change (others one value), as the
     timeline samples them. Only `name` and what it depends on (its parents, what they
     aim at) are worked out; `directions` as in world_matrices (one per object)."""
-    by_name = {obj.name: obj for obj in template.objects}
-    needed: set[str] = set()
-
-    def need(n: str) -> None:
-        if n in needed:
-            return
-        needed.add(n)
-        obj = by_name[n]
-        if obj.parent:
-            need(obj.parent)
-        if obj.aim is not None and isinstance(obj.aim.at, str):
-            need(obj.aim.at)
-
-    need(name)
+    needed = dependencies(template, name)
     worlds: dict[str, np.ndarray] = {}
     for obj in template.objects:
         if obj.name not in needed:

@@ -41,7 +41,8 @@ import numpy as np
 
 from animator.properties import CONTINUOUS
 from animator.scene.build import (
-    FrameBuilder, SceneTemplate, TargetBlend, build_frame_state, resolve_target, world_positions,
+    FrameBuilder, SceneTemplate, TargetBlend, build_frame_state, dependencies, resolve_target,
+    world_positions,
 )
 from animator.scene.color import linear_to_srgb
 from animator.scene.state import FrameState
@@ -364,7 +365,7 @@ class Timeline:
         """What pickles: the fields, not the batch and the frame builder built from
         them when sampled (so a timeline pickles the same before and after)."""
         state = dict(self.__dict__)
-        for cached in ("_batch", "_one_by_one", "_builder"):
+        for cached in ("_batch", "_one_by_one", "_builder", "_moved_by"):
             state.pop(cached, None)
         return state
 
@@ -471,9 +472,20 @@ class Timeline:
         tracks sampled together; scene.build.world_positions does the rest)."""
         times = np.asarray(times, dtype=np.float64)
         values = dict(self.base)
-        for track_name in self.scene.transform_tracks:
+        for track_name in self._transform_tracks_of(name):
             values[track_name] = self.tracks[track_name].evaluate(times)[0]
         return world_positions(self.scene, values, len(times), name, directions)
+
+    def _transform_tracks_of(self, name: str) -> tuple[str, ...]:
+        """The transform tracks that move object `name`: its own, its parents', those
+        of what they aim at (world_positions needs no others)."""
+        cache = self.__dict__.setdefault("_moved_by", {})
+        found = cache.get(name)
+        if found is None:
+            needed = dependencies(self.scene, name)
+            found = cache[name] = tuple(n for n in self.scene.transform_tracks
+                                        if n.partition(".")[0] in needed)
+        return found
 
     def _path_directions(self, t: TimeLike) -> dict[str, np.ndarray | None]:
         """The world direction each `aim: {along: path}` object moves in at t (parents
