@@ -45,6 +45,7 @@ from animator.tweening import curves
 _INT64_BITS = 50
 #: A float this close to a key is on it: 1e-9 s (track.SNAP), as 1 / this.
 _SNAP_DENOMINATOR = 10**9
+_FLOAT_SNAP = 1e-9  # the same for float times (track.FLOAT_SNAP, timing.SNAP)
 _DIRECTIONS = {"normal": 0, "reverse": 1, "alternate": 2, "alternate-reverse": 3}
 #: The curve classes whose rows can be concatenated and evaluated together.
 _BATCHED_CURVES = (curves.LinearCurve, curves.StepCurve, curves.HermiteCurve,
@@ -87,6 +88,11 @@ class _Group:
     low: np.ndarray  # (len(tracks), 1) the physical bounds, -inf / inf for none
     high: np.ndarray
     bounded: bool  # any finite bound
+    #: (len(tracks),) bool each: a low bound, a high bound (np.clip with one side
+    #: None keeps the bound on a tie, -0.0 clipped at 0.0 gives 0.0; with both sides
+    #: it keeps the value: so each track's rows are clipped as Track.evaluate does)
+    has_low: np.ndarray
+    has_high: np.ndarray
     number: np.ndarray  # (len(tracks),) bool: the value is a float, not a row
 
 
@@ -113,6 +119,8 @@ class Batch:
     groups: tuple[_Group, ...]
     discrete: np.ndarray  # indices of the discrete tracks
     discrete_values: np.ndarray  # object (n_keys,) every key's value (discrete tracks)
+    plain: np.ndarray  # (n_tracks,) bool: Timing.plain
+    iterations: tuple  # (n_tracks,) Timing.iterations
     magnitude: int = 0  # the largest of the numerators above
     #: keys, first, span, delay, active_end as int64 arrays (None if they do not fit)
     int64: tuple[np.ndarray, ...] | None = None
@@ -167,6 +175,8 @@ class Batch:
             delay=tuple(num(tr.timing.delay) for tr in items),
             active_end=tuple(num(e) for e in ends),
             finite=np.array([not math.isinf(tr.timing.iterations) for tr in items], dtype=bool),
+            plain=np.array([tr.timing.plain for tr in items], dtype=bool),
+            iterations=tuple(tr.timing.iterations for tr in items),
             direction=np.array([_DIRECTIONS[tr.timing.direction] for tr in items],
                                dtype=np.int64),
             clamp_u=np.array([bool(tr.options.clamp) for tr in items], dtype=bool),
@@ -176,6 +186,18 @@ class Batch:
         )
 
     def __post_init__(self) -> None:
+        seconds = np.array([float(Fraction(k, self.denominator)) for k in self.key_numerators])
+        object.__setattr__(self, "seconds", seconds)  # Track._seconds, concatenated
+        last = seconds[self.start + self.count - 1] if len(self.start) else seconds[:0]
+        first = seconds[self.start] if len(self.start) else seconds[:0]
+        object.__setattr__(self, "first_seconds", first)
+        object.__setattr__(self, "span_seconds", last - first)
+        object.__setattr__(self, "timed_float", ~self.plain & (last > first))
+        object.__setattr__(self, "delay_seconds", np.array(
+            [float(Fraction(d, self.denominator)) for d in self.delay]))
+        object.__setattr__(self, "end_seconds", np.array(
+            [(s * float(i)) if f else np.inf
+             for s, i, f in zip(last - first, self.iterations, self.finite.tolist())]))
         exact = (self.key_numerators, self.first, self.span, self.delay, self.active_end)
         magnitude = max((abs(x) for column in exact for x in column), default=0)
         object.__setattr__(self, "magnitude", magnitude)
@@ -183,11 +205,12 @@ class Batch:
             object.__setattr__(self, "int64", tuple(np.array(c, dtype=np.int64) for c in exact))
 
     # ------------------------------------------------------------------ sampling
-    def values(self, t: Fraction) -> dict[str, Any]:
-        """Every batched track's value at exact time t, as Track.value_at gives it."""
+    def values(self, t) -> dict[str, Any]:
+        """Every batched track's value at time t, as Track.value_at gives it: a
+        Fraction located exactly, any other number in float64 (as value_at does)."""
         if not self.names:
             return {}
-        k0, k1, p = self.locate(t)
+        k0, k1, p = self.locate(t) if isinstance(t, Fraction) else self.locate_float(t)
         out: list[Any] = [None] * len(self.names)
         between = k0 != k1
         u = np.zeros(len(p))
@@ -202,6 +225,61 @@ class Batch:
             for i, v in zip(self.discrete.tolist(), picked):
                 out[i] = v
         return dict(zip(self.names, out))
+
+    def locate_float(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(left key, right key, progress) of every track at float time t, in float64:
+        Track._locate_float (which value_at uses for a time that is not a Fraction)
+        for all tracks at once."""
+        keys = self.seconds
+        n = len(self.names)
+        t_all = self._snap_float(np.full(n, float(t)), keys)
+        timed = self.timed_float
+        if timed.any():
+            t_all = np.where(timed, self._snap_float(self._timing_float(t_all), keys), t_all)
+        at_or_before = np.add.reduceat((keys <= t_all[self.track_of_key]).astype(np.int64),
+                                       self.start)
+        on = (at_or_before == 0) | (at_or_before == self.count) | \
+            (keys[self.start + np.maximum(at_or_before - 1, 0)] == t_all)
+        left = np.where(at_or_before == 0, 0, at_or_before - 1)
+        right = np.where(on, left, at_or_before)
+        p = np.zeros(n)
+        between = ~on
+        if between.any():
+            lo = keys[self.start[between] + left[between]]
+            hi = keys[self.start[between] + right[between]]
+            p[between] = (t_all[between] - lo) / (hi - lo)
+        return left, right, p
+
+    def _snap_float(self, t: np.ndarray, keys: np.ndarray) -> np.ndarray:
+        """Track._snap_float for every track: the key before t, then the key at or
+        after it, each replacing t when within 1e-9 s of it."""
+        before = np.add.reduceat((keys < t[self.track_of_key]).astype(np.int64), self.start)
+        for cand in (np.maximum(before - 1, 0), np.minimum(before, self.count - 1)):
+            k = keys[self.start + cand]
+            t = np.where(np.abs(k - t) <= _FLOAT_SNAP, k, t)
+        return t
+
+    def _timing_float(self, t: np.ndarray) -> np.ndarray:
+        """timing.Timing.local_float for every track (meaningful where timed_float)."""
+        first, span = self.first_seconds, self.span_seconds
+        active = t - first - self.delay_seconds
+        end = self.end_seconds
+        active = np.clip(active, 0.0, end)
+        safe = np.where(span > 0, span, 1.0)
+        overall = active / safe
+        nearest = np.round(overall)
+        overall = np.where(np.abs(overall - nearest) * safe <= _FLOAT_SNAP, nearest, overall)
+        iteration = np.floor(overall)
+        simple = overall - iteration
+        ended = self.finite & (simple == 0) & (np.abs(active - end) <= _FLOAT_SNAP) & \
+            (active > 0)
+        simple = np.where(ended, 1.0, simple)
+        iteration = np.where(ended, iteration - 1, iteration)
+        odd = iteration % 2 == 1
+        d = self.direction
+        backwards = (d == 1) | ((d == 2) & odd) | ((d == 3) & (iteration % 2 == 0))
+        progress = np.where(backwards, 1.0 - simple, simple)
+        return first + progress * safe
 
     def locate(self, t: Fraction) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(left key, right key, progress) of every track at exact time t, the keys
@@ -303,7 +381,8 @@ class Batch:
                 a, b = g.keys[seg], g.keys[seg + 1]
                 v = np.where(clamp[:, None], np.clip(v, np.minimum(a, b), np.maximum(a, b)), v)
             if g.bounded:
-                v = np.clip(v, g.low[between], g.high[between])
+                v = _bound(v, g.low[between], g.high[between], g.has_low[between],
+                           g.has_high[between])
             values[between] = v
         index = g.tracks.tolist()
         numbers = g.number
@@ -313,6 +392,23 @@ class Batch:
         else:
             for i, number, r in zip(index, numbers.tolist(), values):
                 out[i] = float(r[0]) if number else r
+
+
+def _bound(v: np.ndarray, low: np.ndarray, high: np.ndarray, has_low: np.ndarray,
+           has_high: np.ndarray) -> np.ndarray:
+    """v clipped row by row as Track.evaluate clips one track's values: np.clip with
+    None for a missing bound (not -inf / inf: the one-sided clip settles a tie with
+    the bound, -0.0 at a bound of 0.0 becomes 0.0, the two-sided clip with v)."""
+    both = has_low & has_high
+    if both.all():
+        return np.clip(v, low, high)
+    v = v.copy()
+    for rows, lo, hi in ((both, low, high), (has_low & ~has_high, low, None),
+                         (~has_low & has_high, None, high)):
+        if rows.any():
+            v[rows] = np.clip(v[rows], None if lo is None else lo[rows],
+                              None if hi is None else hi[rows])
+    return v
 
 
 def _pad(rows: np.ndarray, n: int) -> np.ndarray:
@@ -351,6 +447,8 @@ def _groups(items: list, start: np.ndarray) -> tuple[_Group, ...]:
             low=np.array([[-np.inf if x is None else x] for x in lows], dtype=np.float64),
             high=np.array([[np.inf if x is None else x] for x in highs], dtype=np.float64),
             bounded=any(x is not None for x in lows + highs),
+            has_low=np.array([x is not None for x in lows], dtype=bool),
+            has_high=np.array([x is not None for x in highs], dtype=bool),
             number=np.array([tr._kind == "number" for tr in chosen], dtype=bool),
         ))
     return tuple(groups)

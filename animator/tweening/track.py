@@ -398,7 +398,8 @@ class Timeline:
         object names stays a name or a TargetBlend: see Track.value_at). The tracks
         are sampled together (animator.tweening.batch), value for value as
         `values_one_by_one` samples them."""
-        t = exact_time(t)
+        if not isinstance(t, Fraction):  # value_at locates other numbers in float64
+            t = float(t)
         batch = self.batch
         values = dict(self.base)
         values.update(batch.values(t))
@@ -438,7 +439,6 @@ class Timeline:
 
     def at(self, t: TimeLike) -> FrameState:
         """The whole frame state at time t, ready for the renderer."""
-        t = exact_time(t)
         values = self.values_at(t)
         directions = self._path_directions(t) if self.scene.along else None
         return self.builder.build(values, camera=self.live_camera(t), directions=directions)
