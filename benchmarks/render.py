@@ -16,8 +16,12 @@ Prints, for this machine (core count, numba threads and threading layer, load):
   scene turning, as a fresh process: wall time, frames/s, x real time; beside ffmpeg
   alone encoding the very same frames (rendered once to a raw file) with the very same
   command VideoWriter runs (the default quality's x264 preset and CRF);
+- Timeline.at for the 100-object crowd storyboard, batched beside the per-track path;
+- per frame through `animator.render_frame(storyboard, t)` (timeline included) of the
+  sphere, dense and crowd (100 separate objects under a parent) storyboards, beside
+  llvmpipe drawing the same frame state;
 - start-up: `animator still` of the sphere scene, first run (empty kernel cache: every
-  kernel compiled) and second run (cached);
+  kernel compiled) and second run (cached), and the imports alone;
 - memory: peak RSS of the animator process (ffmpeg not counted) rendering 31 and 301
   frames at 1280x720, and 31 frames at 1920x1080 (`--workers 1`: drawn in that process);
 - scaling: ms per frame for icosphere subdivisions 3..7 and for 640x360 .. 3840x2160;
@@ -86,6 +90,34 @@ objects:
 
 def dense_board(seconds: int = 10, size=(1280, 720)) -> str:
     return DENSE_TURNING.format(w=size[0], h=size[1], seconds=seconds, degrees=36 * seconds)
+
+
+def crowd_board(seconds: int = 2) -> str:
+    """The crowd scene (frame_scenes.py) as a storyboard: 100 separate icospheres
+    (subdivisions 2, radius 0.4, a 10 x 10 grid spaced 1.0) under one empty parent that
+    turns; every ball moves, turns and grows on its own keys (301 tracks)."""
+    grid = [(i, j) for j in range(10) for i in range(10)]
+    lines = ["version: 1", "title: crowd of 100 objects (benchmark)",
+             f"output: {{size: [1280, 720], fps: 30, duration: {seconds}s}}",
+             "render: {shading: phong, ambient: 0.25, antialias: 1}",
+             "camera: {position: [0, 0, 12], look_at: [0, 0, 0], fov: 45}",
+             "lights:", "  sun: {type: directional, direction: [1, -1, -1]}",
+             "materials:", "  white: {color: white, diffuse: 0.8, specular: 0.5, shininess: 8}",
+             "objects:", "  crowd: {mesh: none}"]
+    lines += [f"  ball{i}{j}: {{mesh: {{icosphere: {{subdivisions: 2, radius: 0.4}}}}, "
+              f"material: white, smooth: true, parent: crowd, position: [{i - 4.5}, {j - 4.5}, 0]}}"
+              for i, j in grid]
+    lines += ["keyframes:", "  - at: 0s", f"  - at: {seconds}s", "    crowd: {rotation: [0, 0, 30]}"]
+    lines += [f"    ball{i}{j}: {{position: [{i - 4.5}, {j - 4.5}, {0.1 * ((i + j) % 5):g}], "
+              f"rotation: [0, {9 * i}, {9 * j}], scale: {1 + 0.02 * i:g}, ease: in-out-cubic}}"
+              for i, j in grid]
+    return "\n".join(lines) + "\n"
+
+
+def sphere_board(seconds: int = 2) -> str:
+    """The sphere scene as a storyboard, turning (so its timeline has a track)."""
+    return SPHERE_STILL.replace("duration: 1s", f"duration: {seconds}s") + (
+        f"keyframes:\n  - at: 0s\n  - at: {seconds}s\n    ball: {{rotation: [0, 90, 0]}}\n")
 
 
 def _load() -> str:
@@ -234,14 +266,16 @@ def shading_models(runs: int) -> None:
               + ("   (target <= 1)" if name != "phong" else ""))
 
 
-def baseline(runs: int, medians: dict[str, float]) -> None:
+def baseline(runs: int, medians: dict[str, float]):
+    """Our per-frame medians over llvmpipe's; returns the llvmpipe Baseline (None
+    where it cannot run)."""
     import llvmpipe
 
     print()
     why = llvmpipe.available()
     if why:
         print(f"llvmpipe baseline: skipped: {why}")
-        return
+        return None
     base = llvmpipe.Baseline()
     scenes = frame_scenes()
     print(f"Baseline: {base.renderer} via moderngl EGL, same scenes, per-pixel Phong "
@@ -250,6 +284,69 @@ def baseline(runs: int, medians: dict[str, float]) -> None:
     for name in ("sphere", "sphere-640", "dense", "crowd", "dense-1080p"):
         ms, _ = base.time(scenes[name], runs)
         print(f"{name:<15}{medians[name]:>9.2f}{ms:>13.2f}{medians[name] / ms:>15.2f}")
+    return base
+
+
+# ---------------------------------------------------------------- storyboards
+
+
+def _median_ms(call, args) -> float:
+    times = []
+    for a in args:
+        t0 = time.perf_counter()
+        call(a)
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times)
+
+
+def timeline_figures(runs: int) -> None:
+    """Timeline.at for the 100-object crowd (crowd_board: 101 objects, 301 tracks) at
+    every frame's time: batched (tweening/batch.py, scene.build.FrameBuilder) beside
+    at_one_by_one, the path as first written (one Track.value_at per track, the frame
+    state built object by object), in the same run."""
+    import animator
+    from animator.storyboard.loader import loads
+
+    tl = animator.timeline(loads(crowd_board(), "crowd.yaml"))
+    times = [tl.frame_time(i) for i in range(tl.frame_count)]
+    tl.at(times[1])
+    tl.at_one_by_one(times[1])
+    rounds = max(1, runs // 5)
+    batched = statistics.median(_median_ms(tl.at, times) for _ in range(rounds))
+    one = statistics.median(_median_ms(tl.at_one_by_one, times[::4]) for _ in range(rounds))
+    print()
+    print(f"Timeline.at, crowd storyboard ({len(tl.scene.objects)} objects, {len(tl.tracks)} "
+          f"tracks), median over its {len(times)} frame times ({rounds} rounds)")
+    print(f"  batched      : {batched:7.3f} ms   (target <= 1 ms)")
+    print(f"  one by one   : {one:7.3f} ms   (Track.value_at per track, as first written; "
+          f"{one / batched:.0f} x)")
+
+
+def storyboard_frames(runs: int, base) -> None:
+    """Per frame through `animator.render_frame(storyboard, t)`, the path a user's
+    frame takes (timeline included, t in seconds), beside llvmpipe drawing the same
+    frame's state."""
+    import animator
+    from animator.storyboard.loader import loads
+
+    boards = {"sphere": sphere_board(), "dense": dense_board(2), "crowd": crowd_board()}
+    print()
+    print(f"Per frame through animator.render_frame(storyboard, t), median of {runs} "
+          "frames over the animation; llvmpipe draws the middle frame's state")
+    print(f"{'scene':<15}{'ours ms':>9}{'timeline ms':>13}{'llvmpipe ms':>13}"
+          f"{'ours/llvmpipe':>15}")
+    for name, text in boards.items():
+        sb = loads(text, f"{name}.yaml")
+        tl = animator.timeline(sb)
+        times = [(i % tl.frame_count) / float(tl.fps) for i in range(runs)]
+        animator.render_frame(sb, times[0])  # warm-up
+        ours = _median_ms(lambda t: animator.render_frame(sb, t), times)
+        at = _median_ms(tl.at, times)
+        if base is None:
+            print(f"{name:<15}{ours:>9.2f}{at:>13.3f}{'skipped':>13}")
+            continue
+        ms, _ = base.time(tl.at(times[len(times) // 2]), runs)
+        print(f"{name:<15}{ours:>9.2f}{at:>13.3f}{ms:>13.2f}{ours / ms:>15.2f}")
 
 
 # ---------------------------------------------------------------- scaling
@@ -437,12 +534,20 @@ def startup(tmp: Path) -> None:
     usual = []
     for _ in range(3):
         usual.append(_animator(["still", str(board), "-o", str(png), "-q"], tmp)[0])
+    imports = []
+    for _ in range(3):  # the still's imports alone, in a fresh process
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "import animator.cli, animator.api"], cwd=tmp,
+                       env=_env(), check=True)
+        imports.append(time.perf_counter() - t0)
     print()
     print("Start-up: `animator still` of the sphere scene (1280x720), wall time")
     print(f"  first run, empty kernel cache (every kernel compiled): {first:6.2f} s")
     print(f"  second run (kernels cached)                          : {second:6.2f} s")
     print(f"  with the installed cache, median of 3                 : "
-          f"{statistics.median(usual):6.2f} s")
+          f"{statistics.median(usual):6.2f} s   (target <= 1.0 s)")
+    print(f"    of which Python start-up and imports, median of 3   : "
+          f"{statistics.median(imports):6.2f} s")
 
 
 def memory(tmp: Path) -> None:
@@ -479,7 +584,9 @@ def main() -> None:
     header()
     medians = frame_figures(args.runs)
     shading_models(args.runs)
-    baseline(args.runs, medians)
+    base = baseline(args.runs, medians)
+    timeline_figures(args.runs)
+    storyboard_frames(args.runs, base)
     with tempfile.TemporaryDirectory(prefix="animator-bench-") as name:
         tmp = Path(name)
         if not args.skip_video:
