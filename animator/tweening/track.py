@@ -35,17 +35,18 @@ import bisect
 import difflib
 from dataclasses import dataclass, field
 from fractions import Fraction
-from functools import lru_cache
 from typing import Any, Iterable
 
 import numpy as np
 
 from animator.properties import CONTINUOUS
 from animator.scene.build import (
-    SceneTemplate, TargetBlend, build_frame_state, resolve_target, world_positions,
+    FrameBuilder, SceneTemplate, TargetBlend, build_frame_state, dependencies, resolve_target,
+    world_positions,
 )
 from animator.scene.color import linear_to_srgb
 from animator.scene.state import FrameState
+from animator.tweening.batch import Batch, _ease
 from animator.tweening import curves
 from animator.tweening.noise import noise as noise_values
 from animator.tweening.options import TrackOptions
@@ -54,12 +55,6 @@ from animator.tweening.timing import timing_of
 TimeLike = Fraction | int | float
 SNAP = Fraction(1, 10**9)  # a float this close to a key is on it
 FLOAT_SNAP = 1e-9
-
-@lru_cache(maxsize=512)
-def _ease(spec: str, duration: float):
-    from animator.tweening import easing
-
-    return easing.get(spec, duration=duration)
 
 
 def exact_time(t: TimeLike) -> Fraction:
@@ -366,6 +361,14 @@ class Timeline:
     #: (time, camera) of every cut_to, in order; before the first, "camera" is live
     cuts: tuple[tuple[Fraction, str], ...] = ()
 
+    def __getstate__(self) -> dict:
+        """What pickles: the fields, not the batch and the frame builder built from
+        them when sampled (so a timeline pickles the same before and after)."""
+        state = dict(self.__dict__)
+        for cached in ("_batch", "_one_by_one", "_builder", "_moved_by"):
+            state.pop(cached, None)
+        return state
+
     # --- timing ---------------------------------------------------------------
     @property
     def frame_count(self) -> int:
@@ -392,11 +395,37 @@ class Timeline:
 
     def values_at(self, t: TimeLike) -> dict[str, Any]:
         """Every property's value at time t, in working space (a target keyed with
-        object names stays a name or a TargetBlend: see Track.value_at)."""
+        object names stays a name or a TargetBlend: see Track.value_at). The tracks
+        are sampled together (animator.tweening.batch), value for value as
+        `values_one_by_one` samples them."""
+        if not isinstance(t, Fraction):  # value_at locates other numbers in float64
+            t = float(t)
+        batch = self.batch
+        values = dict(self.base)
+        values.update(batch.values(t))
+        for name in self._one_by_one:
+            values[name] = self.tracks[name].value_at(t)
+        return values
+
+    def values_one_by_one(self, t: TimeLike) -> dict[str, Any]:
+        """values_at, one Track.value_at per track: the reference the batch is
+        checked against."""
         values = dict(self.base)
         for name, track in self.tracks.items():
             values[name] = track.value_at(t)
         return values
+
+    @property
+    def batch(self) -> Batch:
+        """The batchable tracks grouped for sampling together (built once)."""
+        found = self.__dict__.get("_batch")
+        if found is None:
+            found = Batch.of(self.tracks)
+            object.__setattr__(self, "_batch", found)
+            batched = set(found.names)
+            object.__setattr__(self, "_one_by_one",
+                               tuple(n for n in self.tracks if n not in batched))
+        return found
 
     def live_camera(self, t: TimeLike) -> str:
         """The camera live at time t: the last cut_to at or before t ("camera" before
@@ -412,8 +441,25 @@ class Timeline:
         """The whole frame state at time t, ready for the renderer."""
         values = self.values_at(t)
         directions = self._path_directions(t) if self.scene.along else None
+        return self.builder.build(values, camera=self.live_camera(t), directions=directions)
+
+    def at_one_by_one(self, t: TimeLike) -> FrameState:
+        """`at` the way it was first written: every track sampled alone
+        (values_one_by_one), the frame state built object by object
+        (scene.build.build_frame_state). The reference `at` is checked against."""
+        values = self.values_one_by_one(t)
+        directions = self._path_directions(t) if self.scene.along else None
         return build_frame_state(self.scene, values, camera=self.live_camera(t),
                                  directions=directions)
+
+    @property
+    def builder(self) -> FrameBuilder:
+        """The scene's FrameBuilder (built once; it keeps what no track changes)."""
+        found = self.__dict__.get("_builder")
+        if found is None:
+            found = FrameBuilder(self.scene, frozenset(self.tracks))
+            object.__setattr__(self, "_builder", found)
+        return found
 
     # --- aims along the path --------------------------------------------------------
     #: the time step of the velocity's differences, and the chord used for the
@@ -426,9 +472,20 @@ class Timeline:
         tracks sampled together; scene.build.world_positions does the rest)."""
         times = np.asarray(times, dtype=np.float64)
         values = dict(self.base)
-        for track_name in self.scene.transform_tracks:
+        for track_name in self._transform_tracks_of(name):
             values[track_name] = self.tracks[track_name].evaluate(times)[0]
         return world_positions(self.scene, values, len(times), name, directions)
+
+    def _transform_tracks_of(self, name: str) -> tuple[str, ...]:
+        """The transform tracks that move object `name`: its own, its parents', those
+        of what they aim at (world_positions needs no others)."""
+        cache = self.__dict__.setdefault("_moved_by", {})
+        found = cache.get(name)
+        if found is None:
+            needed = dependencies(self.scene, name)
+            found = cache[name] = tuple(n for n in self.scene.transform_tracks
+                                        if n.partition(".")[0] in needed)
+        return found
 
     def _path_directions(self, t: TimeLike) -> dict[str, np.ndarray | None]:
         """The world direction each `aim: {along: path}` object moves in at t (parents
