@@ -412,7 +412,7 @@ def flat_planes(ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, 
 # float64.
 
 
-@njit(inline="always")
+@njit
 def _fallback_normal(r, tflag, tsrc, faces, pos, back):
     """The face normal (outward, unit) for a pixel whose interpolated normal vanished;
     `back` if the face has no area either; turned around for a face seen from behind."""
@@ -460,7 +460,7 @@ def _phong_base(nx, ny, nz, vx, vy, vz, lx, ly, lz, ndl):
     return (lx - _F2 * ndl * nx) * vx + (ly - _F2 * ndl * ny) * vy + (lz - _F2 * ndl * nz) * vz
 
 
-@njit(inline="always")
+@njit
 def visibility_rows(n, fs, slot, sh, every, me):
     """v_j of shadow slot `slot`'s light at the n points of the scratch rows fs (P -
     eye, the face normals _FNX.._FNZ) into _VIS (visibility.visibility_rows: not looked

@@ -83,7 +83,7 @@ def no_shadows():
             np.zeros((0, 3), np.float32), np.zeros(0, np.int32), np.zeros(0, np.int8))
 
 
-@njit(inline="always")
+@njit
 def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me):
     """The share in [0, 1] of shadow slot `slot`'s light that reaches each of n points
     P (px, py, pz: float32 rows, relative to the eye) on a face of unit normal N (nx,
