@@ -66,3 +66,27 @@ def encode(v, srgb, lut, thresholds):
         q = lut[np.int64(v * LUT_SIZE)]
         return q + np.int64(v >= thresholds[q])
     return np.int64(v * 255.0 + 0.5)
+
+
+def _encoded_levels() -> np.ndarray:
+    """255 srgb(i / LUT_SIZE) for i = 0 .. LUT_SIZE: the encoded level as a float, which
+    dithering adds its offset to before rounding (interpolated linearly between the
+    points: within 0.005 of a level everywhere)."""
+    return np.ascontiguousarray(255.0 * srgb_encode(np.arange(LUT_SIZE + 1) / LUT_SIZE))
+
+
+ENCODED_LEVELS = _encoded_levels()
+
+
+def _bayer(n: int) -> np.ndarray:
+    """The n x n ordered-dither (Bayer) index matrix, n a power of 2: 0 .. n^2 - 1."""
+    m = np.zeros((1, 1), np.int64)
+    while m.shape[0] < n:
+        m = np.block([[4 * m, 4 * m + 2], [4 * m + 3, 4 * m + 1]])
+    return m
+
+
+#: render.dither's fixed pattern: the 8 x 8 Bayer matrix as offsets of a level,
+#: (b + 1/2) / 64 - 1/2: 64 values evenly spread over (-1/2, 1/2), mean 0, at most
+#: 63/128 from 0; pixel (x, y) of every frame takes DITHER[y % 8, x % 8].
+DITHER = np.ascontiguousarray((_bayer(8) + 0.5) / 64.0 - 0.5)

@@ -14,8 +14,8 @@ import numba
 import numpy as np
 
 from animator import properties
-from animator.render import lines, raster, shading, shadows
-from animator.render.encode import SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD
+from animator.render import lines, raster, sampling, shading, shadows
+from animator.render.encode import DITHER, ENCODED_LEVELS, SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD
 from animator.render.pipeline import PARALLEL_MIN, Geometry, Workspace, gather
 from animator.render.strips import draw_strips
 
@@ -121,7 +121,12 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
     else:
         depth = ws.get("depth_none", (1, 1), np.float64)
         ids = ws.get("ids_none", (1, 1), np.int32)
-    image = np.empty((height, width, 3), np.uint8)
+    transparent = bool(state.transparent)
+    image = np.empty((height, width, 4 if transparent else 3), np.uint8)
+    # (transparent: the background is black, so the sum of a pixel's samples is the
+    # sum over the covered ones)
+    background = (np.zeros(3) if transparent
+                  else np.asarray(state.background, dtype=np.float64))
     linecol = geo.linecol if len(geo.linecol) else np.zeros((1, 3))
     pad = sw + raster.PAD
     pool = _pool()
@@ -130,16 +135,17 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
             aa, S, tri.starts, tri.bins, tri.tX, tri.tY, tri.tflag, tri.tzp, tri.trow,
             tri.tpl, tri.tmat, tri.tsrc, *_raster_codes(geo, tri), mextra, lstarts, lbins, seg,
             geo.ecol, geo.faces,
-            geo.pos, np.asarray(state.background, dtype=np.float64), linecol, geo.mats,
-            *_view(state, geo, sw, sh), geo.lights, *stables,
+            geo.pos, background, linecol, geo.mats,
+            *_view(state, geo, sw, sh), geo.lights, *stables, *_textures(geo, ws),
             state.encoding == "srgb", state.tone == "printer", SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD,
+            bool(state.dither), ENCODED_LEVELS, DITHER,
             ws.get("zbuf", (pool, S, pad), np.float64),
             ws.get("ibuf", (pool, S, pad), np.int32),
             ws.get("cbuf", (pool, S, pad), np.int32),
             ws.get("abuf", (pool, 3 + nextra, S, pad), np.float32),
             ws.get("ebuf", (pool, S, 2), np.int64),
             ws.get("rowbuf", (pool, 3, sw), np.float64),
-            ws.get("acc", (pool, 3, width), np.float64),
+            ws.get("acc", (pool, 4, width), np.float64),
             _scratch(ws),
             image, export, depth, ids, upto)
     if times is not None:
@@ -148,6 +154,19 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
                         ("setup", t3 - t2), ("lines", t4 - t3), ("strips", t5 - t4)):
             times[key] = times.get(key, 0.0) + dt
     return Drawn(image=image, depth=depth, ids=ids, geo=geo, tri=tri)
+
+
+def _textures(geo: Geometry, ws: Workspace):
+    """The frame's textures packed for the kernels (sampling.pack_textures), kept from
+    the last frame while they are the same Texture objects (they are immutable)."""
+    if not geo.textures:
+        return sampling.no_textures()
+    memo = ws.texture_memo
+    if len(memo.get("textures", ())) != len(geo.textures) or not all(
+            a is b for a, b in zip(memo["textures"], geo.textures)):
+        memo["textures"] = list(geo.textures)
+        memo["packed"] = sampling.pack_textures(geo.textures)
+    return memo["packed"]
 
 
 def _raster_codes(geo: Geometry, tri: Triangles):
@@ -200,8 +219,9 @@ def _view(state: FrameState, geo: Geometry, sw: int, sh: int):
 def _extras(geo: Geometry, stables) -> tuple[np.ndarray, int]:
     """The extra planes (raster.py) of each material row, and how many the frame has:
     on a flat or gouraud shadow receiver, each shadow slot's share of the color (three
-    channels a slot)."""
-    mextra = np.zeros((geo.mats.shape[0], 2), np.int64)
+    channels a slot); and whether the row is textured (its UV planes, column 2)."""
+    mextra = np.zeros((geo.mats.shape[0], 3), np.int64)
+    mextra[:, 2] = geo.mats[:, shading.M_TEXTURE] >= 0.0  # textured: the UV planes
     nslots = stables[2].shape[0]
     if not nslots:
         return mextra, 0
@@ -257,13 +277,14 @@ def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, v
     nface = geo.faces.shape[0]
     nstrips = -(-sh // S)
     mkind = np.array([_PLANE_KIND[int(m)] for m in geo.mmode], np.int64)
+    uvp = raster.UV_PLANES if mextra[:, 2].any() else 0  # the UV planes come last
 
     def buffers(cap, keep=0):
         return (ws.get("tflag", (cap,), np.int8, keep), ws.get("tX", (cap, 3), np.int32, keep),
                 ws.get("tY", (cap, 3), np.int32, keep),
                 ws.get("tzp", (cap, 3), np.float64, keep),
                 ws.get("trow", (cap, 2), np.int64, keep),
-                ws.get("tpl", (cap, raster.NPLANE + 3 * nextra), np.float64, keep),
+                ws.get("tpl", (cap, raster.NPLANE + 3 * nextra + uvp), np.float64, keep),
                 ws.get("tmat", (cap,), np.int32, keep), ws.get("tsrc", (cap,), np.int32, keep))
 
     # chunks of faces (the rows; the last row is for the clipped pieces) x strips
@@ -272,14 +293,14 @@ def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, v
     moffset = np.ascontiguousarray(geo.mats[:, shading.M_OFFSET])
     raster.setup_faces(geo.faces, geo.fmat, mkind, moffset, geo.vx, geo.vy, geo.vz,
                        geo.viw, geo.vcode, geo.nrm, vcol, vcolb, fcol, sh, S, cull_back,
-                       *bufs, counts, mextra, vext, vextb)
+                       *bufs, counts, mextra, vext, vextb, geo.uvs)
     todo = np.flatnonzero(bufs[0] == raster.NEEDS_CLIP)
     npieces = 0
     if todo.size:
         bufs = buffers(nface + raster.MAX_PIECES * todo.size, keep=nface)
         npieces = raster.clip_faces(todo, geo.faces, geo.fmat, mkind, moffset, geo.clip,
                                     G, sw, sh, S, cull_back, geo.nrm, vcol, vcolb, fcol,
-                                    nface, *bufs, counts, mextra, vext, vextb)
+                                    nface, *bufs, counts, mextra, vext, vextb, geo.uvs)
     else:
         counts[-1] = 0
     ntri = nface + npieces

@@ -23,8 +23,8 @@ from animator.render.camera import Eye, eye_for
 from animator.render.raster import guard_band, project_vertex
 from animator.render.shading import (
     BLINN_PHONG, HIDDEN_LINE, L_TYPE, LIGHT_CODES, LIGHT_COLUMNS, LIGHT_WIDTH, M_COLOR, M_MODE,
-    MATERIAL_COLUMNS, MATERIAL_WIDTH, MAX_EXPONENT, POINT, SHADING_CODES, SPOT, WIREFRAME,
-    face_cross,
+    M_TEXTURE, MATERIAL_COLUMNS, MATERIAL_WIDTH, MAX_EXPONENT, POINT, SHADING_CODES, SPOT,
+    WIREFRAME, face_cross,
 )
 
 if TYPE_CHECKING:
@@ -42,6 +42,7 @@ class Workspace:
         self.generation = 0  # bumped whenever a buffer is replaced
         self.memo: dict = {}  # what gather() may reuse from the last frame
         self.shadow_memo: dict = {}  # the shadow maps left by the last frame (shadows.py)
+        self.texture_memo: dict = {}  # the textures packed for the last frame (frame.py)
 
     def get(self, name: str, shape: tuple[int, ...], dtype, keep: int = 0) -> np.ndarray:
         """A C-contiguous array of `shape`; `keep` leading rows survive a regrowth."""
@@ -242,6 +243,8 @@ class Geometry:
     spans: list[tuple[int, int, int, int, int]]
     lights: np.ndarray  # (L, K) the light table (light_table)
     has_point: bool  # a point or spot light among them (the shading needs P)
+    uvs: np.ndarray  # (Nv, 2) float64 texture coordinates (set for textured objects only)
+    textures: list  # the frame's textures (scene.texture.Texture), by mats' texture index
 
 
 def _normal_matrices(m3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -351,10 +354,13 @@ def material_table(materials, aa: int) -> np.ndarray:
     def receive(mats, table, first):  # the shadow pass sets the rows that receive
         return np.zeros(len(mats))
 
+    def texture(mats, table, first):  # gather sets the rows that sample a texture
+        return np.full(len(mats), -1.0)
+
     table = np.zeros((max(len(materials), 1), MATERIAL_WIDTH))
     _fill(table, MATERIAL_COLUMNS, materials, {
         "shininess": shininess, "exponent": exponent, "mode": mode, "offset": offset,
-        "blinn": blinn, "emission": emission, "receive": receive})
+        "blinn": blinn, "emission": emission, "receive": receive, "texture": texture})
     return table
 
 
@@ -398,6 +404,11 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
     edges = ws.get("edges", (ne, 2), np.int32)
     ecol = ws.get("ecol", (ne,), np.int32)
     edraw = ws.get("edraw", (ne,), np.int8)
+    # texture coordinates, for the objects that sample a texture (uvs and a face mode)
+    textured = [o.material.texture is not None and o.uvs is not None and md not in (
+        WIREFRAME, HIDDEN_LINE) and len(o.uvs) == len(o.vertices) for o, md in zip(objs, modes)]
+    uvs = ws.get("uvs", (nv if any(textured) else 1, 2), np.float64)
+    textures: list = []
     cull_back = state.cull != "none"
 
     mats = material_table([o.material for o in objs], aa)
@@ -468,6 +479,14 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
             eo += len(es)
             linecol.append(line_color if line_color is not None
                            else mats[k, M_COLOR:M_COLOR + 3].copy())
+        if textured[k]:
+            tex = obj.material.texture
+            at = next((i for i, t in enumerate(textures) if t is tex), None)
+            if at is None:
+                at = len(textures)
+                textures.append(tex)
+            mats[k, M_TEXTURE] = at
+            uvs[vo:vo + n] = obj.uvs
         slots[k] = slot
         spans.append((k, vo, vo + n, f0, fo))
         vo += n
@@ -481,4 +500,5 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
         ecol=ecol, edraw=edraw, linecol=np.array(linecol, dtype=np.float64).reshape(-1, 3),
         mats=mats, mmode=mats[:, M_MODE].astype(np.int64), spans=spans, lights=lights,
         has_point=bool(((lights[:, L_TYPE] == POINT) | (lights[:, L_TYPE] == SPOT)).any()),
+        uvs=uvs, textures=textures,
     )

@@ -76,6 +76,7 @@ OUT_GUARD = 64
 PLANE_NORMAL, PLANE_COLOR, PLANE_CONST, PLANE_NONE = 0, 1, 2, 3
 PAD = 32  # extra columns of the strip buffers, for fixed-width writes past the edge
 NPLANE = 12  # floats per raster triangle: three attributes, then 1 / w, each (C, A, B)
+UV_PLANES = 9  # a textured triangle's last floats: the planes of u / w, v / w and 1 / w
 
 _OPTS = dict(cache=True, error_model="numpy")
 
@@ -256,13 +257,28 @@ def _extra_planes(r, first, count, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, e0, e1
                X0, Y0, X1, Y1, X2, Y2, inv, tpl)
 
 
+@njit(inline="always")
+def _uv_planes(r, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, u0, v0, u1, v1, u2, v2, tpl):
+    """The texture planes of raster triangle r, its last UV_PLANES columns: u / w,
+    v / w and 1 / w over pixel centers (from its corners' UVs and 1 / w), so that the
+    shading finds u, v and their exact screen derivatives at any pixel."""
+    area = (Y2 - Y1) * (X0 - X1) - (X2 - X1) * (Y0 - Y1)
+    inv = 1.0 / float(area)
+    col = tpl.shape[1] - UV_PLANES
+    _plane(r, col, u0 * iw0, u1 * iw1, u2 * iw2, X0, Y0, X1, Y1, X2, Y2, inv, tpl)
+    _plane(r, col + 3, v0 * iw0, v1 * iw1, v2 * iw2, X0, Y0, X1, Y1, X2, Y2, inv, tpl)
+    _plane(r, col + 6, iw0, iw1, iw2, X0, Y0, X1, Y1, X2, Y2, inv, tpl)
+
+
 @njit(parallel=True, **_OPTS)
 def setup_faces(faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, nrm, vcol, vcolb,
                 fcol, height, S, cull_back, tflag, tX, tY, tzp, trow, tpl, tmat, tsrc,
-                counts, mextra, vext, vextb):
+                counts, mextra, vext, vextb, uvs):
     """Flag every face (SKIP / FRONT / BACK / NEEDS_CLIP), set up the kept ones, and
     count per chunk of faces (counts' rows) the kept ones of each strip (its columns).
-    mextra, vext, vextb: the extra planes (see the module's docstring)."""
+    mextra, vext, vextb: the extra planes (see the module's docstring); mextra[m, 2]
+    set: material row m is textured, its triangles get the UV planes (_uv_planes)
+    from the vertices' uvs."""
     nchunks = counts.shape[0] - 1  # the last row is the clipped pieces'
     nf = faces.shape[0]
     for c in prange(nchunks):
@@ -307,6 +323,10 @@ def setup_faces(faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, nrm, vcol, 
                     ext = vextb if back else vext
                     _extra_planes(f, mextra[m, 0], mextra[m, 1], X0, Y0, X1, Y1, X2, Y2,
                                   viw[i0], viw[i1], viw[i2], ext[i0], ext[i1], ext[i2], tpl)
+                if mextra[m, 2] != 0:
+                    _uv_planes(f, X0, Y0, X1, Y1, X2, Y2, viw[i0], viw[i1], viw[i2],
+                               uvs[i0, 0], uvs[i0, 1], uvs[i1, 0], uvs[i1, 1], uvs[i2, 0],
+                               uvs[i2, 1], tpl)
                 if trow[f, 0] <= trow[f, 1]:
                     for s in range(trow[f, 0] // S, trow[f, 1] // S + 1):
                         counts[c, s] += 1
@@ -346,10 +366,20 @@ def _mixed_extra(f, cb, c, faces, ext, out):
         out[a] = b0 * ext[i0, a] + b1 * ext[i1, a] + b2 * ext[i2, a]
 
 
+@njit(inline="always")
+def _mixed_uv(f, cb, c, faces, uvs):
+    """The UV of clipped corner c (barycentrics cb[c, 4:7] in face f: UVs are affine in
+    clip space, as every attribute before the division by w)."""
+    b0, b1, b2 = cb[c, 4], cb[c, 5], cb[c, 6]
+    i0, i1, i2 = faces[f, 0], faces[f, 1], faces[f, 2]
+    return (b0 * uvs[i0, 0] + b1 * uvs[i1, 0] + b2 * uvs[i2, 0],
+            b0 * uvs[i0, 1] + b1 * uvs[i1, 1] + b2 * uvs[i2, 1])
+
+
 @njit(**_OPTS)
 def clip_faces(todo, faces, fmat, mkind, moffset, clip, G, width, height, S, cull_back,
                nrm, vcol, vcolb, fcol, first, tflag, tX, tY, tzp, trow, tpl, tmat, tsrc,
-               counts, mextra, vext, vextb):
+               counts, mextra, vext, vextb, uvs):
     """Clip the faces listed in `todo`; append the pieces as raster triangles first...
 
     Returns the number of pieces written; counts' last row gets their strips.
@@ -445,6 +475,12 @@ def clip_faces(todo, faces, fmat, mkind, moffset, clip, G, width, height, S, cul
                 _mixed_extra(f, pv, c + 1, faces, ext, e2)
                 _extra_planes(r, mextra[mat, 0], mextra[mat, 1], X0, Y0, X1, Y1, X2, Y2,
                               qv[0, 3], qv[c, 3], qv[c + 1, 3], e0, e1, e2, tpl)
+            if mextra[mat, 2] != 0:
+                ua, va = _mixed_uv(f, pv, 0, faces, uvs)
+                ub, vb = _mixed_uv(f, pv, c, faces, uvs)
+                uc, vc = _mixed_uv(f, pv, c + 1, faces, uvs)
+                _uv_planes(r, X0, Y0, X1, Y1, X2, Y2, qv[0, 3], qv[c, 3], qv[c + 1, 3],
+                           ua, va, ub, vb, uc, vc, tpl)
             if trow[r, 0] <= trow[r, 1]:
                 for s in range(trow[r, 0] // S, trow[r, 1] // S + 1):
                     counts[last, s] += 1

@@ -30,7 +30,8 @@ from numba import get_thread_id, njit, prange
 
 from animator import properties
 from animator.render.encode import LUT_SIZE
-from animator.render.raster import BACK, FRONT, NPLANE
+from animator.render.raster import BACK, FRONT, NPLANE, UV_PLANES
+from animator.render.sampling import pixel_texel
 from animator.render.visibility import SL_LIGHT, no_shadows
 from animator.render.visibility import visibility_rows as _visibility
 
@@ -83,6 +84,9 @@ MATERIAL_COLUMNS = (
     ("blinn", 1),  # 1 for blinn-phong
     ("emission", 3),  # emission times emission_strength
     ("receive", 1),  # 1: the row's pixels take the shadow maps' visibility (shadows.py)
+    ("texture", 1),  # the row's texture (sampling.pack_textures' index), -1: none
+    ("texture_offset", 2),  # the texel at uv * texture_repeat + texture_offset
+    ("texture_repeat", 2),
 )
 _L, LIGHT_WIDTH = _layout(LIGHT_COLUMNS)
 _M, MATERIAL_WIDTH = _layout(MATERIAL_COLUMNS)
@@ -93,6 +97,8 @@ M_COLOR, M_DIFFUSE, M_SPECULAR, M_SHININESS, M_EXPONENT, M_MODE, M_OFFSET, M_BLI
     _M["color"], _M["diffuse"], _M["specular"], _M["shininess"], _M["exponent"], _M["mode"],
     _M["offset"], _M["blinn"])
 M_EMISSION, M_RECEIVE = _M["emission"], _M["receive"]
+M_TEXTURE, M_TEX_OFFSET, M_TEX_REPEAT = (_M["texture"], _M["texture_offset"],
+                                         _M["texture_repeat"])
 MAX_EXPONENT = 256  # a whole shininess up to this is raised by repeated squaring
 
 _OPTS = dict(cache=True, error_model="numpy")
@@ -107,7 +113,8 @@ _DIF, _BASE, _RES, _K = 15, 16, 17, 18
 _AREA = 19  # flat_planes: 1 where the face has an area
 _VIS = 20  # a shadowed light's visibility (visibility_rows)
 _FNX, _FNY, _FNZ = 21, 22, 23  # the face normal of a pixel's triangle (visibility_rows)
-NSCRATCH = 24
+_TR, _TG, _TB = 24, 25, 26  # the texels of textured pixels (_texels)
+NSCRATCH = 27
 
 _F0 = np.float32(0.0)
 _F1 = np.float32(1.0)
@@ -683,15 +690,53 @@ def _plane_at(tpl, r, slot, fy, px):
     return (tpl[r, slot] + tpl[r, slot + 2] * fy) + tpl[r, slot + 1] * px
 
 
+@njit(inline="always")
+def _texels(n, x0, fy, idrow, tpl, mats, code, tx, fs):
+    """The texels of material row `code`'s texture at pixels x0 .. x0 + n - 1 of the
+    row (each from its raster triangle's UV planes, sampling.pixel_texel) into the
+    scratch rows _TR.._TB, float32."""
+    tex, ttab, tlev = tx
+    ti = np.int64(mats[code, M_TEXTURE])
+    ou, ov = mats[code, M_TEX_OFFSET], mats[code, M_TEX_OFFSET + 1]
+    ru, rv = mats[code, M_TEX_REPEAT], mats[code, M_TEX_REPEAT + 1]
+    col = tpl.shape[1] - UV_PLANES
+    for k in range(n):
+        r = np.uint64(idrow[np.uint64(x0 + k)])
+        tr, tg, tb = pixel_texel(tpl, r, col, float(x0 + k), fy, ti, ou, ov, ru, rv, tex,
+                                 ttab, tlev)
+        fs[_TR, k] = np.float32(tr)
+        fs[_TG, k] = np.float32(tg)
+        fs[_TB, k] = np.float32(tb)
+
+
+@njit(inline="always")
+def _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb):
+    """Pixels x .. x1 - 1 of the row (one run of a textured flat or gouraud material)
+    times their texels."""
+    tr, tg, tb = fs[_TR], fs[_TG], fs[_TB]
+    for x0 in range(x, x1, CHUNK):
+        n = min(CHUNK, x1 - x0)
+        _texels(n, x0, fy, idrow, tpl, mats, code, tx, fs)
+        o = np.uint64(x0)
+        for k in range(n):
+            u = o + np.uint64(k)
+            outr[u] *= tr[k]
+            outg[u] *= tg[k]
+            outb[u] *= tb[k]
+
+
 @njit(**_OPTS)
 def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, linecol, tflag,
-              tsrc, faces, pos, mats, view, lights, sh, mextra):
+              tsrc, faces, pos, mats, view, lights, sh, mextra, tx):
     """Linear colors of pixels xlo..xhi of supersampled row py (strip row ly) into
     rowbuf[:, xlo:xhi + 1]. mc: per pixel, the material row shown, -1 the background,
     <= -2 a line color (-2 - k). sh: the shadow tables (visibility.py); on a shadow
     receiver's pixels each shadowed light counts by its visibility there (phong /
     blinn-phong: in _light_sums; flat, gouraud: the shares in the extra planes of
-    mextra, raster.py).
+    mextra, raster.py). tx: the frame's textures (sampling.pack_textures); a textured
+    material's texel multiplies its diffuse color per pixel (phong, blinn-phong: the
+    albedo of the diffuse and ambient terms; flat, gouraud, lit at faces or vertices:
+    their lit color).
 
     One function for the whole row, its views of the buffers made once: a view made
     per run or per chunk (or a call taking arrays) costs two atomic reference-count
@@ -729,6 +774,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                 outg[u] = qg
                 outb[u] = qb
         elif mats[code, M_MODE] == PHONG or mats[code, M_MODE] == BLINN_PHONG:
+            textured = mats[code, M_TEXTURE] >= 0.0
             receive = nslots > 0 and mats[code, M_RECEIVE] != 0.0
             me = np.int64(code) if receive and sh[6][code] != 0 else np.int64(-3)
             # lit in chunks of CHUNK pixels, light by light (the scratch rows fs)
@@ -805,11 +851,20 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                     mats[code, M_DIFFUSE], mats[code, M_SPECULAR], ambient)
                 er, eg, eb = _emission_terms(mats[code, M_EMISSION], mats[code, M_EMISSION + 1],
                                              mats[code, M_EMISSION + 2])
-                for k in range(n):
-                    u = o + np.uint64(k)
-                    outr[u] = _lit(cr, amb, ia, dr[k], ks, sr[k], er)
-                    outg[u] = _lit(cg, amb, ia, dg[k], ks, sg[k], eg)
-                    outb[u] = _lit(cb, amb, ia, db[k], ks, sb[k], eb)
+                if textured:
+                    _texels(n, x0, fy, idrow, tpl, mats, code, tx, fs)
+                    tr, tg, tb = fs[_TR], fs[_TG], fs[_TB]
+                    for k in range(n):
+                        u = o + np.uint64(k)
+                        outr[u] = _lit(cr * tr[k], amb, ia, dr[k], ks, sr[k], er)
+                        outg[u] = _lit(cg * tg[k], amb, ia, dg[k], ks, sg[k], eg)
+                        outb[u] = _lit(cb * tb[k], amb, ia, db[k], ks, sb[k], eb)
+                else:
+                    for k in range(n):
+                        u = o + np.uint64(k)
+                        outr[u] = _lit(cr, amb, ia, dr[k], ks, sr[k], er)
+                        outg[u] = _lit(cg, amb, ia, dg[k], ks, sg[k], eg)
+                        outb[u] = _lit(cb, amb, ia, db[k], ks, sb[k], eb)
         elif nslots > 0 and mats[code, M_RECEIVE] != 0.0:
             # flat or gouraud on a shadow receiver: the unshadowed part plus each shadowed
             # light's share (flat: constant planes; gouraud: color / w planes) times its
@@ -867,6 +922,8 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                     outr[u] = min(max(outr[u], 0.0), 1.0)
                     outg[u] = min(max(outg[u], 0.0), 1.0)
                     outb[u] = min(max(outb[u], 0.0), 1.0)
+            if mats[code, M_TEXTURE] >= 0.0:
+                _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb)
         elif mats[code, M_MODE] == FLAT:
             # a flat triangle's planes are constant (A = B = 0, 1 / w = 1): its color
             for k in range(n):
@@ -875,6 +932,8 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                 outr[u] = tpl[r, 0]
                 outg[u] = tpl[r, 3]
                 outb[u] = tpl[r, 6]
+            if mats[code, M_TEXTURE] >= 0.0:
+                _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb)
         else:
             # gouraud: the color / w the rasterizer wrote, over 1 / w. That is the
             # homogeneous w of the pixel's point mapped back (unproj), a function of
@@ -888,6 +947,8 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                 outr[u] = arow0[u] * inv
                 outg[u] = arow1[u] * inv
                 outb[u] = arow2[u] * inv
+            if mats[code, M_TEXTURE] >= 0.0:
+                _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb)
         x = x1
 
 
@@ -932,3 +993,56 @@ def encode_row(out, oy, xlo, xhi, src, scale, srgb, printer, lut, thresholds, bg
         dst[3 * k] = _level(r[k] * scale, srgb, lut, thresholds) ^ flip
         dst[3 * k + 1] = _level(g[k] * scale, srgb, lut, thresholds) ^ flip
         dst[3 * k + 2] = _level(bl[k] * scale, srgb, lut, thresholds) ^ flip
+
+
+@njit(inline="always")
+def _dithered(v, d, srgb, etab):
+    """The 8-bit level of linear v with the dither offset d (|d| < 1/2) added before
+    rounding: floor(e + 1/2 + d), e = 255 v (linear) or 255 srgb(v), read from etab
+    (encode.ENCODED_LEVELS: e at LUT_SIZE + 1 points, interpolated linearly)."""
+    v = min(1.0, max(0.0, v))
+    if srgb:
+        x = v * LUT_SIZE
+        i = min(np.int64(x), LUT_SIZE - 1)
+        f = x - i
+        e = etab[np.uint64(i)] + f * (etab[np.uint64(i + 1)] - etab[np.uint64(i)])
+    else:
+        e = v * 255.0
+    return np.int32(min(max(np.floor(e + 0.5 + d), 0.0), 255.0))
+
+
+@njit(**_OPTS)
+def encode_row_any(out, oy, xlo, xhi, src, scale, cov, srgb, printer, lut, thresholds, bg,
+                   dither, etab, dpat):
+    """encode_row for the frames it does not serve: with alpha (out has 4 channels) or
+    dithered. Transparent: src holds the sums of the pixel's samples with the
+    background at 0, cov the number of covered ones; the color is their mean
+    (src / cov), the alpha round(255 cov scale) (scale 1 / antialias^2), straight.
+    Opaque: the color is src * scale. Pixels outside xlo..xhi are the background
+    (bg, linear; alpha 0). dither: dpat[oy % P, x % P] (P = dpat's size) is added to
+    each color's level before rounding (_dithered)."""
+    nch = out.shape[2]
+    alpha = nch == 4
+    flip = 255 if printer else 0
+    period = dpat.shape[0]
+    drow = dpat[oy % period]
+    o = out[oy]
+    for x in range(out.shape[1]):
+        inside = x >= xlo and x <= xhi
+        d = drow[x % period] if dither else 0.0
+        a = 0
+        if alpha:
+            c = cov[x] if inside else 0.0
+            a = np.int32(c * scale * 255.0 + 0.5)
+            inv = 1.0 / c if c > 0.0 else 0.0
+        else:
+            inv = scale
+        for ch in range(3):
+            v = src[ch, x] * inv if inside else bg[ch]
+            if dither:
+                q = _dithered(v, d, srgb, etab)
+            else:
+                q = _level(v, srgb, lut, thresholds)
+            o[x, ch] = q ^ flip
+        if alpha:
+            o[x, 3] = a

@@ -526,7 +526,7 @@ def draw_map(m: _Map, geo: Geometry, faces, fmat, depth: np.ndarray, owner: np.n
     nmat = geo.mats.shape[0]
     mkind = np.full(nmat, raster.PLANE_NONE, np.int64)
     moffset = np.zeros(nmat)
-    mextra = np.zeros((nmat, 2), np.int64)
+    mextra = np.zeros((nmat, 3), np.int64)
     dummy = np.zeros((1, 3))
     tpl = np.zeros((1, raster.NPLANE))
 
@@ -544,14 +544,14 @@ def draw_map(m: _Map, geo: Geometry, faces, fmat, depth: np.ndarray, owner: np.n
     with numba.parallel_chunksize(1):
         raster.setup_faces(faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, geo.nrm,
                            dummy, dummy, dummy, size, S, False, *bufs, counts, mextra, dummy,
-                           dummy)
+                           dummy, dummy)
     todo = np.flatnonzero(bufs[0] == raster.NEEDS_CLIP)
     npieces = 0
     if todo.size:
         bufs = buffers(nface + raster.MAX_PIECES * todo.size, keep=nface)
         npieces = raster.clip_faces(todo, faces, fmat, mkind, moffset, clip, G, size, size, S,
                                     False, geo.nrm, dummy, dummy, dummy, nface, *bufs, counts,
-                                    mextra, dummy, dummy)
+                                    mextra, dummy, dummy, dummy)
     else:
         counts[-1] = 0
     ntri = nface + npieces

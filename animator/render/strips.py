@@ -16,7 +16,7 @@ from numba import get_thread_id, njit, prange
 
 from animator.render.lines import line_strip
 from animator.render.raster import raster_strip
-from animator.render.shading import _level, encode_row, shade_row
+from animator.render.shading import _level, encode_row, encode_row_any, shade_row
 
 _OPTS = dict(cache=True, error_model="numpy")
 
@@ -27,9 +27,12 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
     """Strip s: raster, lines, shade, encode, clear."""
     starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mplanes, mextra = tri
     lstarts, lbins, seg, ecol = lin
-    faces, pos, bg, linecol, mats, view, lights, sh = scene
-    srgb, printer, lut, thresholds = encoding
+    faces, pos, bg, linecol, mats, view, lights, sh, tx = scene
+    srgb, printer, lut, thresholds, dither, etab, dpat = encoding
     depth, ids, mc, att, ext, row, sums, fs = buf
+    alpha = out.shape[2] == 4
+    plain = not (alpha or dither)  # encode_row; else encode_row_any
+    cov = sums[3]  # covered samples per output pixel (alpha)
     height = out.shape[0] * aa
     width = out.shape[1] * aa
     ys0 = s * S
@@ -52,29 +55,48 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
         if aa == 1:
             if ohi >= olo:
                 shade_row(oy, oy - ys0, olo, ohi, ids, mc, att, tpl, depth, row, fs, bg, linecol,
-                          tflag, tsrc, faces, pos, mats, view, lights, sh, mextra)
+                          tflag, tsrc, faces, pos, mats, view, lights, sh, mextra, tx)
+                if alpha:
+                    ly = np.uint64(oy - ys0)
+                    for x in range(olo, ohi + 1):
+                        cov[np.uint64(x)] = 1.0 if mc[ly, np.uint64(x)] != -1 else 0.0
             if upto > 2:
-                encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds, bgq)
+                if plain:
+                    encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds, bgq)
+                else:
+                    encode_row_any(out, oy, olo, ohi, row, 1.0, cov, srgb, printer, lut,
+                                   thresholds, bg, dither, etab, dpat)
         else:
             if ohi >= olo:
                 u0 = np.uint64(olo)
                 n = np.uint64(ohi - olo + 1)
-                for c in range(3):
+                for c in range(4 if alpha else 3):
                     for k in range(n):
                         sums[c, u0 + k] = 0.0
                 for j in range(aa):
                     py = oy * aa + j
                     shade_row(py, py - ys0, olo * aa, ohi * aa + aa - 1, ids, mc, att, tpl, depth,
                               row, fs, bg, linecol, tflag, tsrc, faces, pos, mats, view,
-                              lights, sh, mextra)
+                              lights, sh, mextra, tx)
                     for c in range(3):
                         for k in range(n):
                             x = u0 + k
                             for i in range(aa):
                                 sums[c, x] += row[c, x * np.uint64(aa) + np.uint64(i)]
+                    if alpha:
+                        ly = np.uint64(py - ys0)
+                        for k in range(n):
+                            x = u0 + k
+                            for i in range(aa):
+                                if mc[ly, x * np.uint64(aa) + np.uint64(i)] != -1:
+                                    cov[x] += 1.0
             if upto > 2:
-                encode_row(out, oy, olo, ohi, sums, norm, srgb, printer, lut, thresholds,
-                           bgq)
+                if plain:
+                    encode_row(out, oy, olo, ohi, sums, norm, srgb, printer, lut, thresholds,
+                               bgq)
+                else:
+                    encode_row_any(out, oy, olo, ohi, sums, norm, cov, srgb, printer, lut,
+                                   thresholds, bg, dither, etab, dpat)
     # (unsigned indices here and above: no wraparound test, so the loops store and load
     # contiguously instead of scattering and gathering)
     if export:
@@ -111,14 +133,18 @@ def _clear(width, depth, ids, mc, ext):
 def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
                 mcode, mplanes, mextra, lstarts, lbins, seg, ecol, faces, pos, bg, linecol,
                 mats, ortho, back, dray, unproj, ambient, has_point, eye, lights, smaps, sdata,
-                slots, soft, tnrm, owners, mself, srgb, printer, lut, thresholds, zbuf, ibuf,
-                cbuf, abuf, ebuf,
+                slots, soft, tnrm, owners, mself, tex, ttab, tlev, srgb, printer, lut,
+                thresholds, dither, etab, dpat, zbuf, ibuf, cbuf, abuf, ebuf,
                 rowbuf, acc, fs, out, export, depth_full, ids_full, upto):
-    """Draw, shade and encode every strip; out is (H, W, 3) uint8, the raster aa times.
+    """Draw, shade and encode every strip; out is (H, W, 3) uint8, the raster aa times,
+    or (H, W, 4) for straight alpha from coverage (shading.encode_row_any; then bg is
+    black).
     upto < 3 stops each strip early, for benchmarks (frame.draw). mats, lights: the
     material and light tables (shading.MATERIAL_COLUMNS, LIGHT_COLUMNS); smaps, sdata,
     slots, soft, tnrm, owners, mself: the shadow tables (visibility.py); mextra: the extra planes of
-    each material row (raster.py).
+    each material row (raster.py); tex, ttab, tlev: the textures (sampling.py); dither,
+    etab, dpat: add dpat's offsets before rounding (encode.DITHER, ENCODED_LEVELS);
+    acc: (threads, 4, W), the fourth row the covered samples (alpha).
 
     (A flat argument list: the parallel loop takes arrays, not tuples of them.)"""
     nstrips = starts.shape[0] - 1
@@ -146,8 +172,8 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
         lin = (lstarts, lbins, seg, ecol)
         scene = (faces, pos, bg, linecol, mats,
                  (ortho, back, dray, unproj, ambient, has_point, eye), lights,
-                 (smaps, sdata, slots, soft, tnrm, owners, mself))
-        encoding = (srgb, printer, lut, thresholds)
+                 (smaps, sdata, slots, soft, tnrm, owners, mself), (tex, ttab, tlev))
+        encoding = (srgb, printer, lut, thresholds, dither, etab, dpat)
         buf = (zbuf[t], ibuf[t], cbuf[t], abuf[t], ebuf[t], rowbuf[t], acc[t], fs[t])
         # (np.int64: the loop index is int64 where numba types the loop and uint64 in
         # the parallel body it makes of it; one type compiles strip_pass once, not twice)
