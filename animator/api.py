@@ -47,8 +47,8 @@ def render_frame(storyboard: Storyboard | Timeline, t: TimeLike) -> np.ndarray:
 
 def _channels(image: np.ndarray, tl: Timeline) -> np.ndarray:
     """The frame with the channels its output takes: RGBA for a transparent
-    background. Until the renderer writes alpha itself (it gives RGB), an RGB frame
-    of a transparent storyboard is opaque: alpha 255 everywhere."""
+    background (the renderer gives (H, W, 4) straight alpha then; an RGB frame, from
+    a renderer that does not, is made opaque: alpha 255)."""
     transparent = tl.scene.transparent
     if transparent and image.shape[2] == 3:
         alpha = np.full(image.shape[:2] + (1,), 255, np.uint8)

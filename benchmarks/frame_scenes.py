@@ -18,6 +18,11 @@ Shadow scenes (`shadow_scenes()`, each with and without shadows):
                 (1, -1, -1) and a spot at (2, 3, 9) toward (0, 0, -1.2), outer angle 35,
                 inner 25, range 20, with shadows
 
+Texture scene (`textured_sphere_frame()`):
+  dense + 1024^2 trilinear texture   the dense scene, its sphere's UVs the sphere's
+                longitude and latitude, sampling a 1024 x 1024 checkerboard of 16 x 16
+                texel squares (trilinear, repeat 4 x 2)
+
 `build_scenes()` returns {name: FrameState} for other scripts; `sphere_frame()` builds
 one sphere scene of any subdivision, size and shading.
 The states are made with the tests' FrameState builders (tests/builders.py).
@@ -73,6 +78,25 @@ def sphere_frame(subdivisions: int = 6, size=(1280, 720), shading: str = "phong"
     """One unit icosphere seen from (0, 0, 3): the dense scene at subdivisions 6."""
     material = dataclasses.replace(MATERIAL, shading=shading)
     return _frame(size, _camera(3.0), [_sphere("ball", subdivisions, 1.0, material=material)])
+
+
+def textured_sphere_frame(size=(1280, 720), texels: int = 1024) -> FrameState:
+    """The dense scene with a texels^2 trilinear checkerboard on its sphere."""
+    from animator.scene.texture import build_texture
+
+    ball = _sphere("ball", 6, 1.0)
+    v = ball.vertices
+    uvs = np.column_stack([np.arctan2(v[:, 0], -v[:, 2]) / (2 * np.pi) + 0.5,
+                           np.arccos(np.clip(-v[:, 1], -1, 1)) / np.pi])
+    board = ((np.indices((texels, texels)) // 16).sum(0) % 2 * 200 + 40).astype(np.uint8)
+    rng = np.random.default_rng(1)
+    pixels = np.stack([board, board // 2 + rng.integers(0, 40, board.shape, dtype=np.uint8),
+                       255 - board], -1).astype(np.uint8)
+    tex = build_texture(pixels, "srgb", "trilinear", "repeat", source="checker")
+    mat = dataclasses.replace(MATERIAL, texture=tex, texture_repeat=np.array([4.0, 2.0]),
+                              texture_offset=np.zeros(2))
+    ball = dataclasses.replace(ball, material=mat, uvs=np.ascontiguousarray(uvs))
+    return _frame(size, _camera(3.0), [ball])
 
 
 def turned(state: FrameState, angle_deg: float) -> FrameState:

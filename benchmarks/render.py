@@ -2,6 +2,7 @@
 
     python benchmarks/render.py [--runs N] [--video-runs N] [--skip-video] [--skip-startup]
                                 [--skip-scaling] [--skip-farm]
+                                [--only-shadows] [--only-textures]
 
 Prints, for this machine (core count, numba threads and threading layer, load):
 - per-frame medians of the benchmark scenes (benchmarks/frame_scenes.py): sphere at
@@ -24,6 +25,8 @@ Prints, for this machine (core count, numba threads and threading layer, load):
   under a directional light with shadows; the crowd before a backdrop under a spot
   with shadows), ms per frame beside the same scene without shadows, their ratio
   (goal: at most 1.6), and the shadow-map pass alone;
+- textures: the dense scene untextured and with a 1024^2 trilinear texture
+  (benchmarks/frame_scenes.py), drawn in turn, and their ratio (goal: at most 1.3);
 - scaling: ms per frame for icosphere subdivisions 3..7 and for 640x360 .. 3840x2160;
 - the same 10 s render in this process (`--workers 1`, the default), on 2 local
   worker processes (`--workers 2`) and on a LocalCluster of 2 single-threaded Dask
@@ -311,6 +314,33 @@ def shadow_figures(runs: int) -> None:
               f"{1e3 * statistics.median(kept):.2f} ms kept")
 
 
+def texture_figures(runs: int) -> None:
+    """The dense scene untextured and with a 1024^2 trilinear texture, drawn in turn:
+    median ms of each and the median per-round ratio (goal <= 1.3)."""
+    from animator.render import render
+    from frame_scenes import sphere_frame, textured_sphere_frame
+
+    plain, textured = sphere_frame(6), textured_sphere_frame()
+    render(plain)
+    render(textured)
+    a, b = [], []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        render(plain)
+        t1 = time.perf_counter()
+        render(textured)
+        t2 = time.perf_counter()
+        a.append(t1 - t0)
+        b.append(t2 - t1)
+    ratio = statistics.median(y / x for x, y in zip(a, b))
+    print()
+    print(f"Textures (1280x720, Phong; median of {runs} after a warm-up, the two drawn in "
+          "turn; goal: ratio <= 1.3)")
+    print(f"  {'dense':<36}{1e3 * statistics.median(a):>8.2f} ms")
+    print(f"  {'dense + 1024^2 trilinear texture':<36}{1e3 * statistics.median(b):>8.2f} ms"
+          f"   {ratio:.2f} x dense")
+
+
 # ---------------------------------------------------------------- scaling
 
 
@@ -535,6 +565,8 @@ def main() -> None:
                         help="no chunked renders on 1 and 2 workers and a LocalCluster")
     parser.add_argument("--only-shadows", action="store_true",
                         help="only the shadow figures")
+    parser.add_argument("--only-textures", action="store_true",
+                        help="only the texture figures")
     args = parser.parse_args()
     t_start = time.perf_counter()
     header()
@@ -542,8 +574,13 @@ def main() -> None:
         shadow_figures(args.runs)
         print(f"\n{_load()}; the whole run took {time.perf_counter() - t_start:.0f} s")
         return
+    if args.only_textures:
+        texture_figures(args.runs)
+        print(f"\n{_load()}; the whole run took {time.perf_counter() - t_start:.0f} s")
+        return
     medians = frame_figures(args.runs)
     shadow_figures(args.runs)
+    texture_figures(args.runs)
     shading_models(args.runs)
     baseline(args.runs, medians)
     with tempfile.TemporaryDirectory(prefix="animator-bench-") as name:
