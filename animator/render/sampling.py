@@ -20,7 +20,7 @@ texel the point lies in), `bilinear` (level 0, the four nearest texel centers),
 `trilinear` (level of detail lod = log2 rho, rho = max(|d(s,t)/dx|, |d(s,t)/dy|) in
 texels of level 0, the standard isotropic footprint; lod <= 0 is bilinear on level
 0, else bilinear on levels floor(lod) and floor(lod) + 1 mixed by its fraction,
-clamped to the last level). Wraps, per texel index i of a level n texels wide:
+clamped to the last level). Wraps, per texel index i of a level n texels wide (worked out in floating point):
 `repeat` i mod n, `clamp` min(max(i, 0), n - 1), `mirror` the image and its mirror
 image alternating (period 2 n).
 
@@ -68,13 +68,24 @@ def pack_textures(textures) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 @njit(inline="always")
-def _wrap(i, n, wrap):
+def _wrap2(xf, n, wrap):
+    """The wrapped texel indices of texel xf (a whole number, as a float) and of the
+    next one, xf + 1, on an axis of n texels (floating-point floors, not integer
+    division: an integer modulo costs tens of cycles)."""
+    fn = float(n)
     if wrap == REPEAT:
-        return i % n
+        j0 = np.int64(xf - fn * math.floor(xf / fn))
+        j1 = j0 + 1
+        return j0, (j1 if j1 < n else j1 - n)
     if wrap == CLAMP:
-        return min(max(i, 0), n - 1)
-    m = i % (2 * n)
-    return m if m < n else 2 * n - 1 - m
+        j0 = np.int64(min(max(xf, 0.0), fn - 1.0))
+        j1 = np.int64(min(max(xf + 1.0, 0.0), fn - 1.0))
+        return j0, j1
+    period = 2 * n
+    m0 = np.int64(xf - 2.0 * fn * math.floor(xf / (2.0 * fn)))
+    m1 = m0 + 1
+    m1 = m1 if m1 < period else m1 - period
+    return (m0 if m0 < n else period - 1 - m0), (m1 if m1 < n else period - 1 - m1)
 
 
 @njit(inline="always")
@@ -93,10 +104,8 @@ def _bilinear(tex, tlev, level, wrap, s, t):
     yf = math.floor(y)
     fx = x - xf
     fy = y - yf
-    j0 = _wrap(np.int64(xf), w, wrap)
-    j1 = _wrap(np.int64(xf) + 1, w, wrap)
-    i0 = _wrap(np.int64(yf), h, wrap)
-    i1 = _wrap(np.int64(yf) + 1, h, wrap)
+    j0, j1 = _wrap2(xf, w, wrap)
+    i0, i1 = _wrap2(yf, h, wrap)
     a0, a1, a2 = _fetch(tex, off, w, i0, j0)
     b0, b1, b2 = _fetch(tex, off, w, i0, j1)
     c0, c1, c2 = _fetch(tex, off, w, i1, j0)
@@ -118,8 +127,8 @@ def sample(tex, ttab, tlev, ti, s, t, sx, tx, sy, ty):
         t = 0.0
     if filt == NEAREST:
         off, w, h = tlev[first, 0], tlev[first, 1], tlev[first, 2]
-        j = _wrap(np.int64(math.floor(s * w)), w, wrap)
-        i = _wrap(np.int64(math.floor((1.0 - t) * h)), h, wrap)
+        j = _wrap2(math.floor(s * w), w, wrap)[0]
+        i = _wrap2(math.floor((1.0 - t) * h), h, wrap)[0]
         r, g, b = _fetch(tex, off, w, i, j)
         return np.float64(r), np.float64(g), np.float64(b)
     if filt == BILINEAR:
