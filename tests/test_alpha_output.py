@@ -162,8 +162,8 @@ def test_a_transparent_storyboard_writes_rgba_frames(write_board, tmp_path):
     path = write_board(small_board(output={"background": "transparent"}))
     image = animator.render_frame(animator.load(path), 0)
     assert image.shape == (48, 64, 4)
-    # until the renderer writes alpha, its RGB comes out opaque
-    assert (image[..., 3] == 255).all()
+    # the renderer's alpha: nothing drawn in the corner, the box covers the middle
+    assert image[0, 0, 3] == 0 and image[24, 32, 3] == 255
     assert main(["still", str(path), "--at", "0.5s", "-o", "s.png", "-q"]) == 0
     with Image.open(tmp_path / "s.png") as still:
         assert still.mode == "RGBA"
@@ -178,10 +178,10 @@ def test_four_channel_renders_flow_through_as_they_are(write_board, tmp_path, mo
 
     real = animator.render.render
 
-    def with_alpha(state):
-        rgb = real(state)
-        alpha = np.full(rgb.shape[:2] + (1,), 77, np.uint8)
-        return np.concatenate((rgb, alpha), axis=2)
+    def with_alpha(state):  # the renderer's RGBA with an alpha of its own
+        rgba = real(state).copy()
+        rgba[..., 3] = 77
+        return rgba
 
     monkeypatch.setattr(animator.render, "render", with_alpha)
     path = write_board(small_board(output={"background": "transparent"}))
@@ -190,4 +190,4 @@ def test_four_channel_renders_flow_through_as_they_are(write_board, tmp_path, mo
         pixels = np.asarray(frame)
     assert (pixels[..., 3] == 77).all()
     assert np.array_equal(pixels[..., :3], real(animator.timeline(animator.load(path)).at(
-        Fraction(1, 10))))
+        Fraction(1, 10)))[..., :3])
