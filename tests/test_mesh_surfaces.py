@@ -300,9 +300,10 @@ def test_a_quad_with_tilted_normals_is_lit_by_them(obj_folder):
     path = obj_folder / "lit.yaml"
     path.write_text(text)
     image = animator.render_frame(load(path), 0)
-    assert abs(int(image[16, 16, 0]) - 204) <= 1
+    # (times the quad's own texture: at its center the mean of its four quadrants, 1/2)
+    assert abs(int(image[16, 16, 0]) - 102) <= 1
     path.write_text(text + "    smooth: true\n")
-    assert int(animator.render_frame(load(path), 0)[16, 16, 0]) == 255
+    assert abs(int(animator.render_frame(load(path), 0)[16, 16, 0]) - 128) <= 1
 
 
 def test_morph_targets_without_normals_turn_the_files_normals_off(obj_folder):

@@ -240,8 +240,8 @@ def test_a_transparent_frame_is_shown_over_a_checkerboard_not_over_the_last_one(
         browser, tmp_path, monkeypatch):
     """A transparent storyboard's frames are RGBA: where a frame is clear the page
     shows the sheet's checkerboard, never what the previous frame had there. (The
-    renderer gives alpha 255 everywhere for now, so the test clears the left half of
-    every frame after frame 0 itself.)"""
+    test clears the left half of every frame after frame 0 itself, so that the ball
+    drawn there at 0 s must vanish.)"""
     import threading
 
     import animator.api
@@ -283,7 +283,13 @@ def test_a_transparent_frame_is_shown_over_a_checkerboard_not_over_the_last_one(
         assert pixels.shape == first.shape == (48, 64, 3)
         greys = {(236, 236, 236), (206, 206, 206)}
         assert {tuple(p) for p in pixels[:, :32].reshape(-1, 3)} == greys
-        assert np.array_equal(pixels[:, 32:], real(project.good.timeline, 0.1)[:, 32:, :3])
+        # the right half as rendered: the ball where it is opaque, the checkerboard
+        # where nothing is drawn
+        want = real(project.good.timeline, 0.1)[:, 32:]
+        opaque, clear = want[..., 3] == 255, want[..., 3] == 0
+        assert opaque.any() and clear.any()
+        assert np.array_equal(pixels[:, 32:][opaque], want[..., :3][opaque])
+        assert {tuple(p) for p in pixels[:, 32:][clear]} == greys
     finally:
         context.close()
         server.shutdown()
