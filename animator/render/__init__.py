@@ -1,4 +1,5 @@
-"""The renderer: FrameState -> (H, W, 3) uint8 image. It knows nothing of YAML or time.
+"""The renderer: FrameState -> (H, W, 3) uint8 image ((H, W, 4), straight alpha from
+coverage, when the frame is transparent). It knows nothing of YAML or time.
 
     render(state)          the image
     render_buffers(state)  the image with the (supersampled) depth and visibility buffers
@@ -57,7 +58,8 @@ class RenderBuffers:
 
 
 def render(state: FrameState) -> np.ndarray:
-    """Render one frame: an (H, W, 3) uint8 C-contiguous image, H, W = size[1], size[0].
+    """Render one frame: an (H, W, 3) uint8 C-contiguous image, H, W = size[1], size[0]
+    ((H, W, 4) RGBA with straight alpha when state.transparent).
 
     Safe to call from several threads at once (each has its own buffers; see
     animator.runtime for the threading layer)."""
