@@ -67,7 +67,7 @@ def pack_textures(textures) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return buf, ttab, tlev
 
 
-@njit(inline="always")
+@njit
 def _wrap2(xf, n, wrap):
     """The wrapped texel indices of texel xf (a whole number, as a float) and of the
     next one, xf + 1, on an axis of n texels (floating-point floors, not integer
@@ -88,13 +88,13 @@ def _wrap2(xf, n, wrap):
     return (m0 if m0 < n else period - 1 - m0), (m1 if m1 < n else period - 1 - m1)
 
 
-@njit(inline="always")
+@njit
 def _fetch(tex, off, w, i, j):
     k = np.uint64(off + 3 * (i * w + j))
     return tex[k], tex[k + np.uint64(1)], tex[k + np.uint64(2)]
 
 
-@njit(inline="always")
+@njit
 def _bilinear(tex, tlev, level, wrap, s, t):
     """Level `level` (a row of tlev) at (s, t), the four nearest texel centers mixed."""
     off, w, h = tlev[level, 0], tlev[level, 1], tlev[level, 2]
@@ -117,7 +117,7 @@ def _bilinear(tex, tlev, level, wrap, s, t):
             gy * (gx * a2 + fx * b2) + fy * (gx * c2 + fx * d2))
 
 
-@njit(inline="always")
+@njit
 def sample(tex, ttab, tlev, ti, s, t, sx, tx, sy, ty):
     """Texture ti at (s, t), its screen derivatives (sx, tx) = d(s, t)/dx and (sy, ty)
     = d(s, t)/dy: the texel's RGB (working space)."""
@@ -154,7 +154,7 @@ def sample(tex, ttab, tlev, ti, s, t, sx, tx, sy, ty):
     return e * r0 + f * r1, e * g0 + f * g1, e * b0 + f * b1
 
 
-@njit(inline="always")
+@njit
 def pixel_texel(tpl, r, col, fx, fy, ti, ou, ov, ru, rv, tex, ttab, tlev):
     """The texel of texture ti seen at pixel (fx, fy) of raster triangle r, whose UV
     planes start at tpl column col; (ou, ov) the offset and (ru, rv) the repeat."""
