@@ -338,7 +338,7 @@ def _positive(text: str) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from animator.output.farm import CHUNK_FRAMES
+    from animator.frames import CHUNK_FRAMES
 
     parser = argparse.ArgumentParser(
         prog="animator", description="Render keyframe storyboards (YAML) to shaded video.")

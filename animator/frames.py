@@ -14,6 +14,12 @@ from fractions import Fraction
 
 MAX_FRAMES = 100_000  # about 55 minutes at 30 fps
 
+#: Frames per chunk of a farmed render (output/farm.py) unless told otherwise: 2 s at
+#: 24 fps, 1.6 s at 30 fps. Short enough that an interruption loses little and two
+#: workers share a 10 s render evenly; long enough that each segment's first (IDR)
+#: frame costs little. Here, not in farm, so the argument parser need not import farm.
+CHUNK_FRAMES = 48
+
 
 def frame_count(duration: Fraction, fps: Fraction, loop: bool = False) -> int:
     """How many frames a storyboard of this duration has at this rate."""

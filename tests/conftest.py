@@ -1,11 +1,19 @@
 """Fixtures shared by the test modules."""
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
+import tempfile
 from pathlib import Path
 from typing import Callable
 
 import pytest
+
+# the built-mesh cache (animator/scene/mesh_cache.py) of every test and of the processes
+# they start: a folder of this run, never the user's ~/.cache
+os.environ["ANIMATOR_CACHE_DIR"] = _CACHE = tempfile.mkdtemp(prefix="animator-test-cache-")
+atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
 
 # ffmpeg for the tests not marked `video`: fails, saying why
 _NO_FFMPEG = """#!/bin/sh

@@ -63,6 +63,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Callable, Iterable, Iterator, Protocol, Sequence
 
 from animator.errors import ExternalFailure, UsageError
+from animator.frames import CHUNK_FRAMES
 
 if TYPE_CHECKING:
     import numpy as np
@@ -93,10 +94,6 @@ __all__ = [
     "write_manifest",
 ]
 
-#: Frames per chunk unless told otherwise: 2 s at 24 fps, 1.6 s at 30 fps. Short enough
-#: that an interruption loses little and two workers share a 10 s render evenly; long
-#: enough that each segment's first (IDR) frame costs little.
-CHUNK_FRAMES = 48
 
 #: x264's threads for every segment, whoever encodes it: x264's output depends on its
 #: thread count, so one number everywhere keeps segments byte-identical across

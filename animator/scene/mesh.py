@@ -10,15 +10,23 @@ is smooth, and a sphere's seam is split for its texture without a seam in its li
 Vertex normals average the face normals of a fan weighted by the corner angles, as
 trimesh weights them; a mesh file's own normals (when they are used) are taken per
 corner instead, and corners with different normals are different render vertices.
+
+Splitting needs trimesh's adjacency and scipy's connected components; a split once
+made is kept on disk (scene/mesh_cache.py, keyed by the mesh's arrays and the crease
+angle), so a warm run imports neither.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+import hashlib
+
 import numpy as np
-import trimesh
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
+
+from animator.scene.mesh_cache import ArrayCache
+
+_TOL_ZERO = np.finfo(np.float64).resolution * 100  # trimesh.util's zero
+_TOL_MERGE = 1e-8  # trimesh.constants.tol.merge
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,7 +73,7 @@ class RenderMesh:
         lengths = np.linalg.norm(face_normals, axis=1, keepdims=True)
         face_normals = np.divide(face_normals, lengths, out=np.zeros_like(face_normals),
                                  where=lengths > 0)
-        angles = np.nan_to_num(trimesh.triangles.angles(tris)).reshape(-1)
+        angles = np.nan_to_num(corner_angles(tris)).reshape(-1)
         weighted = np.repeat(face_normals, 3, axis=0) * angles[:, None]
         sums = np.zeros((count, 3))
         for axis in range(3):
@@ -75,6 +83,30 @@ class RenderMesh:
         lengths = np.linalg.norm(sums, axis=1, keepdims=True)
         fallback = np.array([0.0, 1.0, 0.0])
         return np.where(lengths > 1e-300, sums / np.maximum(lengths, 1e-300), fallback)
+
+
+def _unitize(vectors: np.ndarray) -> np.ndarray:
+    """Rows made unit length, zero rows left as they are (trimesh.util.unitize)."""
+    norm = np.sqrt(np.dot(vectors * vectors, [1.0] * vectors.shape[1]))
+    valid = norm > _TOL_ZERO
+    norm[valid] **= -1
+    return vectors * norm.reshape((-1, 1))
+
+
+def corner_angles(triangles: np.ndarray) -> np.ndarray:
+    """(M, 3) the angle at each corner of (M, 3, 3) triangles, in radians; 0 for every
+    corner of a degenerate triangle. The same arithmetic as trimesh.triangles.angles,
+    so the same bits, without importing trimesh for it."""
+    triangles = np.asanyarray(triangles, dtype=np.float64)
+    u = _unitize(triangles[:, 1] - triangles[:, 0])
+    v = _unitize(triangles[:, 2] - triangles[:, 0])
+    w = _unitize(triangles[:, 2] - triangles[:, 1])
+    result = np.zeros((len(triangles), 3), dtype=np.float64)
+    result[:, 0] = np.arccos(np.clip(np.dot(u * v, [1.0] * 3), -1, 1))
+    result[:, 1] = np.arccos(np.clip(np.dot(-u * w, [1.0] * 3), -1, 1))
+    result[:, 2] = np.pi - result[:, 0] - result[:, 1]
+    result[(result < _TOL_MERGE).any(axis=1), :] = 0.0
+    return result
 
 
 def _first_appearance(labels: np.ndarray) -> np.ndarray:
@@ -93,14 +125,83 @@ def _bits(values: np.ndarray, corners: int) -> np.ndarray:
     return flat.view(np.int64)
 
 
+#: where build_render_mesh keeps its splits: keyed by this module's source
+RENDER_MESHES = ArrayCache("render", [__file__])
+_SPLIT = ("corner_vertex", "render_to_topo", "render_to_fan", "corner_fan", "edges",
+          "face_edges")
+
+
+def _arrays_key(vertices, faces, crease_degrees, corner_uvs, corner_normals) -> str:
+    """A digest of everything a split depends on (shapes, dtypes and bytes)."""
+    h = hashlib.sha256(repr(float(crease_degrees)).encode())
+    for a in (vertices, faces, corner_uvs, corner_normals):
+        if a is None:
+            h.update(b"none")
+            continue
+        a = np.ascontiguousarray(a)
+        h.update(f"{a.dtype.str}{a.shape}".encode())
+        h.update(a.data)
+    return h.hexdigest()
+
+
 def build_render_mesh(vertices: np.ndarray, faces: np.ndarray, crease_degrees: float,
                       corner_uvs: np.ndarray | None = None,
-                      corner_normals: np.ndarray | None = None) -> RenderMesh:
+                      corner_normals: np.ndarray | None = None, *,
+                      cache: bool = True) -> RenderMesh:
     """Split a topology mesh along edges sharper than `crease_degrees` (180: none) and
     along UV seams (`corner_uvs`, (M, 3, 2), where corners of a vertex differ). With
     `corner_normals` ((M, 3, 3), a mesh file's own) those are the normals: corners are
-    split where they differ, and the crease angle is not used."""
+    split where they differ, and the crease angle is not used. The split is read from
+    the disk cache when it was made before (`cache=False`: made here, not kept)."""
+    vertices = np.asarray(vertices, dtype=np.float64)
     faces = np.asarray(faces, dtype=np.int64)
+    if not cache:
+        render = _split(vertices, faces, crease_degrees, corner_uvs, corner_normals)
+        return _with_corner_values(render, corner_uvs, corner_normals)
+    key = _arrays_key(vertices, faces, crease_degrees, corner_uvs, corner_normals)
+    stored = RENDER_MESHES.load(key)
+    render = _from_stored(stored, faces, len(vertices)) if stored is not None else None
+    if render is None:
+        render = _split(vertices, faces, crease_degrees, corner_uvs, corner_normals)
+        RENDER_MESHES.store(key, {name: getattr(render, name) for name in _SPLIT})
+    return _with_corner_values(render, corner_uvs, corner_normals)
+
+
+def _from_stored(stored: dict, faces: np.ndarray, vertex_count: int) -> RenderMesh | None:
+    """A RenderMesh from a cache entry, or None when the entry does not fit the mesh."""
+    m = len(faces)
+    try:
+        a = {name: np.ascontiguousarray(stored[name]) for name in _SPLIT}
+    except KeyError:
+        return None
+    n = len(a["render_to_topo"])
+    fits = (a["corner_vertex"].shape == (m * 3,) and a["corner_fan"].shape == (m * 3,)
+            and a["render_to_fan"].shape == (n,) and a["face_edges"].shape == (m, 3)
+            and a["edges"].ndim == 2 and a["edges"].shape[1:] == (2,)
+            and all(a[k].dtype == np.int64 for k in ("corner_vertex", "render_to_topo",
+                                                     "render_to_fan", "corner_fan"))
+            and a["edges"].dtype == np.int32 and a["face_edges"].dtype == np.int32
+            and (m == 0 or (a["corner_vertex"].min() >= 0 and a["corner_vertex"].max() < n
+                            and a["render_to_topo"].min() >= 0
+                            and a["render_to_topo"].max() < vertex_count
+                            and a["edges"].min(initial=0) >= 0
+                            and a["edges"].max(initial=0) < n
+                            and a["face_edges"].min() >= 0
+                            and a["face_edges"].max() < len(a["edges"]))))
+    if not fits:
+        return None
+    return RenderMesh(topo_faces=faces, faces=a["corner_vertex"].reshape(m, 3).astype(np.int32),
+                      **a)
+
+
+def _split(vertices: np.ndarray, faces: np.ndarray, crease_degrees: float,
+           corner_uvs: np.ndarray | None,
+           corner_normals: np.ndarray | None) -> RenderMesh:
+    """The split itself (trimesh's adjacency, scipy's components)."""
+    import trimesh
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
     mesh = trimesh.Trimesh(vertices=vertices, faces=faces, process=False, validate=False)
     m = len(faces)
     corners = m * 3
@@ -144,7 +245,7 @@ def build_render_mesh(vertices: np.ndarray, faces: np.ndarray, crease_degrees: f
     edges = representative[mesh.edges_unique].astype(np.int32)
     # which edges each face has (for wireframes that cull back faces)
     face_edges = np.asarray(mesh.faces_unique_edges, dtype=np.int32).reshape(m, 3)
-    render = RenderMesh(
+    return RenderMesh(
         topo_faces=faces,
         corner_vertex=corner_vertex,
         render_to_topo=render_to_topo,
@@ -154,6 +255,9 @@ def build_render_mesh(vertices: np.ndarray, faces: np.ndarray, crease_degrees: f
         corner_fan=corner_fan,
         render_to_fan=render_to_fan,
     )
+
+
+def _with_corner_values(render: RenderMesh, corner_uvs, corner_normals) -> RenderMesh:
     uvs = render.per_vertex(corner_uvs) if corner_uvs is not None else None
     normals = render.per_vertex(corner_normals) if corner_normals is not None else None
     return replace(render, uvs=uvs, file_normals=normals)

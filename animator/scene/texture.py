@@ -20,10 +20,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-from scipy.sparse import csr_matrix
 
 from animator import properties
+
+if TYPE_CHECKING:
+    from scipy.sparse import csr_matrix
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,6 +67,8 @@ def decode_texels(pixels: np.ndarray, encoding: str) -> np.ndarray:
 
 def _halving(n: int) -> csr_matrix:
     """The (floor(n / 2), n) area-resampling matrix of one axis (rows sum to 1)."""
+    from scipy.sparse import csr_matrix  # here: a storyboard without textures skips it
+
     m = max(1, n // 2)
     if n == 1:
         return csr_matrix(np.ones((1, 1)))

@@ -20,6 +20,10 @@ set resolutions the contract leaves open:
 Limits: subdivisions 0..8; segments, rings and sections 3..1024; sizes and radii > 0.
 
 Every primitive has the contract's UVs, per face corner (primitive_uvs.py).
+
+trimesh builds them; a primitive once built is kept on disk (scene/mesh_cache.py, keyed
+by its name and parameters and the source of the modules that build it), so a warm run
+reads its arrays back and does not import trimesh.
 """
 from __future__ import annotations
 
@@ -31,7 +35,8 @@ import numpy as np
 
 from animator.errors import Location, StoryboardError
 from animator.properties import MAX_COORDINATE
-from animator.storyboard import units
+from animator.scene.mesh_cache import ArrayCache
+from animator.storyboard import mesh_files, primitive_uvs as _uv_module, units
 from animator.storyboard.mesh_files import MAX_FACES, load_mesh_file, make_mesh
 from animator.storyboard.model import Mesh
 from animator.storyboard.names import one_of, suggestion
@@ -172,17 +177,41 @@ def _face_count(name: str, p: dict) -> int:
     return {"box": 12, "plane": 2}[name]
 
 
-def primitive(name: str, **params) -> Mesh:
-    """Build a primitive from Python values (already validated; defaults filled in)."""
+#: where primitive() keeps what it built: keyed by the code that builds primitives
+BUILT = ArrayCache("primitive", [__file__, _uv_module.__file__, mesh_files.__file__])
+
+
+def primitive(name: str, cache: bool = True, **params) -> Mesh:
+    """Build a primitive from Python values (already validated; defaults filled in),
+    or read it back from the disk cache (`cache=False`: built here, not kept)."""
     spec = PRIMITIVES[name]
     values = {p.name: params.get(p.name, p.default) for p in spec}
     unknown = set(params) - set(values)
     if unknown:
         raise TypeError(f"{name} takes no parameter(s) {sorted(unknown)}")
-    vertices, faces = _BUILDERS[name](**values)
     source = f"{name}(" + ", ".join(f"{k}={_fmt(v)}" for k, v in values.items()) + ")"
-    return make_mesh(vertices, faces, source,
-                     corner_uvs=primitive_uvs(name, values, vertices, faces))
+    key = repr((name, [(k, type(v).__name__, v) for k, v in values.items()]))
+    stored = BUILT.load(key) if cache else None
+    if stored is not None and _fits(stored):
+        vertices, faces, uvs = stored["vertices"], stored["faces"], stored["corner_uvs"]
+    else:
+        vertices, faces = _BUILDERS[name](**values)
+        uvs = primitive_uvs(name, values, vertices, faces)
+        if cache:
+            BUILT.store(key, {"vertices": np.asarray(vertices, dtype=np.float64),
+                              "faces": np.asarray(faces, dtype=np.int64), "corner_uvs": uvs})
+    return make_mesh(vertices, faces, source, corner_uvs=uvs)
+
+
+def _fits(stored: dict) -> bool:
+    """A cache entry of the right arrays: the builders' dtypes and shapes, indices in
+    range."""
+    v, f, uv = (stored.get(k) for k in ("vertices", "faces", "corner_uvs"))
+    return (v is not None and f is not None and uv is not None
+            and v.dtype == np.float64 and v.ndim == 2 and v.shape[1:] == (3,)
+            and f.dtype == np.int64 and f.ndim == 2 and f.shape[1:] == (3,) and len(f)
+            and uv.dtype == np.float64 and uv.shape == (len(f), 3, 2)
+            and f.min() >= 0 and f.max() < len(v))
 
 
 # ---------------------------------------------------------------- reading specs
