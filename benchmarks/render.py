@@ -20,8 +20,9 @@ Prints, for this machine (core count, numba threads and threading layer, load):
 - per frame through `animator.render_frame(storyboard, t)` (timeline included) of the
   sphere, dense and crowd (100 separate objects under a parent) storyboards, beside
   llvmpipe drawing the same frame state;
-- start-up: `animator still` of the sphere scene, first run (empty kernel cache: every
-  kernel compiled) and second run (cached), and the imports alone;
+- start-up: `animator still` of the sphere scene, first run (empty kernel and mesh
+  caches: every kernel compiled) and second run (cached), warm (median of 5) beside an
+  empty mesh cache, the imports alone, and a warm still's stages in one process;
 - memory: peak RSS of the animator process (ffmpeg not counted) rendering 31 and 301
   frames at 1280x720, and 31 frames at 1920x1080 (`--workers 1`: drawn in that process);
 - shadows: the shadow scenes of benchmarks/frame_scenes.py (the dense sphere on a floor
@@ -581,32 +582,72 @@ def farm_figures(tmp: Path, video_runs: int) -> None:
           f"frames ({frames / wall:.1f} frames/s; cluster start not counted)")
 
 
+#: a warm still's stages in one fresh process, as `animator still` goes through them;
+#: prints the seconds of each and whether trimesh was imported
+STILL_STAGES = """
+import sys, time
+t0 = time.perf_counter()
+import animator.cli
+from animator.api import check_scene, load, render_frame, timeline
+from animator.output.files import write_png
+from animator.watch import storyboard_files
+t1 = time.perf_counter()
+sb = load(sys.argv[1])
+t2 = time.perf_counter()
+check_scene(sb)
+tl = timeline(sb)
+t3 = time.perf_counter()
+image = render_frame(tl, 0)
+t4 = time.perf_counter()
+write_png(image, sys.argv[2])
+t5 = time.perf_counter()
+print(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, "trimesh" in sys.modules)
+"""
+
+
 def startup(tmp: Path) -> None:
     board = tmp / "sphere.yaml"
     board.write_text(SPHERE_STILL)
     png = tmp / "sphere.png"
     cache = tmp / "numba-cache"
+    meshes = tmp / "mesh-cache"  # the built-mesh cache (animator/scene/mesh_cache.py)
     first, _, _ = _animator(["still", str(board), "-o", str(png), "-q"], tmp,
-                            NUMBA_CACHE_DIR=str(cache))
+                            NUMBA_CACHE_DIR=str(cache), ANIMATOR_CACHE_DIR=str(meshes))
     second, _, _ = _animator(["still", str(board), "-o", str(png), "-q"], tmp,
-                             NUMBA_CACHE_DIR=str(cache))
-    usual = []
-    for _ in range(3):
-        usual.append(_animator(["still", str(board), "-o", str(png), "-q"], tmp)[0])
+                             NUMBA_CACHE_DIR=str(cache), ANIMATOR_CACHE_DIR=str(meshes))
+    usual, unbuilt = [], []
+    for i in range(5):
+        usual.append(_animator(["still", str(board), "-o", str(png), "-q"], tmp,
+                               ANIMATOR_CACHE_DIR=str(meshes))[0])
+        unbuilt.append(_animator(["still", str(board), "-o", str(png), "-q"], tmp,
+                                 ANIMATOR_CACHE_DIR=str(tmp / f"empty-mesh-cache-{i}"))[0])
     imports = []
     for _ in range(3):  # the still's imports alone, in a fresh process
         t0 = time.perf_counter()
         subprocess.run([sys.executable, "-c", "import animator.cli, animator.api"], cwd=tmp,
-                       env=_env(), check=True)
+                       env=_env(ANIMATOR_CACHE_DIR=str(meshes)), check=True)
         imports.append(time.perf_counter() - t0)
+    stages = []
+    for _ in range(5):
+        done = subprocess.run([sys.executable, "-c", STILL_STAGES, str(board), str(png)],
+                              cwd=tmp, env=_env(ANIMATOR_CACHE_DIR=str(meshes)), check=True,
+                              capture_output=True, text=True)
+        *seconds, trimesh = done.stdout.split()
+        stages.append([float(x) for x in seconds] + [trimesh == "True"])
+    split = [statistics.median(run[k] for run in stages) for k in range(5)]
     print()
     print("Start-up: `animator still` of the sphere scene (1280x720), wall time")
     print(f"  first run, empty kernel cache (every kernel compiled): {first:6.2f} s")
     print(f"  second run (kernels cached)                          : {second:6.2f} s")
-    print(f"  with the installed cache, median of 3                 : "
+    print(f"  warm (kernels and meshes cached), median of 5        : "
           f"{statistics.median(usual):6.2f} s   (target <= 1.0 s)")
+    print(f"  kernels cached, empty mesh cache, median of 5        : "
+          f"{statistics.median(unbuilt):6.2f} s")
     print(f"    of which Python start-up and imports, median of 3   : "
           f"{statistics.median(imports):6.2f} s")
+    print("    warm stages in one process, medians of 5: imports {:.3f} s, load {:.3f} s, "
+          "timeline {:.3f} s, first render {:.3f} s, PNG {:.3f} s; trimesh imported: {}"
+          .format(*split, "yes" if any(run[5] for run in stages) else "no"))
 
 
 def memory(tmp: Path) -> None:

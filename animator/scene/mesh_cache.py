@@ -91,8 +91,8 @@ class ArrayCache:
 
     def load(self, key: str) -> dict[str, np.ndarray] | None:
         """The arrays stored under `key`, or None (not there, or not readable)."""
-        path = self.path(key)
         try:
+            path = self.path(key)
             with np.load(path, allow_pickle=False) as entry:
                 arrays = {name: entry[name] for name in entry.files}
         except Exception:  # missing, cut short, corrupt: built again
@@ -108,9 +108,9 @@ class ArrayCache:
 
     def store(self, key: str, arrays: dict[str, np.ndarray]) -> None:
         """Write the arrays under `key`; any failure leaves the cache as it was."""
-        path = self.path(key)
         temp = None
         try:
+            path = self.path(key)
             path.parent.mkdir(parents=True, exist_ok=True)
             fd, temp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp",
                                         dir=path.parent)
