@@ -502,7 +502,9 @@ def _ffmpeg_command(size, fps, quality: str, raw: Path, out: Path) -> list[str]:
     stub = types.SimpleNamespace(size=tuple(size), fps=Fraction(fps),
                                  settings=QUALITY[quality], partial_path=out, quality=quality,
                                  pix_fmt=VideoWriter.pix_fmt, threads=SEGMENT_THREADS,
-                                 x264_params="open-gop=0")
+                                 x264_params="open-gop=0", audio=None)
+    stub._input = types.MethodType(VideoWriter._input, stub)
+    stub._sound = types.MethodType(VideoWriter._sound, stub)
     command = VideoWriter._command(stub, ffmpeg_exe())
     command[command.index("-i") + 1] = str(raw)
     return command

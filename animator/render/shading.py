@@ -1012,6 +1012,39 @@ def _dithered(v, d, srgb, etab):
 
 
 @njit(**_OPTS)
+def encode_row_dither(out, oy, xlo, xhi, src, scale, srgb, printer, bg, etab, dpat):
+    """encode_row_any for an opaque dithered frame, its loops without branches so
+    that they vectorise as encode_row's do: the background (bg, linear) outside
+    xlo..xhi, src * scale inside, dpat[oy % P, x % P] added before rounding (P, the
+    pattern's side, a power of two: encode.DITHER is 8 x 8)."""
+    o = out[oy]
+    width = out.shape[1]
+    a = max(min(xlo, width), 0)
+    b = max(min(xhi + 1, width), 0)
+    if b < a:
+        b = a
+    mask = dpat.shape[0] - 1
+    drow = dpat[oy & mask]
+    flip = 255 if printer else 0
+    b0, b1, b2 = bg[0], bg[1], bg[2]
+    for x in range(a):
+        d = drow[x & mask]
+        o[x, 0] = _dithered(b0, d, srgb, etab) ^ flip
+        o[x, 1] = _dithered(b1, d, srgb, etab) ^ flip
+        o[x, 2] = _dithered(b2, d, srgb, etab) ^ flip
+    for x in range(b, width):
+        d = drow[x & mask]
+        o[x, 0] = _dithered(b0, d, srgb, etab) ^ flip
+        o[x, 1] = _dithered(b1, d, srgb, etab) ^ flip
+        o[x, 2] = _dithered(b2, d, srgb, etab) ^ flip
+    for x in range(a, b):
+        d = drow[x & mask]
+        o[x, 0] = _dithered(src[0, x] * scale, d, srgb, etab) ^ flip
+        o[x, 1] = _dithered(src[1, x] * scale, d, srgb, etab) ^ flip
+        o[x, 2] = _dithered(src[2, x] * scale, d, srgb, etab) ^ flip
+
+
+@njit(**_OPTS)
 def encode_row_any(out, oy, xlo, xhi, src, scale, cov, srgb, printer, lut, thresholds, bg,
                    dither, etab, dpat):
     """encode_row for the frames it does not serve: with alpha (out has 4 channels) or

@@ -16,7 +16,8 @@ from numba import get_thread_id, njit, prange
 
 from animator.render.lines import line_strip
 from animator.render.raster import raster_strip
-from animator.render.shading import _level, encode_row, encode_row_any, shade_row
+from animator.render.shading import (_level, encode_row, encode_row_any, encode_row_dither,
+                                     shade_row)
 
 _OPTS = dict(cache=True, error_model="numpy")
 
@@ -31,7 +32,7 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
     srgb, printer, lut, thresholds, dither, etab, dpat = encoding
     depth, ids, mc, att, ext, row, sums, fs = buf
     alpha = out.shape[2] == 4
-    plain = not (alpha or dither)  # encode_row; else encode_row_any
+    plain = not (alpha or dither)  # encode_row; opaque dithered: encode_row_dither; else encode_row_any
     cov = sums[3]  # covered samples per output pixel (alpha)
     height = out.shape[0] * aa
     width = out.shape[1] * aa
@@ -63,6 +64,8 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
             if upto > 2:
                 if plain:
                     encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds, bgq)
+                elif not alpha:
+                    encode_row_dither(out, oy, olo, ohi, row, 1.0, srgb, printer, bg, etab, dpat)
                 else:
                     encode_row_any(out, oy, olo, ohi, row, 1.0, cov, srgb, printer, lut,
                                    thresholds, bg, dither, etab, dpat)
@@ -94,6 +97,9 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
                 if plain:
                     encode_row(out, oy, olo, ohi, sums, norm, srgb, printer, lut, thresholds,
                                bgq)
+                elif not alpha:
+                    encode_row_dither(out, oy, olo, ohi, sums, norm, srgb, printer, bg, etab,
+                                      dpat)
                 else:
                     encode_row_any(out, oy, olo, ohi, sums, norm, cov, srgb, printer, lut,
                                    thresholds, bg, dither, etab, dpat)
