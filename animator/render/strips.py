@@ -32,7 +32,8 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
     srgb, printer, lut, thresholds, dither, etab, dpat = encoding
     depth, ids, mc, att, ext, row, sums, fs = buf
     alpha = out.shape[2] == 4
-    plain = not (alpha or dither)  # encode_row; opaque dithered: encode_row_dither; else encode_row_any
+    # encode_row; an opaque dithered frame encode_row_dither; else encode_row_any
+    plain = not (alpha or dither)
     cov = sums[3]  # covered samples per output pixel (alpha)
     height = out.shape[0] * aa
     width = out.shape[1] * aa
