@@ -369,11 +369,18 @@ def build_frame_state(template: SceneTemplate, values: dict[str, Any], *,
                                  for p in _LIGHT_FIELDS if p.name != "type"})
         for name, kind in template.lights
     )
+    return frame_state(template, camera_state(values, worlds, camera), lights, objects)
+
+
+def frame_state(template: SceneTemplate, camera: CameraState, lights: tuple[LightState, ...],
+                objects) -> FrameState:
+    """The FrameState of a time: the template's frame-wide settings (written once here,
+    for build_frame_state and FrameBuilder alike), with the camera, lights and objects."""
     return FrameState(
         size=template.size, background=template.background, ambient=template.ambient,
         cull=template.cull, antialias=template.antialias, encoding=template.encoding,
         tone=template.tone, line_color=template.line_color,
-        camera=camera_state(values, worlds, camera), lights=lights, objects=tuple(objects),
+        camera=camera, lights=lights, objects=tuple(objects),
         transparent=template.transparent, dither=template.dither,
         shadow_map_size=template.shadow_map_size, shadow_softness=template.shadow_softness,
     )
@@ -597,11 +604,4 @@ class FrameBuilder:
                     append(self._object(i, values, world[i], materials))
         lights = tuple(self._light(name, kind, values) for name, kind in template.lights)
         worlds = dict(zip(self.names, world))
-        return FrameState(
-            size=template.size, background=template.background, ambient=template.ambient,
-            cull=template.cull, antialias=template.antialias, encoding=template.encoding,
-            tone=template.tone, line_color=template.line_color,
-            camera=camera_state(values, worlds, camera), lights=lights, objects=tuple(objects),
-            transparent=template.transparent, dither=template.dither,
-            shadow_map_size=template.shadow_map_size, shadow_softness=template.shadow_softness,
-        )
+        return frame_state(template, camera_state(values, worlds, camera), lights, objects)
