@@ -1013,7 +1013,7 @@ def _dithered(v, d, srgb, etab):
 
 @njit(**_OPTS)
 def encode_row_dither(out, oy, xlo, xhi, src, scale, srgb, printer, bg, etab, dpat):
-    """encode_row_any for an opaque dithered frame, its loops without branches so
+    """encode_row for an opaque dithered frame, its loops without branches so
     that they vectorise as encode_row's do: the background (bg, linear) outside
     xlo..xhi, src * scale inside, dpat[oy % P, x % P] added before rounding (P, the
     pattern's side, a power of two: encode.DITHER is 8 x 8)."""
@@ -1045,17 +1045,14 @@ def encode_row_dither(out, oy, xlo, xhi, src, scale, srgb, printer, bg, etab, dp
 
 
 @njit(**_OPTS)
-def encode_row_any(out, oy, xlo, xhi, src, scale, cov, srgb, printer, lut, thresholds, bg,
-                   dither, etab, dpat):
-    """encode_row for the frames it does not serve: with alpha (out has 4 channels) or
-    dithered. Transparent: src holds the sums of the pixel's samples with the
-    background at 0, cov the number of covered ones; the color is their mean
-    (src / cov), the alpha round(255 cov scale) (scale 1 / antialias^2), straight.
-    Opaque: the color is src * scale. Pixels outside xlo..xhi are the background
-    (bg, linear; alpha 0). dither: dpat[oy % P, x % P] (P = dpat's size) is added to
-    each color's level before rounding (_dithered)."""
-    nch = out.shape[2]
-    alpha = nch == 4
+def encode_row_alpha(out, oy, xlo, xhi, src, scale, cov, srgb, printer, lut, thresholds, bg,
+                     dither, etab, dpat):
+    """encode_row for a transparent frame (out has 4 channels): src holds the sums of
+    the pixel's samples with the background at 0, cov the number of covered ones; the
+    color is their mean (src / cov), the alpha round(255 cov scale) (scale 1 /
+    antialias^2), straight. Pixels outside xlo..xhi are the background (bg, linear;
+    alpha 0). dither: dpat[oy % P, x % P] (P = dpat's size) is added to each color's
+    level before rounding (_dithered). (Opaque frames: encode_row, encode_row_dither.)"""
     flip = 255 if printer else 0
     period = dpat.shape[0]
     drow = dpat[oy % period]
@@ -1063,13 +1060,8 @@ def encode_row_any(out, oy, xlo, xhi, src, scale, cov, srgb, printer, lut, thres
     for x in range(out.shape[1]):
         inside = x >= xlo and x <= xhi
         d = drow[x % period] if dither else 0.0
-        a = 0
-        if alpha:
-            c = cov[x] if inside else 0.0
-            a = np.int32(c * scale * 255.0 + 0.5)
-            inv = 1.0 / c if c > 0.0 else 0.0
-        else:
-            inv = scale
+        c = cov[x] if inside else 0.0
+        inv = 1.0 / c if c > 0.0 else 0.0
         for ch in range(3):
             v = src[ch, x] * inv if inside else bg[ch]
             if dither:
@@ -1077,5 +1069,4 @@ def encode_row_any(out, oy, xlo, xhi, src, scale, cov, srgb, printer, lut, thres
             else:
                 q = _level(v, srgb, lut, thresholds)
             o[x, ch] = q ^ flip
-        if alpha:
-            o[x, 3] = a
+        o[x, 3] = np.int32(c * scale * 255.0 + 0.5)

@@ -16,7 +16,7 @@ from numba import get_thread_id, njit, prange
 
 from animator.render.lines import line_strip
 from animator.render.raster import raster_strip
-from animator.render.shading import (_level, encode_row, encode_row_any, encode_row_dither,
+from animator.render.shading import (_level, encode_row, encode_row_alpha, encode_row_dither,
                                      shade_row)
 
 _OPTS = dict(cache=True, error_model="numpy")
@@ -32,7 +32,7 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
     srgb, printer, lut, thresholds, dither, etab, dpat = encoding
     depth, ids, mc, att, ext, row, sums, fs = buf
     alpha = out.shape[2] == 4
-    # encode_row; an opaque dithered frame encode_row_dither; else encode_row_any
+    # encode_row; an opaque dithered frame encode_row_dither; a transparent one encode_row_alpha
     plain = not (alpha or dither)
     cov = sums[3]  # covered samples per output pixel (alpha)
     height = out.shape[0] * aa
@@ -68,8 +68,8 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
                 elif not alpha:
                     encode_row_dither(out, oy, olo, ohi, row, 1.0, srgb, printer, bg, etab, dpat)
                 else:
-                    encode_row_any(out, oy, olo, ohi, row, 1.0, cov, srgb, printer, lut,
-                                   thresholds, bg, dither, etab, dpat)
+                    encode_row_alpha(out, oy, olo, ohi, row, 1.0, cov, srgb, printer, lut,
+                                     thresholds, bg, dither, etab, dpat)
         else:
             if ohi >= olo:
                 u0 = np.uint64(olo)
@@ -102,8 +102,8 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
                     encode_row_dither(out, oy, olo, ohi, sums, norm, srgb, printer, bg, etab,
                                       dpat)
                 else:
-                    encode_row_any(out, oy, olo, ohi, sums, norm, cov, srgb, printer, lut,
-                                   thresholds, bg, dither, etab, dpat)
+                    encode_row_alpha(out, oy, olo, ohi, sums, norm, cov, srgb, printer, lut,
+                                     thresholds, bg, dither, etab, dpat)
     # (unsigned indices here and above: no wraparound test, so the loops store and load
     # contiguously instead of scattering and gathering)
     if export:
@@ -144,7 +144,7 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
                 thresholds, dither, etab, dpat, zbuf, ibuf, cbuf, abuf, ebuf,
                 rowbuf, acc, fs, out, export, depth_full, ids_full, upto):
     """Draw, shade and encode every strip; out is (H, W, 3) uint8, the raster aa times,
-    or (H, W, 4) for straight alpha from coverage (shading.encode_row_any; then bg is
+    or (H, W, 4) for straight alpha from coverage (shading.encode_row_alpha; then bg is
     black).
     upto < 3 stops each strip early, for benchmarks (frame.draw). mats, lights: the
     material and light tables (shading.MATERIAL_COLUMNS, LIGHT_COLUMNS); smaps, sdata,
