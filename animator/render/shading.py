@@ -31,7 +31,7 @@ from numba import get_thread_id, njit, prange
 from animator import properties
 from animator.render.encode import LUT_SIZE
 from animator.render.raster import BACK, FRONT, NPLANE, UV_PLANES
-from animator.render.sampling import pixel_texel
+from animator.render.sampling import texel_run
 from animator.render.visibility import SL_LIGHT, no_shadows
 from animator.render.visibility import visibility_rows as _visibility
 
@@ -693,20 +693,13 @@ def _plane_at(tpl, r, slot, fy, px):
 @njit(inline="always")
 def _texels(n, x0, fy, idrow, tpl, mats, code, tx, fs):
     """The texels of material row `code`'s texture at pixels x0 .. x0 + n - 1 of the
-    row (each from its raster triangle's UV planes, sampling.pixel_texel) into the
+    row (each from its raster triangle's UV planes, sampling.texel_run) into the
     scratch rows _TR.._TB, float32."""
     tex, ttab, tlev = tx
-    ti = np.int64(mats[code, M_TEXTURE])
-    ou, ov = mats[code, M_TEX_OFFSET], mats[code, M_TEX_OFFSET + 1]
-    ru, rv = mats[code, M_TEX_REPEAT], mats[code, M_TEX_REPEAT + 1]
-    col = tpl.shape[1] - UV_PLANES
-    for k in range(n):
-        r = np.uint64(idrow[np.uint64(x0 + k)])
-        tr, tg, tb = pixel_texel(tpl, r, col, float(x0 + k), fy, ti, ou, ov, ru, rv, tex,
-                                 ttab, tlev)
-        fs[_TR, k] = np.float32(tr)
-        fs[_TG, k] = np.float32(tg)
-        fs[_TB, k] = np.float32(tb)
+    texel_run(n, x0, fy, idrow, tpl, tpl.shape[1] - UV_PLANES, np.int64(mats[code, M_TEXTURE]),
+              mats[code, M_TEX_OFFSET], mats[code, M_TEX_OFFSET + 1],
+              mats[code, M_TEX_REPEAT], mats[code, M_TEX_REPEAT + 1], tex, ttab, tlev,
+              fs[_TR:_TB + 1])
 
 
 @njit(inline="always")
