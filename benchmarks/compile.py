@@ -39,27 +39,30 @@ class Listener(event.Listener):
 
     def on_start(self, ev):
         self.rows.append(None)  # filled in at the end, in the order compiles began
-        self.stack.append((len(self.rows) - 1, time.perf_counter()))
+        self.stack.append((len(self.rows) - 1, time.perf_counter(), time.thread_time()))
 
     def on_end(self, ev):
-        row, start = self.stack.pop()
+        row, start, cpu = self.stack.pop()
         dispatcher = ev.data.get("dispatcher")
         func = getattr(dispatcher, "py_func", None)
         name = f"{func.__module__}.{func.__qualname__}" if func else str(dispatcher)
-        self.rows[row] = (len(self.stack), time.perf_counter() - start, name)
+        self.rows[row] = (len(self.stack), time.perf_counter() - start,
+                          time.thread_time() - cpu, name)
 
 
 listener = Listener()
 with event.install_listener("numba:compile", listener):
     t = time.perf_counter()
+    c = time.process_time()
     render(state)
     first = time.perf_counter() - t
+    first_cpu = time.process_time() - c
 t = time.perf_counter()
 render(state)
 again = time.perf_counter() - t
-for depth, seconds, name in listener.rows:
-    print(f"ROW\t{depth}\t{seconds:.3f}\t{name}")
-print(f"SUM\t{imported:.3f}\t{first:.3f}\t{again:.4f}")
+for depth, seconds, cpu, name in listener.rows:
+    print(f"ROW\t{depth}\t{seconds:.3f}\t{cpu:.3f}\t{name}")
+print(f"SUM\t{imported:.3f}\t{first:.3f}\t{again:.4f}\t{first_cpu:.3f}")
 """
 
 
@@ -89,18 +92,22 @@ def main(argv: list[str] | None = None) -> int:
             sys.stderr.write(done.stderr)
             return done.returncode
     rows = [line.split("\t")[1:] for line in done.stdout.splitlines() if line.startswith("ROW")]
-    imported, first, again = next(line.split("\t")[1:] for line in done.stdout.splitlines()
+    imported, first, again, first_cpu = next(line.split("\t")[1:] for line in done.stdout.splitlines()
                                   if line.startswith("SUM"))
     print(f"First frame of {board.name} with an empty kernel cache (NUMBA_CACHE_DIR empty)")
-    print(f"{'compile s':>10}  kernel (kernels compiled inside it indented)")
-    top = 0.0
-    for depth, seconds, name in rows:
+    print("(wall: seconds on the clock; cpu: the compiling thread's CPU seconds, the figure")
+    print(" to compare on a busy machine, where the wall time also counts other programs)")
+    print(f"{'wall s':>8}{'cpu s':>8}  kernel (kernels compiled inside it indented)")
+    top = top_cpu = 0.0
+    for depth, seconds, cpu, name in rows:
         depth = int(depth)
         top += float(seconds) if depth == 0 else 0.0
-        print(f"{float(seconds):>10.2f}  {'  ' * depth}{name.removeprefix('animator.')}")
-    print(f"{top:>10.2f}  all kernels (the top-level rows' sum)")
-    print(f"  import {float(imported):.2f} s; first frame {float(first):.2f} s wall; "
-          f"the same frame again {1e3 * float(again):.1f} ms")
+        top_cpu += float(cpu) if depth == 0 else 0.0
+        print(f"{float(seconds):>8.2f}{float(cpu):>8.2f}  {'  ' * depth}"
+              f"{name.removeprefix('animator.')}")
+    print(f"{top:>8.2f}{top_cpu:>8.2f}  all kernels (the top-level rows' sum)")
+    print(f"  import {float(imported):.2f} s; first frame {float(first):.2f} s wall, "
+          f"{float(first_cpu):.2f} s CPU; the same frame again {1e3 * float(again):.1f} ms")
     return 0
 
 

@@ -137,6 +137,9 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
             geo.ecol, geo.faces,
             geo.pos, background, linecol, geo.mats,
             *_view(state, geo, sw, sh), geo.lights, *stables, *_textures(geo, ws),
+            # None: no shadow maps / no textures this frame, and their code is not
+            # compiled for it (shading.shade_row's `on`)
+            True if stables[2].shape[0] else None, True if geo.textures else None,
             state.encoding == "srgb", state.tone == "printer", SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD,
             bool(state.dither), ENCODED_LEVELS, DITHER,
             ws.get("zbuf", (pool, S, pad), np.float64),

@@ -26,7 +26,8 @@ times their per-pixel v_j, then clamps: a shadow's edge crosses a face cleanly.
 from __future__ import annotations
 
 import numpy as np
-from numba import get_thread_id, njit, prange
+from numba import get_thread_id, njit, prange, types
+from numba.extending import overload
 
 from animator import properties
 from animator.render.encode import LUT_SIZE
@@ -183,7 +184,7 @@ def _colors(n, fs, mat, ambient, lights, eye, sh):
     to the eye) for material row `mat` (a row of the material table), left in
     _DR.._DB."""
     _light_sums(n, fs, False, np.int64(mat[M_EXPONENT]), mat[M_SHININESS], lights, eye,
-                ALL_LIGHTS, sh, np.int64(-3))
+                ALL_LIGHTS, sh, np.int64(-3), None)
     cr, cg, cb, ks32, amb, ia = _lit_terms(mat[M_COLOR], mat[M_COLOR + 1], mat[M_COLOR + 2],
                                            mat[M_DIFFUSE], mat[M_SPECULAR], ambient)
     er, eg, eb = _emission_terms(mat[M_EMISSION], mat[M_EMISSION + 1], mat[M_EMISSION + 2])
@@ -200,7 +201,7 @@ def _share(n, fs, mat, ambient, lights, eye, sh, sel):
     + emission, over the lights without shadows; with sel a light's row, that light's
     share color kd (1 - ambient) D_j + ks S_j."""
     _light_sums(n, fs, False, np.int64(mat[M_EXPONENT]), mat[M_SHININESS], lights, eye,
-                sel, sh, np.int64(-3))
+                sel, sh, np.int64(-3), None)
     cr, cg, cb, ks, amb, ia = _lit_terms(mat[M_COLOR], mat[M_COLOR + 1], mat[M_COLOR + 2],
                                          mat[M_DIFFUSE], mat[M_SPECULAR], ambient)
     if sel == UNSHADOWED:
@@ -478,6 +479,45 @@ def visibility_rows(n, fs, slot, sh, every, me):
                 fs[_K], fs[_VIS], slot, sh, every, me)
 
 
+def _visibility_if(shon, n, fs, slot, sh, every, me):
+    """visibility_rows(n, fs, slot, sh, every, me) where shon is True, then True;
+    nothing where shon is None, then False. Chosen by shon's type when the caller is
+    compiled: a frame without shadow maps passes None, and the kernels it compiles
+    leave the shadow lookup out (compiled on the first frame that has shadows)."""
+    raise NotImplementedError("only inside a kernel")
+
+
+@overload(_visibility_if)
+def _visibility_if_impl(shon, n, fs, slot, sh, every, me):
+    if isinstance(shon, types.NoneType):
+        return lambda shon, n, fs, slot, sh, every, me: False
+
+    def impl(shon, n, fs, slot, sh, every, me):
+        visibility_rows(n, fs, slot, sh, every, me)
+        return True
+    return impl
+
+
+def _texel_run_if(txon, n, x0, fy, idrow, tpl, col, ti, ou, ov, ru, rv, tex, ttab, tlev,
+                  out):
+    """sampling.texel_run(n, ...) where txon is True; nothing where it is None (a frame
+    without textures: its kernels leave the sampler out, as _visibility_if the shadow
+    lookup)."""
+    raise NotImplementedError("only inside a kernel")
+
+
+@overload(_texel_run_if)
+def _texel_run_if_impl(txon, n, x0, fy, idrow, tpl, col, ti, ou, ov, ru, rv, tex, ttab,
+                       tlev, out):
+    if isinstance(txon, types.NoneType):
+        return (lambda txon, n, x0, fy, idrow, tpl, col, ti, ou, ov, ru, rv, tex, ttab,
+                tlev, out: None)
+
+    def impl(txon, n, x0, fy, idrow, tpl, col, ti, ou, ov, ru, rv, tex, ttab, tlev, out):
+        texel_run(n, x0, fy, idrow, tpl, col, ti, ou, ov, ru, rv, tex, ttab, tlev, out)
+    return impl
+
+
 @njit(parallel=True, **_OPTS)
 def face_normals(ntri, tflag, tsrc, faces, pos, back, out):
     """The unit normal of each drawn raster triangle's source face, turned around for
@@ -498,7 +538,7 @@ UNSHADOWED = -3  # the lights without shadows only
 
 
 @njit(inline="always")
-def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh, me):
+def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh, me, shon):
     """The light sums of n points, light by light, over the float32 scratch rows fs
     (CHUNK wide): from unit normals N (_NX.._NZ), unit V (_VX.._VZ) and, for point
     and spot lights (and shadows), positions P relative to `origin` (_PX.._PZ: P -
@@ -508,7 +548,9 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh, me):
     shininess shin (-1 if not whole: raised by `**`). sel: the lights summed
     (ALL_LIGHTS, ALL_SHADOWED: a shadowed light's terms times its visibility v_j,
     visibility_rows with the shadow maps `sh`, me: the points' material row if their
-    object cannot shadow itself; UNSHADOWED; or one light's row). Each step is one loop over the chunk without a test inside (so it
+    object cannot shadow itself; UNSHADOWED; or one light's row). shon: None where
+    nothing here is shadowed (ALL_SHADOWED is then ALL_LIGHTS, and the shadow lookup is
+    not compiled: _visibility_if), else True. Each step is one loop over the chunk without a test inside (so it
     vectorises). lights: the light table."""
     shin32 = np.float32(shin)
     first = True
@@ -607,9 +649,9 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh, me):
                 fs[_RES, k] = c ** shin32 if c > _F0 else (_F1 if shin == 0.0 else _F0)
         if sel == ALL_SHADOWED and shadowed:
             # the share of the light that reaches each point: folded into k_j
-            visibility_rows(n, fs, np.int64(lights[j, L_SHADOW]), sh, False, me)
-            for k in range(n):
-                fs[_K, k] *= fs[_VIS, k]
+            if _visibility_if(shon, n, fs, np.int64(lights[j, L_SHADOW]), sh, False, me):
+                for k in range(n):
+                    fs[_K, k] *= fs[_VIS, k]
         cr = np.float32(lights[j, L_COLOR])
         cg = np.float32(lights[j, L_COLOR + 1])
         cb = np.float32(lights[j, L_COLOR + 2])
@@ -691,25 +733,25 @@ def _plane_at(tpl, r, slot, fy, px):
 
 
 @njit(inline="always")
-def _texels(n, x0, fy, idrow, tpl, mats, code, tx, fs):
+def _texels(n, x0, fy, idrow, tpl, mats, code, tx, txon, fs):
     """The texels of material row `code`'s texture at pixels x0 .. x0 + n - 1 of the
     row (each from its raster triangle's UV planes, sampling.texel_run) into the
-    scratch rows _TR.._TB, float32."""
+    scratch rows _TR.._TB, float32 (txon None: a frame without textures, nothing)."""
     tex, ttab, tlev = tx
-    texel_run(n, x0, fy, idrow, tpl, tpl.shape[1] - UV_PLANES, np.int64(mats[code, M_TEXTURE]),
+    _texel_run_if(txon, n, x0, fy, idrow, tpl, tpl.shape[1] - UV_PLANES, np.int64(mats[code, M_TEXTURE]),
               mats[code, M_TEX_OFFSET], mats[code, M_TEX_OFFSET + 1],
               mats[code, M_TEX_REPEAT], mats[code, M_TEX_REPEAT + 1], tex, ttab, tlev,
               fs[_TR:_TB + 1])
 
 
 @njit(inline="always")
-def _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb):
+def _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, txon, fs, outr, outg, outb):
     """Pixels x .. x1 - 1 of the row (one run of a textured flat or gouraud material)
     times their texels."""
     tr, tg, tb = fs[_TR], fs[_TG], fs[_TB]
     for x0 in range(x, x1, CHUNK):
         n = min(CHUNK, x1 - x0)
-        _texels(n, x0, fy, idrow, tpl, mats, code, tx, fs)
+        _texels(n, x0, fy, idrow, tpl, mats, code, tx, txon, fs)
         o = np.uint64(x0)
         for k in range(n):
             u = o + np.uint64(k)
@@ -720,7 +762,7 @@ def _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb):
 
 @njit(**_OPTS)
 def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, linecol, tflag,
-              tsrc, faces, pos, mats, view, lights, sh, mextra, tx):
+              tsrc, faces, pos, mats, view, lights, sh, mextra, tx, on):
     """Linear colors of pixels xlo..xhi of supersampled row py (strip row ly) into
     rowbuf[:, xlo:xhi + 1]. mc: per pixel, the material row shown, -1 the background,
     <= -2 a line color (-2 - k). sh: the shadow tables (visibility.py); on a shadow
@@ -729,13 +771,16 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
     mextra, raster.py). tx: the frame's textures (sampling.pack_textures); a textured
     material's texel multiplies its diffuse color per pixel (phong, blinn-phong: the
     albedo of the diffuse and ambient terms; flat, gouraud, lit at faces or vertices:
-    their lit color).
+    their lit color). on: (shon, txon), each None where the frame has no shadow maps
+    or no textures, else True: by their types the kernels compiled for a frame leave
+    out what it does not use (_visibility_if, _texel_run_if).
 
     One function for the whole row, its views of the buffers made once: a view made
     per run or per chunk (or a call taking arrays) costs two atomic reference-count
     updates for each array. Pixel indices are unsigned (no wraparound test: the loops
     vectorise)."""
     ortho, back, dray, unproj, ambient, has_point, eye = view
+    shon, txon = on
     fy = float(py)
     codes = mc[ly]
     idrow = ids[ly]
@@ -838,14 +883,14 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                 blinn = mats[code, M_BLINN] != 0.0
                 e = np.int64(mats[code, M_EXPONENT])
                 _light_sums(n, fs, blinn, e, mats[code, M_SHININESS], lights, eye,
-                            ALL_SHADOWED if receive else ALL_LIGHTS, sh, me)
+                            ALL_SHADOWED if receive else ALL_LIGHTS, sh, me, shon)
                 cr, cg, cb, ks, amb, ia = _lit_terms(
                     mats[code, M_COLOR], mats[code, M_COLOR + 1], mats[code, M_COLOR + 2],
                     mats[code, M_DIFFUSE], mats[code, M_SPECULAR], ambient)
                 er, eg, eb = _emission_terms(mats[code, M_EMISSION], mats[code, M_EMISSION + 1],
                                              mats[code, M_EMISSION + 2])
                 if textured:
-                    _texels(n, x0, fy, idrow, tpl, mats, code, tx, fs)
+                    _texels(n, x0, fy, idrow, tpl, mats, code, tx, txon, fs)
                     tr, tg, tb = fs[_TR], fs[_TG], fs[_TB]
                     for k in range(n):
                         u = o + np.uint64(k)
@@ -894,7 +939,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                         outg[u] = arow1[u] * inv
                         outb[u] = arow2[u] * inv
                 for s in range(nslots):
-                    visibility_rows(n, fs, s, sh, True, me)
+                    _visibility_if(shon, n, fs, s, sh, True, me)
                     for k in range(n):
                         u = o + np.uint64(k)
                         if flat:
@@ -916,7 +961,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                     outg[u] = min(max(outg[u], 0.0), 1.0)
                     outb[u] = min(max(outb[u], 0.0), 1.0)
             if mats[code, M_TEXTURE] >= 0.0:
-                _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb)
+                _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, txon, fs, outr, outg, outb)
         elif mats[code, M_MODE] == FLAT:
             # a flat triangle's planes are constant (A = B = 0, 1 / w = 1): its color
             for k in range(n):
@@ -926,7 +971,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                 outg[u] = tpl[r, 3]
                 outb[u] = tpl[r, 6]
             if mats[code, M_TEXTURE] >= 0.0:
-                _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb)
+                _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, txon, fs, outr, outg, outb)
         else:
             # gouraud: the color / w the rasterizer wrote, over 1 / w. That is the
             # homogeneous w of the pixel's point mapped back (unproj), a function of
@@ -941,7 +986,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                 outg[u] = arow1[u] * inv
                 outb[u] = arow2[u] * inv
             if mats[code, M_TEXTURE] >= 0.0:
-                _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb)
+                _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, txon, fs, outr, outg, outb)
         x = x1
 
 

@@ -28,7 +28,7 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
     """Strip s: raster, lines, shade, encode, clear."""
     starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mplanes, mextra = tri
     lstarts, lbins, seg, ecol = lin
-    faces, pos, bg, linecol, mats, view, lights, sh, tx = scene
+    faces, pos, bg, linecol, mats, view, lights, sh, tx, on = scene
     srgb, printer, lut, thresholds, dither, etab, dpat = encoding
     depth, ids, mc, att, ext, row, sums, fs = buf
     alpha = out.shape[2] == 4
@@ -57,7 +57,7 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
         if aa == 1:
             if ohi >= olo:
                 shade_row(oy, oy - ys0, olo, ohi, ids, mc, att, tpl, depth, row, fs, bg, linecol,
-                          tflag, tsrc, faces, pos, mats, view, lights, sh, mextra, tx)
+                          tflag, tsrc, faces, pos, mats, view, lights, sh, mextra, tx, on)
                 if alpha:
                     ly = np.uint64(oy - ys0)
                     for x in range(olo, ohi + 1):
@@ -81,7 +81,7 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
                     py = oy * aa + j
                     shade_row(py, py - ys0, olo * aa, ohi * aa + aa - 1, ids, mc, att, tpl, depth,
                               row, fs, bg, linecol, tflag, tsrc, faces, pos, mats, view,
-                              lights, sh, mextra, tx)
+                              lights, sh, mextra, tx, on)
                     for c in range(3):
                         for k in range(n):
                             x = u0 + k
@@ -140,7 +140,7 @@ def _clear(width, depth, ids, mc, ext):
 def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
                 mcode, mplanes, mextra, lstarts, lbins, seg, ecol, faces, pos, bg, linecol,
                 mats, ortho, back, dray, unproj, ambient, has_point, eye, lights, smaps, sdata,
-                slots, soft, tnrm, owners, mself, tex, ttab, tlev, srgb, printer, lut,
+                slots, soft, tnrm, owners, mself, tex, ttab, tlev, shon, txon, srgb, printer, lut,
                 thresholds, dither, etab, dpat, zbuf, ibuf, cbuf, abuf, ebuf,
                 rowbuf, acc, fs, out, export, depth_full, ids_full, upto):
     """Draw, shade and encode every strip; out is (H, W, 3) uint8, the raster aa times,
@@ -149,7 +149,9 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
     upto < 3 stops each strip early, for benchmarks (frame.draw). mats, lights: the
     material and light tables (shading.MATERIAL_COLUMNS, LIGHT_COLUMNS); smaps, sdata,
     slots, soft, tnrm, owners, mself: the shadow tables (visibility.py); mextra: the extra planes of
-    each material row (raster.py); tex, ttab, tlev: the textures (sampling.py); dither,
+    each material row (raster.py); tex, ttab, tlev: the textures (sampling.py); shon, txon:
+    None where the frame has no shadow maps / no textures, else True (their types pick
+    what is compiled: shading.shade_row); dither,
     etab, dpat: add dpat's offsets before rounding (encode.DITHER, ENCODED_LEVELS);
     acc: (threads, 4, W), the fourth row the covered samples (alpha).
 
@@ -179,7 +181,8 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
         lin = (lstarts, lbins, seg, ecol)
         scene = (faces, pos, bg, linecol, mats,
                  (ortho, back, dray, unproj, ambient, has_point, eye), lights,
-                 (smaps, sdata, slots, soft, tnrm, owners, mself), (tex, ttab, tlev))
+                 (smaps, sdata, slots, soft, tnrm, owners, mself), (tex, ttab, tlev),
+                 (shon, txon))
         encoding = (srgb, printer, lut, thresholds, dither, etab, dpat)
         buf = (zbuf[t], ibuf[t], cbuf[t], abuf[t], ebuf[t], rowbuf[t], acc[t], fs[t])
         # (np.int64: the loop index is int64 where numba types the loop and uint64 in
