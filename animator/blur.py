@@ -15,39 +15,30 @@ process, worker or machine renders it: chunked renders, --workers, Dask, --manif
 the sheet and `still` all come through `frame` here (api.render_frame, api.frames).
 samples 1 is the plain render, untouched (byte for byte the frame without blur).
 
-It sits above the renderer (the timeline's times and the renderer's frames): each sub-
-frame is rendered to 8 bits as usual, decoded back to linear light (the inverse of
-`render.encoding` and `render.tone`; alpha, when there is one, is coverage and stays
-as it is), averaged (colors weighted by their alpha: straight alpha is averaged as
-premultiplied and divided again), and encoded once more with the renderer's rounding
-(its sRGB cell tables). The decoding and adding run in numba kernels, GROUP sub-frames
-in one pass over the pixels. Decoding a level gives the middle of its interval, so n
-equal sub-frames give the frame back exactly.
+It sits above the renderer (the timeline's times and the renderer's frames), and takes
+from it the frames before they are encoded: each sub-frame is rendered in linear light
+(`render.render_linear`: before `render.encoding`, `tone`, `dither` and the rounding;
+with alpha, the colors premultiplied by the coverage, and the coverage) and added, in
+float64, into one sum, which the renderer's own encoder (`render.encode_linear`: the
+same per-value encoders and dither pattern as a plain frame's) turns into the frame
+once: sum / n, the colors divided by the summed alpha when there is one (straight
+alpha averaged as premultiplied). The sub-frames are added as they are drawn, row by
+row, so there is no pass over the pixels per sub-frame but the renderer's, and one
+encoding pass a frame. n equal sub-frames give the plain frame back.
 
-`_Mean.add` (decode and add) and `_Mean.result` (encode) are the only places that know
-the frames are 8-bit: once the renderer can hand back its linear float output (before
-dithering and 8-bit rounding), `add` sums that and `result` becomes the renderer's own
-encoder (dither included), and the 8-bit round trip (at most half a level of error per
-sub-frame, averaged) is gone.
-
-Cost: `samples` renders per frame, plus the averaging (benchmarks/motion_blur.py).
+Cost: `samples` renders per frame, plus adding each one's rows to the sum and one
+encoding (benchmarks/motion_blur.py).
 """
 from __future__ import annotations
 
 import threading
 from fractions import Fraction
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
-from numba import njit, prange
-
-from animator.render.encode import LUT_SIZE
 
 if TYPE_CHECKING:
-    from animator.scene.state import FrameState
     from animator.tweening.track import Timeline, TimeLike
-
-Renderer = Callable[["FrameState"], np.ndarray]
 
 
 #: A sub-frame that would fall at or after a cut is taken this much before it (the
@@ -136,175 +127,43 @@ def timeline_times(timeline: Timeline, t: TimeLike) -> list[Fraction]:
                         timeline.duration, timeline.loop, within)
 
 
-#: Sub-frames decoded and added in one pass over the pixels (their 8-bit frames are
-#: kept until then: GROUP frames of memory, and one pass instead of one per sub-frame).
-GROUP = 8
-
-
-def frame(timeline: Timeline, t: TimeLike, render: Renderer | None = None) -> np.ndarray:
+def frame(timeline: Timeline, t: TimeLike) -> np.ndarray:
     """The picture at time t: the plain render, or the mean of the blur's renders."""
-    if render is None:
-        from animator.render import render as render_state
+    from animator.render import encode_linear, render, render_linear
 
-        render = render_state
     times = timeline_times(timeline, t)
     if len(times) == 1:
         return render(timeline.at(times[0]))
-    scene = timeline.scene
-    mean = _Mean(scene.encoding, scene.tone)
-    for s in times:
-        mean.add(render(timeline.at(s)))
-    return mean.result()
-
-
-# -- what changes when the renderer hands back linear light ------------------------------
-
-def _decode_table(encoding: str, tone: str) -> np.ndarray:
-    """Linear light of each 8-bit level as written (after `tone`): the middle of what
-    encodes to it."""
-    levels = np.arange(256, dtype=np.float64) / 255.0
-    if encoding == "srgb":
-        from animator.render.encode import srgb_decode
-
-        levels = srgb_decode(levels)
-    if tone == "printer":  # a written v is the level 255 - v
-        levels = levels[::-1]
-    return np.ascontiguousarray(levels, dtype=np.float32)
-
-
-class _Mean:
-    """The mean in linear light of 8-bit frames, added one by one: decoded by
-    `_decode_table` and summed GROUP frames at a time into a float32 buffer (colors
-    premultiplied by alpha, alpha (coverage) last), encoded by `result`."""
-
-    def __init__(self, encoding: str, tone: str) -> None:
-        self.encoding, self.tone = encoding, tone
-        self.table = _decode_table(encoding, tone)
-        self.count = 0
-        self.held: np.ndarray | None = None  # (GROUP, H, W, C) uint8 frames not yet added
-        self.waiting = 0
-        self.total: np.ndarray | None = None  # (H, W, C) float32
-
-    def add(self, image: np.ndarray) -> None:
-        if self.held is None:
-            self.held, self.total = _buffers(image.shape)
-        self.held[self.waiting] = image
-        self.waiting += 1
-        self.count += 1
-        if self.waiting == GROUP:
-            self._flush()
-
-    def _flush(self) -> None:
-        from animator.runtime import kernel_lock
-
-        if not self.waiting:
-            return
-        frames = self.held[:self.waiting]
-        with kernel_lock():
-            if frames.shape[3] == 4:
-                _add_rgba(frames, self.table, self.total)
-            else:
-                n = frames.shape[0]
-                _add_flat(frames.reshape(n, -1), self.table, self.total.reshape(-1))
-        self.waiting = 0
-
-    def result(self) -> np.ndarray:
-        """The mean as an 8-bit frame, rounded as the renderer rounds (its sRGB cell
-        tables: floor(255 v + 0.5) after the sRGB curve); alpha as floor(255 a + 0.5)."""
-        from animator.render.encode import SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD
-        from animator.runtime import kernel_lock
-
-        self._flush()
-        out = np.empty(self.total.shape, np.uint8)
-        with kernel_lock():
-            _encode_mean(self.total, float(self.count), self.encoding == "srgb",
-                         self.tone == "printer", SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD, out)
-        return out
+    total = None
+    for k, s in enumerate(times):
+        state = timeline.at(s)
+        if total is None:
+            total = _sum_buffer((int(state.size[1]), int(state.size[0]),
+                                 4 if state.transparent else 3))
+        render_linear(state, into=total, add=k > 0)
+    return encode_linear(total, state.encoding, state.tone, state.dither, len(times))
 
 
 _kept = threading.local()
 
 
-def _buffers(shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """This thread's held frames and sum for frames of `shape` (the sum zeroed): kept
-    from frame to frame, as the renderer keeps its workspace, so that a blurred video
-    does not fault in fresh memory for every frame."""
-    found = getattr(_kept, "buffers", None)
-    if found is None or found[1].shape != shape:
-        found = _kept.buffers = (np.empty((GROUP,) + shape, np.uint8),
-                                 np.zeros(shape, np.float32))
-    else:
-        found[1].fill(0.0)
+def _sum_buffer(shape: tuple[int, ...]) -> np.ndarray:
+    """This thread's sum for frames of `shape` (its contents stale: the first sub-frame
+    is written, not added): kept from frame to frame, as the renderer keeps its
+    workspace, so that a blurred video does not fault in fresh memory for every frame."""
+    found = getattr(_kept, "total", None)
+    if found is None or found.shape != shape:
+        found = _kept.total = np.empty(shape, np.float64)
     return found
 
 
-def mean_of(frames, encoding: str, tone: str) -> np.ndarray:
-    """The blur's mean of these 8-bit frames (RGB, or RGBA with straight alpha)."""
-    mean = _Mean(encoding, tone)
-    for image in frames:
-        mean.add(image)
-    return mean.result()
+def mean_of(frames, encoding: str, tone: str, dither: bool = False) -> np.ndarray:
+    """The blur's mean of these linear frames (render.render_linear's: RGB, or RGBA with
+    the colors premultiplied), encoded as the renderer encodes."""
+    from animator.render import encode_linear
 
-
-@njit(parallel=True, cache=True)
-def _add_flat(frames, table, total):
-    """total += the decoded values of every frame (RGB: no alpha; flat views)."""
-    n, size = frames.shape
-    chunk = 4096
-    for c in prange((size + chunk - 1) // chunk):
-        for i in range(c * chunk, min(size, (c + 1) * chunk)):
-            acc = np.float32(0.0)
-            for j in range(n):
-                acc += table[frames[j, i]]
-            total[i] += acc
-
-
-@njit(parallel=True, cache=True)
-def _add_rgba(frames, table, total):
-    """total += every frame's colors premultiplied by its alpha, and the alpha."""
-    n, h, w, _ = frames.shape
-    for y in prange(h):
-        for x in range(w):
-            r = np.float32(0.0)
-            g = np.float32(0.0)
-            b = np.float32(0.0)
-            a_sum = np.float32(0.0)
-            for j in range(n):
-                a = np.float32(frames[j, y, x, 3]) / np.float32(255.0)
-                r += table[frames[j, y, x, 0]] * a
-                g += table[frames[j, y, x, 1]] * a
-                b += table[frames[j, y, x, 2]] * a
-                a_sum += a
-            total[y, x, 0] += r
-            total[y, x, 1] += g
-            total[y, x, 2] += b
-            total[y, x, 3] += a_sum
-
-
-@njit(inline="always")
-def _level(v, srgb, lut, thresholds):
-    """The 8-bit level of a linear value, as the renderer's strips encode it
-    (render/shading.py _level): clamped to [0, 1], then the sRGB cell table
-    (render.encode.SRGB_CELL_LEVEL and SRGB_CELL_THRESHOLD) or floor(255 v + 0.5)."""
-    v = min(1.0, max(0.0, v))
-    if srgb:
-        i = np.uint64(v * LUT_SIZE)
-        return np.int64(lut[i]) + np.int64(v >= thresholds[i])
-    return np.int64(v * 255.0 + 0.5)
-
-
-@njit(parallel=True, cache=True)
-def _encode_mean(total, count, srgb, printer, lut, thresholds, out):
-    h, w, c = total.shape
-    for y in prange(h):
-        for x in range(w):
-            weight = count
-            if c == 4:
-                a = np.float64(total[y, x, 3])
-                weight = a
-                level = np.int64(np.floor(255.0 * min(max(a / count, 0.0), 1.0) + 0.5))
-                out[y, x, 3] = level
-            for k in range(3):
-                v = np.float64(total[y, x, k]) / weight if weight > 0 else 0.0
-                level = _level(v, srgb, lut, thresholds)
-                out[y, x, k] = 255 - level if printer else level
+    frames = list(frames)
+    total = np.zeros(frames[0].shape, np.float64)
+    for linear in frames:
+        total += linear
+    return encode_linear(total, encoding, tone, dither, len(frames))

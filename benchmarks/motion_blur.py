@@ -6,8 +6,8 @@ The scene: the dense benchmark sphere (icosphere subdivisions 6, 81,920 faces, P
 1280x720) moving across the view, as a storyboard; each row is the median over
 `--runs` of `animator.render_frame` at one time (so the blur's averaging and the
 frame state builds are counted, as a render counts them). The issue's goal is at most
-8.5 x one frame for 8 samples: the renders themselves are 8 x, the rest is decoding
-and averaging the sub-frames (blur.py). Figures for notes are measured on a quiet
+8.5 x one frame for 8 samples: the renders themselves are 8 x, the rest is adding
+the sub-frames' linear rows into one sum and encoding it once (blur.py). Figures for notes are measured on a quiet
 machine.
 """
 from __future__ import annotations

@@ -10,6 +10,7 @@ import pytest
 import animator
 from animator import blur
 from animator.errors import StoryboardError, StoryboardWarning
+from animator.render import encode_linear, render_linear
 from animator.render.encode import srgb_decode
 from animator.storyboard.loader import loads
 
@@ -86,31 +87,65 @@ def test_a_moving_bar_keeps_its_energy_and_widens_by_speed_times_shutter():
     assert np.count_nonzero((sharp > 0.02) & (sharp < 0.98)) <= 2
 
 
-def mean_of(frames, encoding="srgb", tone="radiometric") -> np.ndarray:
-    return blur.mean_of(frames, encoding, tone)
+def mean_of(frames, encoding="srgb", tone="radiometric", dither=False) -> np.ndarray:
+    return blur.mean_of(frames, encoding, tone, dither)
 
 
 def test_the_mean_is_taken_in_linear_light():
     """Half the sub-frames white, half black: sRGB level of linear 1/2 (188), not 128."""
-    frames = [np.full((1, 1, 3), 255, np.uint8), np.zeros((1, 1, 3), np.uint8)]
+    frames = [np.ones((1, 1, 3)), np.zeros((1, 1, 3))]
     assert mean_of(frames)[0, 0, 0] == 188
     assert mean_of(frames, "linear")[0, 0, 0] == 128
     assert mean_of(frames, "linear", "printer")[0, 0, 0] == 127  # 255 - round(127.5)
-    # every level comes back as it was, however many copies are averaged
-    levels = np.arange(256, dtype=np.uint8).reshape(1, 256, 1).repeat(3, axis=2)
+    # n copies of a frame encode as the frame itself, however many are averaged
+    rng = np.random.default_rng(1)
+    values = np.concatenate([np.linspace(-0.1, 1.1, 2400), rng.random(4800)]).reshape(8, 900, 1)
+    values = values.repeat(3, axis=2)
     for encoding in ("srgb", "linear"):
         for tone in ("radiometric", "printer"):
-            for n in (1, 3, 7, 64):
-                back = mean_of([levels] * n, encoding, tone)
-                assert np.array_equal(back, levels), (encoding, tone, n)
+            for dither in (False, True):
+                one = encode_linear(values, encoding, tone, dither)
+                for n in (1, 3, 7, 64):
+                    back = mean_of([values] * n, encoding, tone, dither)
+                    assert np.array_equal(back, one), (encoding, tone, dither, n)
     assert np.isclose(srgb_decode(188 / 255), 0.5, atol=0.003)
 
 
 def test_straight_alpha_is_averaged_as_premultiplied():
-    red = np.array([[[255, 0, 0, 255]]], np.uint8)
-    clear = np.array([[[0, 0, 255, 0]]], np.uint8)  # its color is hidden
+    red = np.array([[[1.0, 0, 0, 1]]])
+    clear = np.zeros((1, 1, 4))  # premultiplied: no color where there is no alpha
+    half_blue = np.array([[[0, 0, 0.5, 0.5]]])  # blue at half coverage
     assert mean_of([red, clear], "linear").tolist() == [[[255, 0, 0, 128]]]
     assert mean_of([clear, clear], "linear").tolist() == [[[0, 0, 0, 0]]]
+    # straight color: red 1 of 1.5 alpha, blue 0.5 of 1.5; alpha 1.5 / 2
+    assert mean_of([red, half_blue], "linear").tolist() == [[[170, 0, 85, 191]]]
+
+
+SETTINGS = ({}, {"dither": False}, {"encoding": "linear", "tone": "printer"},
+            {"antialias": 3, "shading": "flat"}, {"antialias": 1, "shading": "gouraud"})
+
+
+@pytest.mark.parametrize("transparent", (False, True))
+@pytest.mark.parametrize("render", SETTINGS)
+def test_the_linear_frame_encodes_to_the_rendered_frame(render, transparent):
+    """render_linear before encode_linear is render, byte for byte, and a blur over a
+    still scene (n equal sub-frames) gives the plain frame back."""
+    from animator.render import render as render_state
+
+    output = {"background": "transparent"} if transparent else {}
+    still = [{"at": "0s"}, {"at": "1s"}]
+    sb = loads(small_board(render=render, output=output), "t.yaml")
+    state = animator.timeline(sb).at(0.5)
+    linear = render_linear(state)
+    assert linear.shape == (48, 64, 4 if transparent else 3) and linear.dtype == np.float64
+    assert np.array_equal(encode_linear(linear, state.encoding, state.tone, state.dither),
+                          render_state(state))
+    plain = animator.render_frame(loads(small_board(render=render, output=output,
+                                                    keyframes=still), "t.yaml"), 0.5)
+    for n in (3, 4):
+        blurred = loads(small_board(render={**render, "motion_blur": {"samples": n}},
+                                    output=output, keyframes=still), "t.yaml")
+        assert np.array_equal(animator.render_frame(blurred, 0.5), plain), n
 
 
 def test_samples_1_is_byte_identical_to_no_blur():
@@ -127,9 +162,9 @@ def test_still_and_sheet_show_blurred_frames():
     plain = loads(small_board(), "t.yaml")
     blurred = animator.render_frame(sb, 0.5)
     assert not np.array_equal(blurred, animator.render_frame(plain, 0.5))
-    tl = animator.timeline(sb)
-    subs = [animator.render_frame(plain, s) for s in blur.timeline_times(tl, 0.5)]
-    assert np.array_equal(blurred, mean_of(subs))
+    tl, plain_tl = animator.timeline(sb), animator.timeline(plain)
+    subs = [render_linear(plain_tl.at(s)) for s in blur.timeline_times(tl, 0.5)]
+    assert np.array_equal(blurred, mean_of(subs, dither=plain_tl.at(0.5).dither))
     sheet = make_sheet(sb)
     panel = sheet.panels[-1]
     x, y, w, h = panel.box

@@ -3,6 +3,9 @@ coverage, when the frame is transparent). It knows nothing of YAML or time.
 
     render(state)          the image
     render_buffers(state)  the image with the (supersampled) depth and visibility buffers
+    render_linear(state)   the frame in linear light, before dither and 8-bit rounding
+    encode_linear(frame, encoding, tone, dither, count)
+                           such a frame (or the sum of count of them) as render encodes it
 
 One frame (frame.draw), stage by stage, each a numba kernel (see the modules):
   pipeline.gather      objects -> world positions, normals, clip coordinates, screen
@@ -39,7 +42,7 @@ from animator.render.pipeline import Workspace, workspace
 if TYPE_CHECKING:
     from animator.scene.state import FrameState
 
-__all__ = ["render", "render_buffers", "RenderBuffers"]
+__all__ = ["render", "render_buffers", "render_linear", "encode_linear", "RenderBuffers"]
 
 
 @dataclass(frozen=True)
@@ -65,6 +68,41 @@ def render(state: FrameState) -> np.ndarray:
     animator.runtime for the threading layer)."""
     with runtime.kernel_lock():
         return draw(state, workspace()).image
+
+
+def render_linear(state: FrameState, into: np.ndarray | None = None,
+                  add: bool = False) -> np.ndarray:
+    """The frame as `render` has it before encoding: (H, W, 3) float64 linear values in
+    the working space, before the encoding, tone, dither and 8-bit rounding; (H, W, 4)
+    when state.transparent: the colors premultiplied by alpha, then the alpha (the
+    coverage, 0 to 1). `into`: such an array to write the frame to (`add`: to add it
+    to, as motion blur sums its sub-frames) instead of a new one; it is returned.
+    encode_linear(render_linear(state), ...) is render(state), byte for byte."""
+    height, width = int(state.size[1]), int(state.size[0])
+    if into is None:
+        into = np.empty((height, width, 4 if state.transparent else 3), np.float64)
+        add = False
+    with runtime.kernel_lock():
+        draw(state, workspace(), linear=into, add=add)
+    return into
+
+
+def encode_linear(frame: np.ndarray, encoding: str, tone: str, dither: bool,
+                  count: int = 1) -> np.ndarray:
+    """The 8-bit image of `frame` / count (frame: a render_linear frame, or the sum of
+    count of them), encoded as `render` encodes (render.encoding, render.tone and
+    render.dither, as in the FrameState; the same per-value encoders and dither
+    pattern); with 4 channels, straight alpha: the colors are divided by the alpha."""
+    from animator.render.encode import DITHER, ENCODED_LEVELS, SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD
+    from animator.render.strips import encode_frame
+
+    frame = np.ascontiguousarray(frame, dtype=np.float64)
+    out = np.empty(frame.shape, np.uint8)
+    with runtime.kernel_lock():
+        encode_frame(frame, float(count), encoding == "srgb", tone == "printer",
+                     SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD, bool(dither), ENCODED_LEVELS,
+                     DITHER, out)
+    return out
 
 
 def render_buffers(state: FrameState) -> RenderBuffers:

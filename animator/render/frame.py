@@ -61,8 +61,13 @@ class Drawn:
 
 
 def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
-         times: dict | None = None) -> Drawn:
+         times: dict | None = None, linear: np.ndarray | None = None,
+         add: bool = False) -> Drawn:
     """Render `state` with the buffers of `ws`; `export`: keep full depth and ids.
+
+    `linear`, an (H, W, 3 or 4) float64 array: the frame's linear values are written to
+    it (`add`: added to it) instead of being encoded (strips.linear_row; the image is
+    then scratch, not the picture); strips.encode_frame encodes them.
 
     For benchmarks: `upto` stops the strip pass early (1: raster and lines only,
     2: and shading, 3: and encoding: the picture), and `times`, a dict, gets the seconds
@@ -122,7 +127,16 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
         depth = ws.get("depth_none", (1, 1), np.float64)
         ids = ws.get("ids_none", (1, 1), np.int32)
     transparent = bool(state.transparent)
-    image = np.empty((height, width, 4 if transparent else 3), np.uint8)
+    shape = (height, width, 4 if transparent else 3)
+    if linear is None:
+        image = np.empty(shape, np.uint8)
+        lin, lmode = ws.get("lin_none", (1, 1, shape[2]), np.float64), 0
+    else:
+        if linear.shape != shape or linear.dtype != np.float64:
+            raise ValueError(f"linear frame must be {shape} float64, not "
+                             f"{linear.shape} {linear.dtype}")
+        image = ws.get("image_none", shape, np.uint8)  # its shape only: not written
+        lin, lmode = linear, 2 if add else 1
     # (transparent: the background is black, so the sum of a pixel's samples is the
     # sum over the covered ones)
     background = (np.zeros(3) if transparent
@@ -138,7 +152,7 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
             geo.pos, background, linecol, geo.mats,
             *_view(state, geo, sw, sh), geo.lights, *stables, *_textures(geo, ws),
             state.encoding == "srgb", state.tone == "printer", SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD,
-            bool(state.dither), ENCODED_LEVELS, DITHER,
+            bool(state.dither), ENCODED_LEVELS, DITHER, lin, lmode,
             ws.get("zbuf", (pool, S, pad), np.float64),
             ws.get("ibuf", (pool, S, pad), np.int32),
             ws.get("cbuf", (pool, S, pad), np.int32),

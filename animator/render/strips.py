@@ -8,6 +8,12 @@ thread's cache: draw the strip's raster triangles
 the visible pixels (shading.shade_row), average each antialias block and encode it
 into the output rows (shading.encode_row); then clear what was drawn. With `export`,
 the strip's depth and ids are also copied to full-frame arrays (render_buffers).
+
+In linear mode (frame.draw's `linear`) the rows are not encoded: each output row's
+linear values are written to (or added to) a float64 frame instead (linear_row), and
+encode_frame later encodes such a frame, or the mean of several, with the same
+per-value encoders (shading._level, shading._dithered) and dither pattern. Motion blur
+(animator.blur) sums its sub-frames so.
 """
 from __future__ import annotations
 
@@ -16,8 +22,8 @@ from numba import get_thread_id, njit, prange
 
 from animator.render.lines import line_strip
 from animator.render.raster import raster_strip
-from animator.render.shading import (_level, encode_row, encode_row_alpha, encode_row_dither,
-                                     shade_row)
+from animator.render.shading import (_dithered, _level, encode_row, encode_row_alpha,
+                                     encode_row_dither, shade_row)
 
 _OPTS = dict(cache=True, error_model="numpy")
 
@@ -29,7 +35,7 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
     starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mplanes, mextra = tri
     lstarts, lbins, seg, ecol = lin
     faces, pos, bg, linecol, mats, view, lights, sh, tx = scene
-    srgb, printer, lut, thresholds, dither, etab, dpat = encoding
+    srgb, printer, lut, thresholds, dither, etab, dpat, lframe, lmode, bgl = encoding
     depth, ids, mc, att, ext, row, sums, fs = buf
     alpha = out.shape[2] == 4
     # encode_row; an opaque dithered frame encode_row_dither; a transparent one encode_row_alpha
@@ -63,7 +69,9 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
                     for x in range(olo, ohi + 1):
                         cov[np.uint64(x)] = 1.0 if mc[ly, np.uint64(x)] != -1 else 0.0
             if upto > 2:
-                if plain:
+                if lmode:
+                    linear_row(lframe, lmode == 2, oy, olo, ohi, row, 1.0, cov, bgl)
+                elif plain:
                     encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds, bgq)
                 elif not alpha:
                     encode_row_dither(out, oy, olo, ohi, row, 1.0, srgb, printer, bg, etab, dpat)
@@ -95,7 +103,9 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
                                 if mc[ly, x * np.uint64(aa) + np.uint64(i)] != -1:
                                     cov[x] += 1.0
             if upto > 2:
-                if plain:
+                if lmode:
+                    linear_row(lframe, lmode == 2, oy, olo, ohi, sums, norm, cov, bgl)
+                elif plain:
                     encode_row(out, oy, olo, ohi, sums, norm, srgb, printer, lut, thresholds,
                                bgq)
                 elif not alpha:
@@ -125,6 +135,79 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
 
 
 @njit(**_OPTS)
+def linear_row(lin, add, oy, xlo, xhi, src, scale, cov, bgl):
+    """lin[oy] = (add: +=) the linear values the encoders would take for output row oy:
+    src * scale inside xlo..xhi, bgl (the background) outside. With 4 channels (a
+    transparent frame, background black) the colors are premultiplied by alpha, src *
+    scale, and channel 3 is the alpha, cov * scale (covered samples / antialias^2); 0
+    outside. (The branch on `add` is the same for the whole row: it is hoisted.)"""
+    o = lin[oy]
+    width = o.shape[0]
+    a = max(min(xlo, width), 0)
+    b = max(min(xhi + 1, width), 0)
+    if b < a:
+        b = a
+    if o.shape[1] == 4:
+        for x in range(width):
+            inside = x >= a and x < b
+            for c in range(3):
+                v = src[c, x] * scale if inside else 0.0
+                o[x, c] = o[x, c] + v if add else v
+            v = cov[x] * scale if inside else 0.0
+            o[x, 3] = o[x, 3] + v if add else v
+        return
+    b0, b1, b2 = bgl[0], bgl[1], bgl[2]
+    for x in range(a):
+        o[x, 0] = o[x, 0] + b0 if add else b0
+        o[x, 1] = o[x, 1] + b1 if add else b1
+        o[x, 2] = o[x, 2] + b2 if add else b2
+    for x in range(b, width):
+        o[x, 0] = o[x, 0] + b0 if add else b0
+        o[x, 1] = o[x, 1] + b1 if add else b1
+        o[x, 2] = o[x, 2] + b2 if add else b2
+    for x in range(a, b):
+        r = src[0, x] * scale
+        g = src[1, x] * scale
+        bl = src[2, x] * scale
+        o[x, 0] = o[x, 0] + r if add else r
+        o[x, 1] = o[x, 1] + g if add else g
+        o[x, 2] = o[x, 2] + bl if add else bl
+
+
+@njit(parallel=True, **_OPTS)
+def encode_frame(lin, count, srgb, printer, lut, thresholds, dither, etab, dpat, out):
+    """out = the 8-bit frame of lin / count (lin: a linear_row frame, or the sum of
+    count of them), encoded as strip_pass encodes its rows: opaque, each value by
+    shading._level (or _dithered with dpat[y % P, x % P], P = dpat's size, when
+    dither); with 4 channels, the straight color (premultiplied sum / alpha sum, 0
+    where no alpha) and the alpha round(255 alpha), as encode_row_alpha. Then `printer`
+    inverts the levels. count 1 gives strip_pass's own bytes."""
+    h, w, nc = lin.shape
+    flip = 255 if printer else 0
+    period = dpat.shape[0]
+    for y in prange(h):
+        drow = dpat[y % period]
+        src = lin[y]
+        o = out[y]
+        for x in range(w):
+            d = drow[x % period]
+            if nc == 4:
+                a = src[x, 3]
+                scale = 1.0 / a if a > 0.0 else 0.0
+                o[x, 3] = np.int32((a / count) * 255.0 + 0.5)
+            for c in range(3):
+                if nc == 4:
+                    v = src[x, c] * scale
+                else:
+                    v = src[x, c] / count
+                if dither:
+                    q = _dithered(v, d, srgb, etab)
+                else:
+                    q = _level(v, srgb, lut, thresholds)
+                o[x, c] = q ^ flip
+
+
+@njit(**_OPTS)
 def _clear(width, depth, ids, mc, ext):
     for ly in range(depth.shape[0]):
         for x in range(width):
@@ -141,7 +224,7 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
                 mcode, mplanes, mextra, lstarts, lbins, seg, ecol, faces, pos, bg, linecol,
                 mats, ortho, back, dray, unproj, ambient, has_point, eye, lights, smaps, sdata,
                 slots, soft, tnrm, owners, mself, tex, ttab, tlev, srgb, printer, lut,
-                thresholds, dither, etab, dpat, zbuf, ibuf, cbuf, abuf, ebuf,
+                thresholds, dither, etab, dpat, lframe, lmode, zbuf, ibuf, cbuf, abuf, ebuf,
                 rowbuf, acc, fs, out, export, depth_full, ids_full, upto):
     """Draw, shade and encode every strip; out is (H, W, 3) uint8, the raster aa times,
     or (H, W, 4) for straight alpha from coverage (shading.encode_row_alpha; then bg is
@@ -151,6 +234,8 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
     slots, soft, tnrm, owners, mself: the shadow tables (visibility.py); mextra: the extra planes of
     each material row (raster.py); tex, ttab, tlev: the textures (sampling.py); dither,
     etab, dpat: add dpat's offsets before rounding (encode.DITHER, ENCODED_LEVELS);
+    lmode 1 / 2: write / add the linear rows to lframe ((H, W, 3 or 4) float64, linear_row)
+    instead of encoding them to out (whose shape still sets the frame's); lmode 0: out;
     acc: (threads, 4, W), the fourth row the covered samples (alpha).
 
     (A flat argument list: the parallel loop takes arrays, not tuples of them.)"""
@@ -159,10 +244,13 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
     norm = 1.0 / (aa * aa)
     # the background's row of 8-bit values (averaged as a block of aa x aa samples)
     bgq = np.empty(out.shape[1] * 3, np.uint8)
+    # and its linear values, as the encoder of this frame takes them (linear_row)
+    bgl = np.empty(3)
     for c in range(3):
         v = 0.0
         for i in range(aa * aa):
             v += bg[c]
+        bgl[c] = bg[c] if dither or out.shape[2] == 4 else v * norm
         q = _level(v * norm, srgb, lut, thresholds)
         q = 255 - q if printer else q
         for x in range(out.shape[1]):
@@ -180,7 +268,7 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
         scene = (faces, pos, bg, linecol, mats,
                  (ortho, back, dray, unproj, ambient, has_point, eye), lights,
                  (smaps, sdata, slots, soft, tnrm, owners, mself), (tex, ttab, tlev))
-        encoding = (srgb, printer, lut, thresholds, dither, etab, dpat)
+        encoding = (srgb, printer, lut, thresholds, dither, etab, dpat, lframe, lmode, bgl)
         buf = (zbuf[t], ibuf[t], cbuf[t], abuf[t], ebuf[t], rowbuf[t], acc[t], fs[t])
         # (np.int64: the loop index is int64 where numba types the loop and uint64 in
         # the parallel body it makes of it; one type compiles strip_pass once, not twice)
