@@ -178,33 +178,60 @@ def linear_row(lin, add, oy, xlo, xhi, src, scale, cov, bgl):
 def encode_frame(lin, count, srgb, printer, lut, thresholds, dither, etab, dpat, out):
     """out = the 8-bit frame of lin / count (lin: a linear_row frame, or the sum of
     count of them), encoded as strip_pass encodes its rows: opaque, each value by
-    shading._level (or _dithered with dpat[y % P, x % P], P = dpat's size, when
-    dither); with 4 channels, the straight color (premultiplied sum / alpha sum, 0
-    where no alpha) and the alpha round(255 alpha), as encode_row_alpha. Then `printer`
-    inverts the levels. count 1 gives strip_pass's own bytes."""
-    h, w, nc = lin.shape
-    flip = 255 if printer else 0
-    period = dpat.shape[0]
+    shading._level (or _dithered with dpat[y % P, x % P], P = dpat's size, a power of
+    two, when dither); with 4 channels, the straight color (premultiplied sum / alpha
+    sum, 0 where no alpha) and the alpha round(255 alpha), as encode_row_alpha. Then
+    `printer` inverts the levels. count 1 gives strip_pass's own bytes."""
+    h = lin.shape[0]
+    mask = dpat.shape[0] - 1
+    # dividing by a power of two is multiplying by its inverse, exactly (and faster)
+    whole = np.int64(count)
+    exact = whole >= 1 and whole == count and (whole & (whole - 1)) == 0
     for y in prange(h):
-        drow = dpat[y % period]
-        src = lin[y]
-        o = out[y]
-        for x in range(w):
-            d = drow[x % period]
-            if nc == 4:
-                a = src[x, 3]
-                scale = 1.0 / a if a > 0.0 else 0.0
-                o[x, 3] = np.int32((a / count) * 255.0 + 0.5)
-            for c in range(3):
-                if nc == 4:
-                    v = src[x, c] * scale
-                else:
-                    v = src[x, c] / count
-                if dither:
-                    q = _dithered(v, d, srgb, etab)
-                else:
-                    q = _level(v, srgb, lut, thresholds)
-                o[x, c] = q ^ flip
+        if lin.shape[2] == 4:
+            _encode_alpha_row(out[y], lin[y], count, srgb, printer, lut, thresholds, dither,
+                              etab, dpat[y & mask], mask)
+        else:
+            _encode_opaque_row(out[y], lin[y], count, exact, srgb, printer, lut, thresholds,
+                               dither, etab, dpat[y & mask], mask)
+
+
+@njit(**_OPTS)
+def _encode_opaque_row(o, src, count, exact, srgb, printer, lut, thresholds, dither, etab,
+                       drow, mask):
+    """One opaque row of encode_frame (its branches are the same for the whole row:
+    `exact`, count a power of two, multiplies by 1 / count, the same value as the
+    division and cheaper)."""
+    flip = 255 if printer else 0
+    inv = 1.0 / count
+    for x in range(o.shape[0]):
+        d = drow[x & mask]
+        for c in range(3):
+            v = src[x, c] * inv if exact else src[x, c] / count
+            if dither:
+                q = _dithered(v, d, srgb, etab)
+            else:
+                q = _level(v, srgb, lut, thresholds)
+            o[x, c] = q ^ flip
+
+
+@njit(**_OPTS)
+def _encode_alpha_row(o, src, count, srgb, printer, lut, thresholds, dither, etab, drow,
+                      mask):
+    """One transparent row of encode_frame (4 channels, the colors premultiplied)."""
+    flip = 255 if printer else 0
+    for x in range(o.shape[0]):
+        d = drow[x & mask]
+        a = src[x, 3]
+        scale = 1.0 / a if a > 0.0 else 0.0
+        o[x, 3] = np.int32((a / count) * 255.0 + 0.5)
+        for c in range(3):
+            v = src[x, c] * scale
+            if dither:
+                q = _dithered(v, d, srgb, etab)
+            else:
+                q = _level(v, srgb, lut, thresholds)
+            o[x, c] = q ^ flip
 
 
 @njit(**_OPTS)
