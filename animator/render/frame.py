@@ -132,9 +132,10 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
         image = np.empty(shape, np.uint8)
         lin, lmode = ws.get("lin_none", (1, 1, shape[2]), np.float64), 0
     else:
-        if linear.shape != shape or linear.dtype != np.float64:
-            raise ValueError(f"linear frame must be {shape} float64, not "
-                             f"{linear.shape} {linear.dtype}")
+        if (linear.shape != shape or linear.dtype != np.float64
+                or not linear.flags.c_contiguous):
+            raise ValueError(f"linear frame must be a C-contiguous {shape} float64 array, "
+                             f"not {linear.shape} {linear.dtype}")
         image = ws.get("image_none", shape, np.uint8)  # its shape only: not written
         lin, lmode = linear, 2 if add else 1
     # (transparent: the background is black, so the sum of a pixel's samples is the
