@@ -332,6 +332,52 @@ def setup_faces(faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, nrm, vcol, 
                         counts[c, s] += 1
 
 
+@njit(parallel=True, **_OPTS)
+def setup_depth(faces, fmat, mcull, vx, vy, vz, vcode, height, S, tflag, tX, tY, tzp,
+                trow, tmat, counts):
+    """setup_faces for a depth-only pass (the shadow maps): each face flagged, and the
+    kept ones' corners, depth plane, rows and material row stored (nothing else: no
+    shading planes). mcull[m], per material row: 0 keeps both sides, 1 drops the faces
+    seen from behind (area < 0), -1 those seen from the front (shadows.py: the side of
+    a closed mesh that can never be nearest to the light)."""
+    nchunks = counts.shape[0] - 1  # the last row is the clipped pieces'
+    nf = faces.shape[0]
+    dummy = (0.0, 0.0, 0.0)
+    tpl = np.zeros((1, 1))
+    for c in prange(nchunks):
+        for s in range(counts.shape[1]):
+            counts[c, s] = 0
+        f0 = nf * c // nchunks
+        f1 = nf * (c + 1) // nchunks
+        for f in range(np.uint64(f0), np.uint64(f1)):
+            i0 = np.uint64(faces[f, 0])
+            i1 = np.uint64(faces[f, 1])
+            i2 = np.uint64(faces[f, 2])
+            c0, c1, c2 = vcode[i0], vcode[i1], vcode[i2]
+            if c0 & c1 & c2 & 63:
+                tflag[f] = SKIP
+                continue
+            if (c0 | c1 | c2) & OUT_GUARD:
+                tflag[f] = NEEDS_CLIP
+                continue
+            X0, X1, X2 = np.int64(vx[i0]), np.int64(vx[i1]), np.int64(vx[i2])
+            Y0, Y1, Y2 = np.int64(vy[i0]), np.int64(vy[i1]), np.int64(vy[i2])
+            area = (Y2 - Y1) * (X0 - X1) - (X2 - X1) * (Y0 - Y1)
+            m = fmat[f]
+            cull = mcull[m]
+            if area == 0 or (cull > 0 and area < 0) or (cull < 0 and area > 0):
+                tflag[f] = SKIP
+                continue
+            fl = _emit(f, X0, Y0, vz[i0], 0.0, X1, Y1, vz[i1], 0.0, X2, Y2, vz[i2], 0.0,
+                       height, S, False, 0.0, PLANE_NONE, dummy, dummy, dummy,
+                       tX, tY, tzp, trow, tpl)
+            tflag[f] = fl
+            tmat[f] = m
+            if trow[f, 0] <= trow[f, 1]:
+                for s in range(trow[f, 0] // S, trow[f, 1] // S + 1):
+                    counts[c, s] += 1
+
+
 @njit(inline="always")
 def _plane_dist(p, x, y, z, w, G):
     if p == 0:
@@ -760,9 +806,11 @@ def depth_strip(k0, k1, bins, tX, tY, tflag, tzp, trow, tmat, ys0, ys1, width, d
         e = _edges(X0, Y0, X1, Y1, X2, Y2, tflag[r] == BACK)
         zc, dzx, dzy = tzp[r, 0], tzp[r, 1], tzp[r, 2]
         small = c1 - c0 < SMALL
-        i0 = 1.0 / float(e[0]) if e[0] != 0 else 0.0
-        i1 = 1.0 / float(e[3]) if e[3] != 0 else 0.0
-        i2 = 1.0 / float(e[6]) if e[6] != 0 else 0.0
+        i0 = i1 = i2 = 0.0
+        if not small:  # (most of a dense mesh's triangles are small: no divisions)
+            i0 = 1.0 / float(e[0]) if e[0] != 0 else 0.0
+            i1 = 1.0 / float(e[3]) if e[3] != 0 else 0.0
+            i2 = 1.0 / float(e[6]) if e[6] != 0 else 0.0
         for py in range(y0, y1 + 1):
             if small:
                 lo, hi = _scan_row(e, py, c0, c1)

@@ -393,6 +393,7 @@ def prepare(state: FrameState, geo: Geometry, ws: Workspace):
             and _same_signature(memo.get("geometry"), geometry))
     drawn = memo.get("maps", {}) if same else {}
     order = None
+    sides = np.array([_closed_side(objs[k]) for k in casters], np.int64)
     for i, m in enumerate(maps):
         key = (m.vp.tobytes(), m.size, int(table[i, MP_OFFSET]), int(table[i, MP_TILES]))
         if drawn.get(i) == key:
@@ -400,10 +401,11 @@ def prepare(state: FrameState, geo: Geometry, ws: Workspace):
         nearest = _nearest_first(m, cboxes)
         if order is None or not np.array_equal(order, nearest):
             order = nearest
-            faces, fmat = _caster_faces(geo, [casters[c] for c in order])
+            faces, fmat = _caster_faces(geo, [casters[c] for c in order], objs, memo)
         o, t, n = int(table[i, MP_OFFSET]), int(table[i, MP_TILES]), _tiles(m.size)
+        mcull = _cull_rows(m, geo.mats.shape[0], sides, casters, cboxes)
         draw_map(m, geo, faces, fmat, sdata[o:o + m.size * m.size].reshape(m.size, m.size),
-                 owners[t:t + n * n].reshape(n, n), ws)
+                 owners[t:t + n * n].reshape(n, n), ws, mcull)
         drawn[i] = key
     memo.update(texels=(sdata.ctypes.data, owners.ctypes.data), geometry=geometry,
                 maps={i: k for i, k in drawn.items() if i < len(maps)})
@@ -479,35 +481,121 @@ def _convex_or_flat(v: np.ndarray, f: np.ndarray) -> bool:
     return abs(hull - volume) <= 1e-6 * hull
 
 
+# id(vertex array) -> (a weak reference to it, its faces, the answer), as _self_safe_memo
+_closed_memo: dict[int, tuple] = {}
+
+
+def _closed_side(obj) -> int:
+    """Which side of a closed mesh faces out: 1 its front faces' (counter-clockwise
+    seen from outside), -1 its back faces', 0 when it is not a closed, consistently
+    wound surface (every directed edge once, and its reverse once). Worked out once per
+    vertex array. (gather already turns the faces of a mirrored object around.)"""
+    v = obj.vertices
+    known = _closed_memo.get(id(v))
+    if known is not None and known[0]() is v and known[1] is obj.faces:
+        return known[2]
+    side = _closed_orientation(np.asarray(v, dtype=np.float64),
+                               np.asarray(obj.faces, dtype=np.int64).reshape(-1, 3))
+    try:
+        _closed_memo[id(v)] = (weakref.ref(v), obj.faces, side)
+        weakref.finalize(v, _closed_memo.pop, id(v), None)
+    except TypeError:  # not weakly referable: worked out again next time
+        pass
+    return side
+
+
+def _closed_orientation(v: np.ndarray, f: np.ndarray) -> int:
+    if len(f) < 4 or len(v) < 4 or len(f) > 4_000_000:
+        return 0
+    if f.min() < 0 or f.max() >= len(v):
+        return 0
+    n = np.int64(len(v))
+    a = np.concatenate([f[:, 0], f[:, 1], f[:, 2]])
+    b = np.concatenate([f[:, 1], f[:, 2], f[:, 0]])
+    if (a == b).any():
+        return 0
+    fwd = np.sort(a * n + b)
+    if (fwd[1:] == fwd[:-1]).any():  # a directed edge twice: not consistently wound
+        return 0
+    if not np.array_equal(fwd, np.sort(b * n + a)):  # an edge without its reverse: open
+        return 0
+    p, q, r = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    volume = float(np.einsum("ij,ij->i", p, np.cross(q, r)).sum())
+    scale = float(np.abs(v).max()) or 1.0
+    if not abs(volume) > 1e-9 * scale ** 3:
+        return 0
+    return 1 if volume > 0.0 else -1
+
+
+def _cull_rows(m: _Map, nmat: int, sides: np.ndarray, casters: list[int],
+               boxes: np.ndarray) -> np.ndarray:
+    """raster.setup_depth's mcull for map m (sides: _closed_side of each caster): for a
+    closed caster the side of its faces that looks away from the light goes (the
+    light's rays meet a closed surface first where it faces them, so that side never
+    is the nearest; half the triangles), unless the light (a perspective map's) is
+    inside its bounding box."""
+    mcull = np.zeros(nmat, np.int64)
+    keep = sides.copy()
+    if not m.ortho:
+        light = -m.view[:3, :3].T @ m.view[:3, 3]
+        inside = ((boxes[:, 0] <= light) & (light <= boxes[:, 1])).all(axis=1)
+        keep[inside] = 0
+    mcull[np.asarray(casters, dtype=np.int64)] = keep
+    return mcull
+
+
 def _nearest_first(m: _Map, boxes: np.ndarray) -> np.ndarray:
-    """The casters (rows of boxes) in the order to draw them into map m: by how near to
-    the light their bounding boxes' centers are (so a ball over a large floor comes
-    first; the depth pass then leaves each tile to the object nearest in it,
-    raster.depth_strip)."""
-    center = 0.5 * (boxes[:, 0] + boxes[:, 1])
+    """The casters (rows of boxes) in the order to draw them into map m: by how far
+    from the light their bounding boxes reach (the far end: a box's corner farthest
+    along the light, or from it), nearest first, so a ball over a large floor or before
+    a large backdrop comes first; the depth pass then leaves each tile to the object
+    nearest in it (raster.depth_strip), and the lookups find most tiles to one object
+    alone (visibility.py). (By the boxes' centers, a backdrop larger than the distance
+    to the balls before it would come first, and every ball's tiles would be mixed.)
+    The order decides only how fast the lookups are: the depths are the nearest
+    whatever the order."""
+    corners = np.stack([np.where([(i & 1) != 0, (i & 2) != 0, (i & 4) != 0],
+                                 boxes[:, 1], boxes[:, 0]) for i in range(8)], axis=1)
     if m.ortho:
-        depth = -(center @ m.view[2, :3])  # along the light
+        depth = -(corners @ m.view[2, :3])  # along the light
     else:
         light = -m.view[:3, :3].T @ m.view[:3, 3]
-        depth = np.linalg.norm(center - light, axis=1)
-    return np.argsort(depth, kind="stable")
+        depth = np.linalg.norm(corners - light, axis=2)
+    return np.argsort(depth.max(axis=1), kind="stable")
 
 
-def _caster_faces(geo: Geometry, casters: list[int]):
+def _caster_faces(geo: Geometry, casters: list[int], objs=None, memo=None):
     """The faces to draw into a map, object by object in the order given (and their
-    material rows)."""
+    material rows). Kept in `memo` (the shadow memo) while the casters, their order,
+    their places in the frame's arrays, their face arrays and which are mirrored are the
+    last frame's: then geo's faces of them are too (turning objects keep their faces)."""
     drawn = [k for k, s in enumerate(geo.spans) if s[4] > s[3]]
     if drawn == casters:
         return geo.faces, geo.fmat
+    key = None
+    if memo is not None and objs is not None:
+        worlds = np.array([np.asarray(objs[k].world, dtype=np.float64)[:3, :3]
+                           for k in casters])
+        key = (tuple(casters), tuple(geo.spans),
+               tuple((np.linalg.det(worlds) < 0.0).tolist()))
+        kept = memo.get("faces")
+        if kept is not None and kept[0] == key and all(
+                a is objs[k].faces for a, k in zip(kept[1], casters)):
+            return kept[2], kept[3]
     ranges = [np.arange(geo.spans[k][3], geo.spans[k][4]) for k in casters]
     pick = np.concatenate(ranges)
-    return np.ascontiguousarray(geo.faces[pick]), np.ascontiguousarray(geo.fmat[pick])
+    faces = np.ascontiguousarray(geo.faces[pick])
+    fmat = np.ascontiguousarray(geo.fmat[pick])
+    if key is not None:
+        memo["faces"] = (key, [objs[k].faces for k in casters], faces, fmat)
+    return faces, fmat
 
 
 def draw_map(m: _Map, geo: Geometry, faces, fmat, depth: np.ndarray, owner: np.ndarray,
-             ws: Workspace) -> None:
+             ws: Workspace, mcull: np.ndarray | None = None) -> None:
     """One map's depth pass: project every vertex, set up, clip and bin the casters'
-    faces (raster.py, with no culling and no shading planes), draw them depth-only."""
+    faces (raster.py: setup_depth, no shading planes; mcull: per material row, the side
+    of its faces left out, _cull_rows; none by default), draw them depth-only."""
     nv = geo.pos.shape[0]
     size = m.size
     G = raster.guard_band(size, size)
@@ -541,10 +629,12 @@ def draw_map(m: _Map, geo: Geometry, faces, fmat, depth: np.ndarray, owner: np.n
 
     counts = ws.get("sh_counts", (FACE_TASKS_PER_THREAD * nthreads + 1, nstrips), np.int64)
     bufs = buffers(nface)
+    if mcull is None:
+        mcull = np.zeros(nmat, np.int64)
+    tflag, tX, tY, tzp, trow = bufs[:5]
     with numba.parallel_chunksize(1):
-        raster.setup_faces(faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, geo.nrm,
-                           dummy, dummy, dummy, size, S, False, *bufs, counts, mextra, dummy,
-                           dummy, dummy)
+        raster.setup_depth(faces, fmat, mcull, vx, vy, vz, vcode, size, S, tflag, tX, tY,
+                           tzp, trow, bufs[6], counts)
     todo = np.flatnonzero(bufs[0] == raster.NEEDS_CLIP)
     npieces = 0
     if todo.size:
