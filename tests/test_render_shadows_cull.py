@@ -1,0 +1,47 @@
+"""The shadow pass's culling of closed casters (shadows._closed_orientation, _cull_rows)
+and its drawing order (_nearest_first)."""
+import numpy as np
+import trimesh
+
+from animator.render import shadows
+
+
+def test_a_closed_mesh_is_told_by_its_winding():
+    ball = trimesh.creation.icosphere(subdivisions=1)
+    v, f = np.asarray(ball.vertices), np.asarray(ball.faces, np.int64)
+    assert shadows._closed_orientation(v, f) == 1
+    assert shadows._closed_orientation(v, f[:, ::-1].copy()) == -1
+
+
+def test_open_or_inconsistent_meshes_keep_both_sides():
+    ball = trimesh.creation.icosphere(subdivisions=1)
+    v, f = np.asarray(ball.vertices), np.asarray(ball.faces, np.int64)
+    assert shadows._closed_orientation(v, f[1:]) == 0  # a hole
+    flipped = f.copy()
+    flipped[0] = flipped[0, ::-1]
+    assert shadows._closed_orientation(v, flipped) == 0  # one face wound the other way
+    quad = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    assert shadows._closed_orientation(quad, np.array([[0, 1, 2], [0, 2, 3]])) == 0
+    # a seam: the same corner as two vertices, so the edges along it do not pair up
+    seam = np.vstack([v, v[:1]])
+    g = f.copy()
+    first = int(np.flatnonzero((g == 0).any(axis=1))[0])  # one face around vertex 0
+    g[first][g[first] == 0] = len(v)
+    assert shadows._closed_orientation(seam, g) == 0
+
+
+def test_no_culling_for_a_light_inside_a_casters_box():
+    m = shadows.perspective_map((0.0, 0.0, 0.0), (0.0, 0.0, -1.0), None, 1.0, 0.01, 64)
+    boxes = np.array([[[-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]],   # around the light
+                      [[-1.0, -1.0, -5.0], [1.0, 1.0, -3.0]]])  # before it
+    mcull = shadows._cull_rows(m, 3, np.array([1, -1]), [0, 2], boxes)
+    assert mcull.tolist() == [0, 0, -1]
+
+
+def test_casters_are_drawn_by_their_far_end():
+    # a spot above a grid of balls before a wide backdrop: the backdrop's center is
+    # nearer the light than a corner ball's, its far end is not
+    m = shadows.perspective_map((2.0, 3.0, 9.0), (-2.0, -3.0, -10.2), None, 0.7, 1.0, 256)
+    boxes = np.array([[[-7.0, -7.0, -1.2], [7.0, 7.0, -1.2]],
+                      [[-4.9, -4.9, -0.4], [-4.1, -4.1, 0.4]]])
+    assert shadows._nearest_first(m, boxes).tolist() == [1, 0]
