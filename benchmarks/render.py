@@ -475,7 +475,11 @@ def scaling(runs: int) -> None:
 
 
 def _env(**extra) -> dict:
+    """The environment of a timed `animator` run: this one's, as a user's shell has it
+    (no PYTHONDONTWRITEBYTECODE: without the modules' .pyc files every start-up
+    compiles them from source again, about 0.2 s that an installed copy never pays)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT), **extra}
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     return env
 
 
