@@ -119,6 +119,10 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
         nt = (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT
         tbase = np.int64(smaps[r, MP_TILES])
         near = smaps[r, 16]
+        w0x, w0y, w0z, w0w = smaps[r, 3], smaps[r, 4], smaps[r, 5], smaps[r, 6]
+        w1x, w1y, w1z, w1w = smaps[r, 7], smaps[r, 8], smaps[r, 9], smaps[r, 10]
+        w2x, w2y, w2z, w2w = smaps[r, 11], smaps[r, 12], smaps[r, 13], smaps[r, 14]
+        d15, d16, d17, d18 = smaps[r, 15], smaps[r, 16], smaps[r, 17], smaps[r, 18]
         for g0 in range(0, n, GROUP):
             g1 = min(g0 + GROUP, n)
             ulo, uhi, vlo, vhi = np.inf, -np.inf, np.inf, -np.inf
@@ -126,15 +130,15 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
             for k in range(g0, g1):
                 out[k] = np.float32(0.0)
                 qx, qy, qz = np.float64(px[k]), np.float64(py[k]), np.float64(pz[k])
-                X = smaps[r, 3] * qx + smaps[r, 4] * qy + smaps[r, 5] * qz + smaps[r, 6]
-                Y = smaps[r, 7] * qx + smaps[r, 8] * qy + smaps[r, 9] * qz + smaps[r, 10]
+                X = w0x * qx + w0y * qy + w0z * qz + w0w
+                Y = w1x * qx + w1y * qy + w1z * qz + w1w
                 if ortho:
-                    u = (X - smaps[r, 15]) * smaps[r, 16]
-                    v = (smaps[r, 17] - Y) * smaps[r, 18]
+                    u = (X - d15) * d16
+                    v = (d17 - Y) * d18
                 else:
-                    Z = smaps[r, 11] * qx + smaps[r, 12] * qy + smaps[r, 13] * qz + smaps[r, 14]
+                    Z = w2x * qx + w2y * qy + w2z * qz + w2w
                     seen &= -Z > near
-                    kw = smaps[r, 17] / max(-Z, near)
+                    kw = d17 / max(-Z, near)
                     u = (X * kw + 1.0) * 0.5 * size
                     v = (1.0 - Y * kw) * 0.5 * size
                 ulo, uhi = min(ulo, u), max(uhi, u)
@@ -155,6 +159,16 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
             if alone:
                 for k in range(g0, g1):
                     out[k] = np.float32(2.0)
+    # the map's constants, read into locals for the row in use (one row but for a cube:
+    # read again only where a point's face differs from the last point's)
+    cur = np.int64(-1)
+    v0x = v0y = v0z = v0w = v1x = v1y = v1z = v1w = v2x = v2y = v2z = v2w = 0.0
+    c15 = c16 = c17 = c18 = c19 = c20 = c21 = c22 = 0.0
+    size = np.int64(0)
+    off = np.int64(0)
+    nt = np.int64(0)
+    tbase = np.int64(0)
+    ortho = False
     for k in range(n):
         if not cube and out[k] == np.float32(2.0):
             out[k] = np.float32(1.0)
@@ -174,33 +188,40 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
                 row += 2 if ly > 0.0 else 3
             else:
                 row += 4 if lz > 0.0 else 5
-        r = np.uint64(row)
-        X = smaps[r, 3] * qx + smaps[r, 4] * qy + smaps[r, 5] * qz + smaps[r, 6]
-        Y = smaps[r, 7] * qx + smaps[r, 8] * qy + smaps[r, 9] * qz + smaps[r, 10]
-        Z = smaps[r, 11] * qx + smaps[r, 12] * qy + smaps[r, 13] * qz + smaps[r, 14]
-        size = np.int64(smaps[r, MP_SIZE])
-        off = np.int64(smaps[r, MP_OFFSET])
-        ortho = smaps[r, MP_ORTHO] != 0.0
+        if row != cur:
+            cur = row
+            r = np.uint64(row)
+            v0x, v0y, v0z, v0w = smaps[r, 3], smaps[r, 4], smaps[r, 5], smaps[r, 6]
+            v1x, v1y, v1z, v1w = smaps[r, 7], smaps[r, 8], smaps[r, 9], smaps[r, 10]
+            v2x, v2y, v2z, v2w = smaps[r, 11], smaps[r, 12], smaps[r, 13], smaps[r, 14]
+            c15, c16, c17, c18 = smaps[r, 15], smaps[r, 16], smaps[r, 17], smaps[r, 18]
+            c19, c20, c21, c22 = smaps[r, 19], smaps[r, 20], smaps[r, 21], smaps[r, 22]
+            size = np.int64(smaps[r, MP_SIZE])
+            off = np.int64(smaps[r, MP_OFFSET])
+            ortho = smaps[r, MP_ORTHO] != 0.0
+            nt = (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT
+            tbase = np.int64(smaps[r, MP_TILES])
+        X = v0x * qx + v0y * qy + v0z * qz + v0w
+        Y = v1x * qx + v1y * qy + v1z * qz + v1w
+        Z = v2x * qx + v2y * qy + v2z * qz + v2w
         iw = 1.0
         if ortho:
-            u = (X - smaps[r, 15]) * smaps[r, 16]
-            v = (smaps[r, 17] - Y) * smaps[r, 18]
+            u = (X - c15) * c16
+            v = (c17 - Y) * c18
         else:
-            if not -Z > smaps[r, 16]:  # at or behind the near plane: nothing casts there
+            if not -Z > c16:  # at or behind the near plane: nothing casts there
                 continue
             iw = -1.0 / Z
-            kw = smaps[r, 17] * iw
+            kw = c17 * iw
             u = (X * kw + 1.0) * 0.5 * size
             v = (1.0 - Y * kw) * 0.5 * size
         # the tiles under the filter's box: drawn by nobody, or by the point's own object
         # (which cannot shadow itself): lit
-        nt = (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT
         # (truncation is the floor above 0, and below it the tile is clamped to 0 anyway)
         tx0 = min(max(np.int64(u - rad) >> TILE_SHIFT, 0), nt - 1)
         tx1 = min(max(np.int64(u + rad) >> TILE_SHIFT, 0), nt - 1)
         ty0 = min(max(np.int64(v - rad) >> TILE_SHIFT, 0), nt - 1)
         ty1 = min(max(np.int64(v + rad) >> TILE_SHIFT, 0), nt - 1)
-        tbase = np.int64(smaps[r, MP_TILES])
         if small:  # at most 2 x 2 tiles: the four corners' (no loop, no branch)
             a0 = owners[np.uint64(tbase + ty0 * nt + tx0)]
             a1 = owners[np.uint64(tbase + ty0 * nt + tx1)]
@@ -216,9 +237,9 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
                     alone &= (who == TILE_EMPTY) | (who == me)
         if alone:
             continue
-        NX = smaps[r, 3] * mx + smaps[r, 4] * my + smaps[r, 5] * mz
-        NY = smaps[r, 7] * mx + smaps[r, 8] * my + smaps[r, 9] * mz
-        NZ = smaps[r, 11] * mx + smaps[r, 12] * my + smaps[r, 13] * mz
+        NX = v0x * mx + v0y * my + v0z * mz
+        NY = v1x * mx + v1y * my + v1z * mz
+        NZ = v2x * mx + v2y * my + v2z * mz
         if ortho:
             # the light travels along -Z: N's Z is cos theta; the plane's depth per unit
             # of X and Y is (NX, NY) / NZ, of length tan theta (at most TAN_MAX)
@@ -233,22 +254,22 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
                 gx *= f
                 gy *= f
                 tan = TAN_MAX
-            dt = smaps[r, 21]  # a texel's depth, in s
-            thr = smaps[r, 19] * (-Z) + smaps[r, 20] - dt * (BIAS_TEXELS + slope * tan)
+            dt = c21  # a texel's depth, in s
+            thr = c19 * (-Z) + c20 - dt * (BIAS_TEXELS + slope * tan)
             gu = gx * dt
-            gv = -gy * smaps[r, 22]
+            gv = -gy * c22
         else:
             # perspective: the light at the view's origin, looking down -Z
             cq = NX * X + NY * Y + NZ * Z  # N . Q, < 0 where the face turns to the light
-            near = smaps[r, 16]
+            near = c16
             if not cq < 0.0:
                 continue
             icq = 1.0 / cq
             # tan theta, from cos theta = -N.Q / |Q|
             tan = min(np.sqrt(max((X * X + Y * Y + Z * Z) * icq * icq - 1.0, 0.0)), TAN_MAX)
-            dt = near * iw * smaps[r, 18]  # a texel's depth at the point, in s = -near / w
+            dt = near * iw * c18  # a texel's depth at the point, in s = -near / w
             # s is affine in (u, v) over the plane N . X = N . Q: its slope per texel
-            g = near * smaps[r, 18] * icq
+            g = near * c18 * icq
             gu = -NX * g
             gv = NY * g
             limit = dt * TAN_MAX
