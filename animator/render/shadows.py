@@ -99,10 +99,12 @@ def project_to_map(pos, vp, G, hw, hh, clip, vx, vy, vz, viw, vcode):
 
 
 @njit(parallel=True, **_OPTS)
-def draw_depth(starts, bins, tX, tY, tflag, tzp, trow, tmat, S, depth, owner):
+def draw_depth(starts, bins, tX, tY, tflag, tzp, trow, tmat, S, depth, owner, far):
     """The depth pass: each strip of S rows (a whole number of tiles) cleared to +inf
     (empty) and its tiles to TILE_EMPTY, then its raster triangles drawn depth-only
-    (raster.depth_strip); a strip per task."""
+    (raster.depth_strip), then each of its tiles' farthest texel into far (+inf for an
+    empty tile: visibility.py takes a point behind all of it as in shadow without the
+    filter); a strip per task, the strip still in cache for the last step."""
     size = depth.shape[0]
     side = 1 << raster.TILE_SHIFT
     for s in prange(starts.shape[0] - 1):
@@ -120,6 +122,31 @@ def draw_depth(starts, bins, tX, tY, tflag, tzp, trow, tmat, S, depth, owner):
                 owner[np.uint64(ty), np.uint64(tx)] = raster.TILE_EMPTY
         raster.depth_strip(starts[s], starts[s + 1], bins, tX, tY, tflag, tzp, trow, tmat,
                            ys0, ys1, depth.shape[1], depth, owner, nearer, nearer8)
+        _tile_far(ys0, ys1, depth, owner, far)
+
+
+@njit(inline="always")
+def _tile_far(ys0, ys1, depth, owner, far):
+    """The farthest texel of each tile in rows ys0..ys1 (whole tiles), +inf where the
+    tile is empty."""
+    size = depth.shape[0]
+    for ty in range(ys0 >> raster.TILE_SHIFT, min((ys1 + (1 << raster.TILE_SHIFT) - 1)
+                                                 >> raster.TILE_SHIFT, owner.shape[0])):
+        j0 = ty << raster.TILE_SHIFT
+        j1 = min(j0 + (1 << raster.TILE_SHIFT), size)
+        for tx in range(owner.shape[1]):
+            t = (np.uint64(ty), np.uint64(tx))
+            if owner[t] == raster.TILE_EMPTY:
+                far[t] = np.inf
+                continue
+            i0 = tx << raster.TILE_SHIFT
+            i1 = min(i0 + (1 << raster.TILE_SHIFT), depth.shape[1])
+            m = np.float32(-np.inf)
+            for j in range(j0, j1):
+                for i in range(i0, i1):
+                    d = depth[np.uint64(j), np.uint64(i)]
+                    m = d if d > m else m
+            far[t] = m
 
 
 @njit(**_OPTS)
@@ -381,7 +408,7 @@ def prepare(state: FrameState, geo: Geometry, ws: Workspace):
         view[:, 3] += m.view[:3, :3] @ eye
         table[i, MP_VIEW:MP_VIEW + 12] = view.reshape(-1)
         table[i, MP_PROJ:MP_PROJ + 8] = m.params
-        offset += m.size * m.size
+        offset += m.size * m.size + _tiles(m.size) ** 2  # its texels, its tiles' farthest
         tiles += _tiles(m.size) ** 2
     sdata = ws.get("sh_texels", (offset,), np.float32)
     owners = ws.get("sh_owners", (tiles,), np.int32)
@@ -404,8 +431,9 @@ def prepare(state: FrameState, geo: Geometry, ws: Workspace):
             faces, fmat = _caster_faces(geo, [casters[c] for c in order], objs, memo)
         o, t, n = int(table[i, MP_OFFSET]), int(table[i, MP_TILES]), _tiles(m.size)
         mcull = _cull_rows(m, geo.mats.shape[0], sides, casters, cboxes)
-        draw_map(m, geo, faces, fmat, sdata[o:o + m.size * m.size].reshape(m.size, m.size),
-                 owners[t:t + n * n].reshape(n, n), ws, mcull)
+        e = o + m.size * m.size
+        draw_map(m, geo, faces, fmat, sdata[o:e].reshape(m.size, m.size),
+                 owners[t:t + n * n].reshape(n, n), ws, mcull, sdata[e:e + n * n].reshape(n, n))
         drawn[i] = key
     memo.update(texels=(sdata.ctypes.data, owners.ctypes.data), geometry=geometry,
                 maps={i: k for i, k in drawn.items() if i < len(maps)})
@@ -592,7 +620,8 @@ def _caster_faces(geo: Geometry, casters: list[int], objs=None, memo=None):
 
 
 def draw_map(m: _Map, geo: Geometry, faces, fmat, depth: np.ndarray, owner: np.ndarray,
-             ws: Workspace, mcull: np.ndarray | None = None) -> None:
+             ws: Workspace, mcull: np.ndarray | None = None,
+             far: np.ndarray | None = None) -> None:
     """One map's depth pass: project every vertex, set up, clip and bin the casters'
     faces (raster.py: setup_depth, no shading planes; mcull: per material row, the side
     of its faces left out, _cull_rows; none by default), draw them depth-only."""
@@ -652,4 +681,6 @@ def draw_map(m: _Map, geo: Geometry, faces, fmat, depth: np.ndarray, owner: np.n
     tflag, tX, tY, tzp, trow = bufs[:5]
     with numba.parallel_chunksize(1):
         raster.fill_bins(tflag, trow, nface, ntri, S, offsets, bins)
-        draw_depth(starts, bins, tX, tY, tflag, tzp, trow, bufs[6], S, depth, owner)
+        if far is None:
+            far = np.empty(owner.shape, np.float32)
+        draw_depth(starts, bins, tX, tY, tflag, tzp, trow, bufs[6], S, depth, owner, far)

@@ -16,7 +16,10 @@ The shadow pass (shadows.py) leaves, per frame, the tables the shading reads
   the map's axis (also nearer = smaller, and as precise near the light as far from
   it: float32 keeps 24 bits of 1 / w wherever it is). An empty texel is +inf;
 - per tile of 8 x 8 texels, the one object that came nearest in it, TILE_EMPTY or
-  TILE_MIXED (raster.depth_strip), and per object whether it can shadow itself.
+  TILE_MIXED (raster.depth_strip), and per object whether it can shadow itself;
+- after each map's texels in the texel buffer, its tiles' farthest texels (+inf for an
+  empty tile; shadows.draw_depth): a point whose threshold lies beyond the farthest
+  texel of every tile under its filter's box is in shadow without the filter.
 
 `visibility_rows` finds a point's texel coordinates (u, v: texel i covers [i, i + 1])
 and its own depth s in the map, and filters: the share of the box of side 2 softness
@@ -299,6 +302,19 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
         t00 = thr + ((fi0 + 0.5) - u) * gu + ((fj0 + 0.5) - v) * gv
         acc = 0.0
         if i0 >= 0 and j0 >= 0 and i1 < size and j1 < size:  # inside: no test per texel
+            if small:
+                # behind the farthest texel of every tile under the box (the threshold's
+                # least over the box, less a margin for its rounding): in shadow
+                tmin = t00 + min((i1 - i0) * gu, 0.0) + min((j1 - j0) * gv, 0.0)
+                tmin -= 1e-9 * (abs(t00) + abs(gu) * (i1 - i0) + abs(gv) * (j1 - j0))
+                fb = off + size * size
+                ta, tb = i0 >> TILE_SHIFT, i1 >> TILE_SHIFT
+                tc, td = (j0 >> TILE_SHIFT) * nt, (j1 >> TILE_SHIFT) * nt
+                far = max(max(sdata[np.uint64(fb + tc + ta)], sdata[np.uint64(fb + tc + tb)]),
+                          max(sdata[np.uint64(fb + td + ta)], sdata[np.uint64(fb + td + tb)]))
+                if far < tmin:
+                    out[k] = np.float32(0.0)
+                    continue
             fj = fj0
             tj = t00
             for j in range(j0, j1 + 1):
