@@ -66,7 +66,7 @@ SLOT_WIDTH = 10
 BIAS_TEXELS = 0.5
 BIAS_SLOPE = 0.25
 TAN_MAX = 12.0
-GROUP = 8  # points whose tiles visibility_rows checks together
+GROUP = 16  # points whose tiles visibility_rows checks together (16: fewer checks, as many pass)
 
 
 def empty_tables() -> tuple:
@@ -130,7 +130,8 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
             g1 = min(g0 + GROUP, n)
             ulo, uhi, vlo, vhi = np.inf, -np.inf, np.inf, -np.inf
             seen = True
-            for k in range(g0, g1):
+            for kq in range(g0, g1):
+                k = np.uint64(kq)
                 out[k] = np.float32(0.0)
                 qx, qy, qz = np.float64(px[k]), np.float64(py[k]), np.float64(pz[k])
                 X = w0x * qx + w0y * qy + w0z * qz + w0w
