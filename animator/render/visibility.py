@@ -16,7 +16,10 @@ The shadow pass (shadows.py) leaves, per frame, the tables the shading reads
   the map's axis (also nearer = smaller, and as precise near the light as far from
   it: float32 keeps 24 bits of 1 / w wherever it is). An empty texel is +inf;
 - per tile of 8 x 8 texels, the one object that came nearest in it, TILE_EMPTY or
-  TILE_MIXED (raster.depth_strip), and per object whether it can shadow itself.
+  TILE_MIXED (raster.depth_strip), and per object whether it can shadow itself;
+- after each map's texels in the texel buffer, its tiles' farthest texels (+inf for an
+  empty tile; shadows.draw_depth): a point whose threshold lies beyond the farthest
+  texel of every tile under its filter's box is in shadow without the filter.
 
 `visibility_rows` finds a point's texel coordinates (u, v: texel i covers [i, i + 1])
 and its own depth s in the map, and filters: the share of the box of side 2 softness
@@ -63,7 +66,7 @@ SLOT_WIDTH = 10
 BIAS_TEXELS = 0.5
 BIAS_SLOPE = 0.25
 TAN_MAX = 12.0
-GROUP = 8  # points whose tiles visibility_rows checks together
+GROUP = 16  # points whose tiles visibility_rows checks together (16: fewer checks, as many pass)
 
 
 def empty_tables() -> tuple:
@@ -119,22 +122,27 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
         nt = (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT
         tbase = np.int64(smaps[r, MP_TILES])
         near = smaps[r, 16]
+        w0x, w0y, w0z, w0w = smaps[r, 3], smaps[r, 4], smaps[r, 5], smaps[r, 6]
+        w1x, w1y, w1z, w1w = smaps[r, 7], smaps[r, 8], smaps[r, 9], smaps[r, 10]
+        w2x, w2y, w2z, w2w = smaps[r, 11], smaps[r, 12], smaps[r, 13], smaps[r, 14]
+        d15, d16, d17, d18 = smaps[r, 15], smaps[r, 16], smaps[r, 17], smaps[r, 18]
         for g0 in range(0, n, GROUP):
             g1 = min(g0 + GROUP, n)
             ulo, uhi, vlo, vhi = np.inf, -np.inf, np.inf, -np.inf
             seen = True
-            for k in range(g0, g1):
+            for kq in range(g0, g1):
+                k = np.uint64(kq)
                 out[k] = np.float32(0.0)
                 qx, qy, qz = np.float64(px[k]), np.float64(py[k]), np.float64(pz[k])
-                X = smaps[r, 3] * qx + smaps[r, 4] * qy + smaps[r, 5] * qz + smaps[r, 6]
-                Y = smaps[r, 7] * qx + smaps[r, 8] * qy + smaps[r, 9] * qz + smaps[r, 10]
+                X = w0x * qx + w0y * qy + w0z * qz + w0w
+                Y = w1x * qx + w1y * qy + w1z * qz + w1w
                 if ortho:
-                    u = (X - smaps[r, 15]) * smaps[r, 16]
-                    v = (smaps[r, 17] - Y) * smaps[r, 18]
+                    u = (X - d15) * d16
+                    v = (d17 - Y) * d18
                 else:
-                    Z = smaps[r, 11] * qx + smaps[r, 12] * qy + smaps[r, 13] * qz + smaps[r, 14]
+                    Z = w2x * qx + w2y * qy + w2z * qz + w2w
                     seen &= -Z > near
-                    kw = smaps[r, 17] / max(-Z, near)
+                    kw = d17 / max(-Z, near)
                     u = (X * kw + 1.0) * 0.5 * size
                     v = (1.0 - Y * kw) * 0.5 * size
                 ulo, uhi = min(ulo, u), max(uhi, u)
@@ -155,6 +163,16 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
             if alone:
                 for k in range(g0, g1):
                     out[k] = np.float32(2.0)
+    # the map's constants, read into locals for the row in use (one row but for a cube:
+    # read again only where a point's face differs from the last point's)
+    cur = np.int64(-1)
+    v0x = v0y = v0z = v0w = v1x = v1y = v1z = v1w = v2x = v2y = v2z = v2w = 0.0
+    c15 = c16 = c17 = c18 = c19 = c20 = c21 = c22 = 0.0
+    size = np.int64(0)
+    off = np.int64(0)
+    nt = np.int64(0)
+    tbase = np.int64(0)
+    ortho = False
     for k in range(n):
         if not cube and out[k] == np.float32(2.0):
             out[k] = np.float32(1.0)
@@ -174,33 +192,40 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
                 row += 2 if ly > 0.0 else 3
             else:
                 row += 4 if lz > 0.0 else 5
-        r = np.uint64(row)
-        X = smaps[r, 3] * qx + smaps[r, 4] * qy + smaps[r, 5] * qz + smaps[r, 6]
-        Y = smaps[r, 7] * qx + smaps[r, 8] * qy + smaps[r, 9] * qz + smaps[r, 10]
-        Z = smaps[r, 11] * qx + smaps[r, 12] * qy + smaps[r, 13] * qz + smaps[r, 14]
-        size = np.int64(smaps[r, MP_SIZE])
-        off = np.int64(smaps[r, MP_OFFSET])
-        ortho = smaps[r, MP_ORTHO] != 0.0
+        if row != cur:
+            cur = row
+            r = np.uint64(row)
+            v0x, v0y, v0z, v0w = smaps[r, 3], smaps[r, 4], smaps[r, 5], smaps[r, 6]
+            v1x, v1y, v1z, v1w = smaps[r, 7], smaps[r, 8], smaps[r, 9], smaps[r, 10]
+            v2x, v2y, v2z, v2w = smaps[r, 11], smaps[r, 12], smaps[r, 13], smaps[r, 14]
+            c15, c16, c17, c18 = smaps[r, 15], smaps[r, 16], smaps[r, 17], smaps[r, 18]
+            c19, c20, c21, c22 = smaps[r, 19], smaps[r, 20], smaps[r, 21], smaps[r, 22]
+            size = np.int64(smaps[r, MP_SIZE])
+            off = np.int64(smaps[r, MP_OFFSET])
+            ortho = smaps[r, MP_ORTHO] != 0.0
+            nt = (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT
+            tbase = np.int64(smaps[r, MP_TILES])
+        X = v0x * qx + v0y * qy + v0z * qz + v0w
+        Y = v1x * qx + v1y * qy + v1z * qz + v1w
+        Z = v2x * qx + v2y * qy + v2z * qz + v2w
         iw = 1.0
         if ortho:
-            u = (X - smaps[r, 15]) * smaps[r, 16]
-            v = (smaps[r, 17] - Y) * smaps[r, 18]
+            u = (X - c15) * c16
+            v = (c17 - Y) * c18
         else:
-            if not -Z > smaps[r, 16]:  # at or behind the near plane: nothing casts there
+            if not -Z > c16:  # at or behind the near plane: nothing casts there
                 continue
             iw = -1.0 / Z
-            kw = smaps[r, 17] * iw
+            kw = c17 * iw
             u = (X * kw + 1.0) * 0.5 * size
             v = (1.0 - Y * kw) * 0.5 * size
         # the tiles under the filter's box: drawn by nobody, or by the point's own object
         # (which cannot shadow itself): lit
-        nt = (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT
         # (truncation is the floor above 0, and below it the tile is clamped to 0 anyway)
         tx0 = min(max(np.int64(u - rad) >> TILE_SHIFT, 0), nt - 1)
         tx1 = min(max(np.int64(u + rad) >> TILE_SHIFT, 0), nt - 1)
         ty0 = min(max(np.int64(v - rad) >> TILE_SHIFT, 0), nt - 1)
         ty1 = min(max(np.int64(v + rad) >> TILE_SHIFT, 0), nt - 1)
-        tbase = np.int64(smaps[r, MP_TILES])
         if small:  # at most 2 x 2 tiles: the four corners' (no loop, no branch)
             a0 = owners[np.uint64(tbase + ty0 * nt + tx0)]
             a1 = owners[np.uint64(tbase + ty0 * nt + tx1)]
@@ -216,9 +241,9 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
                     alone &= (who == TILE_EMPTY) | (who == me)
         if alone:
             continue
-        NX = smaps[r, 3] * mx + smaps[r, 4] * my + smaps[r, 5] * mz
-        NY = smaps[r, 7] * mx + smaps[r, 8] * my + smaps[r, 9] * mz
-        NZ = smaps[r, 11] * mx + smaps[r, 12] * my + smaps[r, 13] * mz
+        NX = v0x * mx + v0y * my + v0z * mz
+        NY = v1x * mx + v1y * my + v1z * mz
+        NZ = v2x * mx + v2y * my + v2z * mz
         if ortho:
             # the light travels along -Z: N's Z is cos theta; the plane's depth per unit
             # of X and Y is (NX, NY) / NZ, of length tan theta (at most TAN_MAX)
@@ -233,22 +258,22 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
                 gx *= f
                 gy *= f
                 tan = TAN_MAX
-            dt = smaps[r, 21]  # a texel's depth, in s
-            thr = smaps[r, 19] * (-Z) + smaps[r, 20] - dt * (BIAS_TEXELS + slope * tan)
+            dt = c21  # a texel's depth, in s
+            thr = c19 * (-Z) + c20 - dt * (BIAS_TEXELS + slope * tan)
             gu = gx * dt
-            gv = -gy * smaps[r, 22]
+            gv = -gy * c22
         else:
             # perspective: the light at the view's origin, looking down -Z
             cq = NX * X + NY * Y + NZ * Z  # N . Q, < 0 where the face turns to the light
-            near = smaps[r, 16]
+            near = c16
             if not cq < 0.0:
                 continue
             icq = 1.0 / cq
             # tan theta, from cos theta = -N.Q / |Q|
             tan = min(np.sqrt(max((X * X + Y * Y + Z * Z) * icq * icq - 1.0, 0.0)), TAN_MAX)
-            dt = near * iw * smaps[r, 18]  # a texel's depth at the point, in s = -near / w
+            dt = near * iw * c18  # a texel's depth at the point, in s = -near / w
             # s is affine in (u, v) over the plane N . X = N . Q: its slope per texel
-            g = near * smaps[r, 18] * icq
+            g = near * c18 * icq
             gu = -NX * g
             gv = NY * g
             limit = dt * TAN_MAX
@@ -278,6 +303,19 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
         t00 = thr + ((fi0 + 0.5) - u) * gu + ((fj0 + 0.5) - v) * gv
         acc = 0.0
         if i0 >= 0 and j0 >= 0 and i1 < size and j1 < size:  # inside: no test per texel
+            if small:
+                # behind the farthest texel of every tile under the box (the threshold's
+                # least over the box, less a margin for its rounding): in shadow
+                tmin = t00 + min((i1 - i0) * gu, 0.0) + min((j1 - j0) * gv, 0.0)
+                tmin -= 1e-9 * (abs(t00) + abs(gu) * (i1 - i0) + abs(gv) * (j1 - j0))
+                fb = off + size * size
+                ta, tb = i0 >> TILE_SHIFT, i1 >> TILE_SHIFT
+                tc, td = (j0 >> TILE_SHIFT) * nt, (j1 >> TILE_SHIFT) * nt
+                far = max(max(sdata[np.uint64(fb + tc + ta)], sdata[np.uint64(fb + tc + tb)]),
+                          max(sdata[np.uint64(fb + td + ta)], sdata[np.uint64(fb + td + tb)]))
+                if far < tmin:
+                    out[k] = np.float32(0.0)
+                    continue
             fj = fj0
             tj = t00
             for j in range(j0, j1 + 1):
