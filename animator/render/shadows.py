@@ -460,27 +460,35 @@ def _same_signature(a, b) -> bool:
         x[0] == y[0] and x[1] is y[1] and x[2] is y[2] and x[3] == y[3] for x, y in zip(a, b))
 
 
-# id(vertex array) -> (a weak reference to it, its faces, the answer); an entry goes
-# when its array does (numpy arrays cannot be keys of a WeakKeyDictionary)
+# id(vertex array) -> (a weak reference to it, its faces, the answer), one table per
+# question; an entry goes when its array does (numpy arrays cannot be keys of a
+# WeakKeyDictionary)
 _self_safe_memo: dict[int, tuple] = {}
+_closed_memo: dict[int, tuple] = {}
+
+
+def _per_vertex_array(memo: dict[int, tuple], obj, answer):
+    """answer(vertices, faces) for obj's mesh (float64 (V, 3), int64 (F, 3)), worked out
+    once per vertex array and kept in `memo` while that array and its faces live."""
+    v = obj.vertices
+    known = memo.get(id(v))
+    if known is not None and known[0]() is v and known[1] is obj.faces:
+        return known[2]
+    result = answer(np.asarray(v, dtype=np.float64),
+                    np.asarray(obj.faces, dtype=np.int64).reshape(-1, 3))
+    try:
+        memo[id(v)] = (weakref.ref(v), obj.faces, result)
+        weakref.finalize(v, memo.pop, id(v), None)
+    except TypeError:  # not weakly referable: worked out again next time
+        pass
+    return result
 
 
 def _self_safe(obj) -> bool:
     """Whether an object cannot shadow itself, whatever its transform: a flat mesh (all
     its faces in one plane), or a closed convex one (its volume that of its convex
     hull). Worked out once per vertex array."""
-    v = obj.vertices
-    known = _self_safe_memo.get(id(v))
-    if known is not None and known[0]() is v and known[1] is obj.faces:
-        return known[2]
-    safe = _convex_or_flat(np.asarray(v, dtype=np.float64),
-                           np.asarray(obj.faces, dtype=np.int64).reshape(-1, 3))
-    try:
-        _self_safe_memo[id(v)] = (weakref.ref(v), obj.faces, safe)
-        weakref.finalize(v, _self_safe_memo.pop, id(v), None)
-    except TypeError:  # not weakly referable: worked out again next time
-        pass
-    return safe
+    return _per_vertex_array(_self_safe_memo, obj, _convex_or_flat)
 
 
 def _convex_or_flat(v: np.ndarray, f: np.ndarray) -> bool:
@@ -509,27 +517,12 @@ def _convex_or_flat(v: np.ndarray, f: np.ndarray) -> bool:
     return abs(hull - volume) <= 1e-6 * hull
 
 
-# id(vertex array) -> (a weak reference to it, its faces, the answer), as _self_safe_memo
-_closed_memo: dict[int, tuple] = {}
-
-
 def _closed_side(obj) -> int:
     """Which side of a closed mesh faces out: 1 its front faces' (counter-clockwise
     seen from outside), -1 its back faces', 0 when it is not a closed, consistently
     wound surface (every directed edge once, and its reverse once). Worked out once per
     vertex array. (gather already turns the faces of a mirrored object around.)"""
-    v = obj.vertices
-    known = _closed_memo.get(id(v))
-    if known is not None and known[0]() is v and known[1] is obj.faces:
-        return known[2]
-    side = _closed_orientation(np.asarray(v, dtype=np.float64),
-                               np.asarray(obj.faces, dtype=np.int64).reshape(-1, 3))
-    try:
-        _closed_memo[id(v)] = (weakref.ref(v), obj.faces, side)
-        weakref.finalize(v, _closed_memo.pop, id(v), None)
-    except TypeError:  # not weakly referable: worked out again next time
-        pass
-    return side
+    return _per_vertex_array(_closed_memo, obj, _closed_orientation)
 
 
 def _closed_orientation(v: np.ndarray, f: np.ndarray) -> int:
@@ -620,11 +613,11 @@ def _caster_faces(geo: Geometry, casters: list[int], objs=None, memo=None):
 
 
 def draw_map(m: _Map, geo: Geometry, faces, fmat, depth: np.ndarray, owner: np.ndarray,
-             ws: Workspace, mcull: np.ndarray | None = None,
-             far: np.ndarray | None = None) -> None:
+             ws: Workspace, mcull: np.ndarray, far: np.ndarray) -> None:
     """One map's depth pass: project every vertex, set up, clip and bin the casters'
     faces (raster.py: setup_depth, no shading planes; mcull: per material row, the side
-    of its faces left out, _cull_rows; none by default), draw them depth-only."""
+    of its faces left out, _cull_rows), draw them depth-only, and each tile's farthest
+    texel into far (draw_depth)."""
     nv = geo.pos.shape[0]
     size = m.size
     G = raster.guard_band(size, size)
@@ -658,12 +651,9 @@ def draw_map(m: _Map, geo: Geometry, faces, fmat, depth: np.ndarray, owner: np.n
 
     counts = ws.get("sh_counts", (FACE_TASKS_PER_THREAD * nthreads + 1, nstrips), np.int64)
     bufs = buffers(nface)
-    if mcull is None:
-        mcull = np.zeros(nmat, np.int64)
-    tflag, tX, tY, tzp, trow = bufs[:5]
     with numba.parallel_chunksize(1):
-        raster.setup_depth(faces, fmat, mcull, vx, vy, vz, vcode, size, S, tflag, tX, tY,
-                           tzp, trow, bufs[6], counts)
+        raster.setup_depth(faces, fmat, mcull, vx, vy, vz, vcode, size, S, *bufs[:5], bufs[6],
+                           counts)
     todo = np.flatnonzero(bufs[0] == raster.NEEDS_CLIP)
     npieces = 0
     if todo.size:
@@ -681,6 +671,4 @@ def draw_map(m: _Map, geo: Geometry, faces, fmat, depth: np.ndarray, owner: np.n
     tflag, tX, tY, tzp, trow = bufs[:5]
     with numba.parallel_chunksize(1):
         raster.fill_bins(tflag, trow, nface, ntri, S, offsets, bins)
-        if far is None:
-            far = np.empty(owner.shape, np.float32)
         draw_depth(starts, bins, tX, tY, tflag, tzp, trow, bufs[6], S, depth, owner, far)
