@@ -103,6 +103,11 @@ M_TEXTURE, M_TEX_OFFSET, M_TEX_REPEAT = (_M["texture"], _M["texture_offset"],
 MAX_EXPONENT = 256  # a whole shininess up to this is raised by repeated squaring
 
 _OPTS = dict(cache=True, error_model="numpy")
+# The helpers below are compiled as functions of their own, not inlined by numba
+# (inline="always" copies a helper's code into each caller before typing it, which made
+# shade_row the slowest kernel of the first run to compile); LLVM still inlines the
+# small ones where they are called. Called per chunk of pixels from the strip pass they
+# take borrowed arrays (borrowed.py): no reference counts from two threads at once.
 
 # Lighting runs in float32 over CHUNK points at a time (pixels of a row, vertices,
 # faces), light by light, in per-thread scratch rows (_light_sums):
@@ -122,7 +127,7 @@ _F1 = np.float32(1.0)
 _F2 = np.float32(2.0)
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _eye_rows(n, fs, back, ortho):
     """V, the unit vector toward the eye, of the n points in the scratch rows fs (which
     hold P - eye), in float32: `back` (the reverse view direction) if ortho or P is the
@@ -140,7 +145,7 @@ def _eye_rows(n, fs, back, ortho):
         fs[_VZ, k] = bz if ortho or not far else vz * inv
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _vertex_rows(n, v0, pos, nrm, eye, back, ortho, fs):
     """P - eye, N and V of vertices v0 .. v0 + n - 1 into the scratch rows fs."""
     for k in range(n):
@@ -154,7 +159,7 @@ def _vertex_rows(n, v0, pos, nrm, eye, back, ortho, fs):
     _eye_rows(n, fs, back, ortho)
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _flip_normals(n, fs):
     for k in range(n):
         fs[_NX, k] = -fs[_NX, k]
@@ -162,7 +167,7 @@ def _flip_normals(n, fs):
         fs[_NZ, k] = -fs[_NZ, k]
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _vertex_chunk(c, pos, nrm, mat, ambient, eye, back, ortho, lights, out_front, out_back,
                   both, fs, sh):
     """Gouraud colors of vertices c CHUNK .. (c + 1) CHUNK - 1, lit together in the
@@ -178,7 +183,7 @@ def _vertex_chunk(c, pos, nrm, mat, ambient, eye, back, ortho, lights, out_front
         _vertex_out(n, v0, fs, out_back)
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _colors(n, fs, mat, ambient, lights, eye, sh):
     """I (Phong's specular) of the n points in the scratch rows fs (positions relative
     to the eye) for material row `mat` (a row of the material table), left in
@@ -194,7 +199,7 @@ def _colors(n, fs, mat, ambient, lights, eye, sh):
         fs[_DB, k] = _lit(cb, amb, ia, fs[_DB, k], ks32, fs[_SB, k], eb)
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _share(n, fs, mat, ambient, lights, eye, sh, sel):
     """Unclamped parts of I of the n points in the scratch rows fs, into _DR.._DB: with
     sel UNSHADOWED what no shadow darkens, color kd (ambient + (1 - ambient) D) + ks S
@@ -218,7 +223,7 @@ def _share(n, fs, mat, ambient, lights, eye, sh, sel):
             fs[_DB, k] = cb * ia * fs[_DB, k] + ks * fs[_SB, k]
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _split_out(n, v0, fs, mat, ambient, lights, eye, sh, out, ext, xfirst):
     """A shadow receiver's gouraud colors, split: each shadowed light's share into
     ext[:, xfirst + 3 s + channel] (s its shadow slot), the rest into out."""
@@ -253,7 +258,7 @@ def vertex_colors_split(pos, nrm, mat, ambient, eye, back, ortho, lights, out_fr
             _split_out(n, v0, f, mat, ambient, lights, eye, sh, out_back, ext_back, xfirst)
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _vertex_out(n, v0, fs, out):
     for k in range(n):
         i = np.uint64(v0 + k)
@@ -284,13 +289,13 @@ def vertex_colors_serial(pos, nrm, mat, ambient, eye, back, ortho, lights, out_f
                       out_back, both, fs[0], sh)
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _corners(f, faces):
     """The vertex indices of face f, unsigned (no wraparound test where they index)."""
     return np.uint64(faces[f, 0]), np.uint64(faces[f, 1]), np.uint64(faces[f, 2])
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def face_cross(f, faces, pos):
     """(P1 - P0) x (P2 - P0) of face f: its outward normal (counter-clockwise winding)
     times twice its area, unnormalised."""
@@ -307,12 +312,12 @@ def face_cross(f, faces, pos):
     return nx, ny, nz
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _drawn(flag):
     return flag == FRONT or flag == BACK
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, back,
                 ortho, lights, tpl, fs, sel, sh, mextra):
     """Flat colors of the raster triangles drawn among c CHUNK .. (c + 1) CHUNK - 1,
@@ -432,7 +437,7 @@ def _fallback_normal(r, tflag, tsrc, faces, pos, back):
     return nx * inv, ny * inv, nz * inv
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _point_light(px, py, pz, qx, qy, qz, rng, nx, ny, nz):
     """A point light at (qx, qy, qz) of range rng seen from the pixel at (px, py, pz)
     with unit normal N: the unit direction L from the light, N.L, whether it lights
@@ -450,7 +455,7 @@ def _point_light(px, py, pz, qx, qy, qz, rng, nx, ny, nz):
     return lx, ly, lz, nx * lx + ny * ly + nz * lz, ok, _F1 / (_F1 + q * q)
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _blinn_base(nx, ny, nz, vx, vy, vz, lx, ly, lz):
     """Blinn's specular base N.H, H the unit half vector of V and -L (0 if they
     cancel)."""
@@ -462,7 +467,7 @@ def _blinn_base(nx, ny, nz, vx, vy, vz, lx, ly, lz):
     return c if hn > _F0 else _F0
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _phong_base(nx, ny, nz, vx, vy, vz, lx, ly, lz, ndl):
     """Phong's specular base R.V, R the light's travel direction L mirrored in N."""
     return (lx - _F2 * ndl * nx) * vx + (ly - _F2 * ndl * ny) * vy + (lz - _F2 * ndl * nz) * vz
@@ -537,7 +542,7 @@ ALL_SHADOWED = -2  # every light, a shadowed one's terms times its visibility
 UNSHADOWED = -3  # the lights without shadows only
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh, me, shon):
     """The light sums of n points, light by light, over the float32 scratch rows fs
     (CHUNK wide): from unit normals N (_NX.._NZ), unit V (_VX.._VZ) and, for point
@@ -692,7 +697,7 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh, me, shon):
             fs[_SB, k] = _F0
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _lit_terms(r, g, b, kd, ks, ambient):
     """The float32 constants of a material's I (color r, g, b): color * kd per channel,
     ks, ambient and 1 - ambient (for _lit). Scalars, not the color row: a view made per
@@ -701,20 +706,20 @@ def _lit_terms(r, g, b, kd, ks, ambient):
             np.float32(ambient), np.float32(1.0 - ambient))
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _emission_terms(r, g, b):
     """The material's emission times its strength (the table's column), float32."""
     return np.float32(r), np.float32(g), np.float32(b)
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _lit(c, amb, ia, d, ks, s, em):
     """One channel of I: color * kd (c) lit by diffuse sum d and specular sum s, plus
     the emission em, clamped to [0, 1]."""
     return min(max(c * (amb + ia * d) + ks * s + em, _F0), _F1)
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _pixel_point(unproj, fx, fy, z, eye):
     """The world point of pixel (fx, fy) at depth z_ndc, relative to the eye."""
     hx = unproj[0, 0] + unproj[1, 0] * fx + unproj[2, 0] * fy + unproj[3, 0] * z
@@ -725,14 +730,14 @@ def _pixel_point(unproj, fx, fy, z, eye):
     return hx * iw - eye[0], hy * iw - eye[1], hz * iw - eye[2]
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _plane_at(tpl, r, slot, fy, px):
     """Shading plane `slot` of raster triangle r at pixel (px, fy), as the rasterizer
     would have computed it: (C + B py) + A px."""
     return (tpl[r, slot] + tpl[r, slot + 2] * fy) + tpl[r, slot + 1] * px
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _texels(n, x0, fy, idrow, tpl, mats, code, tx, txon, fs):
     """The texels of material row `code`'s texture at pixels x0 .. x0 + n - 1 of the
     row (each from its raster triangle's UV planes, sampling.texel_run) into the
@@ -744,7 +749,7 @@ def _texels(n, x0, fy, idrow, tpl, mats, code, tx, txon, fs):
               fs[_TR:_TB + 1])
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, txon, fs, outr, outg, outb):
     """Pixels x .. x1 - 1 of the row (one run of a textured flat or gouraud material)
     times their texels."""
@@ -990,7 +995,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
         x = x1
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _level(v, srgb, lut, thresholds):
     """output.encode without its branches: the value is clamped to [0, 1] first (NaN
     to 0: max(0, NaN) is 0), then looked up (an unsigned index: no wraparound test).
@@ -1033,7 +1038,7 @@ def encode_row(out, oy, xlo, xhi, src, scale, srgb, printer, lut, thresholds, bg
         dst[3 * k + 2] = _level(bl[k] * scale, srgb, lut, thresholds) ^ flip
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _dithered(v, d, srgb, etab):
     """The 8-bit level of linear v with the dither offset d (|d| < 1/2) added before
     rounding: floor(e + 1/2 + d), e = 255 v (linear) or 255 srgb(v), read from etab

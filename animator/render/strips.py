@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import get_thread_id, njit, prange
 
+from animator.render.borrowed import borrow
 from animator.render.lines import line_strip
 from animator.render.raster import raster_strip
 from animator.render.shading import (_dithered, _level, encode_row, encode_row_alpha,
@@ -292,15 +293,21 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
     # say, holds up one strip, not a share of the frame fixed in advance
     for s in prange(nstrips):
         t = get_thread_id()
-        tri = (starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mplanes, mextra)
-        lin = (lstarts, lbins, seg, ecol)
-        scene = (faces, pos, bg, linecol, mats,
-                 (ortho, back, dray, unproj, ambient, has_point, eye), lights,
-                 (smaps, sdata, slots, soft, tnrm, owners, mself), (tex, ttab, tlev),
-                 (shon, txon))
-        encoding = (srgb, printer, lut, thresholds, dither, etab, dpat, lframe, lmode, bgl)
-        buf = (zbuf[t], ibuf[t], cbuf[t], abuf[t], ebuf[t], rowbuf[t], acc[t], fs[t])
+        # (each array borrowed: the helpers called per chunk of pixels count no
+        # references, borrowed.py)
+        b = borrow
+        tri = (b(starts), b(bins), b(tX), b(tY), b(tflag), b(tzp), b(trow), b(tpl), b(tmat),
+               b(tsrc), b(mcode), b(mplanes), b(mextra))
+        lin = (b(lstarts), b(lbins), b(seg), b(ecol))
+        scene = (b(faces), b(pos), b(bg), b(linecol), b(mats),
+                 (ortho, b(back), b(dray), b(unproj), ambient, has_point, b(eye)), b(lights),
+                 (b(smaps), b(sdata), b(slots), b(soft), b(tnrm), b(owners), b(mself)),
+                 (b(tex), b(ttab), b(tlev)), (shon, txon))
+        encoding = (srgb, printer, b(lut), b(thresholds), dither, b(etab), b(dpat), b(lframe),
+                    lmode, b(bgl))
+        buf = (b(zbuf[t]), b(ibuf[t]), b(cbuf[t]), b(abuf[t]), b(ebuf[t]), b(rowbuf[t]),
+               b(acc[t]), b(fs[t]))
         # (np.int64: the loop index is int64 where numba types the loop and uint64 in
         # the parallel body it makes of it; one type compiles strip_pass once, not twice)
-        strip_pass(np.int64(s), aa, S, tri, lin, scene, encoding, bgq, buf, out, export,
-                   depth_full, ids_full, upto)
+        strip_pass(np.int64(s), aa, S, tri, lin, scene, encoding, b(bgq), buf, b(out), export,
+                   b(depth_full), b(ids_full), upto)

@@ -1,0 +1,38 @@
+"""Arrays the strip kernels use without touching their reference counts.
+
+Every array a numba function takes is counted: one atomic increment on entry and a
+decrement on exit, on the array's shared memory record, unless LLVM proves the pair
+useless. The strip pass calls helpers per chunk of pixels (the light sums, the shadow
+lookup, the texture sampler); from two threads at once those atomics bounce the same
+cache lines between the cores, and a helper compiled as a function of its own (not
+inlined, which costs the first run's compile far less) paid for it with up to 40 % of
+a shadowed frame. borrow(a) is the same array with no memory record (the record a
+numba carray has): counting it is a null test. The arrays stay alive because the
+kernel that borrows them holds them (its arguments) until the pass is over.
+"""
+from __future__ import annotations
+
+from llvmlite import ir
+from numba.core import cgutils, types
+from numba.extending import intrinsic
+
+
+@intrinsic
+def borrow(typingctx, array):
+    """array, its memory record and parent object null: not reference counted (valid
+    while the caller holds `array`). A number or boolean is returned as it is."""
+    if isinstance(array, (types.Number, types.Boolean)):
+        return array(array), lambda context, builder, signature, args: args[0]
+    if not isinstance(array, types.Array):
+        return None
+
+    def codegen(context, builder, signature, args):
+        src = context.make_array(signature.args[0])(context, builder, args[0])
+        out = context.make_array(signature.return_type)(context, builder)
+        for field in ("nitems", "itemsize", "data", "shape", "strides"):
+            setattr(out, field, getattr(src, field))
+        out.meminfo = cgutils.get_null_value(out.meminfo.type)
+        out.parent = cgutils.get_null_value(out.parent.type)
+        return out._getvalue()
+
+    return array(array), codegen
