@@ -1,0 +1,110 @@
+"""Benchmark: two source trees' frame times, measured in alternation.
+
+On a shared machine the same frame can take 1.7 times longer a minute later, so two
+benchmark runs one after the other compare the machine's moods, not the code. This
+starts one Python per tree (each importing its own `animator`, with its own kernel
+cache), warms both, then asks them in turn for a few frames of a scene, A B B A A B ...,
+round after round: both see the same machine within a fraction of a second. It prints
+each tree's median frame time and the median of the per-round ratios B / A with its
+spread (the middle half of the rounds).
+
+    python benchmarks/ab.py TREE_A TREE_B [--scene sphere --scene dense] [--rounds 30]
+
+Scenes: those of benchmarks/frame_scenes.py (build_scenes), plus `dense-floor`,
+`crowd-spot` (shadows on; `-plain` for the same without), `textured`, `dense-flat` and
+`dense-gouraud`.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+#: The worker: builds the scenes with its own tree's code, then answers
+#: "scene frames" lines with the frames' times (seconds, JSON).
+_WORKER = r"""
+import json, sys, time
+sys.path.insert(0, "benchmarks")
+import frame_scenes as fs
+from animator.render import render
+scenes = dict(fs.build_scenes())
+for name, state in fs.shadow_scenes(True).items():
+    scenes[name] = state
+for name, state in fs.shadow_scenes(False).items():
+    scenes[name + "-plain"] = state
+scenes["textured"] = fs.textured_sphere_frame()
+for model in ("flat", "gouraud"):
+    scenes["dense-" + model] = fs.sphere_frame(6, shading=model)
+wanted = sys.argv[1].split(",")
+for name in wanted:
+    render(scenes[name])  # compile or load the kernels, size the buffers
+    render(scenes[name])
+print("ready", flush=True)
+for line in sys.stdin:
+    name, count = line.split()
+    times = []
+    for _ in range(int(count)):
+        t = time.perf_counter()
+        render(scenes[name])
+        times.append(time.perf_counter() - t)
+    print(json.dumps(times), flush=True)
+"""
+
+
+def _start(tree: Path, scenes: list[str]) -> subprocess.Popen:
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    proc = subprocess.Popen([sys.executable, "-c", _WORKER, ",".join(scenes)], cwd=tree,
+                            env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            text=True)
+    return proc
+
+
+def _ask(proc: subprocess.Popen, scene: str, frames: int) -> list[float]:
+    proc.stdin.write(f"{scene} {frames}\n")
+    proc.stdin.flush()
+    return json.loads(proc.stdout.readline())
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("a", type=Path)
+    parser.add_argument("b", type=Path)
+    parser.add_argument("--scene", action="append", help="default: sphere, dense, crowd")
+    parser.add_argument("--rounds", type=int, default=30)
+    parser.add_argument("--frames", type=int, default=5, help="frames per turn")
+    args = parser.parse_args(argv)
+    scenes = args.scene or ["sphere", "dense", "crowd"]
+    procs = [_start(args.a.resolve(), scenes), _start(args.b.resolve(), scenes)]
+    for proc in procs:  # warm-ups one after the other: a cold cache compiles
+        if proc.stdout.readline().strip() != "ready":
+            print("a worker failed to start", file=sys.stderr)
+            return 1
+    print(f"A = {args.a}, B = {args.b}; {args.rounds} rounds of {args.frames} frames "
+          f"each, in turn (the median frame of each turn)")
+    print(f"{'scene':14s}{'A ms':>9s}{'B ms':>9s}{'B / A':>8s}  middle half of B / A")
+    for scene in scenes:
+        per = ([], [])
+        ratios = []
+        for r in range(args.rounds):
+            order = (0, 1) if r % 2 == 0 else (1, 0)
+            got = {}
+            for i in order:
+                got[i] = statistics.median(_ask(procs[i], scene, args.frames))
+                per[i].append(got[i])
+            ratios.append(got[1] / got[0])
+        q = statistics.quantiles(ratios, n=4)
+        print(f"{scene:14s}{1e3 * statistics.median(per[0]):9.2f}"
+              f"{1e3 * statistics.median(per[1]):9.2f}{statistics.median(ratios):8.3f}"
+              f"  {q[0]:.3f} .. {q[2]:.3f}")
+    for proc in procs:
+        proc.stdin.close()
+        proc.wait()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
