@@ -9,6 +9,9 @@ each tree's median frame time and the median of the per-round ratios B / A with 
 spread (the middle half of the rounds).
 
     python benchmarks/ab.py TREE_A TREE_B [--scene sphere --scene dense] [--rounds 30]
+        [--python-b OTHER_VENV/bin/python] [--env-b GOMP_SPINCOUNT=0]
+
+(the same tree twice with --env-b or --python-b compares settings or environments)
 
 Scenes: those of benchmarks/frame_scenes.py (build_scenes), plus `dense-floor`,
 `crowd-spot` (shadows on; `-plain` for the same without), `textured`, `dense-flat` and
@@ -55,9 +58,10 @@ for line in sys.stdin:
 """
 
 
-def _start(tree: Path, scenes: list[str]) -> subprocess.Popen:
+def _start(tree: Path, scenes: list[str], python: str, extra: list[str]) -> subprocess.Popen:
     env = dict(os.environ, PYTHONPATH=str(tree))
-    proc = subprocess.Popen([sys.executable, "-c", _WORKER, ",".join(scenes)], cwd=tree,
+    env.update(item.split("=", 1) for item in extra)
+    proc = subprocess.Popen([python, "-c", _WORKER, ",".join(scenes)], cwd=tree,
                             env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                             text=True)
     return proc
@@ -76,9 +80,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scene", action="append", help="default: sphere, dense, crowd")
     parser.add_argument("--rounds", type=int, default=30)
     parser.add_argument("--frames", type=int, default=5, help="frames per turn")
+    parser.add_argument("--python-b", default=sys.executable,
+                        help="B's interpreter (another environment), default this one")
+    parser.add_argument("--env-b", action="append", default=[], metavar="NAME=VALUE",
+                        help="a variable set for B only (a thread setting, say)")
     args = parser.parse_args(argv)
     scenes = args.scene or ["sphere", "dense", "crowd"]
-    procs = [_start(args.a.resolve(), scenes), _start(args.b.resolve(), scenes)]
+    procs = [_start(args.a.resolve(), scenes, sys.executable, []),
+             _start(args.b.resolve(), scenes, args.python_b, args.env_b)]
     for proc in procs:  # warm-ups one after the other: a cold cache compiles
         if proc.stdout.readline().strip() != "ready":
             print("a worker failed to start", file=sys.stderr)
