@@ -19,10 +19,16 @@ NUMBA_THREADING_LAYER in the environment wins over all of this.
 Threads: numba uses every core (NUMBA_NUM_THREADS, or numba.set_num_threads); numpy's
 BLAS (OpenBLAS / MKL) is held to one thread, so its pool never competes with the
 kernels on a small machine (the renderer makes only tiny BLAS calls). Variables already
-set in the environment are left alone. GNU OpenMP's wait policy is left at its default
-(workers spin a while after a parallel region, GOMP_SPINCOUNT): measured on the 2-core
-machine, rendering a 10 s video beside ffmpeg took 5.8-6.1 s with the default and
-7.3-8.5 s with GOMP_SPINCOUNT=0 (workers asleep at once, woken for every kernel).
+set in the environment are left alone.
+
+GNU OpenMP's workers sleep as soon as a parallel region ends (GOMP_SPINCOUNT=0, set by
+choose() for the omp layer unless the environment sets it). By default they spin for a
+while, and the strip pass, which runs on Python threads after the frame's parallel
+kernels (render/tasks.py), then shares the cores with a spinning worker: a sphere frame
+took 1.8 times as long. With the workers asleep the frame times match or beat the
+parallel-loop strip pass under the default spin (benchmarks/ab.py, 2 cores: sphere
+0.92, dense 1.11, crowd 0.84, dense + floor with shadows 0.87), and the 10 s dense
+storyboard renders in 8.7 s against 9.2 s (medians of three, alternating).
 """
 from __future__ import annotations
 
@@ -78,6 +84,8 @@ def choose() -> str:
     else:
         _chosen = "workqueue"
     numba.config.THREADING_LAYER = _chosen
+    if _chosen == "omp":  # read by libgomp when numba first loads it (a parallel kernel)
+        os.environ.setdefault("GOMP_SPINCOUNT", "0")
     _limit_blas()
     return _chosen
 

@@ -14,7 +14,7 @@ import numba
 import numpy as np
 
 from animator import properties
-from animator.render import lines, raster, sampling, shading, shadows
+from animator.render import lines, raster, sampling, shading, shadows, tasks
 from animator.render.encode import DITHER, ENCODED_LEVELS, SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD
 from animator.render.pipeline import PARALLEL_MIN, Geometry, Workspace, gather
 from animator.render.strips import draw_strips
@@ -145,8 +145,8 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
     linecol = geo.linecol if len(geo.linecol) else np.zeros((1, 3))
     pad = sw + raster.PAD
     pool = _pool()
-    with numba.parallel_chunksize(1):
-        draw_strips(
+    # every thread draws strips, each taking the next one free (tasks.py)
+    tasks.run_on_threads(draw_strips, (
             aa, S, tri.starts, tri.bins, tri.tX, tri.tY, tri.tflag, tri.tzp, tri.trow,
             tri.tpl, tri.tmat, tri.tsrc, *_raster_codes(geo, tri), mextra, lstarts, lbins, seg,
             geo.ecol, geo.faces,
@@ -165,7 +165,7 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
             ws.get("rowbuf", (pool, 3, sw), np.float64),
             ws.get("acc", (pool, 4, width), np.float64),
             _scratch(ws),
-            image, export, depth, ids, upto)
+            image, export, depth, ids, upto, tasks.new_counter()), nthreads)
     if times is not None:
         t5 = clock()
         for key, dt in (("gather", t1 - t0), ("shadows", t1s - t1), ("colors", t2 - t1s),
@@ -203,8 +203,8 @@ def _scratch(ws: Workspace) -> np.ndarray:
 
 
 def _pool() -> int:
-    """Threads in numba's pool: per-thread buffers come one set for each (a task goes to
-    whichever thread is free: numba.get_thread_id() picks the set)."""
+    """Threads in numba's pool: per-thread buffers come one set for each (a strip goes
+    to whichever thread is free: its number in tasks.run_on_threads picks the set)."""
     return numba.config.NUMBA_NUM_THREADS
 
 

@@ -20,8 +20,8 @@ Steps, each a numba kernel:
   edge functions at pixel centers with the top-left fill rule, each row's span of
   covered pixels found by testing every column of the bounding box (narrow triangles,
   under SMALL columns) or solved from the edge functions. Depth is z_ndc interpolated
-  linearly in screen space; nearest wins, strictly less. Each strip is one task of a
-  parallel loop, handed to whichever thread is free (strips.draw_strips), drawn into
+  linearly in screen space; nearest wins, strictly less. Each strip is one task,
+  taken by whichever thread is free (strips.draw_strips), drawn into
   that thread's own buffers: no two threads write one pixel, and a strip's buffers
   stay in the thread's cache.
 

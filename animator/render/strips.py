@@ -1,8 +1,8 @@
 """The fused per-strip pass: raster, lines, shading and encoding, one strip at a time.
 
 The screen (supersampled) is cut into strips of raster.strip_rows(aa) rows, each a task
-handed to whichever thread is free and drawn into that thread's buffers (picked by
-numba.get_thread_id()), so threads never share a pixel and the buffers stay in the
+taken by whichever thread is free (tasks.run_on_threads, tasks.fetch_add) and drawn
+into that thread's buffers, so threads never share a pixel and the buffers stay in the
 thread's cache: draw the strip's raster triangles
 (raster.raster_strip) then its line segments (lines.line_strip) in drawing order, shade
 the visible pixels (shading.shade_row), average each antialias block and encode it
@@ -18,11 +18,12 @@ per-value encoders (shading._level, shading._dithered) and dither pattern. Motio
 from __future__ import annotations
 
 import numpy as np
-from numba import get_thread_id, njit, prange
+from numba import njit, prange
 
 from animator.render.borrowed import borrow
 from animator.render.lines import line_strip
 from animator.render.raster import raster_strip
+from animator.render.tasks import fetch_add
 from animator.render.shading import (_dithered, _level, encode_row, encode_row_alpha,
                                      encode_row_dither, shade_row)
 
@@ -247,14 +248,16 @@ def _clear(width, depth, ids, mc, ext):
         ext[ly, 1] = -1
 
 
-@njit(parallel=True, **_OPTS)
+@njit(nogil=True, **_OPTS)
 def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
                 mcode, mplanes, mextra, lstarts, lbins, seg, ecol, faces, pos, bg, linecol,
                 mats, ortho, back, dray, unproj, ambient, has_point, eye, lights, smaps, sdata,
                 slots, soft, tnrm, owners, mself, tex, ttab, tlev, shon, txon, srgb, printer, lut,
                 thresholds, dither, etab, dpat, lframe, lmode, zbuf, ibuf, cbuf, abuf, ebuf,
-                rowbuf, acc, fs, out, export, depth_full, ids_full, upto):
-    """Draw, shade and encode every strip; out is (H, W, 3) uint8, the raster aa times,
+                rowbuf, acc, fs, out, export, depth_full, ids_full, upto, counter, t):
+    """Draw, shade and encode the strips this thread takes (tasks.run_on_threads runs it
+    on every thread at once; each call takes the next strip from `counter`, tasks.fetch_add,
+    until none is left) into buffer set t of zbuf .. fs. Every strip: out is (H, W, 3) uint8, the raster aa times,
     or (H, W, 4) for straight alpha from coverage (shading.encode_row_alpha; then bg is
     black).
     upto < 3 stops each strip early, for benchmarks (frame.draw). mats, lights: the
@@ -268,7 +271,10 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
     instead of encoding them to out (whose shape still sets the frame's); lmode 0: out;
     acc: (threads, 4, W), the fourth row the covered samples (alpha).
 
-    (A flat argument list: the parallel loop takes arrays, not tuples of them.)"""
+    A serial kernel, run on every thread at once (compiled nogil), not a parallel loop:
+    numba compiles a parallel loop's body as a function of its own and optimises the
+    whole tree of kernels under it once more, a fifth of the first run's compile
+    (tasks.py)."""
     nstrips = starts.shape[0] - 1
     width = out.shape[1] * aa
     norm = 1.0 / (aa * aa)
@@ -285,14 +291,13 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
         q = 255 - q if printer else q
         for x in range(out.shape[1]):
             bgq[3 * x + c] = q
-    # the strip buffers start clean; after each strip only what it drew is cleared
-    for t in prange(zbuf.shape[0]):
-        _clear(width, zbuf[t], ibuf[t], cbuf[t], ebuf[t])
-    # one strip per task, handed to whichever thread is free (frame.draw sets the
-    # parallel chunk size to 1): a thread the system preempts, for the video encoder
-    # say, holds up one strip, not a share of the frame fixed in advance
-    for s in prange(nstrips):
-        t = get_thread_id()
+    # this thread's strip buffers start clean; after each strip only what it drew is
+    # cleared
+    _clear(width, zbuf[t], ibuf[t], cbuf[t], ebuf[t])
+    while True:
+        s = fetch_add(counter)
+        if s >= nstrips:
+            break
         # (each array borrowed: the helpers called per chunk of pixels count no
         # references, borrowed.py)
         b = borrow
@@ -307,7 +312,5 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
                     lmode, b(bgl))
         buf = (b(zbuf[t]), b(ibuf[t]), b(cbuf[t]), b(abuf[t]), b(ebuf[t]), b(rowbuf[t]),
                b(acc[t]), b(fs[t]))
-        # (np.int64: the loop index is int64 where numba types the loop and uint64 in
-        # the parallel body it makes of it; one type compiles strip_pass once, not twice)
-        strip_pass(np.int64(s), aa, S, tri, lin, scene, encoding, b(bgq), buf, b(out), export,
+        strip_pass(s, aa, S, tri, lin, scene, encoding, b(bgq), buf, b(out), export,
                    b(depth_full), b(ids_full), upto)
