@@ -25,10 +25,11 @@ GNU OpenMP's workers sleep as soon as a parallel region ends (GOMP_SPINCOUNT=0, 
 choose() for the omp layer unless the environment sets it). By default they spin for a
 while, and the strip pass, which runs on Python threads after the frame's parallel
 kernels (render/tasks.py), then shares the cores with a spinning worker: a sphere frame
-took 1.8 times as long. With the workers asleep the frame times match or beat the
-parallel-loop strip pass under the default spin (benchmarks/ab.py, 2 cores: sphere
-0.92, dense 1.11, crowd 0.84, dense + floor with shadows 0.87), and the 10 s dense
-storyboard renders in 8.7 s against 9.2 s (medians of three, alternating).
+took 1.8 times as long. With the workers asleep the frames take what the parallel-loop
+strip pass took under the default spin, or less (benchmarks/ab.py, 2 cores, ratios:
+sphere 0.92, dense 1.11, crowd 0.84, dense + floor with shadows 0.87; the middle half
+of the rounds spans 1 for the first two), and the 10 s dense storyboard renders in
+8.7 s against 9.2 s (medians of three, alternating).
 """
 from __future__ import annotations
 

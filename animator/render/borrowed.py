@@ -7,8 +7,9 @@ lookup, the texture sampler); from two threads at once those atomics bounce the 
 cache lines between the cores, and a helper compiled as a function of its own (not
 inlined, which costs the first run's compile far less) paid for it with up to 40 % of
 a shadowed frame. borrow(a) is the same array with no memory record (the record a
-numba carray has): counting it is a null test. The arrays stay alive because the
-kernel that borrows them holds them (its arguments) until the pass is over.
+numba carray has): counting it is a null test. Borrow only what outlives the borrowed
+copy: a kernel's arguments (its caller holds them until it returns), or views of them.
+A local array the kernel made is freed after its last use, which may be the borrow.
 """
 from __future__ import annotations
 

@@ -23,9 +23,9 @@ from numba import njit, prange
 from animator.render.borrowed import borrow
 from animator.render.lines import line_strip
 from animator.render.raster import raster_strip
-from animator.render.tasks import fetch_add
 from animator.render.shading import (_dithered, _level, encode_row, encode_row_alpha,
                                      encode_row_dither, shade_row)
+from animator.render.tasks import fetch_add
 
 _OPTS = dict(cache=True, error_model="numpy")
 
@@ -255,11 +255,11 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
                 slots, soft, tnrm, owners, mself, tex, ttab, tlev, shon, txon, srgb, printer, lut,
                 thresholds, dither, etab, dpat, lframe, lmode, zbuf, ibuf, cbuf, abuf, ebuf,
                 rowbuf, acc, fs, out, export, depth_full, ids_full, upto, counter, t):
-    """Draw, shade and encode the strips this thread takes (tasks.run_on_threads runs it
-    on every thread at once; each call takes the next strip from `counter`, tasks.fetch_add,
-    until none is left) into buffer set t of zbuf .. fs. Every strip: out is (H, W, 3) uint8, the raster aa times,
-    or (H, W, 4) for straight alpha from coverage (shading.encode_row_alpha; then bg is
-    black).
+    """Draw, shade and encode the strips this thread takes: tasks.run_on_threads runs it
+    on every thread at once, and each call takes the next strip from `counter`
+    (tasks.fetch_add) until none is left, drawing into buffer set t of zbuf .. fs.
+    out is (H, W, 3) uint8, the raster aa times, or (H, W, 4) for straight alpha from
+    coverage (shading.encode_row_alpha; then bg is black).
     upto < 3 stops each strip early, for benchmarks (frame.draw). mats, lights: the
     material and light tables (shading.MATERIAL_COLUMNS, LIGHT_COLUMNS); smaps, sdata,
     slots, soft, tnrm, owners, mself: the shadow tables (visibility.py); mextra: the extra planes of
@@ -294,23 +294,25 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
     # this thread's strip buffers start clean; after each strip only what it drew is
     # cleared
     _clear(width, zbuf[t], ibuf[t], cbuf[t], ebuf[t])
+    # every array borrowed: the helpers called per chunk of pixels count no references
+    # (borrowed.py). Not bgl and bgq, made here: a borrowed copy would not keep them
+    # alive (numba frees a local after its last use), so they go as they are (bgl in
+    # `encoding`, which the loop uses) or are borrowed at each use (bgq)
+    b = borrow
+    tri = (b(starts), b(bins), b(tX), b(tY), b(tflag), b(tzp), b(trow), b(tpl), b(tmat),
+           b(tsrc), b(mcode), b(mplanes), b(mextra))
+    lin = (b(lstarts), b(lbins), b(seg), b(ecol))
+    scene = (b(faces), b(pos), b(bg), b(linecol), b(mats),
+             (ortho, b(back), b(dray), b(unproj), ambient, has_point, b(eye)), b(lights),
+             (b(smaps), b(sdata), b(slots), b(soft), b(tnrm), b(owners), b(mself)),
+             (b(tex), b(ttab), b(tlev)), (shon, txon))
+    encoding = (srgb, printer, b(lut), b(thresholds), dither, b(etab), b(dpat), b(lframe),
+                lmode, bgl)
+    buf = (b(zbuf[t]), b(ibuf[t]), b(cbuf[t]), b(abuf[t]), b(ebuf[t]), b(rowbuf[t]),
+           b(acc[t]), b(fs[t]))
     while True:
         s = fetch_add(counter)
         if s >= nstrips:
             break
-        # (each array borrowed: the helpers called per chunk of pixels count no
-        # references, borrowed.py)
-        b = borrow
-        tri = (b(starts), b(bins), b(tX), b(tY), b(tflag), b(tzp), b(trow), b(tpl), b(tmat),
-               b(tsrc), b(mcode), b(mplanes), b(mextra))
-        lin = (b(lstarts), b(lbins), b(seg), b(ecol))
-        scene = (b(faces), b(pos), b(bg), b(linecol), b(mats),
-                 (ortho, b(back), b(dray), b(unproj), ambient, has_point, b(eye)), b(lights),
-                 (b(smaps), b(sdata), b(slots), b(soft), b(tnrm), b(owners), b(mself)),
-                 (b(tex), b(ttab), b(tlev)), (shon, txon))
-        encoding = (srgb, printer, b(lut), b(thresholds), dither, b(etab), b(dpat), b(lframe),
-                    lmode, b(bgl))
-        buf = (b(zbuf[t]), b(ibuf[t]), b(cbuf[t]), b(abuf[t]), b(ebuf[t]), b(rowbuf[t]),
-               b(acc[t]), b(fs[t]))
         strip_pass(s, aa, S, tri, lin, scene, encoding, b(bgq), buf, b(out), export,
                    b(depth_full), b(ids_full), upto)
