@@ -21,8 +21,8 @@ BLAS (OpenBLAS / MKL) is held to one thread, so its pool never competes with the
 kernels on a small machine (the renderer makes only tiny BLAS calls). Variables already
 set in the environment are left alone.
 
-GNU OpenMP's workers sleep as soon as a parallel region ends (GOMP_SPINCOUNT=0, set by
-choose() for the omp layer unless the environment sets it). By default they spin for a
+GNU OpenMP's workers sleep as soon as a parallel region ends (GOMP_SPINCOUNT=0, set on
+import unless the environment sets it; only libgomp reads it). By default they spin for a
 while, and the strip pass, which runs on Python threads after the frame's parallel
 kernels (render/tasks.py), then shares the cores with a spinning worker: a sphere frame
 took 1.8 times as long. With the workers asleep the frames take what the parallel-loop
@@ -45,6 +45,10 @@ _BLAS_VARS = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS",
               "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
 for _name in _BLAS_VARS:
     os.environ.setdefault(_name, "1")
+# GNU OpenMP's workers asleep when a parallel region ends (see above). libgomp reads it
+# once, when it is loaded: by the first parallel kernel, or by choose() asking whether
+# the omp layer is there, so it is set here, before either
+os.environ.setdefault("GOMP_SPINCOUNT", "0")
 
 _lock = threading.RLock()
 _chosen: str | None = None
@@ -85,8 +89,6 @@ def choose() -> str:
     else:
         _chosen = "workqueue"
     numba.config.THREADING_LAYER = _chosen
-    if _chosen == "omp":  # read by libgomp when numba first loads it (a parallel kernel)
-        os.environ.setdefault("GOMP_SPINCOUNT", "0")
     _limit_blas()
     return _chosen
 

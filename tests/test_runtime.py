@@ -1,0 +1,114 @@
+"""Thread settings (animator.runtime) and the strip pass's threads (render.tasks)."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import threading
+
+import numpy as np
+import pytest
+from numba import njit
+
+from animator.render import tasks
+
+#: In a fresh Python: note GOMP_SPINCOUNT whenever numba's OpenMP layer is imported
+#: (libgomp reads the variable once, when it is loaded), then run a parallel kernel.
+_SPY = r"""
+import importlib.abc, os, sys
+seen = []
+class Spy(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path, target=None):
+        if name == "numba.np.ufunc.omppool":
+            seen.append(os.environ.get("GOMP_SPINCOUNT"))
+        return None
+sys.meta_path.insert(0, Spy())
+import numpy as np
+from animator.render import pipeline
+from animator import runtime
+runtime.choose()
+import numba
+@numba.njit(parallel=True)
+def twice(a):
+    for i in numba.prange(a.size):
+        a[i] *= 2.0
+a = np.ones(100)
+twice(a)
+print(numba.threading_layer(), a.sum(), seen)
+"""
+
+
+def _spy(env_extra: dict[str, str]) -> tuple[str, str, str]:
+    """(layer, the kernel's sum, GOMP_SPINCOUNT at each import of the omp layer), the
+    layer as animator.runtime chooses it (no NUMBA_THREADING_LAYER: choose() then asks
+    whether the omp layer imports, which loads libgomp)."""
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("GOMP_SPINCOUNT", "NUMBA_THREADING_LAYER")}
+    env.update(env_extra)
+    done = subprocess.run([sys.executable, "-c", _SPY], env=env, capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    layer, total, seen = done.stdout.strip().split(" ", 2)
+    if layer != "omp":
+        pytest.skip(f"the threading layer here is {layer}, not GNU OpenMP")
+    assert float(total) == 200.0
+    return layer, total, seen
+
+
+def test_gnu_openmp_workers_are_asleep_before_libgomp_is_loaded():
+    """The strip threads share the cores with OpenMP's workers: their spin count must be
+    0 when libgomp reads it, which is when numba's omp layer is first imported (a
+    spinning worker made frames 1.3 to 1.9 times slower when the variable came after)."""
+    assert _spy({})[2] == "['0']"
+
+
+def test_a_spin_count_in_the_environment_wins():
+    assert _spy({"GOMP_SPINCOUNT": "5000"})[2] == "['5000']"
+
+
+@njit(nogil=True)
+def _take_all(counter, n, taken, t):
+    while True:
+        k = tasks.fetch_add(counter)
+        if k >= n:
+            break
+        taken[k] = t
+
+
+@pytest.mark.parametrize("threads", [1, 2, 3])
+def test_every_task_is_taken_once_by_one_of_the_threads(threads):
+    n = 5000
+    taken = np.full(n, -1, np.int64)
+    counter = tasks.new_counter()
+    tasks.run_on_threads(_take_all, (counter, n, taken), threads)
+    assert (taken >= 0).all() and (taken < threads).all()
+    # each call stops at the first number past the end: n + threads numbers were drawn
+    assert counter[0] == n + threads
+
+
+def test_run_on_threads_calls_each_thread_number_once_and_waits_for_all():
+    lock = threading.Lock()
+    out: list[int] = []
+
+    def kernel(out, t):
+        if t != 0:  # the pool's threads finish after this one's
+            threading.Event().wait(0.2)
+        with lock:
+            out.append(t)
+
+    tasks.run_on_threads(kernel, (out,), 3)
+    assert sorted(out) == [0, 1, 2]
+
+
+def test_an_error_on_any_thread_is_raised_after_every_thread_has_ended():
+    ended = []
+
+    def kernel(t):
+        if t == 1:
+            raise ValueError("strip 1 failed")
+        threading.Event().wait(0.1)
+        ended.append(t)
+
+    with pytest.raises(ValueError, match="strip 1 failed"):
+        tasks.run_on_threads(kernel, (), 3)
+    assert sorted(ended) == [0, 2]
