@@ -294,10 +294,10 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
     # this thread's strip buffers start clean; after each strip only what it drew is
     # cleared
     _clear(width, zbuf[t], ibuf[t], cbuf[t], ebuf[t])
-    # every array borrowed: the helpers called per chunk of pixels count no references
-    # (borrowed.py). Not bgl and bgq, made here: a borrowed copy would not keep them
-    # alive (numba frees a local after its last use), so they go as they are (bgl in
-    # `encoding`, which the loop uses) or are borrowed at each use (bgq)
+    # every argument array borrowed: the helpers called per chunk of pixels count no
+    # references (borrowed.py). bgl and bgq, made here, go as they are: a borrowed copy
+    # would not keep them alive (numba frees a local after its last use), and no other
+    # thread counts them
     b = borrow
     tri = (b(starts), b(bins), b(tX), b(tY), b(tflag), b(tzp), b(trow), b(tpl), b(tmat),
            b(tsrc), b(mcode), b(mplanes), b(mextra))
@@ -310,9 +310,10 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
                 lmode, bgl)
     buf = (b(zbuf[t]), b(ibuf[t]), b(cbuf[t]), b(abuf[t]), b(ebuf[t]), b(rowbuf[t]),
            b(acc[t]), b(fs[t]))
+    image, depth_all, ids_all = b(out), b(depth_full), b(ids_full)
     while True:
         s = fetch_add(counter)
         if s >= nstrips:
             break
-        strip_pass(s, aa, S, tri, lin, scene, encoding, b(bgq), buf, b(out), export,
-                   b(depth_full), b(ids_full), upto)
+        strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, image, export, depth_all,
+                   ids_all, upto)
