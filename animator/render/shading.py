@@ -188,8 +188,8 @@ def _colors(n, fs, mat, ambient, lights, eye, sh):
     """I (Phong's specular) of the n points in the scratch rows fs (positions relative
     to the eye) for material row `mat` (a row of the material table), left in
     _DR.._DB."""
-    _light_sums(n, fs, False, np.int64(mat[M_EXPONENT]), mat[M_SHININESS], lights, eye,
-                ALL_LIGHTS, sh, np.int64(-3), None)
+    _light_sums(n, fs, np.bool_(False), np.int64(mat[M_EXPONENT]), mat[M_SHININESS], lights,
+                eye, np.int64(ALL_LIGHTS), sh, np.int64(-3), None)
     cr, cg, cb, ks32, amb, ia = _lit_terms(mat[M_COLOR], mat[M_COLOR + 1], mat[M_COLOR + 2],
                                            mat[M_DIFFUSE], mat[M_SPECULAR], ambient)
     er, eg, eb = _emission_terms(mat[M_EMISSION], mat[M_EMISSION + 1], mat[M_EMISSION + 2])
@@ -205,8 +205,8 @@ def _share(n, fs, mat, ambient, lights, eye, sh, sel):
     sel UNSHADOWED what no shadow darkens, color kd (ambient + (1 - ambient) D) + ks S
     + emission, over the lights without shadows; with sel a light's row, that light's
     share color kd (1 - ambient) D_j + ks S_j."""
-    _light_sums(n, fs, False, np.int64(mat[M_EXPONENT]), mat[M_SHININESS], lights, eye,
-                sel, sh, np.int64(-3), None)
+    _light_sums(n, fs, np.bool_(False), np.int64(mat[M_EXPONENT]), mat[M_SHININESS], lights,
+                eye, np.int64(sel), sh, np.int64(-3), None)
     cr, cg, cb, ks, amb, ia = _lit_terms(mat[M_COLOR], mat[M_COLOR + 1], mat[M_COLOR + 2],
                                          mat[M_DIFFUSE], mat[M_SPECULAR], ambient)
     if sel == UNSHADOWED:
@@ -236,7 +236,7 @@ def _split_out(n, v0, fs, mat, ambient, lights, eye, sh, out, ext, xfirst):
             ext[i, col] = fs[_DR, k]
             ext[i, col + 1] = fs[_DG, k]
             ext[i, col + 2] = fs[_DB, k]
-    _share(n, fs, mat, ambient, lights, eye, sh, UNSHADOWED)
+    _share(n, fs, mat, ambient, lights, eye, sh, np.int64(UNSHADOWED))
     _vertex_out(n, v0, fs, out)
 
 
@@ -249,7 +249,7 @@ def vertex_colors_split(pos, nrm, mat, ambient, eye, back, ortho, lights, out_fr
     unclamped: the deferred pass weighs the shares by their visibility and clamps."""
     for c in prange((pos.shape[0] + CHUNK - 1) // CHUNK):
         f = fs[get_thread_id()]
-        v0 = c * CHUNK
+        v0 = np.int64(c) * CHUNK  # (int64, as in the serial kernels: one compile)
         n = min(CHUNK, pos.shape[0] - v0)
         _vertex_rows(n, v0, pos, nrm, eye, back, ortho, f)
         _split_out(n, v0, f, mat, ambient, lights, eye, sh, out_front, ext_front, xfirst)
@@ -276,8 +276,8 @@ def vertex_colors(pos, nrm, mat, ambient, eye, back, ortho, lights, out_front, o
     scratch (threads, NSCRATCH, CHUNK)."""
     sh = no_shadows()
     for c in prange((pos.shape[0] + CHUNK - 1) // CHUNK):
-        _vertex_chunk(c, pos, nrm, mat, ambient, eye, back, ortho, lights, out_front,
-                      out_back, both, fs[get_thread_id()], sh)
+        _vertex_chunk(np.int64(c), pos, nrm, mat, ambient, eye, back, ortho, lights,
+                      out_front, out_back, both, fs[get_thread_id()], sh)
 
 
 @njit(**_OPTS)
@@ -378,7 +378,7 @@ def _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, ey
                         tpl[t, col + 3 * ch] = fs[_DR + ch, k] if has else 0.0
                         tpl[t, col + 3 * ch + 1] = 0.0
                         tpl[t, col + 3 * ch + 2] = 0.0
-            _share(n, fs, mats[m], ambient, lights, eye, sh, UNSHADOWED)
+            _share(n, fs, mats[m], ambient, lights, eye, sh, np.int64(UNSHADOWED))
         else:
             _colors(n, fs, mats[m], ambient, lights, eye, sh)
         for k in range(n):
@@ -403,8 +403,8 @@ def flat_planes(ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, 
     sh = (smaps, sdata, slots, soft, tnrm, owners, mself)
     for c in prange((ntri + CHUNK - 1) // CHUNK):
         t = get_thread_id()
-        _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, back,
-                    ortho, lights, tpl, fs[t], sel[t], sh, mextra)
+        _flat_chunk(np.int64(c), ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient,
+                    eye, back, ortho, lights, tpl, fs[t], sel[t], sh, mextra)
 
 
 # ---------------------------------------------------------------- the deferred pass
@@ -530,7 +530,7 @@ def face_normals(ntri, tflag, tsrc, faces, pos, back, out):
     it (visibility.py compares with its plane)."""
     for r in prange(ntri):
         if _drawn(tflag[r]):
-            nx, ny, nz = _fallback_normal(r, tflag, tsrc, faces, pos, back)
+            nx, ny, nz = _fallback_normal(np.int32(r), tflag, tsrc, faces, pos, back)
             out[r, 0] = np.float32(nx)
             out[r, 1] = np.float32(ny)
             out[r, 2] = np.float32(nz)
