@@ -16,7 +16,11 @@ Prints, for this machine (core count, numba threads and threading layer, load):
 - end to end: `animator render` of a 10 s, 30 fps, 1280x720 storyboard of the dense
   scene turning, as a fresh process: wall time, frames/s, x real time; beside ffmpeg
   alone encoding the very same frames (rendered once to a raw file) with the very same
-  command VideoWriter runs (the default quality's x264 preset and CRF);
+  command VideoWriter runs (the default quality's x264 preset and CRF); its floor (a
+  fresh process's warm start-up to its first frame + the frames' draw in one process +
+  ffmpeg alone) and the render's ratio to it, and the time stage by stage (import,
+  load, checks, timeline, first frame; per frame the timeline, draw and conversion;
+  encoding; the rest: pipe, join and what did not overlap) with the slowest;
 - Timeline.at for the 100-object crowd storyboard, batched beside the per-track path;
 - per frame through `animator.render_frame(storyboard, t)` (timeline included) of the
   sphere, dense and crowd (100 separate objects under a parent) storyboards, beside
@@ -514,6 +518,43 @@ def _ffmpeg_command(size, fps, quality: str, raw: Path, out: Path) -> list[str]:
     return command
 
 
+#: A fresh process doing what `animator render` does before its first frame is drawn
+#: (cli._cmd_render), each stage timed; the interpreter's own start is the wall time
+#: left over.
+_STARTUP = r"""
+import sys, time
+t0 = time.perf_counter()
+import animator.cli
+from animator.api import check_scene, load, timeline
+from animator.checks import check
+from animator.render import render
+from animator.output import farm, video
+t1 = time.perf_counter()
+sb = load(sys.argv[1])
+t2 = time.perf_counter()
+check_scene(sb)
+findings = list(check(sb, timeline(sb)))
+t3 = time.perf_counter()
+tl = timeline(sb)
+state = tl.at(tl.frame_time(0))
+t4 = time.perf_counter()
+render(state)
+t5 = time.perf_counter()
+print(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)
+"""
+
+
+def _startup_stages(board: Path, cwd: Path) -> dict[str, float]:
+    """The warm start-up of `animator render` of `board`, stage by stage (seconds)."""
+    t0 = time.perf_counter()
+    done = subprocess.run([sys.executable, "-c", _STARTUP, str(board)], cwd=cwd, env=_env(),
+                          capture_output=True, text=True, check=True)
+    total = time.perf_counter() - t0
+    _, load, checks, tl, first = map(float, done.stdout.split())
+    return {"import": total - (load + checks + tl + first), "load": load, "checks": checks,
+            "timeline": tl, "first frame": first, "total": total}
+
+
 def end_to_end(tmp: Path, video_runs: int) -> None:
     """`animator render` as a fresh process, ffmpeg alone on the same frames, and one
     pipe to one ffmpeg."""
@@ -538,10 +579,24 @@ def end_to_end(tmp: Path, video_runs: int) -> None:
 
     raw = tmp / "frames.raw"
     tl = animator.timeline(sb)
+    # the frames' own stages in this process, each summed over the 301 frames: the
+    # timeline, the draw, the conversion to the pipe's pixel format
+    spent = {"timeline": 0.0, "draw": 0.0, "conversion": 0.0}
     with open(raw, "wb") as f:
         for i in range(tl.frame_count):
-            frame = render(tl.at(tl.frame_time(i)))
-            f.write(to_yuv420(frame) if VideoWriter.pix_fmt == "yuv420p" else frame)
+            t0 = time.perf_counter()
+            state = tl.at(tl.frame_time(i))
+            t1 = time.perf_counter()
+            frame = render(state)
+            t2 = time.perf_counter()
+            data = to_yuv420(frame) if VideoWriter.pix_fmt == "yuv420p" else frame
+            t3 = time.perf_counter()
+            f.write(data)
+            spent["timeline"] += t1 - t0
+            spent["draw"] += t2 - t1
+            spent["conversion"] += t3 - t2
+    starts = [_startup_stages(board, tmp) for _ in range(video_runs)]
+    start = {key: statistics.median(s[key] for s in starts) for key in starts[0]}
     command = _ffmpeg_command(sb.output.size, sb.output.fps, quality, raw, tmp / "alone.mp4")
     alone = []
     for _ in range(3):
@@ -574,8 +629,25 @@ def end_to_end(tmp: Path, video_runs: int) -> None:
           f"of {video_runs}: {', '.join(f'{w:.2f}' for w in walls)})")
     print(f"  ffmpeg alone    : {ff:6.2f} s for the same {frames} frames from a raw file "
           f"({frames / ff:.1f} frames/s; median of 3)")
-    print(f"  render / ffmpeg alone = {wall / ff:.2f}  (target <= 1.25; and real time / "
-          f"render = {10 / wall:.2f}, target >= 1.5)")
+    floor = start["total"] + spent["draw"] + ff
+    print(f"  its floor       : {floor:6.2f} s = warm start-up {start['total']:.2f} s + the "
+          f"{frames} frames' draw {spent['draw']:.2f} s in one process + ffmpeg alone "
+          f"{ff:.2f} s")
+    print(f"  render / floor = {wall / floor:.2f} (target <= 1.15); real time / render = "
+          f"{10 / wall:.2f} (target >= 2.5); render / ffmpeg alone = {wall / ff:.2f}")
+    print("  stage by stage (seconds; start-up: a fresh process up to its first frame, median "
+          f"of {video_runs}; frames: summed over the {frames} in one process):")
+    print(f"    start-up   interpreter and import {start['import']:.2f}, load "
+          f"{start['load']:.2f}, checks {start['checks']:.2f}, timeline {start['timeline']:.2f}, "
+          f"first frame (kernels loaded) {start['first frame']:.2f}")
+    print(f"    frames     timeline {spent['timeline']:.2f}, draw {spent['draw']:.2f}, "
+          f"conversion {spent['conversion']:.2f}; encoding (ffmpeg alone) {ff:.2f}")
+    rest = wall - start["total"] - sum(spent.values()) - ff
+    print(f"    the render's wall time less all of these: {rest:+.2f} (the pipe, the segments' "
+          f"join and what did not overlap; negative: the encoder ran beside the draw)")
+    slowest = max([("start-up", start["total"]), ("encoding", ff)] + list(spent.items()),
+                  key=lambda kv: kv[1])
+    print(f"    slowest stage: {slowest[0]} ({slowest[1]:.2f} s)")
     print(f"  for comparison, one pipe to one ffmpeg (api.frames -> video.write_video, no "
           f"chunks): {direct:.2f} s = {frames / direct:.1f} frames/s, {direct / ff:.2f}x "
           f"ffmpeg alone, {10 / direct:.2f}x real time")
