@@ -1055,11 +1055,13 @@ def _dithered(v, d, srgb, etab):
 
 
 @njit(**_OPTS)
-def encode_row_dither(out, oy, xlo, xhi, src, scale, srgb, printer, bg, etab, dpat):
+def encode_row_dither(out, oy, xlo, xhi, src, scale, srgb, printer, bgd, etab, dpat):
     """encode_row for an opaque dithered frame, its loops without branches so
-    that they vectorise as encode_row's do: the background (bg, linear) outside
-    xlo..xhi, src * scale inside, dpat[oy % P, x % P] added before rounding (P, the
-    pattern's side, a power of two: encode.DITHER is 8 x 8)."""
+    that they vectorise as encode_row's do: src * scale inside xlo..xhi,
+    dpat[oy % P, x % P] added before rounding (P, the pattern's side, a power of two:
+    encode.DITHER is 8 x 8); outside, the background's levels bgd[oy % P, x % P]
+    (strips.draw_strips makes them once a frame: the background is one color, so its
+    dithered levels repeat with the pattern)."""
     o = out[oy]
     width = out.shape[1]
     a = max(min(xlo, width), 0)
@@ -1068,18 +1070,18 @@ def encode_row_dither(out, oy, xlo, xhi, src, scale, srgb, printer, bg, etab, dp
         b = a
     mask = dpat.shape[0] - 1
     drow = dpat[oy & mask]
+    brow = bgd[oy & mask]
     flip = 255 if printer else 0
-    b0, b1, b2 = bg[0], bg[1], bg[2]
     for x in range(a):
-        d = drow[x & mask]
-        o[x, 0] = _dithered(b0, d, srgb, etab) ^ flip
-        o[x, 1] = _dithered(b1, d, srgb, etab) ^ flip
-        o[x, 2] = _dithered(b2, d, srgb, etab) ^ flip
+        k = x & mask
+        o[x, 0] = brow[k, 0]
+        o[x, 1] = brow[k, 1]
+        o[x, 2] = brow[k, 2]
     for x in range(b, width):
-        d = drow[x & mask]
-        o[x, 0] = _dithered(b0, d, srgb, etab) ^ flip
-        o[x, 1] = _dithered(b1, d, srgb, etab) ^ flip
-        o[x, 2] = _dithered(b2, d, srgb, etab) ^ flip
+        k = x & mask
+        o[x, 0] = brow[k, 0]
+        o[x, 1] = brow[k, 1]
+        o[x, 2] = brow[k, 2]
     for x in range(a, b):
         d = drow[x & mask]
         o[x, 0] = _dithered(src[0, x] * scale, d, srgb, etab) ^ flip

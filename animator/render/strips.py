@@ -37,7 +37,7 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
     starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mplanes, mextra = tri
     lstarts, lbins, seg, ecol = lin
     faces, pos, bg, linecol, mats, view, lights, sh, tx, on = scene
-    srgb, printer, lut, thresholds, dither, etab, dpat, lframe, lmode, bgl = encoding
+    srgb, printer, lut, thresholds, dither, etab, dpat, lframe, lmode, bgl, bgd = encoding
     depth, ids, mc, att, ext, row, sums, fs = buf
     alpha = out.shape[2] == 4
     # encode_row; an opaque dithered frame encode_row_dither; a transparent one encode_row_alpha
@@ -76,7 +76,7 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
                 elif plain:
                     encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds, bgq)
                 elif not alpha:
-                    encode_row_dither(out, oy, olo, ohi, row, 1.0, srgb, printer, bg, etab, dpat)
+                    encode_row_dither(out, oy, olo, ohi, row, 1.0, srgb, printer, bgd, etab, dpat)
                 else:
                     encode_row_alpha(out, oy, olo, ohi, row, 1.0, cov, srgb, printer, lut,
                                      thresholds, bg, dither, etab, dpat)
@@ -111,7 +111,7 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
                     encode_row(out, oy, olo, ohi, sums, norm, srgb, printer, lut, thresholds,
                                bgq)
                 elif not alpha:
-                    encode_row_dither(out, oy, olo, ohi, sums, norm, srgb, printer, bg, etab,
+                    encode_row_dither(out, oy, olo, ohi, sums, norm, srgb, printer, bgd, etab,
                                       dpat)
                 else:
                     encode_row_alpha(out, oy, olo, ohi, sums, norm, cov, srgb, printer, lut,
@@ -291,6 +291,15 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
         q = 255 - q if printer else q
         for x in range(out.shape[1]):
             bgq[3 * x + c] = q
+    # a dithered frame's background, per pattern row and column (encode_row_dither
+    # copies it: one constant color, P x P levels)
+    period = dpat.shape[0]
+    bgd = np.empty((period, period, 3), np.uint8)
+    for r in range(period):
+        for k in range(period):
+            for c in range(3):
+                q = _dithered(bg[c], dpat[r, k], srgb, etab)
+                bgd[r, k, c] = 255 - q if printer else q
     # this thread's strip buffers start clean; after each strip only what it drew is
     # cleared
     _clear(width, zbuf[t], ibuf[t], cbuf[t], ebuf[t])
@@ -307,7 +316,7 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
              (b(smaps), b(sdata), b(slots), b(soft), b(tnrm), b(owners), b(mself)),
              (b(tex), b(ttab), b(tlev)), (shon, txon))
     encoding = (srgb, printer, b(lut), b(thresholds), dither, b(etab), b(dpat), b(lframe),
-                lmode, bgl)
+                lmode, bgl, bgd)
     buf = (b(zbuf[t]), b(ibuf[t]), b(cbuf[t]), b(abuf[t]), b(ebuf[t]), b(rowbuf[t]),
            b(acc[t]), b(fs[t]))
     image, depth_all, ids_all = b(out), b(depth_full), b(ids_full)
