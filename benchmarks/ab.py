@@ -14,8 +14,9 @@ spread (the middle half of the rounds).
 (the same tree twice with --env-b or --python-b compares settings or environments)
 
 Scenes: those of benchmarks/frame_scenes.py (build_scenes), plus `dense-floor`,
-`crowd-spot` (shadows on; `-plain` for the same without), `textured`, `dense-flat` and
-`dense-gouraud`.
+`crowd-spot` (shadows on; `-plain` for the same without), `textured`, `dense-flat`,
+`dense-gouraud`, and `sphere-dither` and `dense-dither` (dithered, as a storyboard's sRGB
+frames are by default).
 """
 from __future__ import annotations
 
@@ -30,7 +31,7 @@ from pathlib import Path
 #: The worker: builds the scenes with its own tree's code, then answers
 #: "scene frames" lines with the frames' times (seconds, JSON).
 _WORKER = r"""
-import json, sys, time
+import dataclasses, json, sys, time
 sys.path.insert(0, "benchmarks")
 import frame_scenes as fs
 from animator.render import render
@@ -42,6 +43,8 @@ for name, state in fs.shadow_scenes(False).items():
 scenes["textured"] = fs.textured_sphere_frame()
 for model in ("flat", "gouraud"):
     scenes["dense-" + model] = fs.sphere_frame(6, shading=model)
+for name in ("sphere", "dense"):  # dithered, as a storyboard's sRGB frames are
+    scenes[name + "-dither"] = dataclasses.replace(scenes[name], dither=True)
 wanted = sys.argv[1].split(",")
 for name in wanted:
     render(scenes[name])  # compile or load the kernels, size the buffers
