@@ -338,11 +338,21 @@ def _closed(sb: Storyboard, name: str) -> bool:
     obj = sb.objects.get(name)
     if obj is None:
         return False
-    import trimesh
+    return watertight(np.asarray(obj.mesh.faces))
 
-    mesh = trimesh.Trimesh(np.asarray(obj.mesh.vertices), np.asarray(obj.mesh.faces),
-                           process=False)
-    return bool(mesh.is_watertight)
+
+def watertight(faces: np.ndarray) -> bool:
+    """trimesh's `Trimesh.is_watertight` for these faces (no vertices merged): every
+    edge, its two ends in either order, belongs to exactly two faces. Here in numpy:
+    importing trimesh and the parts of scipy it loads took most of a second of every
+    render's start-up, for this one test."""
+    f = np.asarray(faces, np.int64).reshape(-1, 3)
+    if len(f) == 0:
+        return True  # (as trimesh: no edge is open)
+    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    keys = e[:, 0] * (np.int64(e.max()) + 1) + e[:, 1]
+    _, counts = np.unique(keys, return_counts=True)
+    return bool((counts == 2).all())
 
 
 def _ranges(frames: list[int], sampled: list[int]) -> list[tuple[int, int]]:

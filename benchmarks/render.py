@@ -532,15 +532,14 @@ from animator.output import farm, video
 t1 = time.perf_counter()
 sb = load(sys.argv[1])
 t2 = time.perf_counter()
-check_scene(sb)
-findings = list(check(sb, timeline(sb)))
-t3 = time.perf_counter()
 tl = timeline(sb)
-state = tl.at(tl.frame_time(0))
+t3 = time.perf_counter()
+check_scene(sb)
+findings = list(check(sb, tl))
 t4 = time.perf_counter()
-render(state)
+render(tl.at(tl.frame_time(0)))
 t5 = time.perf_counter()
-print(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)
+print(t1 - t0, t2 - t1, t4 - t3, t3 - t2, t5 - t4)
 """
 
 

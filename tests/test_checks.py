@@ -3,11 +3,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
+import trimesh
 
 import animator
 from animator.api import timeline
-from animator.checks import camera_checks, check, orientation_turns
+from animator.checks import camera_checks, check, orientation_turns, watertight
 from animator.cli import main, warning_line
 from animator.storyboard.loader import loads
 
@@ -194,3 +196,29 @@ def test_the_loaders_warnings_use_the_same_form(tmp_path, monkeypatch, capsys):
     assert "bright.yaml:2:19: warning: material 'clay' diffuse is 1.5" in err
     assert warning_line("spring(1, 100) is not settled") == \
         "warning: spring(1, 100) is not settled"
+
+
+def _meshes_for_watertight():
+    box = trimesh.creation.box()
+    ball = trimesh.creation.icosphere(2)
+    open_box = trimesh.Trimesh(box.vertices, box.faces[2:], process=False)
+    doubled = trimesh.Trimesh(box.vertices, np.vstack([box.faces, box.faces[:1]]),
+                              process=False)  # one face twice: three faces on its edges
+    # the same box with each face's corners of its own: closed in space, not by index
+    split = trimesh.Trimesh(box.vertices[box.faces].reshape(-1, 3),
+                            np.arange(36).reshape(-1, 3), process=False)
+    flipped = trimesh.Trimesh(ball.vertices, ball.faces[:, ::-1], process=False)
+    return {"box": box, "ball": ball, "torus": trimesh.creation.torus(1.0, 0.3),
+            "open box": open_box, "doubled face": doubled, "split corners": split,
+            "flipped": flipped, "one triangle": trimesh.Trimesh(
+                np.eye(3), [[0, 1, 2]], process=False)}
+
+
+@pytest.mark.parametrize("name", list(_meshes_for_watertight()))
+def test_watertight_is_trimeshs_is_watertight(name):
+    mesh = _meshes_for_watertight()[name]
+    expected = {"box": True, "ball": True, "torus": True, "open box": False,
+                "doubled face": False, "split corners": False, "flipped": True,
+                "one triangle": False}[name]
+    assert trimesh.Trimesh(mesh.vertices, mesh.faces, process=False).is_watertight == expected
+    assert watertight(mesh.faces) is expected
