@@ -19,7 +19,7 @@ Prints, for this machine (core count, numba threads and threading layer, load):
   command VideoWriter runs (the default quality's x264 preset and CRF); its floor (a
   fresh process's warm start-up to its first frame + the frames' draw in one process +
   ffmpeg alone) and the render's ratio to it, and the time stage by stage (import,
-  load, checks, timeline, first frame; per frame the timeline, draw and conversion;
+  load, timeline, checks, first frame; per frame the timeline, draw and conversion;
   encoding; the rest: pipe, join and what did not overlap) with the slowest;
 - Timeline.at for the 100-object crowd storyboard, batched beside the per-track path;
 - per frame through `animator.render_frame(storyboard, t)` (timeline included) of the
@@ -539,7 +539,7 @@ findings = list(check(sb, tl))
 t4 = time.perf_counter()
 render(tl.at(tl.frame_time(0)))
 t5 = time.perf_counter()
-print(t1 - t0, t2 - t1, t4 - t3, t3 - t2, t5 - t4)
+print(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)
 """
 
 
@@ -549,9 +549,9 @@ def _startup_stages(board: Path, cwd: Path) -> dict[str, float]:
     done = subprocess.run([sys.executable, "-c", _STARTUP, str(board)], cwd=cwd, env=_env(),
                           capture_output=True, text=True, check=True)
     total = time.perf_counter() - t0
-    _, load, checks, tl, first = map(float, done.stdout.split())
-    return {"import": total - (load + checks + tl + first), "load": load, "checks": checks,
-            "timeline": tl, "first frame": first, "total": total}
+    _, load, tl, checks, first = map(float, done.stdout.split())
+    return {"import": total - (load + tl + checks + first), "load": load, "timeline": tl,
+            "checks": checks, "first frame": first, "total": total}
 
 
 def end_to_end(tmp: Path, video_runs: int) -> None:
@@ -637,7 +637,7 @@ def end_to_end(tmp: Path, video_runs: int) -> None:
     print("  stage by stage (seconds; start-up: a fresh process up to its first frame, median "
           f"of {video_runs}; frames: summed over the {frames} in one process):")
     print(f"    start-up   interpreter and import {start['import']:.2f}, load "
-          f"{start['load']:.2f}, checks {start['checks']:.2f}, timeline {start['timeline']:.2f}, "
+          f"{start['load']:.2f}, timeline {start['timeline']:.2f}, checks {start['checks']:.2f}, "
           f"first frame (kernels loaded) {start['first frame']:.2f}")
     print(f"    frames     timeline {spent['timeline']:.2f}, draw {spent['draw']:.2f}, "
           f"conversion {spent['conversion']:.2f}; encoding (ffmpeg alone) {ff:.2f}")
