@@ -293,9 +293,9 @@ def test_segments_that_disagree_are_not_joined(timeline, source, tmp_path):
 
 # -- Dask ---------------------------------------------------------------------------------
 
-def _cluster():
+def _cluster(workers: int = 2):
     distributed = pytest.importorskip("distributed")
-    return distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+    return distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                     dashboard_address=None)
 
 
@@ -316,7 +316,9 @@ def test_a_worker_dying_midway_still_yields_the_complete_identical_video(
     marker = tmp_path / "died"
     # Read by the worker processes: the first attempt of chunk 2 kills its worker.
     monkeypatch.setenv(farm._DIE_HOOK, f"2:{marker}")
-    with _cluster() as cluster:
+    # One worker: the one that dies holds the frame source, which the cluster must then
+    # make again on the worker its nanny starts in its place.
+    with _cluster(workers=1) as cluster:
         out = tmp_path / "dask.mp4"
         assert main(["render", str(board), "-o", str(out), "--scheduler",
                      cluster.scheduler_address, *CHUNK, "--manifest", "-q"]) == 0

@@ -818,6 +818,11 @@ def _render_local(source, todo, encoding, work, workers, hash_frames, progress) 
     return done
 
 
+def _held(source: FrameSource) -> FrameSource:
+    """The frame source, as a Dask task's result that every chunk's task depends on."""
+    return source
+
+
 def _render_dask(source, todo, encoding, work, scheduler, hash_frames, progress) -> dict[int, list[str]]:
     try:
         from distributed import Client, as_completed
@@ -832,7 +837,10 @@ def _render_dask(source, todo, encoding, work, scheduler, hash_frames, progress)
     except (OSError, TimeoutError) as err:
         raise ExternalFailure(f"cannot reach the Dask scheduler at {scheduler}: {err}") from None
     with client:
-        remote_source = client.scatter(source, broadcast=True, hash=False)
+        # A task, not scattered data: when the worker holding the source dies, the
+        # scheduler computes it again elsewhere; scattered data would be lost for good.
+        remote_source = client.submit(_held, source, key=f"animator-{work.name}-source",
+                                      pure=False, retries=DASK_RETRIES)
         futures = [client.submit(render_segment_bytes, remote_source, c, encoding,
                                  hash_frames, key=f"animator-{work.name}-{c.name}", pure=False,
                                  retries=DASK_RETRIES) for c in todo]
@@ -841,10 +849,10 @@ def _render_dask(source, todo, encoding, work, scheduler, hash_frames, progress)
                 try:
                     index, data, digests = future.result()
                 except Exception as err:
-                    if type(err).__name__ != "KilledWorker":
+                    if type(err).__name__ not in ("KilledWorker", "FutureCancelledError", "CancelledError"):
                         raise
                     raise ExternalFailure(
-                        f"a chunk's Dask workers kept dying ({err}); the segments finished "
+                        f"the Dask cluster lost a chunk ({err}); the segments finished "
                         "so far are kept: run the same command again to resume") from None
                 chunk = next(c for c in todo if c.index == index)
                 segment = _segment_path(work, chunk)
