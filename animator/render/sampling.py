@@ -85,7 +85,7 @@ def _wrap_one(xf, fn, inv, wrap):
     of fn texels (inv = 1 / fn): floating-point floors, not integer division (an integer
     modulo costs tens of cycles); the fix-ups take back the rounding of xf * inv."""
     if wrap == REPEAT:
-        m = xf - fn * math.floor(xf * inv)
+        m = xf - fn * np.floor(xf * inv)
         if m >= fn:
             m -= fn
         elif m < 0.0:
@@ -94,7 +94,7 @@ def _wrap_one(xf, fn, inv, wrap):
     if wrap == CLAMP:
         return min(max(xf, 0.0), fn - 1.0)
     period = 2.0 * fn
-    m = xf - period * math.floor(xf * 0.5 * inv)
+    m = xf - period * np.floor(xf * 0.5 * inv)
     if m >= period:
         m -= period
     elif m < 0.0:
@@ -120,17 +120,24 @@ def _wrap_pair(xf, fn, inv, wrap):
 def _bilinear(tex, tlev, level, wrap, s, t):
     """Level `level` (a row of tlev) at (s, t), the four nearest texel centers mixed
     (weights in float32, as the texels are)."""
-    w, h = tlev[level, 1], tlev[level, 2]
+    w = tlev[level, 1]
+    return _bilinear_at(tex, np.uint64(tlev[level, 0]), _U3 * np.uint64(w), w,
+                        tlev[level, 2], tlev[level, 3], tlev[level, 4], wrap, s, t)
+
+
+@njit(inline="always")
+def _bilinear_at(tex, base, row, w, h, iw, ih, wrap, s, t):
+    """_bilinear on the level whose first float is `base`, `row` floats a row, w x h
+    texels (iw = 1 / w, ih = 1 / h): a run's constants, read once (texel_run).
+    Floors stay floating point (np.floor): no round trip through an integer."""
     x = s * w - 0.5
     y = (1.0 - t) * h - 0.5
-    xf = math.floor(x)
-    yf = math.floor(y)
+    xf = np.floor(x)
+    yf = np.floor(y)
     fx = np.float32(x - xf)
     fy = np.float32(y - yf)
-    j0, j1 = _wrap_pair(xf, w, tlev[level, 3], wrap)
-    i0, i1 = _wrap_pair(yf, h, tlev[level, 4], wrap)
-    base = np.uint64(tlev[level, 0])
-    row = _U3 * np.uint64(w)
+    j0, j1 = _wrap_pair(xf, w, iw, wrap)
+    i0, i1 = _wrap_pair(yf, h, ih, wrap)
     r0 = base + i0 * row
     r1 = base + i1 * row
     a = r0 + _U3 * j0
@@ -146,12 +153,11 @@ def _bilinear(tex, tlev, level, wrap, s, t):
 
 
 @njit(inline="always")
-def _nearest(tex, tlev, level, wrap, s, t):
-    """Level `level` at (s, t): the texel the point falls in."""
-    w, h = tlev[level, 1], tlev[level, 2]
-    j = np.uint64(_wrap_one(math.floor(s * w), w, tlev[level, 3], wrap))
-    i = np.uint64(_wrap_one(math.floor((1.0 - t) * h), h, tlev[level, 4], wrap))
-    k = np.uint64(tlev[level, 0]) + _U3 * (i * np.uint64(w) + j)
+def _nearest_at(tex, base, w, h, iw, ih, wrap, s, t):
+    """The texel (s, t) falls in, on the level of _bilinear_at's constants."""
+    j = np.uint64(_wrap_one(np.floor(s * w), w, iw, wrap))
+    i = np.uint64(_wrap_one(np.floor((1.0 - t) * h), h, ih, wrap))
+    k = base + _U3 * (i * np.uint64(w) + j)
     return tex[k], tex[k + _U1], tex[k + _U2]
 
 
@@ -176,14 +182,22 @@ def _trilinear(tex, tlev, first, nlev, wrap, s, t, sx, tx, sy, ty):
     # lod = log2 rho = log2(rho^2) / 2 (NaN: the finest level)
     lod = 0.5 * math.log2(rho2) if rho2 > 1.0 else 0.0
     top = float(nlev - 1)
+    # one level (the last, or the finest) or two (ki and ki + 1, mixed by f): two sites
+    # of _bilinear's inlined code, not three
+    one = True
+    f = np.float32(0.0)
     if not lod < top:
-        return _bilinear(tex, tlev, first + nlev - 1, wrap, s, t)
-    if lod <= 0.0:
-        return _bilinear(tex, tlev, first, wrap, s, t)
-    k = math.floor(lod)
-    f = np.float32(lod - k)
-    ki = first + np.int64(k)
+        ki = first + nlev - 1
+    elif lod <= 0.0:
+        ki = first
+    else:
+        one = False
+        k = math.floor(lod)
+        f = np.float32(lod - k)
+        ki = first + np.int64(k)
     r0, g0, b0 = _bilinear(tex, tlev, ki, wrap, s, t)
+    if one:
+        return r0, g0, b0
     r1, g1, b1 = _bilinear(tex, tlev, ki + 1, wrap, s, t)
     e = np.float32(1.0) - f
     return e * r0 + f * r1, e * g0 + f * g1, e * b0 + f * b1
@@ -214,18 +228,23 @@ def texel_run(n, x0, fy, idrow, tpl, col, ti, ou, ov, ru, rv, tex, ttab, tlev, o
     sampling into each of shade_row's call sites multiplies its compile time."""
     outr, outg, outb = out[0], out[1], out[2]
     filt, wrap, nlev, first = ttab[ti, 0], ttab[ti, 1], ttab[ti, 2], ttab[ti, 3]
+    # level 0's constants, for the filters that sample only it
+    base = np.uint64(tlev[first, 0])
+    w0, h0, iw0, ih0 = tlev[first, 1], tlev[first, 2], tlev[first, 3], tlev[first, 4]
+    row0 = _U3 * np.uint64(w0)
     if filt == NEAREST:
         for k in range(n):
             r = np.uint64(idrow[np.uint64(x0 + k)])
             u, v, iw = _uv(tpl, r, col, float(x0 + k), fy)
             s, t = _finite_st(u * ru + ou, v * rv + ov)
-            outr[k], outg[k], outb[k] = _nearest(tex, tlev, first, wrap, s, t)
+            outr[k], outg[k], outb[k] = _nearest_at(tex, base, w0, h0, iw0, ih0, wrap, s, t)
     elif filt == BILINEAR:
         for k in range(n):
             r = np.uint64(idrow[np.uint64(x0 + k)])
             u, v, iw = _uv(tpl, r, col, float(x0 + k), fy)
             s, t = _finite_st(u * ru + ou, v * rv + ov)
-            outr[k], outg[k], outb[k] = _bilinear(tex, tlev, first, wrap, s, t)
+            outr[k], outg[k], outb[k] = _bilinear_at(tex, base, row0, w0, h0, iw0, ih0, wrap,
+                                                     s, t)
     else:
         for k in range(n):
             r = np.uint64(idrow[np.uint64(x0 + k)])
