@@ -14,7 +14,7 @@ import numba
 import numpy as np
 
 from animator import properties
-from animator.render import lines, raster, sampling, shading, shadows, tasks
+from animator.render import lines, prewarm, raster, sampling, shading, shadows, tasks
 from animator.render.encode import DITHER, ENCODED_LEVELS, SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD
 from animator.render.pipeline import PARALLEL_MIN, Geometry, Workspace, gather
 from animator.render.strips import draw_strips
@@ -91,6 +91,8 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
     cull_back = state.cull != "none"
     nthreads = numba.get_num_threads()
     S = raster.strip_rows(aa)
+    # the first run: the strip pass compiled in a helper process meanwhile (prewarm.py)
+    prewarm.start(state, export, linear, add)
     # Every parallel loop is scheduled dynamically: its iterations (vertices, edges:
     # ITEMS_PER_TASK of them; face chunks and row strips: one) go to whichever thread
     # is free, so a thread the system preempts (for the video encoder, say) holds up
@@ -146,7 +148,7 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
     pad = sw + raster.PAD
     pool = _pool()
     # every thread draws strips, each taking the next one free (tasks.py)
-    tasks.run_on_threads(draw_strips, (
+    args = (
             aa, S, tri.starts, tri.bins, tri.tX, tri.tY, tri.tflag, tri.tzp, tri.trow,
             tri.tpl, tri.tmat, tri.tsrc, *_raster_codes(geo, tri), mextra, lstarts, lbins, seg,
             geo.ecol, geo.faces,
@@ -165,7 +167,9 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
             ws.get("rowbuf", (pool, 3, sw), np.float64),
             ws.get("acc", (pool, 4, width), np.float64),
             _scratch(ws),
-            image, export, depth, ids, upto, tasks.new_counter()), nthreads)
+            image, export, depth, ids, upto, tasks.new_counter())
+    prewarm.wait(args)  # the first run: the strip pass compiled by the helper (prewarm.py)
+    tasks.run_on_threads(draw_strips, args, nthreads)
     if times is not None:
         t5 = clock()
         for key, dt in (("gather", t1 - t0), ("shadows", t1s - t1), ("colors", t2 - t1s),

@@ -1,0 +1,173 @@
+"""The first run's compile on both cores: the strip pass in a helper process.
+
+With an empty kernel cache a process's first frame compiles every kernel it calls, one
+after the other, on one core: the set-up kernels (transforms, triangle set-up, bins,
+face and vertex colors, lines, shadow maps), then the strip pass (strips.draw_strips
+and the raster, shading and encoders under it), the largest of them. The strip pass
+needs only the types of the set-up's results, not their values, so on that first frame
+`start` launches a helper Python that compiles it while this process compiles the
+set-up kernels:
+
+- the helper (prewarm_helper.py) draws the same frame reduced to one triangle an
+  object, every set-up kernel run as plain Python (its `py_func`: nothing compiled,
+  instant on three vertices an object), so that draw_strips is called with the argument types this
+  process will call it with, and is compiled;
+- it writes those types before it compiles, and compiles into a kernel cache of its
+  own (two processes writing one numba cache at once could give one kernel's machine
+  code another's name);
+- `wait` (frame.draw, just before it calls draw_strips) compares the helper's types
+  with this call's: the same, it waits for the helper to end and copies its cache
+  files of draw_strips (whose machine code holds every kernel under it) into this
+  process's cache, so draw_strips then loads instead of compiling; different (or the
+  helper failed), it stops the helper and compiles as before.
+
+Only when draw_strips has no valid cache at all (the first run after installing, or
+after strips.py changed) and JIT is on; never inside the helper itself
+(ANIMATOR_PREWARM=0, which also turns it off for a user). Measured with `python
+benchmarks/compile.py` (the first frame, empty cache): see docs/rendering.md.
+"""
+from __future__ import annotations
+
+import atexit
+import json
+import os
+import pickle
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+_OFF = "ANIMATOR_PREWARM"
+_HELPER = ("import sys; from animator.render.prewarm_helper import main; "
+           "sys.exit(main(sys.argv[1]))")
+_lock = threading.Lock()
+_started = False
+_helper: tuple[subprocess.Popen, Path] | None = None
+
+
+def _has_cache(dispatcher) -> bool:
+    """Whether numba's cache holds a valid entry of `dispatcher` (its source unchanged)."""
+    try:
+        return bool(dispatcher._cache._cache_file._load_index())
+    except Exception:
+        return True  # not knowable: behave as before
+
+
+def signature(args: tuple) -> str:
+    """The numba types of a call's arguments, as text both processes write alike."""
+    from numba import typeof
+
+    return repr(tuple(typeof(a) for a in args))
+
+
+def start(state, export: bool, linear, add: bool) -> None:
+    """On the first frame of this process, when the strip pass is not in the kernel
+    cache: launch the helper on `state` (frame.draw's arguments)."""
+    global _started
+    with _lock:
+        if _started:
+            return
+        _started = True
+        _launch(state, export, linear, add)
+
+
+def _launch(state, export: bool, linear, add: bool) -> None:
+    global _helper
+    import numba
+
+    from animator.render.strips import draw_strips
+
+    if os.environ.get(_OFF) == "0" or numba.config.DISABLE_JIT or draw_strips.signatures \
+            or _cores() < 2 or _has_cache(draw_strips):
+        return
+    work = Path(tempfile.mkdtemp(prefix="animator-prewarm-"))
+    try:
+        spec = None if linear is None else (linear.shape, linear.dtype.str)
+        (work / "frame.pickle").write_bytes(pickle.dumps((state, export, spec, add)))
+        env = dict(os.environ, NUMBA_CACHE_DIR=str(work / "cache"), **{_OFF: "0"})
+        # this animator, where it is not installed (a source tree on sys.path): the
+        # folder above the package first on the helper's path
+        root = Path(__file__).resolve().parents[2]
+        if root.name not in ("site-packages", "dist-packages"):
+            path = os.environ.get("PYTHONPATH")
+            env["PYTHONPATH"] = str(root) if not path else str(root) + os.pathsep + path
+        proc = subprocess.Popen([sys.executable, "-c", _HELPER, str(work)],
+                                env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+    except Exception:
+        shutil.rmtree(work, ignore_errors=True)
+        return
+    _helper = (proc, work)
+    atexit.register(_stop)
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def _stop() -> None:
+    """End the helper (if any) and remove its folder."""
+    global _helper
+    if _helper is None:
+        return
+    proc, work = _helper
+    _helper = None
+    if proc.poll() is None:
+        proc.kill()
+        proc.wait()
+    shutil.rmtree(work, ignore_errors=True)
+
+
+def wait(args: tuple) -> None:
+    """Before draw_strips(*args, t): if the helper compiles it for these argument types,
+    wait for it and take its compiled kernels into this process's cache."""
+    if _helper is None:
+        return
+    with _lock:
+        if _helper is not None:
+            _wait(args)
+
+
+def _wait(args: tuple) -> None:
+    proc, work = _helper
+    try:
+        mine = signature(args)
+        sig = work / "signature"
+        while not sig.exists() and proc.poll() is None:
+            time.sleep(0.05)
+        if sig.exists() and sig.read_text() == mine and proc.wait() == 0:
+            _take(work)
+    except Exception:  # whatever went wrong, this process compiles as it would have
+        pass
+    finally:
+        _stop()
+
+
+def _take(work: Path) -> None:
+    """Copy the helper's cache files of draw_strips into this process's cache (its
+    compiled code holds all the kernels under it; those this process calls itself it
+    compiles itself, so no two processes write one kernel's cache files). Each file is
+    written under a temporary name and renamed (another process may be reading them),
+    the index last."""
+    from animator.render.strips import draw_strips
+
+    places = json.loads((work / "places.json").read_text())
+    theirs = places.get(draw_strips.py_func.__code__.co_filename)
+    if theirs is None or _has_cache(draw_strips):
+        return
+    index = Path(draw_strips._cache._cache_file._index_path)
+    found = Path(theirs) / index.name
+    if not found.exists():
+        return
+    index.parent.mkdir(parents=True, exist_ok=True)
+    stem = index.name[:-len(".nbi")]
+    for source in [*Path(theirs).glob(f"{stem}.*.nbc"), found]:
+        temp = index.parent / f".{source.name}.{os.getpid()}.tmp"
+        shutil.copyfile(source, temp)
+        os.replace(temp, index.parent / source.name)

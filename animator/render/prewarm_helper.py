@@ -1,0 +1,107 @@
+"""The helper process of prewarm.py: the first frame reduced, the strip pass compiled.
+
+Run as `python -c prewarm._HELPER FOLDER` (prewarm.start): reads FOLDER/frame.pickle
+(the frame state and frame.draw's other arguments), draws the frame reduced to one
+triangle an object with every set-up kernel run as plain Python, writes the strip
+pass's argument types to FOLDER/signature just before that call compiles it (into the
+helper's own NUMBA_CACHE_DIR), and FOLDER/places.json: where that cache is.
+"""
+from __future__ import annotations
+
+import json
+import os
+import pickle
+from pathlib import Path
+
+from animator.render.prewarm import signature
+
+
+def _tiny(state):
+    """`state` with each object reduced to its first face (three vertices): the same
+    kinds of arrays, materials, lights, shadows and textures."""
+    import dataclasses
+
+    import numpy as np
+
+    objs = []
+    for o in state.objects:
+        if len(o.faces):
+            keep = np.asarray(o.faces[0], np.int64)
+            faces = np.array([[0, 1, 2]], dtype=o.faces.dtype)
+        elif len(o.vertices) >= 2:
+            keep = np.arange(2)
+            faces = o.faces[:0]
+        else:
+            objs.append(o)
+            continue
+        edges = np.array([[0, 1]], dtype=o.edges.dtype) if len(o.edges) else o.edges
+        objs.append(dataclasses.replace(
+            o, vertices=np.ascontiguousarray(o.vertices[keep]), faces=faces,
+            vertex_normals=np.ascontiguousarray(o.vertex_normals[keep]), edges=edges,
+            face_edges=None, uvs=None if o.uvs is None else np.ascontiguousarray(o.uvs[keep])))
+    # a small frame and small maps: the set-up's Python loops over pixels and texels
+    # stay short (the sizes are values, not types)
+    return dataclasses.replace(state, objects=tuple(objs), size=(16, 16),
+                               shadow_map_size=min(int(state.shadow_map_size), 16))
+
+
+def _as_python() -> list:
+    """Every kernel run as plain Python from now on (this process), until the returned
+    list is handed to _restore: the set-up kernels' Python bodies call the helpers by
+    their module names, so those are swapped too; the strip pass must be compiled with
+    the real ones (numba reads a kernel's globals when it compiles it)."""
+    from numba.core.dispatcher import Dispatcher
+
+    from animator.render import (lines, pipeline, raster, sampling, shading, shadows,
+                                 visibility)
+
+    swapped = []
+    for mod in (pipeline, raster, shading, lines, shadows, visibility, sampling):
+        for name, value in list(vars(mod).items()):
+            if isinstance(value, Dispatcher):
+                swapped.append((mod, name, value))
+                setattr(mod, name, value.py_func)
+    # the kernel-only helpers: what their compiled versions do, in Python
+    for name, stand_in in (("_visibility_if", lambda shon, n, fs, slot, sh, every, me: False),
+                           ("_texel_run_if", lambda *args: None)):
+        swapped.append((shading, name, getattr(shading, name)))
+        setattr(shading, name, stand_in)
+    return swapped
+
+
+def _restore(swapped: list) -> None:
+    for mod, name, value in swapped:
+        setattr(mod, name, value)
+
+
+def main(folder: str) -> int:
+    """The helper: draw the reduced frame, draw_strips compiled; say where its cache is."""
+    work = Path(folder)
+    import numpy as np
+
+    from animator.render import frame, tasks
+    from animator.render.pipeline import workspace
+    from animator.render.strips import draw_strips
+
+    state, export, spec, add = pickle.loads((work / "frame.pickle").read_bytes())
+    # where its cache of draw_strips is (under NUMBA_CACHE_DIR, by the source's path)
+    places = {draw_strips.py_func.__code__.co_filename: str(draw_strips._cache._cache_path)}
+    swapped = _as_python()
+    run = tasks.run_on_threads
+
+    def announce(kernel, args, threads):
+        if kernel is draw_strips:
+            _restore(swapped)
+            (work / "signature.tmp").write_text(signature(args))
+            os.replace(work / "signature.tmp", work / "signature")
+        run(kernel, args, 1)
+
+    tasks.run_on_threads = announce
+    tiny = _tiny(state)
+    # a linear frame the reduced frame's size, with as many channels as the real one's
+    linear = None if spec is None else np.zeros((tiny.size[1], tiny.size[0], spec[0][2]),
+                                                np.dtype(spec[1]))
+    frame.draw(tiny, workspace(), export=export, linear=linear, add=add)
+    (work / "places.json").write_text(json.dumps(places))
+    return 0
+

@@ -1,0 +1,112 @@
+"""The first run's helper (animator/render/prewarm.py): it compiles the strip pass for
+the argument types the real frame calls it with, and never gets in the way."""
+from __future__ import annotations
+
+import subprocess
+import sys
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import animator
+from animator.render import frame, prewarm, prewarm_helper, strips
+from animator.render.pipeline import workspace
+
+BOARDS = Path(__file__).resolve().parents[1] / "storyboards"
+
+
+def strip_call(state, monkeypatch, **kw) -> tuple:
+    """The arguments frame.draw passes to the strip pass for `state` (not run)."""
+    seen = []
+
+    def capture(kernel, args, threads):
+        if kernel is strips.draw_strips:
+            seen.append(args)
+
+    monkeypatch.setattr(frame.tasks, "run_on_threads", capture)
+    monkeypatch.setattr(prewarm, "_started", True)  # no helper from these draws
+    frame.draw(state, workspace(), **kw)
+    assert len(seen) == 1
+    return seen[0]
+
+
+@pytest.mark.parametrize("name, at", [("lecture", 1), ("shadows", 1), ("textures", 2),
+                                      ("stagger", 1), ("orbit", 0)])
+def test_the_reduced_frame_calls_the_strip_pass_with_the_same_types(name, at, monkeypatch):
+    state = animator.timeline(animator.load(BOARDS / f"{name}.yaml")).at(Fraction(at))
+    tiny = prewarm_helper._tiny(state)
+    assert tiny.size == (16, 16)
+    assert all(len(o.faces) <= 1 and len(o.vertices) <= 3 for o in tiny.objects)
+    full = strip_call(state, monkeypatch)
+    small = strip_call(tiny, monkeypatch)
+    assert prewarm.signature(small) == prewarm.signature(full)
+    # and the same under the other ways a frame is drawn: buffers kept, linear rows
+    channels = 4 if state.transparent else 3
+    for kw in ({"export": True},
+               {"linear": np.zeros((state.size[1], state.size[0], channels))}):
+        tkw = dict(kw)
+        if "linear" in kw:  # as the helper makes it
+            tkw["linear"] = np.zeros((16, 16, channels))
+        assert prewarm.signature(strip_call(tiny, monkeypatch, **tkw)) == \
+            prewarm.signature(strip_call(state, monkeypatch, **kw))
+
+
+def test_no_helper_when_the_strip_pass_is_cached_or_turned_off(monkeypatch):
+    started = []
+    monkeypatch.setattr(prewarm.subprocess, "Popen", lambda *a, **k: started.append(a))
+    state = animator.timeline(animator.load(BOARDS / "orbit.yaml")).at(Fraction(0))
+    animator.render.render(state)  # the strip pass compiled (or loaded) in this process
+    for env in ({}, {"ANIMATOR_PREWARM": "0"}):
+        monkeypatch.setattr(prewarm, "_started", False)
+        for k, v in env.items():
+            monkeypatch.setenv(k, v)
+        prewarm.start(state, False, None, False)
+        assert prewarm._helper is None
+    assert started == []
+
+
+def test_a_helper_compiling_other_types_is_stopped_and_its_folder_removed(tmp_path,
+                                                                          monkeypatch):
+    work = tmp_path / "work"
+    work.mkdir()
+    (work / "signature").write_text("(other types)")
+    proc = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    monkeypatch.setattr(prewarm, "_helper", (proc, work))
+    prewarm.wait((1, 2.0, np.zeros(3)))
+    assert proc.poll() is not None  # killed, not waited for a minute
+    assert not work.exists()
+    assert prewarm._helper is None
+
+
+def test_a_failed_helper_leaves_the_frame_to_this_process(tmp_path, monkeypatch):
+    work = tmp_path / "work"
+    work.mkdir()
+    proc = subprocess.Popen([sys.executable, "-c", "raise SystemExit(3)"])
+    monkeypatch.setattr(prewarm, "_helper", (proc, work))
+    prewarm.wait((1,))
+    assert proc.returncode == 3
+    assert not work.exists()
+
+
+@pytest.mark.parametrize("name, at", [("lecture", 1), ("shadows", 1), ("textures", 2)])
+def test_the_helper_draws_the_reduced_frame_and_names_its_types(name, at, tmp_path,
+                                                                monkeypatch):
+    """The helper as frame.draw starts it, on this process's kernel cache (so the strip
+    pass loads instead of compiling): its set-up runs as plain Python, it writes the
+    types the real frame's call has, and where its cache of the strip pass is."""
+    import json
+    import os
+    import pickle
+
+    state = animator.timeline(animator.load(BOARDS / f"{name}.yaml")).at(Fraction(at))
+    (tmp_path / "frame.pickle").write_bytes(pickle.dumps((state, False, None, False)))
+    env = dict(os.environ, ANIMATOR_PREWARM="0")
+    done = subprocess.run([sys.executable, "-c", prewarm._HELPER, str(tmp_path)], env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "signature").read_text() == \
+        prewarm.signature(strip_call(state, monkeypatch))
+    places = json.loads((tmp_path / "places.json").read_text())
+    assert list(places) == [strips.draw_strips.py_func.__code__.co_filename]
