@@ -101,12 +101,30 @@ def test_the_helper_draws_the_reduced_frame_and_names_its_types(name, at, tmp_pa
     import pickle
 
     state = animator.timeline(animator.load(BOARDS / f"{name}.yaml")).at(Fraction(at))
-    (tmp_path / "frame.pickle").write_bytes(pickle.dumps((state, False, None, False)))
-    env = dict(os.environ, ANIMATOR_PREWARM="0")
+    (tmp_path / "frame.pickle").write_bytes(pickle.dumps(
+        (state, False, None, False, str(Path(prewarm.__file__).resolve()))))
+    root = str(Path(prewarm.__file__).resolve().parents[2])
+    env = dict(os.environ, ANIMATOR_PREWARM="0",
+               PYTHONPATH=os.pathsep.join(filter(None, [root, os.environ.get("PYTHONPATH")])))
     done = subprocess.run([sys.executable, "-c", prewarm._HELPER, str(tmp_path)], env=env,
-                          capture_output=True, text=True, timeout=600)
+                          cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "signature").read_text() == \
         prewarm.signature(strip_call(state, monkeypatch))
     places = json.loads((tmp_path / "places.json").read_text())
     assert list(places) == [strips.draw_strips.py_func.__code__.co_filename]
+
+
+def test_a_helper_importing_another_copy_of_animator_gives_up_at_once(tmp_path):
+    import os
+    import pickle
+
+    state = animator.timeline(animator.load(BOARDS / "orbit.yaml")).at(Fraction(0))
+    (tmp_path / "frame.pickle").write_bytes(pickle.dumps(
+        (state, False, None, False, "/elsewhere/animator/render/prewarm.py")))
+    root = str(Path(prewarm.__file__).resolve().parents[2])
+    done = subprocess.run([sys.executable, "-c", prewarm._HELPER, str(tmp_path)],
+                          env=dict(os.environ, ANIMATOR_PREWARM="0", PYTHONPATH=root),
+                          cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 4
+    assert not (tmp_path / "signature").exists()

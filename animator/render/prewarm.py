@@ -86,7 +86,8 @@ def _launch(state, export: bool, linear, add: bool) -> None:
     work = Path(tempfile.mkdtemp(prefix="animator-prewarm-"))
     try:
         spec = None if linear is None else (linear.shape, linear.dtype.str)
-        (work / "frame.pickle").write_bytes(pickle.dumps((state, export, spec, add)))
+        (work / "frame.pickle").write_bytes(pickle.dumps((state, export, spec, add,
+                                                          str(Path(__file__).resolve()))))
         env = dict(os.environ, NUMBA_CACHE_DIR=str(work / "cache"), **{_OFF: "0"})
         # this animator, where it is not installed (a source tree on sys.path): the
         # folder above the package first on the helper's path
@@ -94,7 +95,9 @@ def _launch(state, export: bool, linear, add: bool) -> None:
         if root.name not in ("site-packages", "dist-packages"):
             path = os.environ.get("PYTHONPATH")
             env["PYTHONPATH"] = str(root) if not path else str(root) + os.pathsep + path
-        proc = subprocess.Popen([sys.executable, "-c", _HELPER, str(work)],
+        # run in its folder: from the current folder a source tree of animator there
+        # would be imported instead of this one (whose cache files are the ones to take)
+        proc = subprocess.Popen([sys.executable, "-c", _HELPER, str(work)], cwd=work,
                                 env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
     except Exception:

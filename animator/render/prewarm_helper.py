@@ -13,6 +13,7 @@ import os
 import pickle
 from pathlib import Path
 
+from animator.render import prewarm
 from animator.render.prewarm import signature
 
 
@@ -83,7 +84,9 @@ def main(folder: str) -> int:
     from animator.render.pipeline import workspace
     from animator.render.strips import draw_strips
 
-    state, export, spec, add = pickle.loads((work / "frame.pickle").read_bytes())
+    state, export, spec, add, theirs = pickle.loads((work / "frame.pickle").read_bytes())
+    if str(Path(prewarm.__file__).resolve()) != theirs:
+        return 4  # another copy of animator than the one that asked: of no use to it
     # where its cache of draw_strips is (under NUMBA_CACHE_DIR, by the source's path)
     places = {draw_strips.py_func.__code__.co_filename: str(draw_strips._cache._cache_path)}
     swapped = _as_python()
