@@ -77,13 +77,13 @@ def _restore(swapped: list) -> None:
 
 def main(folder: str) -> int:
     """The helper: draw the reduced frame, draw_strips compiled; say where its cache is."""
-    work = Path(folder)
     import numpy as np
 
     from animator.render import frame, tasks
     from animator.render.pipeline import workspace
     from animator.render.strips import draw_strips
 
+    work = Path(folder)
     state, export, spec, add, theirs = pickle.loads((work / "frame.pickle").read_bytes())
     if str(Path(prewarm.__file__).resolve()) != theirs:
         return 4  # another copy of animator than the one that asked: of no use to it
