@@ -128,3 +128,14 @@ def test_a_helper_importing_another_copy_of_animator_gives_up_at_once(tmp_path):
                           cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert done.returncode == 4
     assert not (tmp_path / "signature").exists()
+
+
+def test_a_helper_that_never_says_its_types_is_not_waited_for(tmp_path, monkeypatch):
+    work = tmp_path / "work"
+    work.mkdir()
+    proc = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    monkeypatch.setattr(prewarm, "_helper", (proc, work))
+    monkeypatch.setattr(prewarm, "SIGNATURE_WAIT", 0.5)
+    prewarm.wait((1,))
+    assert proc.poll() is not None
+    assert not work.exists()

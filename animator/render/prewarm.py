@@ -43,6 +43,10 @@ from pathlib import Path
 _OFF = "ANIMATOR_PREWARM"
 _HELPER = ("import sys; from animator.render.prewarm_helper import main; "
            "sys.exit(main(sys.argv[1]))")
+#: seconds this process waits for the helper's argument types (written a second or two
+#: after it starts) and for its compile, before compiling itself
+SIGNATURE_WAIT = 120.0
+COMPILE_WAIT = 900.0
 _lock = threading.Lock()
 _started = False
 _helper: tuple[subprocess.Popen, Path] | None = None
@@ -142,9 +146,10 @@ def _wait(args: tuple) -> None:
     try:
         mine = signature(args)
         sig = work / "signature"
-        while not sig.exists() and proc.poll() is None:
+        until = time.monotonic() + SIGNATURE_WAIT
+        while not sig.exists() and proc.poll() is None and time.monotonic() < until:
             time.sleep(0.05)
-        if sig.exists() and sig.read_text() == mine and proc.wait() == 0:
+        if sig.exists() and sig.read_text() == mine and proc.wait(COMPILE_WAIT) == 0:
             _take(work)
     except Exception:  # whatever went wrong, this process compiles as it would have
         pass
