@@ -90,42 +90,41 @@ def test_a_failed_helper_leaves_the_frame_to_this_process(tmp_path, monkeypatch)
     assert not work.exists()
 
 
+def run_helper(work: Path, state, *, theirs: str | None = None):
+    """The helper as prewarm.start runs it (its frame and environment from
+    prewarm.prepare), but on this process's kernel cache, where the strip pass loads
+    instead of compiling. `theirs`: the asking module's file, if not this one's."""
+    import os
+    import pickle
+
+    env = prewarm.prepare(work, state, False, None, False)
+    if "NUMBA_CACHE_DIR" in os.environ:
+        env["NUMBA_CACHE_DIR"] = os.environ["NUMBA_CACHE_DIR"]
+    else:
+        del env["NUMBA_CACHE_DIR"]
+    if theirs is not None:
+        frame_args = pickle.loads((work / "frame.pickle").read_bytes())
+        (work / "frame.pickle").write_bytes(pickle.dumps((*frame_args[:-1], theirs)))
+    return subprocess.run([sys.executable, "-c", prewarm._HELPER, str(work)], env=env,
+                          cwd=work, capture_output=True, text=True, timeout=600)
+
+
 @pytest.mark.parametrize("name, at", [("lecture", 1), ("shadows", 1), ("textures", 2)])
 def test_the_helper_draws_the_reduced_frame_and_names_its_types(name, at, tmp_path,
                                                                 monkeypatch):
-    """The helper as frame.draw starts it, on this process's kernel cache (so the strip
-    pass loads instead of compiling): its set-up runs as plain Python, it writes the
-    types the real frame's call has, and where its cache of the strip pass is."""
-    import json
-    import os
-    import pickle
-
+    """Its set-up runs as plain Python, it writes the types the real frame's call has,
+    and where its cache of the strip pass is."""
     state = animator.timeline(animator.load(BOARDS / f"{name}.yaml")).at(Fraction(at))
-    (tmp_path / "frame.pickle").write_bytes(pickle.dumps(
-        (state, False, None, False, str(Path(prewarm.__file__).resolve()))))
-    root = str(Path(prewarm.__file__).resolve().parents[2])
-    env = dict(os.environ, ANIMATOR_PREWARM="0",
-               PYTHONPATH=os.pathsep.join(filter(None, [root, os.environ.get("PYTHONPATH")])))
-    done = subprocess.run([sys.executable, "-c", prewarm._HELPER, str(tmp_path)], env=env,
-                          cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    done = run_helper(tmp_path, state)
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "signature").read_text() == \
         prewarm.signature(strip_call(state, monkeypatch))
-    places = json.loads((tmp_path / "places.json").read_text())
-    assert list(places) == [strips.draw_strips.py_func.__code__.co_filename]
+    assert (tmp_path / "cache_path").read_text() == str(strips.draw_strips._cache._cache_path)
 
 
 def test_a_helper_importing_another_copy_of_animator_gives_up_at_once(tmp_path):
-    import os
-    import pickle
-
     state = animator.timeline(animator.load(BOARDS / "orbit.yaml")).at(Fraction(0))
-    (tmp_path / "frame.pickle").write_bytes(pickle.dumps(
-        (state, False, None, False, "/elsewhere/animator/render/prewarm.py")))
-    root = str(Path(prewarm.__file__).resolve().parents[2])
-    done = subprocess.run([sys.executable, "-c", prewarm._HELPER, str(tmp_path)],
-                          env=dict(os.environ, ANIMATOR_PREWARM="0", PYTHONPATH=root),
-                          cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    done = run_helper(tmp_path, state, theirs="/elsewhere/animator/render/prewarm.py")
     assert done.returncode == 4
     assert not (tmp_path / "signature").exists()
 

@@ -849,7 +849,8 @@ def _render_dask(source, todo, encoding, work, scheduler, hash_frames, progress)
                 try:
                     index, data, digests = future.result()
                 except Exception as err:
-                    if type(err).__name__ not in ("KilledWorker", "FutureCancelledError", "CancelledError"):
+                    if type(err).__name__ not in ("KilledWorker", "FutureCancelledError",
+                                                  "CancelledError"):
                         raise
                     raise ExternalFailure(
                         f"the Dask cluster lost a chunk ({err}); the segments finished "

@@ -10,8 +10,8 @@ set-up kernels:
 
 - the helper (prewarm_helper.py) draws the same frame reduced to one triangle an
   object, every set-up kernel run as plain Python (its `py_func`: nothing compiled,
-  instant on three vertices an object), so that draw_strips is called with the argument types this
-  process will call it with, and is compiled;
+  instant on three vertices an object), so that draw_strips is called with the
+  argument types this process will call it with, and is compiled;
 - it writes those types before it compiles, and compiles into a kernel cache of its
   own (two processes writing one numba cache at once could give one kernel's machine
   code another's name);
@@ -29,7 +29,6 @@ benchmarks/compile.py` (the first frame, empty cache): see docs/rendering.md.
 from __future__ import annotations
 
 import atexit
-import json
 import os
 import pickle
 import shutil
@@ -71,6 +70,8 @@ def start(state, export: bool, linear, add: bool) -> None:
     """On the first frame of this process, when the strip pass is not in the kernel
     cache: launch the helper on `state` (frame.draw's arguments)."""
     global _started
+    if _started:  # every later frame: no lock taken
+        return
     with _lock:
         if _started:
             return
@@ -89,16 +90,7 @@ def _launch(state, export: bool, linear, add: bool) -> None:
         return
     work = Path(tempfile.mkdtemp(prefix="animator-prewarm-"))
     try:
-        spec = None if linear is None else (linear.shape, linear.dtype.str)
-        (work / "frame.pickle").write_bytes(pickle.dumps((state, export, spec, add,
-                                                          str(Path(__file__).resolve()))))
-        env = dict(os.environ, NUMBA_CACHE_DIR=str(work / "cache"), **{_OFF: "0"})
-        # this animator, where it is not installed (a source tree on sys.path): the
-        # folder above the package first on the helper's path
-        root = Path(__file__).resolve().parents[2]
-        if root.name not in ("site-packages", "dist-packages"):
-            path = os.environ.get("PYTHONPATH")
-            env["PYTHONPATH"] = str(root) if not path else str(root) + os.pathsep + path
+        env = prepare(work, state, export, linear, add)
         # run in its folder: from the current folder a source tree of animator there
         # would be imported instead of this one (whose cache files are the ones to take)
         proc = subprocess.Popen([sys.executable, "-c", _HELPER, str(work)], cwd=work,
@@ -109,6 +101,22 @@ def _launch(state, export: bool, linear, add: bool) -> None:
         return
     _helper = (proc, work)
     atexit.register(_stop)
+
+
+def prepare(work: Path, state, export: bool, linear, add: bool) -> dict[str, str]:
+    """Write the helper's frame into `work` (frame.pickle: the state, frame.draw's
+    other arguments, and this module's file, which the helper's animator must have) and
+    return the helper's environment: a kernel cache of its own in `work`, no helper of
+    its own, and this animator first on its path where it is not installed."""
+    spec = None if linear is None else (linear.shape, linear.dtype.str)
+    (work / "frame.pickle").write_bytes(pickle.dumps((state, export, spec, add,
+                                                      str(Path(__file__).resolve()))))
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(work / "cache"), **{_OFF: "0"})
+    root = Path(__file__).resolve().parents[2]
+    if root.name not in ("site-packages", "dist-packages"):
+        path = os.environ.get("PYTHONPATH")
+        env["PYTHONPATH"] = str(root) if not path else str(root) + os.pathsep + path
+    return env
 
 
 def _cores() -> int:
@@ -165,10 +173,9 @@ def _take(work: Path) -> None:
     the index last."""
     from animator.render.strips import draw_strips
 
-    places = json.loads((work / "places.json").read_text())
-    theirs = places.get(draw_strips.py_func.__code__.co_filename)
-    if theirs is None or _has_cache(draw_strips):
+    if _has_cache(draw_strips):
         return
+    theirs = (work / "cache_path").read_text()
     index = Path(draw_strips._cache._cache_file._index_path)
     found = Path(theirs) / index.name
     if not found.exists():

@@ -4,11 +4,11 @@ Run as `python -c prewarm._HELPER FOLDER` (prewarm.start): reads FOLDER/frame.pi
 (the frame state and frame.draw's other arguments), draws the frame reduced to one
 triangle an object with every set-up kernel run as plain Python, writes the strip
 pass's argument types to FOLDER/signature just before that call compiles it (into the
-helper's own NUMBA_CACHE_DIR), and FOLDER/places.json: where that cache is.
+helper's own NUMBA_CACHE_DIR), and FOLDER/cache_path: the folder of that cache that
+holds draw_strips.
 """
 from __future__ import annotations
 
-import json
 import os
 import pickle
 from pathlib import Path
@@ -87,8 +87,6 @@ def main(folder: str) -> int:
     state, export, spec, add, theirs = pickle.loads((work / "frame.pickle").read_bytes())
     if str(Path(prewarm.__file__).resolve()) != theirs:
         return 4  # another copy of animator than the one that asked: of no use to it
-    # where its cache of draw_strips is (under NUMBA_CACHE_DIR, by the source's path)
-    places = {draw_strips.py_func.__code__.co_filename: str(draw_strips._cache._cache_path)}
     swapped = _as_python()
     run = tasks.run_on_threads
 
@@ -105,6 +103,7 @@ def main(folder: str) -> int:
     linear = None if spec is None else np.zeros((tiny.size[1], tiny.size[0], spec[0][2]),
                                                 np.dtype(spec[1]))
     frame.draw(tiny, workspace(), export=export, linear=linear, add=add)
-    (work / "places.json").write_text(json.dumps(places))
+    # where its cache of draw_strips is (under NUMBA_CACHE_DIR, by the source's path)
+    (work / "cache_path").write_text(str(draw_strips._cache._cache_path))
     return 0
 
