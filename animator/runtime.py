@@ -3,7 +3,8 @@
 Importing this module only sets environment defaults (cheap: it imports no numpy, no
 numba), so it is best imported before numpy, as animator/__init__.py may do, for the
 BLAS variables to take effect. animator.render calls `choose()` before any parallel
-kernel runs.
+kernel runs; it also imports numba's array support, without the scipy.linalg import
+numba would spend on it (`_load_numba_array_support`).
 
 Threading layer (numba.config.THREADING_LAYER), chosen once per process:
 - `tbb` when Intel TBB is installed (the `tbb` wheel): safe when several Python threads
@@ -34,11 +35,13 @@ of the rounds spans 1 for the first two), and the 10 s dense storyboard renders 
 from __future__ import annotations
 
 import contextlib
+import glob
 import importlib.util
 import multiprocessing
 import os
 import sys
 import threading
+import types
 
 # numpy's BLAS: one thread (only effective before numpy is first imported)
 _BLAS_VARS = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS",
@@ -90,7 +93,32 @@ def choose() -> str:
         _chosen = "workqueue"
     numba.config.THREADING_LAYER = _chosen
     _limit_blas()
+    _load_numba_array_support()
     return _chosen
+
+
+def _load_numba_array_support() -> None:
+    """Import numba's array implementations (numba.np.arraymath), which numba loads
+    before it compiles or loads the first kernel, without the 0.15-0.25 s of importing
+    scipy.linalg they spend to ask whether a BLAS is there for np.dot (their module
+    asks once, on import, by importing scipy.linalg.cython_blas). The renderer's
+    kernels call no BLAS, and a still would import scipy.linalg for nothing else: so,
+    where the scipy installed has that module's file, the question is answered yes
+    without loading it (a stand-in module, for the length of that import only: numba
+    imports the real one when it compiles a kernel that calls BLAS)."""
+    name = "scipy.linalg.cython_blas"
+    with _lock:
+        if "numba.np.arraymath" in sys.modules or name in sys.modules:
+            return
+        spec = importlib.util.find_spec("scipy")
+        places = list(spec.submodule_search_locations or []) if spec else []
+        if not any(glob.glob(os.path.join(p, "linalg", "cython_blas.*")) for p in places):
+            return  # numba finds out for itself
+        sys.modules[name] = types.ModuleType(name)
+        try:
+            import numba.np.arraymath  # noqa: F401
+        finally:
+            sys.modules.pop(name, None)
 
 
 def _limit_blas() -> None:

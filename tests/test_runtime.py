@@ -66,6 +66,36 @@ def test_a_spin_count_in_the_environment_wins():
     assert _spy({"GOMP_SPINCOUNT": "5000"})[2] == "['5000']"
 
 
+#: In a fresh Python: choose the thread settings as a frame does, then say whether
+#: scipy.linalg got imported, what numba decided about BLAS, and compile and run a
+#: kernel that calls BLAS.
+_BLAS = r"""
+import sys
+import numpy as np
+from animator import runtime
+runtime.choose()
+import numba
+from numba.np import arraymath
+before = "scipy.linalg" in sys.modules
+@numba.njit
+def dot(a, b):
+    return np.dot(a, b)
+print(before, arraymath._HAVE_BLAS, dot(np.arange(3.0), np.arange(3.0)),
+      "scipy.linalg.cython_blas" in sys.modules)
+"""
+
+
+def test_numbas_array_support_loads_without_scipy_linalg_and_blas_still_works():
+    """numba's arraymath asks, on import, whether a BLAS is there by importing
+    scipy.linalg (0.15-0.25 s of a warm still); runtime.choose answers for it: it must
+    not import scipy.linalg, numba must still take BLAS as there, and a kernel calling
+    np.dot must then compile against the real module and give the right answer."""
+    done = subprocess.run([sys.executable, "-c", _BLAS], capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["False", "True", "5.0", "True"]
+
+
 @njit(nogil=True)
 def _take_all(counter, n, taken, t):
     while True:
