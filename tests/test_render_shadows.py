@@ -256,3 +256,59 @@ def test_the_ball_shadows_itself_and_a_receiver_keeps_its_emission():
                      & np.roll(inside, -3, 1))
     assert core.sum() > 500
     assert (np.abs(img[core].astype(int) - ambient[core].astype(int)) <= 1).all()
+
+
+@pytest.mark.parametrize("kind", list(LIGHTS))
+def test_a_floor_under_everything_is_not_drawn_into_the_maps_and_the_picture_stays(
+        kind, monkeypatch):
+    """The floor can shadow nothing (every other receiver is on the light's side of it):
+    it is left out of the maps (fewer texels, its tiles empty for the lookups), and the
+    picture is the one the maps with the floor in them give."""
+    from animator.render import shadows
+
+    state = scene(LIGHTS[kind](shadows=True), softness=1.0)
+    told = []
+    real = shadows._can_shadow
+
+    def spy(*args):
+        told.append(real(*args).tolist())
+        return real(*args)
+
+    monkeypatch.setattr(shadows, "_can_shadow", spy)
+    left_out = render(state)
+    assert told == [[False, True]]  # floor, ball
+    monkeypatch.setattr(shadows, "_can_shadow", lambda *a: np.ones(len(a[2]), bool))
+    drawn = render(state)
+    assert (levels(left_out) != levels(render(scene(None)))).any()  # lit, and shadowed
+    assert np.abs(left_out.astype(int) - drawn.astype(int)).max() <= 1
+    assert (left_out != drawn).any(axis=2).mean() < 1e-3
+
+
+def test_a_flat_plate_over_the_floor_still_casts():
+    """A flat caster with a receiver beyond it from the light is drawn: a square plate
+    over the floor shadows the floor under it, and a floor over a ball shadows the
+    ball."""
+    light = directional((0.0, -1.0, 0.0), shadows=True)
+    state = scene(light)
+    plate = obj(plane(half=0.5), material("phong", diffuse=1.0), world=translate((1.5, 0.6, 0.0)),
+                name="plate")
+    with_plate = dataclasses.replace(state, objects=state.objects + (plate,))
+    img = levels(render(with_plate))
+    plain = levels(render(dataclasses.replace(
+        with_plate, lights=(dataclasses.replace(light, shadows=False),))))
+    points = floor_points(CAM, SIZE)
+    under = (floor_pixels(with_plate) & (np.abs(points[..., 0] - 1.5) < 0.4)
+             & (np.abs(points[..., 2]) < 0.4))
+    assert under.sum() > 200
+    assert (img[under] < plain[under] - 20).all()
+
+    from animator.render import shadows
+
+    ball = obj(trimesh.creation.icosphere(2, 0.3), material("phong"), world=translate((0, -1, 0)))
+    floor = state.objects[0]
+    bounds = np.array([[[-3.0, 0.0, -3.0], [3.0, 0.0, 3.0]], [[-0.3, -1.3, -0.3], [0.3, -0.7, 0.3]]])
+    planes = [shadows._world_plane(floor), shadows._world_plane(ball)]
+    assert planes[1] is None and np.allclose(planes[0][0], [0, 1, 0]) and planes[0][1] == 0.0
+    assert shadows._can_shadow(light, planes, [0, 1], [0, 1], bounds).tolist() == [True, True]
+    under_light = point_light((0.0, -3.0, 0.0), shadows=True)  # below both: the floor is beyond the ball
+    assert shadows._can_shadow(under_light, planes, [0, 1], [0, 1], bounds).tolist() == [False, True]

@@ -381,11 +381,17 @@ def prepare(state: FrameState, geo: Geometry, ws: Workspace):
     maps: list[_Map] = []
     slots = []
     eye = geo.eye.position
+    planes = [_world_plane(objs[k]) for k in casters]
+    drawing: list[np.ndarray] = []  # per map: which casters (rows of cboxes) it draws
     for j in shadowed:
         light = state.lights[j]
+        can = _can_shadow(light, planes, casters, receivers, bounds)
+        if not can.any():
+            continue
         found = light_maps(light, cboxes, region, size, soft)
         if not found:
             continue
+        drawing.extend([can] * len(found))
         row = np.zeros(SLOT_WIDTH)
         row[SL_LIGHT], row[SL_MAP], row[SL_MAPS] = j, len(maps), len(found)
         row[SL_DIRECTIONAL] = 1.0 if geo.lights[j, L_TYPE] == DIRECTIONAL else 0.0
@@ -422,10 +428,12 @@ def prepare(state: FrameState, geo: Geometry, ws: Workspace):
     order = None
     sides = np.array([_closed_side(objs[k]) for k in casters], np.int64)
     for i, m in enumerate(maps):
-        key = (m.vp.tobytes(), m.size, int(table[i, MP_OFFSET]), int(table[i, MP_TILES]))
+        key = (m.vp.tobytes(), m.size, int(table[i, MP_OFFSET]), int(table[i, MP_TILES]),
+               drawing[i].tobytes())
         if drawn.get(i) == key:
             continue
         nearest = _nearest_first(m, cboxes)
+        nearest = nearest[drawing[i][nearest]]
         if order is None or not np.array_equal(order, nearest):
             order = nearest
             faces, fmat = _caster_faces(geo, [casters[c] for c in order], objs, memo)
@@ -465,6 +473,7 @@ def _same_signature(a, b) -> bool:
 # WeakKeyDictionary)
 _self_safe_memo: dict[int, tuple] = {}
 _closed_memo: dict[int, tuple] = {}
+_plane_memo: dict[int, tuple] = {}
 
 
 def _per_vertex_array(memo: dict[int, tuple], obj, answer):
@@ -491,18 +500,35 @@ def _self_safe(obj) -> bool:
     return _per_vertex_array(_self_safe_memo, obj, _convex_or_flat)
 
 
+def _flat_plane(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """(unit normal, a point) of the one plane every vertex of a mesh lies in, its faces
+    all facing one way along the normal; None when there is no such plane (or no face of
+    any area)."""
+    if len(f) == 0 or len(v) < 3:
+        return None
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    cross = np.cross(b - a, c - a)
+    scale = float(np.abs(v).max()) or 1.0
+    big = np.linalg.norm(cross, axis=1) > 1e-12 * scale * scale
+    if not big.any():
+        return None
+    n = cross[big] / np.linalg.norm(cross[big], axis=1, keepdims=True)
+    p = a[big][0]
+    if (n @ n[0] > 1.0 - 1e-9).all() and (np.abs((v - p) @ n[0]) < 1e-9 * scale).all():
+        return n[0], p
+    return None
+
+
 def _convex_or_flat(v: np.ndarray, f: np.ndarray) -> bool:
     if len(f) == 0 or len(v) < 3:
         return True
     a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
     cross = np.cross(b - a, c - a)
     scale = float(np.abs(v).max()) or 1.0
-    big = np.linalg.norm(cross, axis=1) > 1e-12 * scale * scale
-    if not big.any():
+    if not (np.linalg.norm(cross, axis=1) > 1e-12 * scale * scale).any():
         return True
-    n = cross[big] / np.linalg.norm(cross[big], axis=1, keepdims=True)
-    if (n @ n[0] > 1.0 - 1e-9).all() and (np.abs((v - a[big][0]) @ n[0]) < 1e-9 * scale).all():
-        return True  # flat
+    if _flat_plane(v, f) is not None:
+        return True
     if len(v) > 200_000:
         return False
     volume = float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6.0
@@ -515,6 +541,58 @@ def _convex_or_flat(v: np.ndarray, f: np.ndarray) -> bool:
     except Exception:  # flat in some direction, or too few points: not a closed solid
         return False
     return abs(hull - volume) <= 1e-6 * hull
+
+
+def _world_plane(obj) -> tuple[np.ndarray, float] | None:
+    """The plane a flat object lies in, in world space: (unit normal n, c) with n . x = c
+    on it; None for an object that is not flat (_flat_plane, once per vertex array)."""
+    local = _per_vertex_array(_plane_memo, obj, _flat_plane)
+    if local is None:
+        return None
+    m = np.asarray(obj.world, dtype=np.float64)
+    try:
+        n = np.linalg.solve(m[:3, :3].T, local[0])  # normals go by the inverse transpose
+    except np.linalg.LinAlgError:
+        return None
+    norm = float(np.linalg.norm(n))
+    if not norm > 0.0 or not np.isfinite(norm):
+        return None
+    n = n / norm
+    return n, float(n @ (m[:3, :3] @ local[1] + m[:3, 3]))
+
+
+def _can_shadow(light, planes: list, casters: list[int], receivers: list[int],
+                bounds: np.ndarray) -> np.ndarray:
+    """Per caster, whether it can shadow any receiver under this light. A flat caster
+    (planes[c]: its world plane, else None) casts only into the half-space beyond its
+    plane from the light; when every other receiver's bounding box lies on the light's
+    side of the plane (or on it), as the objects over a floor or before a backdrop do,
+    it shadows nothing (and itself neither: it is flat) and is not drawn into the
+    light's maps: fewer texels to draw, and the lookups find the tiles it covered empty.
+    The maps keep the place and size all casters give them, so the pictures do not
+    change."""
+    can = np.ones(len(casters), dtype=bool)
+    boxes = bounds[receivers]
+    finite = np.isfinite(boxes).all(axis=(1, 2))
+    corners = _corners(boxes[finite]).reshape(8, -1, 3) if finite.any() else None
+    others = np.asarray(receivers, dtype=np.int64)[finite]
+    for c, plane in enumerate(planes):
+        if plane is None:
+            continue
+        n, d = plane
+        if light.type == "directional":
+            side = float(n @ np.asarray(light.direction, dtype=np.float64))
+        else:
+            side = d - float(n @ np.asarray(light.position, dtype=np.float64))
+        if corners is None:
+            can[c] = False
+            continue
+        height = (corners @ n - d) * math.copysign(1.0, side)  # > 0: beyond the plane
+        height = height.max(axis=0)[others != casters[c]]
+        scale = float(np.abs(corners).max()) + abs(d)
+        if abs(side) > 1e-9 and not (height > 1e-9 * scale).any():
+            can[c] = False
+    return can
 
 
 def _closed_side(obj) -> int:
