@@ -35,7 +35,7 @@ of the rounds spans 1 for the first two), and the 10 s dense storyboard renders 
 from __future__ import annotations
 
 import contextlib
-import glob
+import importlib.machinery
 import importlib.util
 import multiprocessing
 import os
@@ -112,7 +112,8 @@ def _load_numba_array_support() -> None:
             return
         spec = importlib.util.find_spec("scipy")
         places = list(spec.submodule_search_locations or []) if spec else []
-        if not any(glob.glob(os.path.join(p, "linalg", "cython_blas.*")) for p in places):
+        if not any(os.path.isfile(os.path.join(p, "linalg", "cython_blas" + suffix))
+                   for p in places for suffix in importlib.machinery.EXTENSION_SUFFIXES):
             return  # numba finds out for itself
         sys.modules[name] = types.ModuleType(name)
         try:

@@ -569,8 +569,9 @@ def _can_shadow(light, planes: list, casters: list[int], receivers: list[int],
     side of the plane (or on it), as the objects over a floor or before a backdrop do,
     it shadows nothing (and itself neither: it is flat) and is not drawn into the
     light's maps: fewer texels to draw, and the lookups find the tiles it covered empty.
-    The maps keep the place and size all casters give them, so the pictures do not
-    change."""
+    The maps keep the place and size all casters give them, so the shadows keep their
+    sharpness (what changes: where a filter box reached over such a caster's texels at a
+    concave edge, as at the foot of a box on the floor, it no longer darkens)."""
     can = np.ones(len(casters), dtype=bool)
     boxes = bounds[receivers]
     finite = np.isfinite(boxes).all(axis=(1, 2))
