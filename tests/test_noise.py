@@ -60,6 +60,23 @@ def test_seeds_and_channels_differ():
     np.testing.assert_array_equal(one_by_one, a[::997])
 
 
+def test_the_same_numbers_as_recorded():
+    """The contract's noise is a fixed function of (t, seed, channel, octave): these
+    values were taken from the first implementation (a channel and an octave at a
+    time); a faster one must give them to the bit, or every storyboard with noise would
+    move."""
+    got = noise([0.0, 0.37, 1.5, 10.25, -3.2], 3, frequency=2.0, seed=7, octaves=3)
+    assert got.tolist() == [
+        [0.15219820037694223, -0.04159589251156072, 0.051378487375754026],
+        [-0.00444752433239924, -0.03560669893066318, -0.009858089368873542],
+        [0.003134835955022282, 0.15041159253518538, 0.281398998088461],
+        [-0.06741004635468492, 0.2546958178460616, 0.06893408912923114],
+        [-0.3385950625830511, 0.2465779332444667, 0.05688914023511881]]
+    got = noise([0.5, 2.75], 2, frequency=0.5, seed=2**63 + 5, octaves=1)
+    assert got.tolist() == [[-0.6417829123778069, 0.03985576334167801],
+                            [0.47515223618847835, 0.26917874523146407]]
+
+
 def _worker_samples(payload: bytes) -> bytes:
     timeline = pickle.loads(payload)
     return pickle.dumps(timeline.sample("camera.position", np.linspace(0, 4, 241)))

@@ -46,17 +46,34 @@ def _unit(h: np.ndarray) -> np.ndarray:
     return (h >> np.uint64(11)).astype(np.float64) * (1.0 / (1 << 53))
 
 
+# (seed, channels, octave) -> the channels' keys (1, channels) and lattice phases
+# (channels,): hashed once, not at every call (a track is sampled at every frame)
+_KEYS: dict[tuple[int, int, int], tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _keys(seed: int, channels: int, octave: int) -> tuple[np.ndarray, np.ndarray]:
+    found = _KEYS.get((seed, channels, octave))
+    if found is None:
+        keys = np.concatenate([_key(seed, c, octave) for c in range(channels)])
+        phases = _unit(_mix(keys ^ _GOLDEN))  # each channel's own phase
+        found = keys[None, :], phases
+        if len(_KEYS) < 4096:
+            _KEYS[(seed, channels, octave)] = found
+    return found
+
+
 def _gradients(index: np.ndarray, key: np.ndarray) -> np.ndarray:
     return 2.0 * _unit(_mix(index.astype(np.int64).view(np.uint64) ^ key)) - 1.0
 
 
-def _octave(x: np.ndarray, key: np.ndarray) -> np.ndarray:
-    """One octave of gradient noise at lattice coordinates x, in [-1, 1]."""
-    x = x + _unit(_mix(key ^ _GOLDEN))[0]  # the channel's own phase
+def _octave(x: np.ndarray, keys: np.ndarray, phases: np.ndarray) -> np.ndarray:
+    """One octave of gradient noise at lattice coordinates x (n,), in [-1, 1], for each
+    channel's key and phase: (n, channels)."""
+    x = x[:, None] + phases  # the channel's own phase
     i0 = np.floor(x)
     f = x - i0
-    g0 = _gradients(i0, key)
-    g1 = _gradients(i0 + 1.0, key)
+    g0 = _gradients(i0, keys)
+    g1 = _gradients(i0 + 1.0, keys)
     s = f * f * f * (f * (f * 6.0 - 15.0) + 10.0)
     return 2.0 * (g0 * f * (1.0 - s) + g1 * (f - 1.0) * s)
 
@@ -70,7 +87,6 @@ def noise(t, channels: int, *, frequency: float = 1.0, seed: int = 0,
     for octave in range(octaves):
         weight = 0.5 ** octave
         x = t * (frequency * 2.0 ** octave)
-        for c in range(channels):
-            out[:, c] += weight * _octave(x, _key(seed, c, octave))
+        out += weight * _octave(x, *_keys(int(seed), channels, octave))
         total += weight
     return out / total
