@@ -24,6 +24,7 @@ from fractions import Fraction
 import numpy as np
 
 from animator.errors import Location
+from animator.scene.build import cross3
 from animator.storyboard.model import Storyboard
 from animator.tweening.track import Timeline
 
@@ -205,11 +206,11 @@ def view_basis(position: np.ndarray, target: np.ndarray, up: np.ndarray
     forward = forward / norm if norm > 1e-12 else np.array([0.0, 0.0, -1.0])
     for candidate in (np.asarray(up, float), np.array([0.0, 0.0, -1.0]),
                       np.array([0.0, 1.0, 0.0])):
-        right = np.cross(forward, candidate)
+        right = cross3(forward, candidate)
         if np.linalg.norm(right) > 1e-9 * max(np.linalg.norm(candidate), 1e-300):
             break
     right = right / np.linalg.norm(right)
-    return right, np.cross(right, forward), forward
+    return right, cross3(right, forward), forward
 
 
 @dataclass(frozen=True)

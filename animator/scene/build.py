@@ -167,6 +167,25 @@ def world_matrices(template: SceneTemplate, values: dict[str, Any],
 _FALLBACK_UP = np.array([0.0, 0.0, -1.0])
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.cross of 3-vectors (..., 3), written out: the same numbers (a1 b2 - a2 b1, ...),
+    without np.cross's axis handling, which costs 30-70 us a call on the few vectors
+    of a frame (aims, the camera checks)."""
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    if a.ndim == 1 and b.ndim == 1:  # two vectors: plain floats
+        a0, a1, a2 = a.tolist()
+        b0, b1, b2 = b.tolist()
+        return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out
+
+
 def aim_rotation(direction: np.ndarray, axis: np.ndarray, up: np.ndarray) -> np.ndarray | None:
     """The rotation taking local `axis` to world `direction` with local `up` as near
     world +Y as it can be (Blender's Track To); None for a zero direction."""
@@ -188,8 +207,8 @@ def aim_rotations(directions: np.ndarray, axis: np.ndarray, up: np.ndarray
     fallback = _FALLBACK_UP - (d @ _FALLBACK_UP)[:, None] * d
     p = np.where(flat[:, None], fallback, p)
     p = p / np.linalg.norm(p, axis=1, keepdims=True)
-    world = np.stack([d, p, np.cross(d, p)], axis=-1)
-    local = np.column_stack([axis, up, np.cross(axis, up)])
+    world = np.stack([d, p, cross3(d, p)], axis=-1)
+    local = np.column_stack([axis, up, cross3(axis, up)])
     return world @ local.T, ok
 
 
