@@ -122,6 +122,14 @@ def _load_numba_array_support() -> None:
             sys.modules.pop(name, None)
 
 
+def usable_cores() -> int:
+    """The machine's cores (those this process may use)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
 def _limit_blas() -> None:
     """numpy was imported before us: hold its BLAS pool to one thread where we can."""
     if "numpy" not in sys.modules:

@@ -64,6 +64,7 @@ from typing import TYPE_CHECKING, Callable, Iterable, Iterator, Protocol, Sequen
 
 from animator.errors import ExternalFailure, UsageError
 from animator.frames import CHUNK_FRAMES
+from animator.runtime import usable_cores
 
 if TYPE_CHECKING:
     import numpy as np
@@ -743,14 +744,6 @@ def join_segments(segments: Sequence[Path], out_path: Path, expected_frames: int
 
 
 # -- executors -----------------------------------------------------------------------------
-
-def usable_cores() -> int:
-    """The machine's cores (those this process may use)."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
-
 
 class _SignalsHeld:
     """SIGINT and SIGTERM held back (blocked, not lost) in this thread while worker

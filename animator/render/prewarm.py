@@ -39,6 +39,8 @@ import threading
 import time
 from pathlib import Path
 
+from animator.runtime import usable_cores
+
 _OFF = "ANIMATOR_PREWARM"
 _HELPER = ("import sys; from animator.render.prewarm_helper import main; "
            "sys.exit(main(sys.argv[1]))")
@@ -86,7 +88,7 @@ def _launch(state, export: bool, linear, add: bool) -> None:
     from animator.render.strips import draw_strips
 
     if os.environ.get(_OFF) == "0" or numba.config.DISABLE_JIT or draw_strips.signatures \
-            or _cores() < 2 or _has_cache(draw_strips):
+            or usable_cores() < 2 or _has_cache(draw_strips):
         return
     work = Path(tempfile.mkdtemp(prefix="animator-prewarm-"))
     try:
@@ -117,13 +119,6 @@ def prepare(work: Path, state, export: bool, linear, add: bool) -> dict[str, str
         path = os.environ.get("PYTHONPATH")
         env["PYTHONPATH"] = str(root) if not path else str(root) + os.pathsep + path
     return env
-
-
-def _cores() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return os.cpu_count() or 1
 
 
 def _stop() -> None:

@@ -500,18 +500,28 @@ def _self_safe(obj) -> bool:
     return _per_vertex_array(_self_safe_memo, obj, _convex_or_flat)
 
 
-def _flat_plane(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """(unit normal, a point) of the one plane every vertex of a mesh lies in, its faces
-    all facing one way along the normal; None when there is no such plane (or no face of
-    any area)."""
+def _with_area(v: np.ndarray, f: np.ndarray):
+    """The corners a, b, c of each face, its normal's direction (b - a) x (c - a), which
+    faces have an area, and the mesh's scale; None for a mesh of no face of any area."""
     if len(f) == 0 or len(v) < 3:
         return None
     a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
     cross = np.cross(b - a, c - a)
     scale = float(np.abs(v).max()) or 1.0
     big = np.linalg.norm(cross, axis=1) > 1e-12 * scale * scale
-    if not big.any():
-        return None
+    return (a, b, c, cross, big, scale) if big.any() else None
+
+
+def _flat_plane(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """(unit normal, a point) of the one plane every vertex of a mesh lies in, its faces
+    all facing one way along the normal; None when there is no such plane (or no face of
+    any area)."""
+    faces = _with_area(v, f)
+    return None if faces is None else _plane_of(v, faces)
+
+
+def _plane_of(v: np.ndarray, faces) -> tuple[np.ndarray, np.ndarray] | None:
+    a, _, _, cross, big, scale = faces
     n = cross[big] / np.linalg.norm(cross[big], axis=1, keepdims=True)
     p = a[big][0]
     if (n @ n[0] > 1.0 - 1e-9).all() and (np.abs((v - p) @ n[0]) < 1e-9 * scale).all():
@@ -520,15 +530,10 @@ def _flat_plane(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray] |
 
 
 def _convex_or_flat(v: np.ndarray, f: np.ndarray) -> bool:
-    if len(f) == 0 or len(v) < 3:
-        return True
-    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
-    cross = np.cross(b - a, c - a)
-    scale = float(np.abs(v).max()) or 1.0
-    if not (np.linalg.norm(cross, axis=1) > 1e-12 * scale * scale).any():
-        return True
-    if _flat_plane(v, f) is not None:
-        return True
+    faces = _with_area(v, f)
+    if faces is None or _plane_of(v, faces) is not None:
+        return True  # no area, or flat
+    a, b, c = faces[:3]
     if len(v) > 200_000:
         return False
     volume = float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6.0
@@ -581,13 +586,13 @@ def _can_shadow(light, planes: list, casters: list[int], receivers: list[int],
         if plane is None:
             continue
         n, d = plane
+        if corners is None:  # no receiver with a box: nothing to shadow
+            can[c] = False
+            continue
         if light.type == "directional":
             side = float(n @ np.asarray(light.direction, dtype=np.float64))
         else:
             side = d - float(n @ np.asarray(light.position, dtype=np.float64))
-        if corners is None:
-            can[c] = False
-            continue
         height = (corners @ n - d) * math.copysign(1.0, side)  # > 0: beyond the plane
         height = height.max(axis=0)[others != casters[c]]
         scale = float(np.abs(corners).max()) + abs(d)
