@@ -452,3 +452,36 @@ def test_dither_breaks_a_slow_gradients_bands_and_keeps_its_mean():
 def test_linear_without_dither_rounds_exactly():
     image, exact = gradient("linear", False)
     assert (image == np.floor(exact + 0.5)).all()
+
+
+@pytest.mark.parametrize("filt", ["nearest", "bilinear", "trilinear"])
+def test_repeat_on_power_of_two_sides_gives_the_texels_of_the_general_wrap(filt):
+    """Where a level's side is a power of two, repeat wraps texel indices by a bitwise
+    and (sampling.pack_textures' masks); with the masks cleared the kernel takes the
+    floating-point wrap every other size takes: the same texels to the bit, at negative
+    and far coordinates and over a pyramid's levels."""
+    from animator.render import sampling
+
+    rng = np.random.default_rng(7)
+    tex = build_texture(rng.integers(0, 256, (64, 32, 3), dtype=np.uint8), "srgb", filt,
+                        "repeat")
+    buf, ttab, tlev = sampling.pack_textures([tex])
+    assert (tlev[:, 5] == tlev[:, 1] - 1).all() and (tlev[:, 6] == tlev[:, 2] - 1).all()
+    general = tlev.copy()
+    general[:, 5:7] = -1.0
+    for _ in range(20):
+        # planes of u / w, v / w and 1 / w over the pixels of a row: steep and shallow
+        scale = 10.0 ** rng.uniform(-4, -1, 6)
+        tpl = np.column_stack([rng.uniform(-40, 40, 6), rng.normal(size=6) * scale,
+                               rng.normal(size=6) * scale, rng.uniform(-40, 40, 6),
+                               rng.normal(size=6) * scale, rng.normal(size=6) * scale,
+                               rng.uniform(0.5, 2.0, 6), rng.normal(size=6) * 1e-4,
+                               rng.normal(size=6) * 1e-4])
+        ids = rng.integers(0, 6, 300).astype(np.int32)
+        a = np.zeros((3, 256), np.float32)
+        b = np.zeros((3, 256), np.float32)
+        for out, table in ((a, tlev), (b, general)):
+            sampling.texel_run(256, 20, 3.0, ids, tpl, 0, 0, -2.5, 7.0, 3.0, -2.0, buf, ttab,
+                               table, out)
+        assert np.array_equal(a.view(np.uint32), b.view(np.uint32))
+        assert len(np.unique(a[0])) > 50  # many texels, not one

@@ -6,7 +6,8 @@ kernels take three arrays whatever the number of textures:
 
     ttab[t] = (filter code, wrap code, number of levels, first row of tlev)
     tlev[l] = (offset of the level's first float in the buffer, width, height,
-               1 / width, 1 / height)                                 (float64)
+               1 / width, 1 / height, width - 1, height - 1)          (float64;
+               each of the last two -1 where that side is not a power of two)
 
 `texel_run` (which shading.shade_row calls once per run of pixels) finds each pixel's
 UV from its raster triangle's planes of u / w, v / w and 1 / w (raster._uv_planes), perspective-correct,
@@ -26,12 +27,18 @@ clamped to the last level). Wraps, per texel index i of a level n texels wide (w
 image alternating (period 2 n).
 
 Speed: each filter has its own loop (the filter is per texture, so per run), texel
-indices are worked out in floating point and loaded as unsigned integers (numba tests
-a signed index for wraparound on every load), and the weights are float32 like the
-texels; only trilinear computes the derivatives and a logarithm.
+indices are worked out in floating point (by a bitwise and where the wrap is repeat and
+a level's side a power of two: the same indices) and loaded as unsigned integers
+(numba tests a signed index for wraparound on every load), and the weights are float32
+like the texels; only trilinear computes the derivatives and a logarithm, in two passes
+(`_trilinear_run`). The helpers the loops call take and return scalars only: an array
+handed to a helper, even an inlined one, costs a call to numba's reference counting a
+use (a null test on the strip pass's borrowed arrays, borrowed.py, but still a call,
+around which LLVM saves every live float register): 15 % of trilinear's time.
 
-A note on numba's cache: shading.py's kernels link `texel_run`; after changing this
-module remove animator/render/__pycache__/*.nbi (docs/rendering.md).
+A note on numba's cache: shading.py's kernels link `texel_run` (and it
+`_trilinear_run`); after changing this module remove animator/render/__pycache__/*.nbi
+(docs/rendering.md).
 """
 from __future__ import annotations
 
@@ -48,7 +55,12 @@ WRAP_CODES = {"repeat": REPEAT, "clamp": CLAMP, "mirror": MIRROR}
 
 def no_textures() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The buffer and tables of a frame that samples no texture."""
-    return (np.zeros(3, np.float32), np.zeros((1, 4), np.int64), np.ones((1, 5), np.float64))
+    return (np.zeros(3, np.float32), np.zeros((1, 4), np.int64), np.ones((1, 7), np.float64))
+
+
+def _mask(n: int) -> float:
+    """n - 1 where n is a power of two (repeat's wrap is then a bitwise and), else -1."""
+    return float(n - 1) if n & (n - 1) == 0 else -1.0
 
 
 def pack_textures(textures) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -61,14 +73,14 @@ def pack_textures(textures) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     buf = np.empty(total, np.float32)
     nlev = sum(len(tex.levels) for tex in textures)
     ttab = np.zeros((len(textures), 4), np.int64)
-    tlev = np.zeros((nlev, 5), np.float64)
+    tlev = np.zeros((nlev, 7), np.float64)
     at = row = 0
     for t, tex in enumerate(textures):
         ttab[t] = (FILTER_CODES[tex.filter], WRAP_CODES[tex.wrap], len(tex.levels), row)
         for level in tex.levels:
             h, w = level.shape[:2]
             buf[at:at + level.size] = level.reshape(-1)
-            tlev[row] = (at, w, h, 1.0 / w, 1.0 / h)
+            tlev[row] = (at, w, h, 1.0 / w, 1.0 / h, _mask(w), _mask(h))
             at += level.size
             row += 1
     return buf, ttab, tlev
@@ -103,6 +115,16 @@ def _wrap_one(xf, fn, inv, wrap):
 
 
 @njit(inline="always")
+def _wrap_pair_mask(xf, fn, inv, wrap, mask):
+    """_wrap_pair, where a level's side is a power of two (mask = its size - 1 >= 0)
+    and the wrap is repeat by a bitwise and: the same indices, fewer steps."""
+    if wrap == REPEAT and mask >= 0:
+        q = np.int64(xf)
+        return np.uint64(q & mask), np.uint64((q + 1) & mask)
+    return _wrap_pair(xf, fn, inv, wrap)
+
+
+@njit(inline="always")
 def _wrap_pair(xf, fn, inv, wrap):
     """The wrapped coordinates of texels xf and xf + 1 (_wrap_one), as uint64 indices
     (unsigned: numba checks a signed index for wraparound on every load)."""
@@ -113,52 +135,63 @@ def _wrap_pair(xf, fn, inv, wrap):
             m1 -= fn
     else:
         m1 = _wrap_one(xf + 1.0, fn, inv, wrap)
-    return np.uint64(m0), np.uint64(m1)
+    return _index(m0), _index(m1)
 
 
 @njit(inline="always")
-def _bilinear(tex, tlev, level, wrap, s, t):
-    """Level `level` (a row of tlev) at (s, t), the four nearest texel centers mixed
-    (weights in float32, as the texels are)."""
-    w = tlev[level, 1]
-    return _bilinear_at(tex, np.uint64(tlev[level, 0]), _U3 * np.uint64(w), w,
-                        tlev[level, 2], tlev[level, 3], tlev[level, 4], wrap, s, t)
-
-
-@njit(inline="always")
-def _bilinear_at(tex, base, row, w, h, iw, ih, wrap, s, t):
-    """_bilinear on the level whose first float is `base`, `row` floats a row, w x h
-    texels (iw = 1 / w, ih = 1 / h): a run's constants, read once (texel_run).
-    Floors stay floating point (np.floor): no round trip through an integer."""
+def _taps(base, row, w, h, iw, ih, mw, mh, wrap, s, t):
+    """The four texel centers nearest (s, t) on the level whose first float is `base`,
+    `row` floats a row, w x h texels (iw = 1 / w, ih = 1 / h): their buffer indices
+    and float32 weights (a b / c d: the upper row, then the lower). Scalars in and out:
+    a helper given an array makes reference-count calls at each use, inlined or not
+    (module notes), so the loads stay in texel_run's loops. Floors stay floating point
+    (np.floor): no round trip through an integer."""
     x = s * w - 0.5
     y = (1.0 - t) * h - 0.5
     xf = np.floor(x)
     yf = np.floor(y)
     fx = np.float32(x - xf)
     fy = np.float32(y - yf)
-    j0, j1 = _wrap_pair(xf, w, iw, wrap)
-    i0, i1 = _wrap_pair(yf, h, ih, wrap)
+    j0, j1 = _wrap_pair_mask(xf, w, iw, wrap, mw)
+    i0, i1 = _wrap_pair_mask(yf, h, ih, wrap, mh)
     r0 = base + i0 * row
     r1 = base + i1 * row
-    a = r0 + _U3 * j0
-    b = r0 + _U3 * j1
-    c = r1 + _U3 * j0
-    d = r1 + _U3 * j1
     gx = np.float32(1.0) - fx
     gy = np.float32(1.0) - fy
-    wa, wb, wc, wd = gy * gx, gy * fx, fy * gx, fy * fx
-    return (wa * tex[a] + wb * tex[b] + wc * tex[c] + wd * tex[d],
-            wa * tex[a + _U1] + wb * tex[b + _U1] + wc * tex[c + _U1] + wd * tex[d + _U1],
-            wa * tex[a + _U2] + wb * tex[b + _U2] + wc * tex[c + _U2] + wd * tex[d + _U2])
+    return (r0 + _U3 * j0, r0 + _U3 * j1, r1 + _U3 * j0, r1 + _U3 * j1,
+            gy * gx, gy * fx, fy * gx, fy * fx)
 
 
 @njit(inline="always")
-def _nearest_at(tex, base, w, h, iw, ih, wrap, s, t):
-    """The texel (s, t) falls in, on the level of _bilinear_at's constants."""
-    j = np.uint64(_wrap_one(np.floor(s * w), w, iw, wrap))
-    i = np.uint64(_wrap_one(np.floor((1.0 - t) * h), h, ih, wrap))
-    k = base + _U3 * (i * np.uint64(w) + j)
-    return tex[k], tex[k + _U1], tex[k + _U2]
+def _level_taps(offset, w, h, iw, ih, maskw, maskh, wrap, s, t):
+    """_taps on the level whose tlev row is (offset, w, h, iw, ih, maskw, maskh), passed
+    as scalars (the loads of the row stay in the caller's loop)."""
+    return _taps(_index(offset), _U3 * _index(w), w, h, iw, ih, np.int64(maskw),
+                 np.int64(maskh), wrap, s, t)
+
+
+@njit(inline="always")
+def _texel_at(base, w, h, iw, ih, mw, mh, wrap, s, t):
+    """The buffer index of the texel (s, t) falls in, on the level of _taps' constants."""
+    j = _wrap_index(np.floor(s * w), w, iw, wrap, mw)
+    i = _wrap_index(np.floor((1.0 - t) * h), h, ih, wrap, mh)
+    return base + _U3 * (i * _index(w) + j)
+
+
+@njit(inline="always")
+def _wrap_index(xf, fn, inv, wrap, mask):
+    """_wrap_one's coordinate as an unsigned index; by a bitwise and where the wrap is
+    repeat and the side a power of two (mask = its size - 1 >= 0): the same index."""
+    if wrap == REPEAT and mask >= 0:
+        return np.uint64(np.int64(xf) & mask)
+    return _index(_wrap_one(xf, fn, inv, wrap))
+
+
+@njit(inline="always")
+def _index(x):
+    """A whole, non-negative float as an unsigned index, by way of int64 (one
+    instruction; a float to uint64 conversion takes several on x86 without AVX-512)."""
+    return np.uint64(np.int64(x))
 
 
 @njit(inline="always")
@@ -170,46 +203,27 @@ def _finite_st(s, t):
 
 
 @njit(inline="always")
-def _trilinear(tex, tlev, first, nlev, wrap, s, t, sx, tx, sy, ty):
-    """The pyramid from row `first` (nlev levels) at (s, t), its level of detail from
-    the screen derivatives (sx, tx) = d(s, t)/dx and (sy, ty) = d(s, t)/dy: the two
-    nearest levels' bilinear samples mixed."""
-    w0 = tlev[first, 1]
-    h0 = tlev[first, 2]
+def _lod(w0, h0, nlev, sx, tx, sy, ty):
+    """Trilinear's levels at a pixel whose (s, t) has the screen derivatives (sx, tx) =
+    d(s, t)/dx and (sy, ty) = d(s, t)/dy, on a pyramid of nlev levels whose finest is w0
+    x h0: (k, one, f), level k alone where `one`, else levels k and k + 1 mixed by f."""
     rx = (sx * w0) ** 2 + (tx * h0) ** 2
     ry = (sy * w0) ** 2 + (ty * h0) ** 2
     rho2 = max(rx, ry)
     # lod = log2 rho = log2(rho^2) / 2 (NaN: the finest level)
     lod = 0.5 * math.log2(rho2) if rho2 > 1.0 else 0.0
     top = float(nlev - 1)
-    # one level (the last, or the finest) or two (ki and ki + 1, mixed by f): two sites
-    # of _bilinear's inlined code, not three
-    one = True
-    f = np.float32(0.0)
     if not lod < top:
-        ki = first + nlev - 1
-    elif lod <= 0.0:
-        ki = first
-    else:
-        one = False
-        k = math.floor(lod)
-        f = np.float32(lod - k)
-        ki = first + np.int64(k)
-    r0, g0, b0 = _bilinear(tex, tlev, ki, wrap, s, t)
-    if one:
-        return r0, g0, b0
-    r1, g1, b1 = _bilinear(tex, tlev, ki + 1, wrap, s, t)
-    e = np.float32(1.0) - f
-    return e * r0 + f * r1, e * g0 + f * g1, e * b0 + f * b1
+        return nlev - 1, True, np.float32(0.0)
+    if lod <= 0.0:
+        return 0, True, np.float32(0.0)
+    k = math.floor(lod)
+    return np.int64(k), False, np.float32(lod - k)
 
 
 @njit(inline="always")
-def _uv(tpl, r, col, fx, fy):
-    """(u, v, 1 / w) at pixel (fx, fy) of raster triangle r from its UV planes (tpl
-    columns col ..): perspective-correct."""
-    U = (tpl[r, col] + tpl[r, col + 2] * fy) + tpl[r, col + 1] * fx
-    V = (tpl[r, col + 3] + tpl[r, col + 5] * fy) + tpl[r, col + 4] * fx
-    W = (tpl[r, col + 6] + tpl[r, col + 8] * fy) + tpl[r, col + 7] * fx
+def _perspective(U, V, W):
+    """(u, v, 1 / w) from a pixel's u / w, v / w and 1 / w (raster._uv_planes)."""
     if not W > 0.0:  # (not inside a triangle in front of the eye: rounding)
         W = 1e-300
     iw = 1.0 / W
@@ -222,38 +236,88 @@ def texel_run(n, x0, fy, idrow, tpl, col, ti, ou, ov, ru, rv, tex, ttab, tlev, o
     float32; each pixel's UV from its raster triangle's UV planes (which start at tpl
     column col), times the repeat (ru, rv) plus the offset (ou, ov).
 
-    One call per run of pixels, with a loop of its own per filter (the filter is the
-    texture's, the same for the whole run; only trilinear needs the derivatives): a
-    call per pixel would pay the arrays' reference counts every time, and inlining the
-    sampling into each of shade_row's call sites multiplies its compile time."""
+    One call per run of pixels (the filter is the texture's, the same for the whole
+    run; only trilinear needs the derivatives, in a kernel of its own): a call per
+    pixel would pay the arrays' reference counts every time, and inlining the sampling
+    into each of shade_row's call sites multiplies its compile time."""
     outr, outg, outb = out[0], out[1], out[2]
     filt, wrap, nlev, first = ttab[ti, 0], ttab[ti, 1], ttab[ti, 2], ttab[ti, 3]
     # level 0's constants, for the filters that sample only it
-    base = np.uint64(tlev[first, 0])
+    base = _index(tlev[first, 0])
     w0, h0, iw0, ih0 = tlev[first, 1], tlev[first, 2], tlev[first, 3], tlev[first, 4]
-    row0 = _U3 * np.uint64(w0)
-    if filt == NEAREST:
-        for k in range(n):
-            r = np.uint64(idrow[np.uint64(x0 + k)])
-            u, v, iw = _uv(tpl, r, col, float(x0 + k), fy)
-            s, t = _finite_st(u * ru + ou, v * rv + ov)
-            outr[k], outg[k], outb[k] = _nearest_at(tex, base, w0, h0, iw0, ih0, wrap, s, t)
-    elif filt == BILINEAR:
-        for k in range(n):
-            r = np.uint64(idrow[np.uint64(x0 + k)])
-            u, v, iw = _uv(tpl, r, col, float(x0 + k), fy)
-            s, t = _finite_st(u * ru + ou, v * rv + ov)
-            outr[k], outg[k], outb[k] = _bilinear_at(tex, base, row0, w0, h0, iw0, ih0, wrap,
-                                                     s, t)
-    else:
-        for k in range(n):
-            r = np.uint64(idrow[np.uint64(x0 + k)])
-            u, v, iw = _uv(tpl, r, col, float(x0 + k), fy)
-            # the UV's screen derivatives, exactly from the same planes
-            ux = (tpl[r, col + 1] - u * tpl[r, col + 7]) * iw
-            uy = (tpl[r, col + 2] - u * tpl[r, col + 8]) * iw
-            vx = (tpl[r, col + 4] - v * tpl[r, col + 7]) * iw
-            vy = (tpl[r, col + 5] - v * tpl[r, col + 8]) * iw
-            s, t = _finite_st(u * ru + ou, v * rv + ov)
-            outr[k], outg[k], outb[k] = _trilinear(tex, tlev, first, nlev, wrap, s, t,
-                                                   ux * ru, vx * rv, uy * ru, vy * rv)
+    row0 = _U3 * _index(w0)
+    mw0, mh0 = np.int64(tlev[first, 5]), np.int64(tlev[first, 6])
+    if filt == TRILINEAR:
+        _trilinear_run(n, x0, fy, idrow, tpl, col, ou, ov, ru, rv, tex, tlev, first, nlev,
+                       wrap, out)
+        return
+    for k in range(n):
+        r = np.uint64(idrow[np.uint64(x0 + k)])
+        fx = float(x0 + k)
+        # the UV planes' values at the pixel (raster._uv_planes), perspective-correct
+        u, v, iw = _perspective((tpl[r, col] + tpl[r, col + 2] * fy) + tpl[r, col + 1] * fx,
+                                (tpl[r, col + 3] + tpl[r, col + 5] * fy) + tpl[r, col + 4] * fx,
+                                (tpl[r, col + 6] + tpl[r, col + 8] * fy) + tpl[r, col + 7] * fx)
+        s, t = _finite_st(u * ru + ou, v * rv + ov)
+        if filt == NEAREST:
+            i = _texel_at(base, w0, h0, iw0, ih0, mw0, mh0, wrap, s, t)
+            outr[k], outg[k], outb[k] = tex[i], tex[i + _U1], tex[i + _U2]
+            continue
+        a, b, c, d, wa, wb, wc, wd = _taps(base, row0, w0, h0, iw0, ih0, mw0, mh0, wrap, s, t)
+        outr[k] = wa * tex[a] + wb * tex[b] + wc * tex[c] + wd * tex[d]
+        outg[k] = wa * tex[a + _U1] + wb * tex[b + _U1] + wc * tex[c + _U1] + wd * tex[d + _U1]
+        outb[k] = wa * tex[a + _U2] + wb * tex[b + _U2] + wc * tex[c + _U2] + wd * tex[d + _U2]
+
+
+@njit(cache=True, error_model="numpy")
+def _trilinear_run(n, x0, fy, idrow, tpl, col, ou, ov, ru, rv, tex, tlev, first, nlev, wrap,
+                   out):
+    """texel_run's trilinear pixels, in two passes over the run: each pixel's (s, t)
+    and levels, then their taps. A pixel's steps form one long chain (UV planes,
+    division, derivatives, level, the level's table row, indices, texels); cut in two,
+    the processor overlaps more pixels (8 % faster on the textured benchmark scene).
+    Pass one keeps a pixel's first level as its tlev row, negated less one where a
+    second level is mixed in by the fraction f."""
+    outr, outg, outb = out[0], out[1], out[2]
+    scratch = np.empty((4, n))
+    ss, ts, ls, fs = scratch[0], scratch[1], scratch[2], scratch[3]
+    w0, h0 = tlev[first, 1], tlev[first, 2]
+    for k in range(n):
+        r = np.uint64(idrow[np.uint64(x0 + k)])
+        fx = float(x0 + k)
+        u, v, iw = _perspective((tpl[r, col] + tpl[r, col + 2] * fy) + tpl[r, col + 1] * fx,
+                                (tpl[r, col + 3] + tpl[r, col + 5] * fy) + tpl[r, col + 4] * fx,
+                                (tpl[r, col + 6] + tpl[r, col + 8] * fy) + tpl[r, col + 7] * fx)
+        ux = (tpl[r, col + 1] - u * tpl[r, col + 7]) * iw
+        uy = (tpl[r, col + 2] - u * tpl[r, col + 8]) * iw
+        vx = (tpl[r, col + 4] - v * tpl[r, col + 7]) * iw
+        vy = (tpl[r, col + 5] - v * tpl[r, col + 8]) * iw
+        s, t = _finite_st(u * ru + ou, v * rv + ov)
+        lv, one, f = _lod(w0, h0, nlev, ux * ru, vx * rv, uy * ru, vy * rv)
+        ss[k] = s
+        ts[k] = t
+        ls[k] = float(lv + first) if one else -1.0 - float(lv + first)
+        fs[k] = f
+    for k in range(n):
+        s, t, lf = ss[k], ts[k], ls[k]
+        one = lf >= 0.0
+        lv = np.int64(lf) if one else np.int64(-1.0 - lf)
+        a, b, c, d, wa, wb, wc, wd = _level_taps(
+            tlev[lv, 0], tlev[lv, 1], tlev[lv, 2], tlev[lv, 3], tlev[lv, 4], tlev[lv, 5],
+            tlev[lv, 6], wrap, s, t)
+        r0 = wa * tex[a] + wb * tex[b] + wc * tex[c] + wd * tex[d]
+        g0 = wa * tex[a + _U1] + wb * tex[b + _U1] + wc * tex[c + _U1] + wd * tex[d + _U1]
+        b0 = wa * tex[a + _U2] + wb * tex[b + _U2] + wc * tex[c + _U2] + wd * tex[d + _U2]
+        if one:
+            outr[k], outg[k], outb[k] = r0, g0, b0
+            continue
+        lv += 1
+        a, b, c, d, wa, wb, wc, wd = _level_taps(
+            tlev[lv, 0], tlev[lv, 1], tlev[lv, 2], tlev[lv, 3], tlev[lv, 4], tlev[lv, 5],
+            tlev[lv, 6], wrap, s, t)
+        r1 = wa * tex[a] + wb * tex[b] + wc * tex[c] + wd * tex[d]
+        g1 = wa * tex[a + _U1] + wb * tex[b + _U1] + wc * tex[c + _U1] + wd * tex[d + _U1]
+        b1 = wa * tex[a + _U2] + wb * tex[b + _U2] + wc * tex[c + _U2] + wd * tex[d + _U2]
+        f = np.float32(fs[k])
+        e = np.float32(1.0) - f
+        outr[k], outg[k], outb[k] = e * r0 + f * r1, e * g0 + f * g1, e * b0 + f * b1
