@@ -1129,3 +1129,45 @@ for shading in ("wireframe", "hidden-line", "flat", "gouraud", "phong"):
     assert done.returncode == 0, done.stderr[-2000:]
     rows = [line.split() for line in done.stdout.splitlines()]
     assert len(rows) == 15 and all(row[2:] == ["1", "1"] for row in rows), done.stdout
+
+
+def test_frames_drawn_in_turn_in_one_workspace_equal_each_drawn_afresh():
+    """gather keeps what the last frame left (transforms of unmoved objects, the small
+    meshes stacked for its one transform call): a sequence in which some objects move,
+    one leaves, a wireframe turns (its back edges from the transformed positions) and a
+    mesh big enough for the parallel transform stays, drawn in one workspace, gives
+    the pictures each frame gives drawn on its own."""
+    import dataclasses
+
+    from animator.render.frame import draw
+    from animator.render.pipeline import PARALLEL_MIN, Workspace
+
+    big = trimesh.creation.icosphere(subdivisions=6, radius=0.5)
+    assert len(big.vertices) >= PARALLEL_MIN
+
+    def at(x, y):
+        w = np.eye(4)
+        w[:3, 3] = (x, y, 0.0)
+        return w
+
+    # each ball its own arrays (meshes of their own), as distinct objects bring
+    small = [obj(trimesh.creation.icosphere(subdivisions=1 + k % 2, radius=0.2 + 0.03 * k),
+                 material("phong", color=(0.2 * k, 0.5, 0.9)), world=at(-1.2 + 0.6 * k, 0.6),
+                 name=f"b{k}") for k in range(5)]
+    wire = obj(trimesh.creation.box(extents=(0.5, 0.5, 0.5)), material("wireframe"),
+               world=at(0.9, -0.6), name="wire")
+    large = obj(big, material("gouraud"), world=at(-0.6, -0.6), name="big")
+    frames = []
+    for step in range(4):
+        moved = [dataclasses.replace(o, world=at(-1.2 + 0.6 * k, 0.6 + 0.1 * step * (k % 2)))
+                 for k, o in enumerate(small)]
+        turn = trimesh.transformations.rotation_matrix(0.4 * step, (0.3, 1.0, 0.2))
+        spun = dataclasses.replace(wire, world=at(0.9, -0.6) @ turn)
+        objects = moved[:4] + ([moved[4]] if step != 2 else []) + [spun, large]
+        frames.append(frame(objects, size=(96, 64), cam=camera(position=(0, 0, 4))))
+    ws = Workspace()
+    in_turn = [draw(f, ws).image.copy() for f in frames + frames[:1]]
+    afresh = [draw(f, Workspace()).image for f in frames + frames[:1]]
+    for k, (a, b) in enumerate(zip(in_turn, afresh)):
+        assert np.array_equal(a, b), k
+    assert len(np.unique(in_turn[0].reshape(-1, 3), axis=0)) > 20  # a picture, not a blank

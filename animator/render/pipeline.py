@@ -43,6 +43,9 @@ class Workspace:
         self.memo: dict = {}  # what gather() may reuse from the last frame
         self.shadow_memo: dict = {}  # the shadow maps left by the last frame (shadows.py)
         self.texture_memo: dict = {}  # the textures packed for the last frame (frame.py)
+        # what gather keeps whatever the camera does: the small meshes stacked for its one
+        # transform call, the material table (_stacked, _material_rows)
+        self.gather_memo: dict = {}
 
     def get(self, name: str, shape: tuple[int, ...], dtype, keep: int = 0) -> np.ndarray:
         """A C-contiguous array of `shape`; `keep` leading rows survive a regrowth."""
@@ -78,9 +81,10 @@ PARALLEL_MIN = 16384
 
 
 @njit(inline="always")
-def _transform_one(i, verts, normals, m, nm, q, G, hw, hh, pos, nrm, clip, vx, vy, vz, viw,
-                   vcode):
-    x, y, z = verts[i, 0], verts[i, 1], verts[i, 2]
+def _transform_one(j, i, verts, normals, m, nm, q, G, hw, hh, pos, nrm, clip, vx, vy, vz,
+                   viw, vcode):
+    """Vertex j of verts and normals, transformed, into row i of the frame's arrays."""
+    x, y, z = verts[j, 0], verts[j, 1], verts[j, 2]
     wx = m[0, 0] * x + m[0, 1] * y + m[0, 2] * z + m[0, 3]
     wy = m[1, 0] * x + m[1, 1] * y + m[1, 2] * z + m[1, 3]
     wz = m[2, 0] * x + m[2, 1] * y + m[2, 2] * z + m[2, 3]
@@ -89,7 +93,7 @@ def _transform_one(i, verts, normals, m, nm, q, G, hw, hh, pos, nrm, clip, vx, v
     pos[i, 2] = wz
     for k in range(4):
         clip[i, k] = q[k, 0] * wx + q[k, 1] * wy + q[k, 2] * wz + q[k, 3]
-    a, b, c = normals[i, 0], normals[i, 1], normals[i, 2]
+    a, b, c = normals[j, 0], normals[j, 1], normals[j, 2]
     nx = nm[0, 0] * a + nm[0, 1] * b + nm[0, 2] * c
     ny = nm[1, 0] * a + nm[1, 1] * b + nm[1, 2] * c
     nz = nm[2, 0] * a + nm[2, 1] * b + nm[2, 2] * c
@@ -107,16 +111,26 @@ def transform_vertices(verts, normals, world, normal_m, view_proj, G, hw, hh, po
     """Object -> world positions and unit normals, world -> clip coordinates, and the
     screen projection (raster.project_vertex)."""
     for i in prange(verts.shape[0]):
-        _transform_one(i, verts, normals, world, normal_m, view_proj, G, hw, hh, pos, nrm,
+        _transform_one(i, i, verts, normals, world, normal_m, view_proj, G, hw, hh, pos, nrm,
                        clip, vx, vy, vz, viw, vcode)
 
 
 @njit(**_OPTS)
-def transform_vertices_serial(verts, normals, world, normal_m, view_proj, G, hw, hh, pos,
-                              nrm, clip, vx, vy, vz, viw, vcode):
-    for i in range(verts.shape[0]):
-        _transform_one(i, verts, normals, world, normal_m, view_proj, G, hw, hh, pos, nrm,
-                       clip, vx, vy, vz, viw, vcode)
+def transform_stacked(verts, normals, src, dst, count, worlds, normal_ms, view_proj, G, hw,
+                      hh, pos, nrm, clip, vx, vy, vz, viw, vcode):
+    """transform_vertices for several meshes in one call, on one thread: mesh j is
+    count[j] rows of the stacked verts and normals from src[j], moved by worlds[j]
+    (normals by normal_ms[j]) into the frame's rows from dst[j]. A hundred small
+    objects make one call, not a hundred (each paying some microseconds to pass its
+    arrays in)."""
+    for j in range(count.shape[0]):
+        m = worlds[j]
+        nm = normal_ms[j]
+        s0 = src[j]
+        d0 = dst[j]
+        for k in range(count[j]):
+            _transform_one(s0 + k, d0 + k, verts, normals, m, nm, view_proj, G, hw, hh, pos,
+                           nrm, clip, vx, vy, vz, viw, vcode)
 
 
 @njit(inline="always")
@@ -369,6 +383,50 @@ def _same(a, b) -> bool:
                       and bool((a == b).all()))
 
 
+def _mesh_arrays(obj) -> tuple[np.ndarray, np.ndarray]:
+    """An object's vertices and vertex normals as C-contiguous float64 (normals of the
+    wrong shape: zeros)."""
+    verts = np.ascontiguousarray(obj.vertices, dtype=np.float64)
+    normals = np.ascontiguousarray(obj.vertex_normals, dtype=np.float64)
+    if normals.shape != verts.shape:
+        normals = np.zeros_like(verts)
+    return verts, normals
+
+
+def _material_rows(memo: dict, materials: list, aa: int) -> np.ndarray:
+    """material_table(materials, aa), a copy of the last frame's while the objects bring
+    the very same MaterialStates (a timeline keeps a material that is not keyed from
+    frame to frame): a hundred objects' table costs a few hundred microseconds to fill.
+    A copy, because gather and the shadow pass write their columns into it."""
+    last = memo.get("materials")
+    if not (last is not None and memo.get("aa") == aa and len(last) == len(materials)
+            and all(a is b for a, b in zip(materials, last))):
+        memo.update(materials=materials, aa=aa, table=material_table(materials, aa))
+    return memo["table"].copy()
+
+
+def _stacked(memo: dict, objs: list) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The vertices and normals of `objs` stacked (for transform_stacked), with each
+    one's first row and row count; kept in `memo` while the objects bring the same
+    arrays (a FrameState's arrays are not written to: a timeline's frames share their
+    meshes), so a hundred small meshes are copied once, not every frame."""
+    arrays = [(o.vertices, o.vertex_normals) for o in objs]
+    last = memo.get("arrays")
+    if last is not None and len(last) == len(arrays) and all(
+            a is b and c is d for (a, c), (b, d) in zip(arrays, last)):
+        return memo["stack"]
+    parts = [_mesh_arrays(o) for o in objs]
+    count = np.array([len(v) for v, _ in parts], np.int64)
+    src = np.concatenate([[0], np.cumsum(count)[:-1]]).astype(np.int64)
+    if len(parts) == 1:
+        verts, normals = parts[0]
+    else:
+        verts = np.concatenate([v for v, _ in parts])
+        normals = np.concatenate([nm for _, nm in parts])
+    memo.update(arrays=arrays, stack=(verts, normals, src, count))
+    return memo["stack"]
+
+
 def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -> Geometry:
     """Transform every object of the frame; `width` x `height` is the raster's size.
 
@@ -411,7 +469,7 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
     textures: list = []
     cull_back = state.cull != "none"
 
-    mats = material_table([o.material for o in objs], aa)
+    mats = _material_rows(ws.gather_memo, [o.material for o in objs], aa)
     linecol = []
     spans = []
     line_color = None if state.line_color is None else np.asarray(state.line_color, np.float64)
@@ -434,6 +492,8 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
                   if last is not None and last.shape == worlds.shape else [False] * nobj)
 
     vo = fo = eo = 0
+    small = []  # (object, first row) of the small meshes to transform: in one call below
+    culled = []  # the wireframes whose back faces' edges are left out: from their pos
     for k, (obj, mode) in enumerate(zip(objs, modes)):
         prev = old.get(k)
         n = len(obj.vertices)
@@ -443,15 +503,14 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
                 and slot.get("normals") is obj.vertex_normals
                 and same_world[k]):
             slot.update(vertices=obj.vertices, normals=obj.vertex_normals)
-            verts = np.ascontiguousarray(obj.vertices, dtype=np.float64)
-            normals = np.ascontiguousarray(obj.vertex_normals, dtype=np.float64)
-            if normals.shape != verts.shape:
-                normals = np.zeros_like(verts)
-            if n:
-                kernel = transform_vertices if n >= PARALLEL_MIN else transform_vertices_serial
-                kernel(verts, normals, worlds[k], normal_ms[k], view_proj, G, hw, hh,
-                       pos[vo:vo + n], nrm[vo:vo + n], clip[vo:vo + n], vx[vo:vo + n],
-                       vy[vo:vo + n], vz[vo:vo + n], viw[vo:vo + n], vcode[vo:vo + n])
+            if n >= PARALLEL_MIN:
+                verts, normals = _mesh_arrays(obj)
+                transform_vertices(verts, normals, worlds[k], normal_ms[k], view_proj, G, hw,
+                                   hh, pos[vo:vo + n], nrm[vo:vo + n], clip[vo:vo + n],
+                                   vx[vo:vo + n], vy[vo:vo + n], vz[vo:vo + n],
+                                   viw[vo:vo + n], vcode[vo:vo + n])
+            elif n:
+                small.append((k, vo))
         f0 = fo
         if mode != WIREFRAME and len(obj.faces):
             nfo = len(obj.faces)
@@ -471,9 +530,7 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
             kernel(es, np.int32(vo), False, edges[eo:eo + len(es)])
             ecol[eo:eo + len(es)] = len(linecol)
             if mode == WIREFRAME and cull_back and len(obj.faces):
-                front_face_edges(np.ascontiguousarray(obj.faces, dtype=np.int32),
-                                 face_edges_of(obj), pos[vo:vo + n], eye.position, eye.back,
-                                 bool(eye.orthographic), flip, edraw[eo:eo + len(es)])
+                culled.append((obj, vo, n, eo, len(es), flip))  # once pos is set, below
             else:
                 edraw[eo:eo + len(es)] = 1
             eo += len(es)
@@ -490,6 +547,16 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
         slots[k] = slot
         spans.append((k, vo, vo + n, f0, fo))
         vo += n
+    if small:
+        verts, normals, src, count = _stacked(ws.gather_memo, [objs[k] for k, _ in small])
+        ks = [k for k, _ in small]
+        transform_stacked(verts, normals, src, np.array([d for _, d in small], np.int64), count,
+                          np.ascontiguousarray(worlds[ks]), np.ascontiguousarray(normal_ms[ks]),
+                          view_proj, G, hw, hh, pos, nrm, clip, vx, vy, vz, viw, vcode)
+    for obj, v0, n, e0, ne_obj, flip in culled:
+        front_face_edges(np.ascontiguousarray(obj.faces, dtype=np.int32), face_edges_of(obj),
+                         pos[v0:v0 + n], eye.position, eye.back, bool(eye.orthographic), flip,
+                         edraw[e0:e0 + ne_obj])
     memo.update(generation=ws.generation, size=(width, height), view_proj=view_proj.copy(),
                 slots=slots, worlds=worlds)
 
