@@ -66,7 +66,8 @@ def _mask(n: int) -> float:
 def pack_textures(textures) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(buffer, ttab, tlev) of `textures` (scene.texture.Texture, in the order their
     indices name them). tlev is float64, its rows (offset, width, height, 1 / width,
-    1 / height): the kernels' index arithmetic runs in floating point (module notes)."""
+    1 / height, width - 1, height - 1; each of the last two -1 where that side is not a
+    power of two): the kernels' index arithmetic runs in floating point (module notes)."""
     if not textures:
         return no_textures()
     total = sum(level.size for tex in textures for level in tex.levels)
