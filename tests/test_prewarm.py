@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import animator
-from animator.render import frame, prewarm, prewarm_helper, strips
+from animator.render import frame, prewarm, prewarm_helper, shading, strips
 from animator.render.pipeline import workspace
 
 BOARDS = Path(__file__).resolve().parents[1] / "storyboards"
@@ -57,6 +57,7 @@ def test_no_helper_when_the_strip_pass_is_cached_or_turned_off(monkeypatch):
     started = []
     monkeypatch.setattr(prewarm.subprocess, "Popen", lambda *a, **k: started.append(a))
     state = animator.timeline(animator.load(BOARDS / "orbit.yaml")).at(Fraction(0))
+    monkeypatch.setattr(prewarm, "_started", True)  # no helper for this frame itself
     animator.render.render(state)  # the strip pass compiled (or loaded) in this process
     for env in ({}, {"ANIMATOR_PREWARM": "0"}):
         monkeypatch.setattr(prewarm, "_started", False)
@@ -120,6 +121,20 @@ def test_the_helper_draws_the_reduced_frame_and_names_its_types(name, at, tmp_pa
     assert (tmp_path / "signature").read_text() == \
         prewarm.signature(strip_call(state, monkeypatch))
     assert (tmp_path / "cache_path").read_text() == str(strips.draw_strips._cache._cache_path)
+    # the row shader unclaimed, the helper took it when done with the strip pass
+    assert (tmp_path / "row_cache_path").read_text() == \
+        str(shading.shade_row._cache._cache_path)
+    assert not prewarm.claim(tmp_path, prewarm.ROW_SHADER)
+
+
+def test_the_helper_leaves_a_claimed_row_shader_alone(tmp_path):
+    state = animator.timeline(animator.load(BOARDS / "orbit.yaml")).at(Fraction(0))
+    assert prewarm.claim(tmp_path, prewarm.ROW_SHADER)  # as this process does first
+    assert not prewarm.claim(tmp_path, prewarm.ROW_SHADER)  # and only once
+    done = run_helper(tmp_path, state)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "cache_path").exists()
+    assert not (tmp_path / "row_cache_path").exists()
 
 
 def test_a_helper_importing_another_copy_of_animator_gives_up_at_once(tmp_path):

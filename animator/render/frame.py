@@ -14,7 +14,8 @@ import numba
 import numpy as np
 
 from animator import properties
-from animator.render import lines, prewarm, raster, sampling, shading, shadows, tasks
+from animator.render import (lines, prewarm, raster, row_shader, sampling, shading, shadows,
+                             tasks)
 from animator.render.encode import DITHER, ENCODED_LEVELS, SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD
 from animator.render.pipeline import PARALLEL_MIN, Geometry, Workspace, gather
 from animator.render.strips import draw_strips
@@ -148,7 +149,7 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
     pad = sw + raster.PAD
     pool = _pool()
     # every thread draws strips, each taking the next one free (tasks.py)
-    args = (
+    rest = (
             aa, S, tri.starts, tri.bins, tri.tX, tri.tY, tri.tflag, tri.tzp, tri.trow,
             tri.tpl, tri.tmat, tri.tsrc, *_raster_codes(geo, tri), mextra, lstarts, lbins, seg,
             geo.ecol, geo.faces,
@@ -168,6 +169,8 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
             ws.get("acc", (pool, 4, width), np.float64),
             _scratch(ws),
             image, export, depth, ids, upto, tasks.new_counter())
+    # the row shader: a function value, compiled apart from the strip pass (row_shader.py)
+    args = (row_shader.for_args(rest), *rest)
     prewarm.wait(args)  # the first run: the strip pass compiled by the helper (prewarm.py)
     tasks.run_on_threads(draw_strips, args, nthreads)
     if times is not None:

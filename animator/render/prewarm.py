@@ -2,24 +2,33 @@
 
 With an empty kernel cache a process's first frame compiles every kernel it calls, one
 after the other, on one core: the set-up kernels (transforms, triangle set-up, bins,
-face and vertex colors, lines, shadow maps), then the strip pass (strips.draw_strips
-and the raster, shading and encoders under it), the largest of them. The strip pass
-needs only the types of the set-up's results, not their values, so on that first frame
-`start` launches a helper Python that compiles it while this process compiles the
-set-up kernels:
+face and vertex colors, lines, shadow maps), the row shader (shading.shade_row, which
+the strip pass calls by address: row_shader.py) and the strip pass (strips.draw_strips
+and the raster, lines and encoders under it), the largest of them. The strip pass
+needs only the types of the set-up's results, not their values, and only the row
+shader's signature, not its code; so on that first frame `start` launches a helper
+Python that compiles the strip pass while this process compiles the set-up kernels,
+and the row shader goes to whichever of the two is free first:
 
 - the helper (prewarm_helper.py) draws the same frame reduced to one triangle an
   object, every set-up kernel run as plain Python (its `py_func`: nothing compiled,
-  instant on three vertices an object), so that draw_strips is called with the
-  argument types this process will call it with, and is compiled;
+  instant on three vertices an object), so that it has the arguments, and so the
+  argument types, this process will call draw_strips with, and compiles draw_strips
+  for them (without running it, which would need the row shader compiled there too);
 - it writes those types before it compiles, and compiles into a kernel cache of its
   own (two processes writing one numba cache at once could give one kernel's machine
   code another's name);
-- `wait` (frame.draw, just before it calls draw_strips) compares the helper's types
-  with this call's: the same, it waits for the helper to end and copies its cache
-  files of draw_strips (whose machine code holds every kernel under it) into this
-  process's cache, so draw_strips then loads instead of compiling; different (or the
-  helper failed), it stops the helper and compiles as before.
+- done with the strip pass, the helper compiles the row shader too, unless this
+  process has claimed it (`claim`: the first of the two to make a file in the
+  helper's folder takes it): with one shading model this process's set-up is the
+  shorter and it compiles the row shader itself; with several (Gouraud and flat
+  colors, hidden lines) the set-up is the longer, and the helper does;
+- `wait` (frame.draw, just before it calls draw_strips) compiles the row shader if it
+  claims it, then compares the helper's types with this call's: the same, it waits for
+  the helper to end and copies its cache files of draw_strips (whose machine code
+  holds every kernel under it but the row shader) and of the row shader, if the helper
+  compiled it, into this process's cache, so they then load instead of compiling;
+  different (or the helper failed), it stops the helper and compiles as before.
 
 Only when draw_strips has no valid cache at all (the first run after installing, or
 after strips.py changed) and JIT is on; never inside the helper itself
@@ -48,6 +57,8 @@ _HELPER = ("import sys; from animator.render.prewarm_helper import main; "
 #: after it starts) and for its compile, before compiling itself
 SIGNATURE_WAIT = 120.0
 COMPILE_WAIT = 900.0
+#: the name under which this process or the helper claims the row shader (`claim`)
+ROW_SHADER = "row-shader"
 _lock = threading.Lock()
 _started = False
 _helper: tuple[subprocess.Popen, Path] | None = None
@@ -135,7 +146,8 @@ def _stop() -> None:
 
 
 def wait(args: tuple) -> None:
-    """Before draw_strips(*args, t): if the helper compiles it for these argument types,
+    """Before draw_strips(*args, t): compile the row shader (args[0]) unless the helper
+    has begun on it; then, if the helper compiles draw_strips for these argument types,
     wait for it and take its compiled kernels into this process's cache."""
     if _helper is None:
         return
@@ -144,9 +156,29 @@ def wait(args: tuple) -> None:
             _wait(args)
 
 
+def claim(work: Path, name: str) -> bool:
+    """Whether this process is the first to take kernel `name` to compile (of this
+    process and the helper: the one that makes the file `claim-NAME` in `work`)."""
+    try:
+        os.close(os.open(work / f"claim-{name}", os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+    except OSError:
+        return False
+    return True
+
+
 def _wait(args: tuple) -> None:
+    from animator.render.row_shader import RowShader
+    from animator.render.shading import shade_row
+
     proc, work = _helper
     try:
+        # the row shader (which the strip pass calls by address: row_shader.py): this
+        # process compiles it unless the helper, done with the strip pass, has begun to
+        # (a set-up that takes longer than the strip pass, as with several shading
+        # models, leaves it to the helper); or it loads it, from its own cache
+        if isinstance(args[0], RowShader) and (_has_cache(shade_row)
+                                                or claim(work, ROW_SHADER)):
+            args[0].compile()
         mine = signature(args)
         sig = work / "signature"
         until = time.monotonic() + SIGNATURE_WAIT
@@ -162,22 +194,31 @@ def _wait(args: tuple) -> None:
 
 def _take(work: Path) -> None:
     """Copy the helper's cache files of draw_strips into this process's cache (its
-    compiled code holds all the kernels under it; those this process calls itself it
-    compiles itself, so no two processes write one kernel's cache files). Each file is
-    written under a temporary name and renamed (another process may be reading them),
-    the index last."""
+    compiled code holds all the kernels under it but the row shader), and of the row
+    shader (shading.shade_row) when the helper compiled it. Those this process calls
+    itself it compiles itself, so no two processes write one kernel's cache files."""
+    from animator.render.shading import shade_row
     from animator.render.strips import draw_strips
 
-    if _has_cache(draw_strips):
+    _take_kernel(draw_strips, Path((work / "cache_path").read_text()))
+    if (work / "row_cache_path").exists():
+        _take_kernel(shade_row, Path((work / "row_cache_path").read_text()))
+
+
+def _take_kernel(dispatcher, theirs: Path) -> None:
+    """Copy the cache files of `dispatcher` in folder `theirs` (the helper's cache) into
+    this process's cache, where this process has no valid cache of it (its index would
+    be replaced: the overloads it lists would be lost). Each file is written under a
+    temporary name and renamed (another process may be reading them), the index last."""
+    if _has_cache(dispatcher):
         return
-    theirs = (work / "cache_path").read_text()
-    index = Path(draw_strips._cache._cache_file._index_path)
-    found = Path(theirs) / index.name
+    index = Path(dispatcher._cache._cache_file._index_path)
+    found = theirs / index.name
     if not found.exists():
         return
     index.parent.mkdir(parents=True, exist_ok=True)
     stem = index.name[:-len(".nbi")]
-    for source in [*Path(theirs).glob(f"{stem}.*.nbc"), found]:
+    for source in [*theirs.glob(f"{stem}.*.nbc"), found]:
         temp = index.parent / f".{source.name}.{os.getpid()}.tmp"
         shutil.copyfile(source, temp)
         os.replace(temp, index.parent / source.name)

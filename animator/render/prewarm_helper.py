@@ -3,9 +3,11 @@
 Run as `python -c prewarm._HELPER FOLDER` (prewarm.start): reads FOLDER/frame.pickle
 (the frame state and frame.draw's other arguments), draws the frame reduced to one
 triangle an object with every set-up kernel run as plain Python, writes the strip
-pass's argument types to FOLDER/signature just before that call compiles it (into the
-helper's own NUMBA_CACHE_DIR), and FOLDER/cache_path: the folder of that cache that
-holds draw_strips.
+pass's argument types to FOLDER/signature, compiles draw_strips for them (into the
+helper's own NUMBA_CACHE_DIR; not run: that would need the row shader it calls), and
+writes FOLDER/cache_path: the folder of that cache that holds draw_strips. Then, unless
+the process that asked has claimed it (prewarm.claim), it compiles the row shader and
+writes FOLDER/row_cache_path.
 """
 from __future__ import annotations
 
@@ -76,11 +78,14 @@ def _restore(swapped: list) -> None:
 
 
 def main(folder: str) -> int:
-    """The helper: draw the reduced frame, draw_strips compiled; say where its cache is."""
+    """The helper: draw the reduced frame, draw_strips compiled (and the row shader,
+    if unclaimed); say where their cache is."""
     import numpy as np
+    from numba import typeof
 
     from animator.render import frame, tasks
     from animator.render.pipeline import workspace
+    from animator.render.shading import shade_row
     from animator.render.strips import draw_strips
 
     work = Path(folder)
@@ -89,12 +94,19 @@ def main(folder: str) -> int:
         return 4  # another copy of animator than the one that asked: of no use to it
     swapped = _as_python()
     run = tasks.run_on_threads
+    shaders = []
 
     def announce(kernel, args, threads):
         if kernel is draw_strips:
             _restore(swapped)
             (work / "signature.tmp").write_text(signature(args))
             os.replace(work / "signature.tmp", work / "signature")
+            # compiled, not run: running it would need the row shader (args[0])
+            # compiled first, which the process that asked does meanwhile, or this
+            # one once done with the strip pass (below)
+            kernel.compile(tuple(typeof(a) for a in (*args, 0)))
+            shaders.append(args[0])
+            return
         run(kernel, args, 1)
 
     tasks.run_on_threads = announce
@@ -105,5 +117,9 @@ def main(folder: str) -> int:
     frame.draw(tiny, workspace(), export=export, linear=linear, add=add)
     # where its cache of draw_strips is (under NUMBA_CACHE_DIR, by the source's path)
     (work / "cache_path").write_text(str(draw_strips._cache._cache_path))
+    # the row shader too, unless the process that asked has begun on it
+    if shaders and prewarm.claim(work, prewarm.ROW_SHADER):
+        shaders[0].compile()
+        (work / "row_cache_path").write_text(str(shade_row._cache._cache_path))
     return 0
 

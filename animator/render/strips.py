@@ -5,7 +5,8 @@ taken by whichever thread is free (tasks.run_on_threads, tasks.fetch_add) and dr
 into that thread's buffers, so threads never share a pixel and the buffers stay in the
 thread's cache: draw the strip's raster triangles
 (raster.raster_strip) then its line segments (lines.line_strip) in drawing order, shade
-the visible pixels (shading.shade_row), average each antialias block and encode it
+the visible pixels (shading.shade_row, called by address: row_shader.py), average
+each antialias block and encode it
 into the output rows (shading.encode_row); then clear what was drawn. With `export`,
 the strip's depth and ids are also copied to full-frame arrays (render_buffers).
 
@@ -24,16 +25,17 @@ from animator.render.borrowed import borrow
 from animator.render.lines import line_strip
 from animator.render.raster import raster_strip
 from animator.render.shading import (_dithered, _level, encode_row, encode_row_alpha,
-                                     encode_row_dither, shade_row)
+                                     encode_row_dither)
 from animator.render.tasks import fetch_add
 
 _OPTS = dict(cache=True, error_model="numpy")
 
 
 @njit(**_OPTS)
-def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth_full,
-               ids_full, upto):
-    """Strip s: raster, lines, shade, encode, clear."""
+def strip_pass(shade, s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export,
+               depth_full, ids_full, upto):
+    """Strip s: raster, lines, shade (`shade`, the row shader: row_shader.py), encode,
+    clear."""
     starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mplanes, mextra = tri
     lstarts, lbins, seg, ecol = lin
     faces, pos, bg, linecol, mats, view, lights, sh, tx, on = scene
@@ -64,8 +66,8 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
         ohi = hi // aa if hi >= 0 else -1
         if aa == 1:
             if ohi >= olo:
-                shade_row(oy, oy - ys0, olo, ohi, ids, mc, att, tpl, depth, row, fs, bg, linecol,
-                          tflag, tsrc, faces, pos, mats, view, lights, sh, mextra, tx, on)
+                shade(oy, oy - ys0, olo, ohi, ids, mc, att, tpl, depth, row, fs, bg, linecol,
+                      tflag, tsrc, faces, pos, mats, view, lights, sh, mextra, tx, on)
                 if alpha:
                     ly = np.uint64(oy - ys0)
                     for x in range(olo, ohi + 1):
@@ -89,9 +91,9 @@ def strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export, depth
                         sums[c, u0 + k] = 0.0
                 for j in range(aa):
                     py = oy * aa + j
-                    shade_row(py, py - ys0, olo * aa, ohi * aa + aa - 1, ids, mc, att, tpl, depth,
-                              row, fs, bg, linecol, tflag, tsrc, faces, pos, mats, view,
-                              lights, sh, mextra, tx, on)
+                    shade(py, py - ys0, olo * aa, ohi * aa + aa - 1, ids, mc, att, tpl, depth,
+                          row, fs, bg, linecol, tflag, tsrc, faces, pos, mats, view, lights,
+                          sh, mextra, tx, on)
                     for c in range(3):
                         for k in range(n):
                             x = u0 + k
@@ -249,7 +251,7 @@ def _clear(width, depth, ids, mc, ext):
 
 
 @njit(nogil=True, **_OPTS)
-def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
+def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
                 mcode, mplanes, mextra, lstarts, lbins, seg, ecol, faces, pos, bg, linecol,
                 mats, ortho, back, dray, unproj, ambient, has_point, eye, lights, smaps, sdata,
                 slots, soft, tnrm, owners, mself, tex, ttab, tlev, shon, txon, srgb, printer, lut,
@@ -269,7 +271,9 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
     etab, dpat: add dpat's offsets before rounding (encode.DITHER, ENCODED_LEVELS);
     lmode 1 / 2: write / add the linear rows to lframe ((H, W, 3 or 4) float64, linear_row)
     instead of encoding them to out (whose shape still sets the frame's); lmode 0: out;
-    acc: (threads, 4, W), the fourth row the covered samples (alpha).
+    acc: (threads, 4, W), the fourth row the covered samples (alpha). shade: the row
+    shader, shading.shade_row as a function value (row_shader.for_args: compiled apart,
+    for the types these arguments give it).
 
     A serial kernel, run on every thread at once (compiled nogil), not a parallel loop:
     numba compiles a parallel loop's body as a function of its own and optimises the
@@ -324,5 +328,5 @@ def draw_strips(aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
         s = fetch_add(counter)
         if s >= nstrips:
             break
-        strip_pass(s, aa, S, tri, lin, scene, encoding, bgq, buf, image, export, depth_all,
-                   ids_all, upto)
+        strip_pass(shade, s, aa, S, tri, lin, scene, encoding, bgq, buf, image, export,
+                   depth_all, ids_all, upto)

@@ -1,0 +1,77 @@
+"""The row shader (animator/render/row_shader.py): shading.shade_row handed to the strip
+pass as a function value, typed exactly as the strip pass calls it."""
+from __future__ import annotations
+
+from fractions import Fraction
+from pathlib import Path
+
+import pytest
+from numba import types, typeof
+
+import animator
+from animator.render import frame, prewarm, row_shader, strips
+from animator.render.pipeline import workspace
+
+BOARDS = Path(__file__).resolve().parents[1] / "storyboards"
+
+
+def strip_args(state, monkeypatch) -> tuple:
+    """draw_strips' arguments for `state`, as frame.draw makes them (not run)."""
+    seen = []
+
+    def capture(kernel, args, threads):
+        if kernel is strips.draw_strips:
+            seen.append(args)
+
+    monkeypatch.setattr(frame.tasks, "run_on_threads", capture)
+    monkeypatch.setattr(prewarm, "_started", True)  # no helper from these draws
+    frame.draw(state, workspace())
+    assert len(seen) == 1
+    return seen[0]
+
+
+def state_of(name: str, at: int):
+    return animator.timeline(animator.load(BOARDS / f"{name}.yaml")).at(Fraction(at))
+
+
+def arrays_in(sig_args) -> list:
+    found = []
+    for t in sig_args:
+        if isinstance(t, types.BaseTuple):
+            found += arrays_in(t.types)
+        elif isinstance(t, types.Array):
+            found.append(t)
+    return found
+
+
+@pytest.mark.parametrize("name, at", [("lecture", 1), ("shadows", 1), ("textures", 2)])
+def test_the_row_shader_takes_the_types_the_strip_pass_hands_it(name, at, monkeypatch):
+    args = strip_args(state_of(name, at), monkeypatch)
+    shade, rest = args[0], args[1:]
+    named = dict(zip(row_shader._names(), rest))
+    assert isinstance(shade, row_shader.RowShader)
+    sig = shade.signature()
+    assert typeof(shade) == types.FunctionType(sig)
+    assert sig.return_type == types.none
+    assert sig.args[:4] == (types.int64,) * 4  # row, strip row, first and last column
+    # a thread's own buffers (one slice of each per-thread array), the scene's as they are
+    assert sig.args[4] == typeof(named["ibuf"][0]) == types.Array(types.int32, 2, "C")
+    assert sig.args[6] == typeof(named["abuf"][0]) == types.Array(types.float32, 3, "C")
+    assert sig.args[8] == typeof(named["zbuf"][0]) == types.Array(types.float64, 2, "C")
+    assert sig.args[17] == typeof(named["mats"])
+    # the two switches: None without shadow maps / textures, else a boolean
+    switches = sig.args[23].types
+    assert switches == (types.none if name != "shadows" else types.boolean,
+                        types.none if name != "textures" else types.boolean)
+    # every array contiguous: numba would silently pass a C array where the signature
+    # said any layout (slower code), but never the other way round
+    assert arrays_in(sig.args) and all(a.layout == "C" for a in arrays_in(sig.args))
+
+
+def test_one_row_shader_per_kind_of_frame(monkeypatch):
+    lecture = strip_args(state_of("lecture", 1), monkeypatch)[0]
+    again = strip_args(state_of("lecture", 2), monkeypatch)[0]
+    shadowed = strip_args(state_of("shadows", 1), monkeypatch)[0]
+    assert again is lecture  # kept: its compiled address asked for once
+    assert shadowed is not lecture
+    assert shadowed.signature() != lecture.signature()
