@@ -16,7 +16,7 @@ Steps, each a numba kernel:
   its attributes are those of the source face at that point.
 - `fill_bins` (parallel): the raster triangles of each strip of STRIP rows, in drawing
   order (faces, then clipped pieces).
-- `raster_strip` (called per strip by strips.strip_pass): coverage is exact: integer
+- `raster_strip` (called per strip by strips.draw_strips): coverage is exact: integer
   edge functions at pixel centers with the top-left fill rule, each row's span of
   covered pixels found by testing every column of the bounding box (narrow triangles,
   under SMALL columns) or solved from the edge functions. Depth is z_ndc interpolated

@@ -32,113 +32,6 @@ _OPTS = dict(cache=True, error_model="numpy")
 
 
 @njit(**_OPTS)
-def strip_pass(shade, s, aa, S, tri, lin, scene, encoding, bgq, buf, out, export,
-               depth_full, ids_full, upto):
-    """Strip s: raster, lines, shade (`shade`, the row shader: row_shader.py), encode,
-    clear."""
-    starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc, mcode, mplanes, mextra = tri
-    lstarts, lbins, seg, ecol = lin
-    faces, pos, bg, linecol, mats, view, lights, sh, tx, on = scene
-    srgb, printer, lut, thresholds, dither, etab, dpat, lframe, lmode, bgl, bgd = encoding
-    depth, ids, mc, att, ext, row, sums, fs = buf
-    alpha = out.shape[2] == 4
-    # encode_row; an opaque dithered frame encode_row_dither; a transparent one encode_row_alpha
-    plain = not (alpha or dither)
-    cov = sums[3]  # covered samples per output pixel (alpha)
-    height = out.shape[0] * aa
-    width = out.shape[1] * aa
-    ys0 = s * S
-    ys1 = min(ys0 + S, height)
-    raster_strip(starts[s], starts[s + 1], bins, tmat, mcode, mplanes, tX, tY, tflag, tzp, trow,
-                 tpl, ys0, ys1, width, depth, ids, mc, att, ext, mextra)
-    for k in range(lstarts[s], lstarts[s + 1]):
-        line_strip(lbins[k], seg, ecol, aa, ys0, ys1, width, height, depth, ids, mc, ext)
-    norm = 1.0 / (aa * aa)
-    for oy in range(ys0 // aa, ys1 // aa if upto > 1 else ys0 // aa):
-        # the output columns something was drawn in
-        lo = width
-        hi = -1
-        for j in range(aa):
-            ly = np.uint64(oy * aa + j - ys0)
-            lo = min(lo, ext[ly, 0])
-            hi = max(hi, ext[ly, 1])
-        olo = lo // aa
-        ohi = hi // aa if hi >= 0 else -1
-        if aa == 1:
-            if ohi >= olo:
-                shade(oy, oy - ys0, olo, ohi, ids, mc, att, tpl, depth, row, fs, bg, linecol,
-                      tflag, tsrc, faces, pos, mats, view, lights, sh, mextra, tx, on)
-                if alpha:
-                    ly = np.uint64(oy - ys0)
-                    for x in range(olo, ohi + 1):
-                        cov[np.uint64(x)] = 1.0 if mc[ly, np.uint64(x)] != -1 else 0.0
-            if upto > 2:
-                if lmode:
-                    linear_row(lframe, lmode == 2, oy, olo, ohi, row, 1.0, cov, bgl)
-                elif plain:
-                    encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds, bgq)
-                elif not alpha:
-                    encode_row_dither(out, oy, olo, ohi, row, 1.0, srgb, printer, bgd, etab, dpat)
-                else:
-                    encode_row_alpha(out, oy, olo, ohi, row, 1.0, cov, srgb, printer, lut,
-                                     thresholds, bg, dither, etab, dpat)
-        else:
-            if ohi >= olo:
-                u0 = np.uint64(olo)
-                n = np.uint64(ohi - olo + 1)
-                for c in range(4 if alpha else 3):
-                    for k in range(n):
-                        sums[c, u0 + k] = 0.0
-                for j in range(aa):
-                    py = oy * aa + j
-                    shade(py, py - ys0, olo * aa, ohi * aa + aa - 1, ids, mc, att, tpl, depth,
-                          row, fs, bg, linecol, tflag, tsrc, faces, pos, mats, view, lights,
-                          sh, mextra, tx, on)
-                    for c in range(3):
-                        for k in range(n):
-                            x = u0 + k
-                            for i in range(aa):
-                                sums[c, x] += row[c, x * np.uint64(aa) + np.uint64(i)]
-                    if alpha:
-                        ly = np.uint64(py - ys0)
-                        for k in range(n):
-                            x = u0 + k
-                            for i in range(aa):
-                                if mc[ly, x * np.uint64(aa) + np.uint64(i)] != -1:
-                                    cov[x] += 1.0
-            if upto > 2:
-                if lmode:
-                    linear_row(lframe, lmode == 2, oy, olo, ohi, sums, norm, cov, bgl)
-                elif plain:
-                    encode_row(out, oy, olo, ohi, sums, norm, srgb, printer, lut, thresholds,
-                               bgq)
-                elif not alpha:
-                    encode_row_dither(out, oy, olo, ohi, sums, norm, srgb, printer, bgd, etab,
-                                      dpat)
-                else:
-                    encode_row_alpha(out, oy, olo, ohi, sums, norm, cov, srgb, printer, lut,
-                                     thresholds, bg, dither, etab, dpat)
-    # (unsigned indices here and above: no wraparound test, so the loops store and load
-    # contiguously instead of scattering and gathering)
-    if export:
-        for ly in range(ys1 - ys0):
-            for x in range(width):
-                u = np.uint64(x)
-                depth_full[ys0 + ly, u] = depth[ly, u]
-                ids_full[ys0 + ly, u] = ids[ly, u]
-    for ly in range(ys1 - ys0):
-        if ext[ly, 1] >= ext[ly, 0]:
-            u0 = np.uint64(ext[ly, 0])
-            for k in range(np.uint64(ext[ly, 1] - ext[ly, 0] + 1)):
-                u = u0 + k
-                depth[ly, u] = 1.0
-                ids[ly, u] = -1
-                mc[ly, u] = -1
-        ext[ly, 0] = width
-        ext[ly, 1] = -1
-
-
-@njit(**_OPTS)
 def linear_row(lin, add, oy, xlo, xhi, src, scale, cov, bgl):
     """lin[oy] = (add: +=) the linear values the encoders would take for output row oy:
     src * scale inside xlo..xhi, bgl (the background) outside. With 4 channels (a
@@ -181,11 +74,11 @@ def linear_row(lin, add, oy, xlo, xhi, src, scale, cov, bgl):
 @njit(parallel=True, **_OPTS)
 def encode_frame(lin, count, srgb, printer, lut, thresholds, dither, etab, dpat, out):
     """out = the 8-bit frame of lin / count (lin: a linear_row frame, or the sum of
-    count of them), encoded as strip_pass encodes its rows: opaque, each value by
+    count of them), encoded as draw_strips encodes its rows: opaque, each value by
     shading._level (or _dithered with dpat[y % P, x % P], P = dpat's size, a power of
     two, when dither); with 4 channels, the straight color (premultiplied sum / alpha
     sum, 0 where no alpha) and the alpha round(255 alpha), as encode_row_alpha. Then
-    `printer` inverts the levels. count 1 gives strip_pass's own bytes."""
+    `printer` inverts the levels. count 1 gives draw_strips' own bytes."""
     h = lin.shape[0]
     mask = dpat.shape[0] - 1
     # dividing by a power of two is multiplying by its inverse, exactly (and faster)
@@ -312,21 +205,119 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
     # would not keep them alive (numba frees a local after its last use), and no other
     # thread counts them
     b = borrow
-    tri = (b(starts), b(bins), b(tX), b(tY), b(tflag), b(tzp), b(trow), b(tpl), b(tmat),
-           b(tsrc), b(mcode), b(mplanes), b(mextra))
-    lin = (b(lstarts), b(lbins), b(seg), b(ecol))
-    scene = (b(faces), b(pos), b(bg), b(linecol), b(mats),
-             (ortho, b(back), b(dray), b(unproj), ambient, has_point, b(eye)), b(lights),
-             (b(smaps), b(sdata), b(slots), b(soft), b(tnrm), b(owners), b(mself)),
-             (b(tex), b(ttab), b(tlev)), (shon, txon))
-    encoding = (srgb, printer, b(lut), b(thresholds), dither, b(etab), b(dpat), b(lframe),
-                lmode, bgl, bgd)
-    buf = (b(zbuf[t]), b(ibuf[t]), b(cbuf[t]), b(abuf[t]), b(ebuf[t]), b(rowbuf[t]),
-           b(acc[t]), b(fs[t]))
-    image, depth_all, ids_all = b(out), b(depth_full), b(ids_full)
+    starts, bins, tX, tY, tflag = b(starts), b(bins), b(tX), b(tY), b(tflag)
+    tzp, trow, tpl, tmat, tsrc = b(tzp), b(trow), b(tpl), b(tmat), b(tsrc)
+    mcode, mplanes, mextra = b(mcode), b(mplanes), b(mextra)
+    lstarts, lbins, seg, ecol = b(lstarts), b(lbins), b(seg), b(ecol)
+    faces, pos, bg, linecol, mats, lights = b(faces), b(pos), b(bg), b(linecol), b(mats), \
+        b(lights)
+    # what the row shader takes as tuples
+    view = (ortho, b(back), b(dray), b(unproj), ambient, has_point, b(eye))
+    sh = (b(smaps), b(sdata), b(slots), b(soft), b(tnrm), b(owners), b(mself))
+    tx = (b(tex), b(ttab), b(tlev))
+    on = (shon, txon)
+    lut, thresholds, etab, dpat, lframe = b(lut), b(thresholds), b(etab), b(dpat), b(lframe)
+    # this thread's buffers
+    depth, ids, mc, att = b(zbuf[t]), b(ibuf[t]), b(cbuf[t]), b(abuf[t])
+    ext, row, sums, scratch = b(ebuf[t]), b(rowbuf[t]), b(acc[t]), b(fs[t])
+    out, depth_full, ids_full = b(out), b(depth_full), b(ids_full)
+    alpha = out.shape[2] == 4
+    # encode_row; an opaque dithered frame encode_row_dither; a transparent one encode_row_alpha
+    plain = not (alpha or dither)
+    cov = sums[3]  # covered samples per output pixel (alpha)
+    height = out.shape[0] * aa
+    # strip by strip: raster, lines, shade (`shade`, the row shader), encode, clear
     while True:
         s = fetch_add(counter)
         if s >= nstrips:
             break
-        strip_pass(shade, s, aa, S, tri, lin, scene, encoding, bgq, buf, image, export,
-                   depth_all, ids_all, upto)
+        ys0 = s * S
+        ys1 = min(ys0 + S, height)
+        raster_strip(starts[s], starts[s + 1], bins, tmat, mcode, mplanes, tX, tY, tflag, tzp,
+                     trow, tpl, ys0, ys1, width, depth, ids, mc, att, ext, mextra)
+        for k in range(lstarts[s], lstarts[s + 1]):
+            line_strip(lbins[k], seg, ecol, aa, ys0, ys1, width, height, depth, ids, mc, ext)
+        for oy in range(ys0 // aa, ys1 // aa if upto > 1 else ys0 // aa):
+            # the output columns something was drawn in
+            lo = width
+            hi = -1
+            for j in range(aa):
+                ly = np.uint64(oy * aa + j - ys0)
+                lo = min(lo, ext[ly, 0])
+                hi = max(hi, ext[ly, 1])
+            olo = lo // aa
+            ohi = hi // aa if hi >= 0 else -1
+            if aa == 1:
+                if ohi >= olo:
+                    shade(oy, oy - ys0, olo, ohi, ids, mc, att, tpl, depth, row, scratch, bg,
+                          linecol, tflag, tsrc, faces, pos, mats, view, lights, sh, mextra, tx,
+                          on)
+                    if alpha:
+                        ly = np.uint64(oy - ys0)
+                        for x in range(olo, ohi + 1):
+                            cov[np.uint64(x)] = 1.0 if mc[ly, np.uint64(x)] != -1 else 0.0
+                if upto > 2:
+                    if lmode:
+                        linear_row(lframe, lmode == 2, oy, olo, ohi, row, 1.0, cov, bgl)
+                    elif plain:
+                        encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds, bgq)
+                    elif not alpha:
+                        encode_row_dither(out, oy, olo, ohi, row, 1.0, srgb, printer, bgd, etab,
+                                          dpat)
+                    else:
+                        encode_row_alpha(out, oy, olo, ohi, row, 1.0, cov, srgb, printer, lut,
+                                         thresholds, bg, dither, etab, dpat)
+            else:
+                if ohi >= olo:
+                    u0 = np.uint64(olo)
+                    n = np.uint64(ohi - olo + 1)
+                    for c in range(4 if alpha else 3):
+                        for k in range(n):
+                            sums[c, u0 + k] = 0.0
+                    for j in range(aa):
+                        py = oy * aa + j
+                        shade(py, py - ys0, olo * aa, ohi * aa + aa - 1, ids, mc, att, tpl, depth,
+                              row, scratch, bg, linecol, tflag, tsrc, faces, pos, mats, view,
+                              lights, sh, mextra, tx, on)
+                        for c in range(3):
+                            for k in range(n):
+                                x = u0 + k
+                                for i in range(aa):
+                                    sums[c, x] += row[c, x * np.uint64(aa) + np.uint64(i)]
+                        if alpha:
+                            ly = np.uint64(py - ys0)
+                            for k in range(n):
+                                x = u0 + k
+                                for i in range(aa):
+                                    if mc[ly, x * np.uint64(aa) + np.uint64(i)] != -1:
+                                        cov[x] += 1.0
+                if upto > 2:
+                    if lmode:
+                        linear_row(lframe, lmode == 2, oy, olo, ohi, sums, norm, cov, bgl)
+                    elif plain:
+                        encode_row(out, oy, olo, ohi, sums, norm, srgb, printer, lut, thresholds,
+                                   bgq)
+                    elif not alpha:
+                        encode_row_dither(out, oy, olo, ohi, sums, norm, srgb, printer, bgd, etab,
+                                          dpat)
+                    else:
+                        encode_row_alpha(out, oy, olo, ohi, sums, norm, cov, srgb, printer, lut,
+                                         thresholds, bg, dither, etab, dpat)
+        # (unsigned indices here and above: no wraparound test, so the loops store and load
+        # contiguously instead of scattering and gathering)
+        if export:
+            for ly in range(ys1 - ys0):
+                for x in range(width):
+                    u = np.uint64(x)
+                    depth_full[ys0 + ly, u] = depth[ly, u]
+                    ids_full[ys0 + ly, u] = ids[ly, u]
+        for ly in range(ys1 - ys0):
+            if ext[ly, 1] >= ext[ly, 0]:
+                u0 = np.uint64(ext[ly, 0])
+                for k in range(np.uint64(ext[ly, 1] - ext[ly, 0] + 1)):
+                    u = u0 + k
+                    depth[ly, u] = 1.0
+                    ids[ly, u] = -1
+                    mc[ly, u] = -1
+            ext[ly, 0] = width
+            ext[ly, 1] = -1
