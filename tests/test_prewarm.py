@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import animator
-from animator.render import frame, prewarm, prewarm_helper, shading, strips
+from animator.render import frame, prewarm, prewarm_helper, row_shader, shading, strips
 from animator.render.pipeline import workspace
 
 BOARDS = Path(__file__).resolve().parents[1] / "storyboards"
@@ -53,19 +53,86 @@ def test_the_reduced_frame_calls_the_strip_pass_with_the_same_types(name, at, mo
             prewarm.signature(strip_call(state, monkeypatch, **kw))
 
 
-def test_no_helper_when_the_strip_pass_is_cached_or_turned_off(monkeypatch):
+class _NotCompiled:
+    """A stand-in for strips.draw_strips not compiled in this process."""
+    signatures: list = []
+
+
+@pytest.mark.parametrize("cached, env, helper, row_cached", [
+    (True, {}, False, False), (False, {"ANIMATOR_PREWARM": "0"}, False, False),
+    (False, {}, True, False), (False, {}, True, True)])
+def test_a_helper_only_when_the_strip_pass_is_not_cached_and_not_turned_off(
+        cached, env, helper, row_cached, monkeypatch):
     started = []
-    monkeypatch.setattr(prewarm.subprocess, "Popen", lambda *a, **k: started.append(a))
+
+    class Proc:
+        def poll(self):
+            return 0
+
+    monkeypatch.setattr(prewarm.subprocess, "Popen",
+                        lambda *a, **k: started.append(a) or Proc())
+    monkeypatch.setattr(strips, "draw_strips", _NotCompiled())
+    monkeypatch.setattr(prewarm, "_has_cache", lambda dispatcher: row_cached
+                        if dispatcher is shading.shade_row else cached)
+    monkeypatch.setattr(prewarm, "usable_cores", lambda: 2)
+    monkeypatch.delenv("ANIMATOR_PREWARM", raising=False)
+    for k, v in env.items():
+        monkeypatch.setenv(k, v)
+    monkeypatch.setattr(prewarm, "_started", False)
     state = animator.timeline(animator.load(BOARDS / "orbit.yaml")).at(Fraction(0))
-    monkeypatch.setattr(prewarm, "_started", True)  # no helper for this frame itself
-    animator.render.render(state)  # the strip pass compiled (or loaded) in this process
-    for env in ({}, {"ANIMATOR_PREWARM": "0"}):
-        monkeypatch.setattr(prewarm, "_started", False)
-        for k, v in env.items():
-            monkeypatch.setenv(k, v)
-        prewarm.start(state, False, None, False)
-        assert prewarm._helper is None
-    assert started == []
+    prewarm.start(state, False, None, False)
+    assert (prewarm._helper is not None) == helper
+    assert len(started) == (1 if helper else 0)
+    if helper:  # a row shader cached here is claimed at once: the helper leaves it
+        assert prewarm._row_mine == row_cached
+        assert prewarm.claim(prewarm._helper[1], prewarm.ROW_SHADER) == (not row_cached)
+    prewarm._stop()
+    assert prewarm._helper is None
+
+
+class _Shader(row_shader.RowShader):
+    """A row shader that counts its compiles instead of compiling."""
+
+    def __init__(self):
+        super().__init__(row_shader.types.none(row_shader.types.int64))
+        self.compiled = 0
+
+    def compile(self):
+        self.compiled += 1
+
+
+def _finished_helper(work: Path, args: tuple, *, row: bool) -> subprocess.Popen:
+    """A helper that has ended well: its types written, and (row) the row shader's
+    cache path, as if it had compiled it."""
+    (work / "signature").write_text(prewarm.signature(args))
+    (work / "cache_path").write_text(str(work / "theirs"))
+    if row:
+        (work / "row_cache_path").write_text(str(work / "theirs"))
+    return subprocess.Popen([sys.executable, "-c", "pass"])
+
+
+@pytest.mark.parametrize("mine_at_launch, helper_claimed, compiles, takes_row", [
+    (False, False, 1, False),  # this process is free first: it compiles the row shader
+    (False, True, 0, True),  # the helper began on it: its cache files are taken
+    (True, False, 1, False),  # cached here: claimed at the launch, loaded here
+])
+def test_the_row_shader_is_compiled_by_one_process_and_taken_by_this_one(
+        mine_at_launch, helper_claimed, compiles, takes_row, tmp_path, monkeypatch):
+    work = tmp_path / "work"
+    work.mkdir()
+    if mine_at_launch or helper_claimed:
+        assert prewarm.claim(work, prewarm.ROW_SHADER)
+    shader = _Shader()
+    args = (shader, 1, 2.0)
+    proc = _finished_helper(work, args, row=helper_claimed)
+    taken = []
+    monkeypatch.setattr(prewarm, "_take_kernel", lambda d, theirs: taken.append(d))
+    monkeypatch.setattr(prewarm, "_helper", (proc, work))
+    monkeypatch.setattr(prewarm, "_row_mine", mine_at_launch)
+    prewarm.wait(args)
+    assert shader.compiled == compiles
+    assert taken == [strips.draw_strips] + ([shading.shade_row] if takes_row else [])
+    assert not work.exists() and prewarm._helper is None and not prewarm._row_mine
 
 
 def test_a_helper_compiling_other_types_is_stopped_and_its_folder_removed(tmp_path,

@@ -69,9 +69,16 @@ def test_the_row_shader_takes_the_types_the_strip_pass_hands_it(name, at, monkey
 
 
 def test_one_row_shader_per_kind_of_frame(monkeypatch):
+    monkeypatch.setattr(row_shader, "_made", {})  # as in a fresh process
+    monkeypatch.setattr(row_shader, "_by_key", {})
+    spelled, spell = [], row_shader.signature
+    monkeypatch.setattr(row_shader, "signature", lambda args: spelled.append(1) or spell(args))
     lecture = strip_args(state_of("lecture", 1), monkeypatch)[0]
+    assert len(spelled) == 1
     again = strip_args(state_of("lecture", 2), monkeypatch)[0]
-    shadowed = strip_args(state_of("shadows", 1), monkeypatch)[0]
     assert again is lecture  # kept: its compiled address asked for once
+    assert len(spelled) == 1  # found by the arguments' fingerprints, not spelled out again
+    shadowed = strip_args(state_of("shadows", 1), monkeypatch)[0]
+    assert len(spelled) == 2  # a new kind of frame: its signature spelled out, once
     assert shadowed is not lecture
     assert shadowed.signature() != lecture.signature()

@@ -2,10 +2,11 @@
 
 Every array a numba function takes is counted: one atomic increment on entry and a
 decrement on exit, on the array's shared memory record, unless LLVM proves the pair
-useless. The strip pass calls helpers per chunk of pixels (the light sums, the shadow
-lookup, the texture sampler); from two threads at once those atomics bounce the same
-cache lines between the cores, and a helper compiled as a function of its own (not
-inlined, which costs the first run's compile far less) paid for it with up to 40 % of
+useless. The strip pass and the row shader it calls (shading.shade_row) call helpers
+per chunk of pixels (the light sums, the shadow lookup, the texture sampler); from two
+threads at once those atomics bounce the same cache lines between the cores, and a
+helper compiled as a function of its own (not inlined, which costs the first run's
+compile far less) paid for it with up to 40 % of
 a shadowed frame. borrow(a) is the same array with no memory record (the record a
 numba carray has): counting it is a null test. Borrow only what outlives the borrowed
 copy: a kernel's arguments (its caller holds them until it returns), or views of them.

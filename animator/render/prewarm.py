@@ -20,11 +20,13 @@ and the row shader goes to whichever of the two is free first:
   code another's name);
 - done with the strip pass, the helper compiles the row shader too, unless this
   process has claimed it (`claim`: the first of the two to make a file in the
-  helper's folder takes it): with one shading model this process's set-up is the
-  shorter and it compiles the row shader itself; with several (Gouraud and flat
-  colors, hidden lines) the set-up is the longer, and the helper does;
-- `wait` (frame.draw, just before it calls draw_strips) compiles the row shader if it
-  claims it, then compares the helper's types with this call's: the same, it waits for
+  helper's folder takes it). This process claims it at the launch when its own cache
+  holds the row shader already (loading takes milliseconds), else when its set-up is
+  done: with one shading model its set-up is the shorter and it compiles the row
+  shader itself; with several (Gouraud and flat colors, hidden lines) the set-up is
+  the longer, and the helper does;
+- `wait` (frame.draw, just before it calls draw_strips) compiles (or loads) the row
+  shader if this process claimed it, then compares the helper's types with this call's: the same, it waits for
   the helper to end and copies its cache files of draw_strips (whose machine code
   holds every kernel under it but the row shader) and of the row shader, if the helper
   compiled it, into this process's cache, so they then load instead of compiling;
@@ -62,6 +64,9 @@ ROW_SHADER = "row-shader"
 _lock = threading.Lock()
 _started = False
 _helper: tuple[subprocess.Popen, Path] | None = None
+#: whether this process claimed the row shader when it launched the helper (it had it
+#: cached already: loading it takes milliseconds, the helper's compile some seconds)
+_row_mine = False
 
 
 def _has_cache(dispatcher) -> bool:
@@ -93,9 +98,10 @@ def start(state, export: bool, linear, add: bool) -> None:
 
 
 def _launch(state, export: bool, linear, add: bool) -> None:
-    global _helper
+    global _helper, _row_mine
     import numba
 
+    from animator.render.shading import shade_row
     from animator.render.strips import draw_strips
 
     if os.environ.get(_OFF) == "0" or numba.config.DISABLE_JIT or draw_strips.signatures \
@@ -103,6 +109,10 @@ def _launch(state, export: bool, linear, add: bool) -> None:
         return
     work = Path(tempfile.mkdtemp(prefix="animator-prewarm-"))
     try:
+        # the row shader cached here already (only strips.py changed, say): this
+        # process keeps it, before the helper could begin on it (if its cache lacks
+        # this frame's kind, this process compiles it, as without a helper)
+        _row_mine = _has_cache(shade_row) and claim(work, ROW_SHADER)
         env = prepare(work, state, export, linear, add)
         # run in its folder: from the current folder a source tree of animator there
         # would be imported instead of this one (whose cache files are the ones to take)
@@ -134,11 +144,12 @@ def prepare(work: Path, state, export: bool, linear, add: bool) -> dict[str, str
 
 def _stop() -> None:
     """End the helper (if any) and remove its folder."""
-    global _helper
+    global _helper, _row_mine
     if _helper is None:
         return
     proc, work = _helper
     _helper = None
+    _row_mine = False
     if proc.poll() is None:
         proc.kill()
         proc.wait()
@@ -146,9 +157,10 @@ def _stop() -> None:
 
 
 def wait(args: tuple) -> None:
-    """Before draw_strips(*args, t): compile the row shader (args[0]) unless the helper
-    has begun on it; then, if the helper compiles draw_strips for these argument types,
-    wait for it and take its compiled kernels into this process's cache."""
+    """Before draw_strips(*args, t): compile (or load) the row shader (args[0]) unless
+    the helper has begun on it; then, if the helper compiles draw_strips for these
+    argument types, wait for it and take its compiled kernels into this process's
+    cache."""
     if _helper is None:
         return
     with _lock:
@@ -168,16 +180,15 @@ def claim(work: Path, name: str) -> bool:
 
 def _wait(args: tuple) -> None:
     from animator.render.row_shader import RowShader
-    from animator.render.shading import shade_row
 
     proc, work = _helper
     try:
         # the row shader (which the strip pass calls by address: row_shader.py): this
-        # process compiles it unless the helper, done with the strip pass, has begun to
-        # (a set-up that takes longer than the strip pass, as with several shading
-        # models, leaves it to the helper); or it loads it, from its own cache
-        if isinstance(args[0], RowShader) and (_has_cache(shade_row)
-                                                or claim(work, ROW_SHADER)):
+        # process compiles (or loads) it if it claimed it at the launch or claims it now,
+        # that is unless the helper, done with the strip pass, has begun on it (a set-up
+        # that takes longer than the strip pass, as with several shading models, leaves
+        # it to the helper, and this process takes the helper's cache files of it)
+        if isinstance(args[0], RowShader) and (_row_mine or claim(work, ROW_SHADER)):
             args[0].compile()
         mine = signature(args)
         sig = work / "signature"

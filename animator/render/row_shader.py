@@ -4,14 +4,17 @@ strips.draw_strips calls the row shader through its `shade` argument, a numba
 first-class function (types.FunctionType): the strip pass's machine code holds a call
 to an address, not shade_row's code. So the two compile separately, each once: numba
 links a callee's code into its caller and optimises the whole again, so shade_row's
-code was optimised a second time as part of the strip pass; and on the first run they
-compile at the same time, in two processes (prewarm.py): the strip pass needs only
-shade_row's signature. The cost at run time is one indirect call per shaded row (the
+code was optimised a second time as part of the strip pass; and on the first run the
+strip pass compiles in a helper process while this one compiles the set-up kernels
+and, when its set-up is the shorter, the row shader (prewarm.py): the strip pass needs
+only shade_row's signature. The cost at run time is one indirect call per shaded row (the
 same frame times: benchmarks/ab.py).
 
 `for_args(args)` is the function value for frame.draw's arguments of draw_strips
-(without `shade`): shade_row compiled (or loaded from the kernel cache) for the types
-the strip pass calls it with, which `signature` spells out from those arguments.
+(without `shade`): shade_row for the types the strip pass calls it with, which
+`signature` spells out from those arguments. It is compiled (or loaded from the kernel
+cache) when first asked for its address: by `compile`, or by numba when a kernel is
+called with it.
 """
 from __future__ import annotations
 
@@ -86,7 +89,8 @@ def signature(args: tuple) -> types.Signature:
     after `shade` (`args`): four int64 (rows and columns), a thread's buffers (one
     slice of each per-thread array), the scene's arrays as they are, and the tuples
     the strip pass builds of the view, the shadow tables, the textures and the two
-    switches (strips.draw_strips: `scene`, `buf`)."""
+    switches (strips.draw_strips: `view`, `sh`, `tx`, `on`; the thread's slices
+    `depth`, `ids`, `mc`, `att`, `row`, `scratch`)."""
     a = {name: args[i] for name, i in zip(_USED, _positions())}  # what for_args keys on
 
     def t(name):

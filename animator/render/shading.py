@@ -106,7 +106,7 @@ _OPTS = dict(cache=True, error_model="numpy")
 # The helpers below are compiled as functions of their own, not inlined by numba
 # (inline="always" copies a helper's code into each caller before typing it, which made
 # shade_row the slowest kernel of the first run to compile); LLVM still inlines the
-# small ones where they are called. Called per chunk of pixels from the strip pass they
+# small ones where they are called. Called per chunk of pixels from the row shader they
 # take borrowed arrays (borrowed.py): no reference counts from two threads at once.
 
 # Lighting runs in float32 over CHUNK points at a time (pixels of a row, vertices,

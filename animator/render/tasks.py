@@ -2,7 +2,8 @@
 
 The strip pass (strips.draw_strips) is the largest kernel. As a numba parallel loop its
 body would be compiled into a function of its own and the whole tree of kernels under
-it (raster, lines, shading, encoders) optimised by LLVM once more: the sphere's first
+it (raster, lines, encoders; then also shading, now the row shader it calls by
+address: row_shader.py) optimised by LLVM once more: the sphere's first
 frame compiled in 50 s that way and in 39 s this way, measured side by side. So it is
 a serial kernel, compiled `nogil`, and
 run_on_threads calls it on get_num_threads() Python threads at once; each call takes
