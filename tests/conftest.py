@@ -75,3 +75,26 @@ def preview_server(preview_board):
     with PreviewProcess(preview_board) as server:
         server.wait_until_drawing()
         yield server
+
+
+@pytest.fixture
+def strip_call(monkeypatch) -> Callable[..., tuple]:
+    """strip_call(state, **kw): the arguments frame.draw(state, workspace(), **kw) hands
+    the strip pass (strips.draw_strips), which is not run; no first-run helper starts."""
+    from animator.render import frame, prewarm, strips
+    from animator.render.pipeline import workspace
+
+    def call(state, **kw) -> tuple:
+        seen = []
+
+        def capture(kernel, args, threads):
+            if kernel is strips.draw_strips:
+                seen.append(args)
+
+        monkeypatch.setattr(frame.tasks, "run_on_threads", capture)
+        monkeypatch.setattr(prewarm, "_started", True)  # no helper from these draws
+        frame.draw(state, workspace(), **kw)
+        assert len(seen) == 1
+        return seen[0]
+
+    return call

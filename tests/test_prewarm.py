@@ -11,36 +11,20 @@ import numpy as np
 import pytest
 
 import animator
-from animator.render import frame, prewarm, prewarm_helper, row_shader, shading, strips
-from animator.render.pipeline import workspace
+from animator.render import prewarm, prewarm_helper, row_shader, shading, strips
 
 BOARDS = Path(__file__).resolve().parents[1] / "storyboards"
 
 
-def strip_call(state, monkeypatch, **kw) -> tuple:
-    """The arguments frame.draw passes to the strip pass for `state` (not run)."""
-    seen = []
-
-    def capture(kernel, args, threads):
-        if kernel is strips.draw_strips:
-            seen.append(args)
-
-    monkeypatch.setattr(frame.tasks, "run_on_threads", capture)
-    monkeypatch.setattr(prewarm, "_started", True)  # no helper from these draws
-    frame.draw(state, workspace(), **kw)
-    assert len(seen) == 1
-    return seen[0]
-
-
 @pytest.mark.parametrize("name, at", [("lecture", 1), ("shadows", 1), ("textures", 2),
                                       ("stagger", 1), ("orbit", 0)])
-def test_the_reduced_frame_calls_the_strip_pass_with_the_same_types(name, at, monkeypatch):
+def test_the_reduced_frame_calls_the_strip_pass_with_the_same_types(name, at, strip_call):
     state = animator.timeline(animator.load(BOARDS / f"{name}.yaml")).at(Fraction(at))
     tiny = prewarm_helper._tiny(state)
     assert tiny.size == (16, 16)
     assert all(len(o.faces) <= 1 and len(o.vertices) <= 3 for o in tiny.objects)
-    full = strip_call(state, monkeypatch)
-    small = strip_call(tiny, monkeypatch)
+    full = strip_call(state)
+    small = strip_call(tiny)
     assert prewarm.signature(small) == prewarm.signature(full)
     # and the same under the other ways a frame is drawn: buffers kept, linear rows
     channels = 4 if state.transparent else 3
@@ -49,8 +33,8 @@ def test_the_reduced_frame_calls_the_strip_pass_with_the_same_types(name, at, mo
         tkw = dict(kw)
         if "linear" in kw:  # as the helper makes it
             tkw["linear"] = np.zeros((16, 16, channels))
-        assert prewarm.signature(strip_call(tiny, monkeypatch, **tkw)) == \
-            prewarm.signature(strip_call(state, monkeypatch, **kw))
+        assert prewarm.signature(strip_call(tiny, **tkw)) == \
+            prewarm.signature(strip_call(state, **kw))
 
 
 class _NotCompiled:
@@ -179,14 +163,14 @@ def run_helper(work: Path, state, *, theirs: str | None = None):
 
 @pytest.mark.parametrize("name, at", [("lecture", 1), ("shadows", 1), ("textures", 2)])
 def test_the_helper_draws_the_reduced_frame_and_names_its_types(name, at, tmp_path,
-                                                                monkeypatch):
+                                                                strip_call):
     """Its set-up runs as plain Python, it writes the types the real frame's call has,
     and where its cache of the strip pass is."""
     state = animator.timeline(animator.load(BOARDS / f"{name}.yaml")).at(Fraction(at))
     done = run_helper(tmp_path, state)
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "signature").read_text() == \
-        prewarm.signature(strip_call(state, monkeypatch))
+        prewarm.signature(strip_call(state))
     assert (tmp_path / "cache_path").read_text() == str(strips.draw_strips._cache._cache_path)
     # the row shader unclaimed, the helper took it when done with the strip pass
     assert (tmp_path / "row_cache_path").read_text() == \

@@ -9,25 +9,9 @@ import pytest
 from numba import types, typeof
 
 import animator
-from animator.render import frame, prewarm, row_shader, strips
-from animator.render.pipeline import workspace
+from animator.render import row_shader
 
 BOARDS = Path(__file__).resolve().parents[1] / "storyboards"
-
-
-def strip_args(state, monkeypatch) -> tuple:
-    """draw_strips' arguments for `state`, as frame.draw makes them (not run)."""
-    seen = []
-
-    def capture(kernel, args, threads):
-        if kernel is strips.draw_strips:
-            seen.append(args)
-
-    monkeypatch.setattr(frame.tasks, "run_on_threads", capture)
-    monkeypatch.setattr(prewarm, "_started", True)  # no helper from these draws
-    frame.draw(state, workspace())
-    assert len(seen) == 1
-    return seen[0]
 
 
 def state_of(name: str, at: int):
@@ -45,8 +29,8 @@ def arrays_in(sig_args) -> list:
 
 
 @pytest.mark.parametrize("name, at", [("lecture", 1), ("shadows", 1), ("textures", 2)])
-def test_the_row_shader_takes_the_types_the_strip_pass_hands_it(name, at, monkeypatch):
-    args = strip_args(state_of(name, at), monkeypatch)
+def test_the_row_shader_takes_the_types_the_strip_pass_hands_it(name, at, strip_call):
+    args = strip_call(state_of(name, at))
     shade, rest = args[0], args[1:]
     named = dict(zip(row_shader._names(), rest))
     assert isinstance(shade, row_shader.RowShader)
@@ -68,17 +52,17 @@ def test_the_row_shader_takes_the_types_the_strip_pass_hands_it(name, at, monkey
     assert arrays_in(sig.args) and all(a.layout == "C" for a in arrays_in(sig.args))
 
 
-def test_one_row_shader_per_kind_of_frame(monkeypatch):
+def test_one_row_shader_per_kind_of_frame(strip_call, monkeypatch):
     monkeypatch.setattr(row_shader, "_made", {})  # as in a fresh process
     monkeypatch.setattr(row_shader, "_by_key", {})
     spelled, spell = [], row_shader.signature
     monkeypatch.setattr(row_shader, "signature", lambda args: spelled.append(1) or spell(args))
-    lecture = strip_args(state_of("lecture", 1), monkeypatch)[0]
+    lecture = strip_call(state_of("lecture", 1))[0]
     assert len(spelled) == 1
-    again = strip_args(state_of("lecture", 2), monkeypatch)[0]
+    again = strip_call(state_of("lecture", 2))[0]
     assert again is lecture  # kept: its compiled address asked for once
     assert len(spelled) == 1  # found by the arguments' fingerprints, not spelled out again
-    shadowed = strip_args(state_of("shadows", 1), monkeypatch)[0]
+    shadowed = strip_call(state_of("shadows", 1))[0]
     assert len(spelled) == 2  # a new kind of frame: its signature spelled out, once
     assert shadowed is not lecture
     assert shadowed.signature() != lecture.signature()
