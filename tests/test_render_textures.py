@@ -485,3 +485,92 @@ def test_repeat_on_power_of_two_sides_gives_the_texels_of_the_general_wrap(filt)
                                table, out)
         assert np.array_equal(a.view(np.uint32), b.view(np.uint32))
         assert len(np.unique(a[0])) > 50  # many texels, not one
+
+
+def _bilinear_reference(buf, lev, s, t):
+    """The documented bilinear filter on one level (tlev row `lev`), wrap repeat, in
+    float64: texel centers at half-integers, row 0 the image's top."""
+    off, w, h = int(lev[0]), int(lev[1]), int(lev[2])
+    img = buf[off:off + w * h * 3].reshape(h, w, 3).astype(float)
+    x = s * w - 0.5
+    y = (1.0 - t) * h - 0.5
+    x0, y0 = int(np.floor(x)), int(np.floor(y))
+    fx, fy = x - x0, y - y0
+    rows = (y0 % h, (y0 + 1) % h)
+    cols = (x0 % w, (x0 + 1) % w)
+    return ((1 - fy) * ((1 - fx) * img[rows[0], cols[0]] + fx * img[rows[0], cols[1]])
+            + fy * ((1 - fx) * img[rows[1], cols[0]] + fx * img[rows[1], cols[1]]))
+
+
+def test_trilinear_mixes_the_two_levels_its_footprint_names():
+    """sampling.texel_run's trilinear pixels against the filter written out here with
+    the C library's log2: lod = log2 rho (rho the larger screen derivative of the
+    texel coordinates), level 0 alone at lod <= 0, the last alone at lod >= its index,
+    else levels floor(lod) and floor(lod) + 1 mixed by lod's fraction."""
+    import math
+
+    from animator.render import sampling
+
+    rng = np.random.default_rng(11)
+    tex = build_texture(rng.integers(0, 256, (64, 64, 3), dtype=np.uint8), "linear",
+                        "trilinear", "repeat")
+    buf, ttab, tlev = sampling.pack_textures([tex])
+    nlev = len(tex.levels)
+    seen = set()
+    for scale in (1e-4, 3e-3, 1e-2, 4e-2, 0.3, 2.0):  # magnified, mid-pyramid, past the last
+        tpl = np.array([[rng.uniform(0, 2), scale, 0.3 * scale, rng.uniform(0, 2),
+                         -0.2 * scale, scale, 1.0, 1e-4, 2e-4]])
+        ids = np.zeros(64, np.int32)
+        out = np.zeros((3, 64), np.float32)
+        fy = 5.0
+        sampling.texel_run(40, 10, fy, ids, tpl, 0, 0, 0.0, 0.0, 1.0, 1.0, buf, ttab, tlev,
+                           out)
+        for k in range(40):
+            fx = 10.0 + k
+            U, V, W = (tpl[0, 3 * i] + tpl[0, 3 * i + 2] * fy + tpl[0, 3 * i + 1] * fx
+                       for i in range(3))
+            u, v = U / W, V / W
+            ux, uy = (tpl[0, 1] - u * tpl[0, 7]) / W, (tpl[0, 2] - u * tpl[0, 8]) / W
+            vx, vy = (tpl[0, 4] - v * tpl[0, 7]) / W, (tpl[0, 5] - v * tpl[0, 8]) / W
+            rho = max(math.hypot(ux * 64, vx * 64), math.hypot(uy * 64, vy * 64))
+            lod = math.log2(rho)
+            if lod <= 0:
+                want, where = _bilinear_reference(buf, tlev[0], u, v), "finest"
+            elif lod >= nlev - 1:
+                want, where = _bilinear_reference(buf, tlev[nlev - 1], u, v), "last"
+            else:
+                lv, f = int(lod), lod - int(lod)
+                want = ((1 - f) * _bilinear_reference(buf, tlev[lv], u, v)
+                        + f * _bilinear_reference(buf, tlev[lv + 1], u, v))
+                where = "mixed"
+            seen.add(where)
+            assert np.allclose(out[:, k], want, atol=2e-5), (scale, k, lod)
+    assert seen == {"finest", "mixed", "last"}
+
+
+def test_log2_normal_is_the_c_librarys_log2_within_four_units_in_the_last_place():
+    """Trilinear's level of detail takes its logarithm from sampling.log2_normal (the
+    exponent's bits and a series on the mantissa): within 4 ulp of math.log2 over
+    positive normal numbers, and exact at powers of two (a level's own footprint)."""
+    import math
+
+    from hypothesis import given, settings, strategies as st
+    from numba import njit
+
+    from animator.render import sampling
+
+    log2 = njit(lambda x: sampling.log2_normal(x))
+
+    @settings(max_examples=3000, deadline=None)
+    @given(st.floats(min_value=2.2250738585072014e-308, max_value=1.7e308))
+    def close(x):
+        want = math.log2(x)
+        assert abs(log2(x) - want) <= 4 * math.ulp(want), x
+
+    close()
+    for e in range(-1022, 1024, 7):
+        assert log2(2.0 ** e) == e
+    xs = 1.0 + np.linspace(-0.3, 0.45, 20001)  # around 1, where log2 is near 0
+    got = np.array([log2(x) for x in xs])
+    want = np.log2(xs)
+    assert (np.abs(got - want) <= 4 * np.spacing(np.abs(want))).all()

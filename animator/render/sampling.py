@@ -30,8 +30,8 @@ Speed: each filter has its own loop (the filter is per texture, so per run), tex
 indices are worked out in floating point (by a bitwise and where the wrap is repeat and
 a level's side a power of two: the same indices) and loaded as unsigned integers
 (numba tests a signed index for wraparound on every load), and the weights are float32
-like the texels; only trilinear computes the derivatives and a logarithm, in two passes
-(`_trilinear_run`). The helpers the loops call take and return scalars only: an array
+like the texels; only trilinear computes the derivatives and a logarithm, in three passes
+(`_trilinear_run`), the logarithm by `log2_normal`. The helpers the loops call take and return scalars only: an array
 handed to a helper, even an inlined one, costs a call to numba's reference counting a
 use (a null test on the strip pass's borrowed arrays, borrowed.py, but still a call,
 around which LLVM saves every live float register): 15 % of trilinear's time.
@@ -45,7 +45,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 
 NEAREST, BILINEAR, TRILINEAR = 0, 1, 2
 FILTER_CODES = {"nearest": NEAREST, "bilinear": BILINEAR, "trilinear": TRILINEAR}
@@ -203,23 +205,78 @@ def _finite_st(s, t):
     return 0.0, 0.0
 
 
+@intrinsic
+def _float_bits(typingctx, x):
+    """The bits of float64 x as an int64 (a bitcast: one register move)."""
+    if x != types.float64:
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def _bits_float(typingctx, b):
+    """The float64 whose bits are int64 b (_float_bits' inverse)."""
+    if b != types.int64:
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return types.float64(types.int64), codegen
+
+
+_MANTISSA = (1 << 52) - 1
+_ONE_BITS = 1023 << 52
+_SQRT2 = math.sqrt(2.0)
+# log2(m) = 2 / ln 2 * atanh(s), s = (m - 1) / (m + 1): the odd series' coefficients
+# 2 / (ln 2 (2 i + 1)), i = 0 .. 10; for m in [sqrt(1/2), sqrt(2)), s^2 <= 0.0295 and the
+# first term left out is below 1e-18 of the sum
+_LOG2_SERIES = tuple(2.0 / (math.log(2.0) * (2 * i + 1)) for i in range(11))
+_C0, _C1, _C2, _C3, _C4, _C5, _C6, _C7, _C8, _C9, _C10 = _LOG2_SERIES
+
+
 @njit(inline="always")
-def _lod(w0, h0, nlev, sx, tx, sy, ty):
-    """Trilinear's levels at a pixel whose (s, t) has the screen derivatives (sx, tx) =
-    d(s, t)/dx and (sy, ty) = d(s, t)/dy, on a pyramid of nlev levels whose finest is w0
-    x h0: (k, one, f), level k alone where `one`, else levels k and k + 1 mixed by f."""
+def log2_normal(x):
+    """log2 x of a positive, finite, normal float64, within 4 units in the last place
+    of math.log2 (exact at powers of two): its exponent from the bits, and log2 of its
+    mantissa (folded into [sqrt(1/2), sqrt(2))) by the atanh series in Horner form.
+    math.log2 is a call into the C library, which LLVM neither inlines nor vectorises;
+    this is plain arithmetic, and a loop of it vectorises (1.7 times as fast in a loop
+    of 256; trilinear's level of detail takes one per pixel)."""
+    b = _float_bits(x)
+    e = float((b >> 52) - 1023)
+    m = _bits_float((b & _MANTISSA) | _ONE_BITS)
+    if m > _SQRT2:
+        m *= 0.5
+        e += 1.0
+    s = (m - 1.0) / (m + 1.0)
+    z = s * s
+    p = _C10
+    p = p * z + _C9
+    p = p * z + _C8
+    p = p * z + _C7
+    p = p * z + _C6
+    p = p * z + _C5
+    p = p * z + _C4
+    p = p * z + _C3
+    p = p * z + _C2
+    p = p * z + _C1
+    p = p * z + _C0
+    return e + s * p
+
+
+@njit(inline="always")
+def _rho2(w0, h0, sx, tx, sy, ty):
+    """The square of trilinear's footprint rho at a pixel whose (s, t) has the screen
+    derivatives (sx, tx) = d(s, t)/dx and (sy, ty) = d(s, t)/dy, on a pyramid whose
+    finest level is w0 x h0 texels."""
     rx = (sx * w0) ** 2 + (tx * h0) ** 2
     ry = (sy * w0) ** 2 + (ty * h0) ** 2
-    rho2 = max(rx, ry)
-    # lod = log2 rho = log2(rho^2) / 2 (NaN: the finest level)
-    lod = 0.5 * math.log2(rho2) if rho2 > 1.0 else 0.0
-    top = float(nlev - 1)
-    if not lod < top:
-        return nlev - 1, True, np.float32(0.0)
-    if lod <= 0.0:
-        return 0, True, np.float32(0.0)
-    k = math.floor(lod)
-    return np.int64(k), False, np.float32(lod - k)
+    return max(rx, ry)
 
 
 @njit(inline="always")
@@ -273,16 +330,20 @@ def texel_run(n, x0, fy, idrow, tpl, col, ti, ou, ov, ru, rv, tex, ttab, tlev, o
 @njit(cache=True, error_model="numpy")
 def _trilinear_run(n, x0, fy, idrow, tpl, col, ou, ov, ru, rv, tex, tlev, first, nlev, wrap,
                    out):
-    """texel_run's trilinear pixels, in two passes over the run: each pixel's (s, t)
-    and levels, then their taps. A pixel's steps form one long chain (UV planes,
-    division, derivatives, level, the level's table row, indices, texels); cut in two,
-    the processor overlaps more pixels (8 % faster on the textured benchmark scene).
-    Pass one keeps a pixel's first level as its tlev row, negated less one where a
-    second level is mixed in by the fraction f."""
+    """texel_run's trilinear pixels, in three passes over the run: each pixel's (s, t)
+    and footprint, then its levels, then their taps. A pixel's steps form one long
+    chain (UV planes, division, derivatives, logarithm, level, the level's table row,
+    indices, texels); cut in pieces the processor overlaps more pixels, and the middle
+    pass, branch-free arithmetic alone, is vectorised. Against two passes with the level
+    worked out in the first: 31 against 41 ns a pixel on one core, and the textured
+    benchmark frame 13 % faster. Pass two keeps a pixel's first level as its tlev row,
+    negated less one where a second level is mixed in by the fraction f."""
     outr, outg, outb = out[0], out[1], out[2]
     scratch = np.empty((4, n))
     ss, ts, ls, fs = scratch[0], scratch[1], scratch[2], scratch[3]
     w0, h0 = tlev[first, 1], tlev[first, 2]
+    top = float(nlev - 1)
+    last2 = 4.0 ** (nlev - 1)
     for k in range(n):
         r = np.uint64(idrow[np.uint64(x0 + k)])
         fx = float(x0 + k)
@@ -294,11 +355,22 @@ def _trilinear_run(n, x0, fy, idrow, tpl, col, ou, ov, ru, rv, tex, tlev, first,
         vx = (tpl[r, col + 4] - v * tpl[r, col + 7]) * iw
         vy = (tpl[r, col + 5] - v * tpl[r, col + 8]) * iw
         s, t = _finite_st(u * ru + ou, v * rv + ov)
-        lv, one, f = _lod(w0, h0, nlev, ux * ru, vx * rv, uy * ru, vy * rv)
         ss[k] = s
         ts[k] = t
-        ls[k] = float(lv + first) if one else -1.0 - float(lv + first)
-        fs[k] = f
+        ls[k] = _rho2(w0, h0, ux * ru, vx * rv, uy * ru, vy * rv)
+    # the levels, lod = log2 rho = log2(rho^2) / 2, without a branch (LLVM vectorises
+    # this loop): lod <= 0 (NaN too), the finest level alone; lod >= the last level
+    # (infinity too), the last alone; else levels floor(lod) and floor(lod) + 1
+    for k in range(n):
+        q = ls[k]
+        q = q if q > 1.0 else 1.0
+        q = q if q < last2 else last2
+        lod = 0.5 * log2_normal(q)
+        kf = np.floor(lod)
+        one = lod <= 0.0 or lod >= top
+        lf = float(first) + kf
+        ls[k] = lf if one else -1.0 - lf
+        fs[k] = lod - kf
     for k in range(n):
         s, t, lf = ss[k], ts[k], ls[k]
         one = lf >= 0.0
