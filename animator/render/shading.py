@@ -1055,14 +1055,14 @@ def _dithered(v, d, srgb, etab):
 
 
 @njit(**_OPTS)
-def encode_row_dither(out, oy, xlo, xhi, src, scale, srgb, printer, bgd, etab, dpat):
-    """encode_row for an opaque dithered frame, its loops without branches so
-    that they vectorise as encode_row's do: src * scale inside xlo..xhi,
-    dpat[oy % P, x % P] added before rounding (P, the pattern's side, a power of two:
-    encode.DITHER is 8 x 8); outside, the background's levels bgd[oy % P, x % P]
-    (strips.draw_strips makes them once a frame: the background is one color, so its
-    dithered levels repeat with the pattern)."""
-    o = out[oy]
+def encode_row_dither(out, oy, xlo, xhi, src, scale, srgb, printer, bgrows, etab, dpat):
+    """encode_row for an opaque dithered frame: src * scale inside xlo..xhi, dpat[oy %
+    P, x % P] added before rounding (P, the pattern's side, a power of two:
+    encode.DITHER is 8 x 8); outside, the background's dithered levels, copied from
+    bgrows[oy % P] (strips.draw_strips makes its P rows once a frame: the background is
+    one color, so its dithered levels repeat with the pattern). The copies are byte
+    loops over flat rows, as encode_row's, and vectorise."""
+    o = out[oy].reshape(-1)
     width = out.shape[1]
     a = max(min(xlo, width), 0)
     b = max(min(xhi + 1, width), 0)
@@ -1070,23 +1070,19 @@ def encode_row_dither(out, oy, xlo, xhi, src, scale, srgb, printer, bgd, etab, d
         b = a
     mask = dpat.shape[0] - 1
     drow = dpat[oy & mask]
-    brow = bgd[oy & mask]
+    brow = bgrows[oy & mask]
     flip = 255 if printer else 0
-    for x in range(a):
-        k = x & mask
-        o[x, 0] = brow[k, 0]
-        o[x, 1] = brow[k, 1]
-        o[x, 2] = brow[k, 2]
-    for x in range(b, width):
-        k = x & mask
-        o[x, 0] = brow[k, 0]
-        o[x, 1] = brow[k, 1]
-        o[x, 2] = brow[k, 2]
+    for i in range(3 * a):
+        o[i] = brow[i]
+    tail = o[3 * b:]
+    btail = brow[3 * b:]
+    for i in range(tail.shape[0]):
+        tail[i] = btail[i]
     for x in range(a, b):
         d = drow[x & mask]
-        o[x, 0] = _dithered(src[0, x] * scale, d, srgb, etab) ^ flip
-        o[x, 1] = _dithered(src[1, x] * scale, d, srgb, etab) ^ flip
-        o[x, 2] = _dithered(src[2, x] * scale, d, srgb, etab) ^ flip
+        o[3 * x] = _dithered(src[0, x] * scale, d, srgb, etab) ^ flip
+        o[3 * x + 1] = _dithered(src[1, x] * scale, d, srgb, etab) ^ flip
+        o[3 * x + 2] = _dithered(src[2, x] * scale, d, srgb, etab) ^ flip
 
 
 @njit(**_OPTS)

@@ -188,15 +188,19 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
         q = 255 - q if printer else q
         for x in range(out.shape[1]):
             bgq[3 * x + c] = q
-    # a dithered frame's background, per pattern row and column (encode_row_dither
-    # copies it: one constant color, P x P levels)
+    # a dithered frame's background: one constant color, so P x P levels, laid out as
+    # P whole output rows of 8-bit values (pattern row r: bgd[r]) that encode_row_dither
+    # copies as encode_row copies bgq
     period = dpat.shape[0]
-    bgd = np.empty((period, period, 3), np.uint8)
-    for r in range(period):
-        for k in range(period):
-            for c in range(3):
-                q = _dithered(bg[c], dpat[r, k], srgb, etab)
-                bgd[r, k, c] = 255 - q if printer else q
+    bgd = np.empty((period, 3 * out.shape[1] if dither else 0), np.uint8)
+    if dither:
+        for r in range(period):
+            for k in range(period):
+                for c in range(3):
+                    q = _dithered(bg[c], dpat[r, k], srgb, etab)
+                    q = 255 - q if printer else q
+                    for x in range(k, out.shape[1], period):
+                        bgd[r, 3 * x + c] = q
     # this thread's strip buffers start clean; after each strip only what it drew is
     # cleared
     _clear(width, zbuf[t], ibuf[t], cbuf[t], ebuf[t])
