@@ -820,11 +820,37 @@ def depth_strip(k0, k1, bins, tX, tY, tflag, tzp, trow, tmat, ys0, ys1, width, d
                 continue
             zrow = zc + dzy * py
             v = np.uint64(py)
+            t0 = lo >> TILE_SHIFT
+            t1 = hi >> TILE_SHIFT
+            if small:
+                # a narrow triangle's span (under SMALL texels: at most two tiles) in a
+                # plain loop, noting whether it came nearest in its first and last tile
+                split = (t0 + 1) << TILE_SHIFT
+                n0 = False
+                n1 = False
+                for px in range(lo, hi + 1):
+                    u = np.uint64(px)
+                    z = np.float32(zrow + dzx * np.float64(np.int32(px)))
+                    d = depth[v, u]
+                    if z < d:
+                        depth[v, u] = z
+                        if px < split:
+                            n0 = True
+                        else:
+                            n1 = True
+                ty = np.uint64(py >> TILE_SHIFT)
+                if n0:
+                    t = np.uint64(t0)
+                    was = owner[ty, t]
+                    owner[ty, t] = m if was == TILE_EMPTY or was == m else TILE_MIXED
+                if n1:
+                    t = np.uint64(t1)
+                    was = owner[ty, t]
+                    owner[ty, t] = m if was == TILE_EMPTY or was == m else TILE_MIXED
+                continue
             # the span in one loop that vectorises (px through int32: int64 -> double
             # does not), noting in `nearer` (a byte per texel, 0 around the span up to
             # its tiles' edges) where it came nearest
-            t0 = lo >> TILE_SHIFT
-            t1 = hi >> TILE_SHIFT
             for px in range(t0 << TILE_SHIFT, lo):
                 nearer[np.uint64(px)] = 0
             for px in range(hi + 1, (t1 + 1) << TILE_SHIFT):
