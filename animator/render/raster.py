@@ -822,9 +822,9 @@ def depth_strip(k0, k1, bins, tX, tY, tflag, tzp, trow, tmat, ys0, ys1, width, d
             v = np.uint64(py)
             t0 = lo >> TILE_SHIFT
             t1 = hi >> TILE_SHIFT
-            if small:
-                # a narrow triangle's span (under SMALL texels: at most two tiles) in a
-                # plain loop, noting whether it came nearest in its first and last tile
+            if hi - lo < (1 << TILE_SHIFT):
+                # a short span (a tile's width at most: two tiles at most) in a plain
+                # loop, noting whether it came nearest in its first and last tile
                 split = (t0 + 1) << TILE_SHIFT
                 n0 = False
                 n1 = False
