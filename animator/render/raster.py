@@ -723,9 +723,11 @@ def raster_strip(k0, k1, bins, tmat, mcode, mplanes, tX, tY, tflag, tzp, trow, t
         e = _edges(X0, Y0, X1, Y1, X2, Y2, tflag[r] == BACK)
         zc, dzx, dzy = tzp[r, 0], tzp[r, 1], tzp[r, 2]
         small = c1 - c0 < SMALL
-        i0 = 1.0 / float(e[0]) if e[0] != 0 else 0.0
-        i1 = 1.0 / float(e[3]) if e[3] != 0 else 0.0
-        i2 = 1.0 / float(e[6]) if e[6] != 0 else 0.0
+        i0 = i1 = i2 = 0.0
+        if not small:  # (most of a dense mesh's triangles are small: no divisions)
+            i0 = 1.0 / float(e[0]) if e[0] != 0 else 0.0
+            i1 = 1.0 / float(e[3]) if e[3] != 0 else 0.0
+            i2 = 1.0 / float(e[6]) if e[6] != 0 else 0.0
         for py in range(y0, y1 + 1):
             if small:
                 lo, hi = _scan_row(e, py, c0, c1)
