@@ -689,7 +689,7 @@ def _solve_row(e, i0, i1, i2, py, c0, c1):
     return _bound_fast(e[6], i2, e[7] * py + e[8], lo, hi)
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def raster_strip(k0, k1, bins, tmat, mcode, mplanes, tX, tY, tflag, tzp, trow, tpl, ys0,
                  ys1, width, depth, ids, mc, att, ext, mextra):
     """Draw the rows in [ys0, ys1) of raster triangles bins[k0:k1] into the strip's
@@ -703,7 +703,13 @@ def raster_strip(k0, k1, bins, tmat, mcode, mplanes, tX, tY, tflag, tzp, trow, t
 
     One loop over the triangles, every array access inline in it: helpers that take
     arrays would reference-count them at each call. Unsigned indices, no row views:
-    no wraparound test per pixel."""
+    no wraparound test per pixel.
+
+    A kernel of its own (strips.draw_strips calls it once a strip, on borrowed arrays:
+    nothing counted), not inlined: numba's inliner copied and typed its code, and its
+    helpers', inside the strip pass's compile, which took 10.2 s with it apart against
+    13.0 s inlined (benchmarks/compile.py, ANIMATOR_PREWARM=0; raster_strip's own
+    compile 2.5 s), the same frame times (benchmarks/ab.py)."""
     for k in range(k0, k1):
         r = np.uint64(bins[k])
         m = np.uint64(tmat[r])
