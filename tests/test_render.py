@@ -263,6 +263,28 @@ def test_same_picture_on_one_thread():
     assert (one == two).all()
 
 
+@pytest.mark.parametrize("at", ["0.5", "2.25"])
+def test_serial_kernels_of_a_small_frame_draw_what_the_parallel_ones_do(monkeypatch, at):
+    """Below frame.SERIAL_BELOW faces, triangles or edges a frame sets up, bins, lights
+    its flat faces and projects its lines with the serial kernels: the lecture (every
+    shading model, wireframe and hidden-line edges) comes out the same to the byte
+    either way, at two times."""
+    from fractions import Fraction
+    from pathlib import Path
+
+    import animator
+    from animator.render import frame as frame_module
+
+    board = animator.load(Path(__file__).resolve().parents[1] / "storyboards" / "lecture.yaml")
+    state = animator.timeline(board).at(Fraction(at))
+    images = {}
+    for name, below in (("serial", 10 ** 9), ("parallel", 0)):
+        monkeypatch.setattr(frame_module, "SERIAL_BELOW", below)
+        images[name] = render(state)
+    assert (images["serial"] == images["parallel"]).all()
+    assert len(np.unique(images["serial"].reshape(-1, 3), axis=0)) > 20  # a real picture
+
+
 def test_view_and_projection_matrices():
     v = view_matrix([1, 2, 3], [1, 2, -7], [0, 1, 0])
     assert np.allclose(v @ [1, 2, 3, 1], [0, 0, 0, 1])

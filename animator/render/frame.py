@@ -31,6 +31,12 @@ _PLANE_KIND = {
 }
 ITEMS_PER_TASK = 4096  # vertices or edges per task of a parallel loop
 FACE_TASKS_PER_THREAD = 4  # setup and binning: face chunks per thread
+# Below this many faces (set-up, binning), raster triangles (flat colors) or edges
+# (lines), a frame takes the serial kernel (raster.setup_faces_serial and the like):
+# a parallel loop costs the first run 0.5-2 s more to compile each, which a frame this
+# small never wins back (its serial set-up takes some 0.05 ms; at 5,120 faces the
+# serial set-up made a 640x480 sphere frame 3.6 % slower, so the line is below that).
+SERIAL_BELOW = 4096
 
 
 @dataclass
@@ -316,9 +322,11 @@ def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, v
     counts = ws.get("counts", (FACE_TASKS_PER_THREAD * nthreads + 1, nstrips), np.int64)
     bufs = buffers(nface)
     moffset = np.ascontiguousarray(geo.mats[:, shading.M_OFFSET])
-    raster.setup_faces(geo.faces, geo.fmat, mkind, moffset, geo.vx, geo.vy, geo.vz,
-                       geo.viw, geo.vcode, geo.nrm, vcol, vcolb, fcol, sh, S, cull_back,
-                       *bufs, counts, mextra, vext, vextb, geo.uvs)
+    small = nface < SERIAL_BELOW  # in one thread (SERIAL_BELOW)
+    setup = raster.setup_faces_serial if small else raster.setup_faces
+    setup(geo.faces, geo.fmat, mkind, moffset, geo.vx, geo.vy, geo.vz, geo.viw, geo.vcode,
+          geo.nrm, vcol, vcolb, fcol, sh, S, cull_back, *bufs, counts, mextra, vext, vextb,
+          geo.uvs)
     todo = np.flatnonzero(bufs[0] == raster.NEEDS_CLIP)
     npieces = 0
     if todo.size:
@@ -333,18 +341,19 @@ def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, v
     offsets = ws.get("offsets", counts.shape, np.int64)
     total = raster.bin_offsets(counts, starts, offsets)
     bins = ws.get("bins", (max(total, 1),), np.int32)
-    raster.fill_bins(bufs[0], bufs[4], nface, ntri, S, offsets, bins)
+    (raster.fill_bins_serial if small else raster.fill_bins)(bufs[0], bufs[4], nface, ntri,
+                                                             S, offsets, bins)
     tflag, tX, tY, tzp, trow, tpl, tmat, tsrc = bufs
     mflat = geo.mmode == shading.FLAT
     if mflat.any():
         eye = geo.eye
         # a task per 4096 triangles (16 chunks of shading.CHUNK)
         with numba.parallel_chunksize(ITEMS_PER_TASK // shading.CHUNK):
-            shading.flat_planes(ntri, tflag, tmat, tsrc, mflat, geo.mats, geo.faces, geo.pos,
-                                float(ambient), eye.position, eye.back,
-                                bool(eye.orthographic), geo.lights, tpl, _scratch(ws),
-                                ws.get("fsel", (_pool(), shading.CHUNK), np.int64),
-                                *stables, mextra)
+            flat = shading.flat_planes_serial if ntri < SERIAL_BELOW else shading.flat_planes
+            flat(ntri, tflag, tmat, tsrc, mflat, geo.mats, geo.faces, geo.pos, float(ambient),
+                 eye.position, eye.back, bool(eye.orthographic), geo.lights, tpl,
+                 _scratch(ws), ws.get("fsel", (_pool(), shading.CHUNK), np.int64), *stables,
+                 mextra)
     return Triangles(tflag=tflag, tX=tX, tY=tY, tzp=tzp, trow=trow, tpl=tpl, tmat=tmat,
                      tsrc=tsrc, nface=nface, ntri=ntri, starts=starts, bins=bins,
                      mkind=mkind)
@@ -360,8 +369,9 @@ def _lines(geo: Geometry, sw: int, sh: int, aa: int, S: int, nstrips: int, ws: W
         return starts, ws.get("lbins", (1,), np.int32), seg
     valid = ws.get("valid", (ne,), np.int8)
     rows = ws.get("lrows", (ne, 2), np.int64)
-    lines.project_lines(geo.edges, geo.edraw, geo.clip, raster.guard_band(sw, sh), sw, sh,
-                        geo.eye.line_pull_w, geo.eye.line_pull_c, seg, valid)
+    project = lines.project_lines_serial if ne < SERIAL_BELOW else lines.project_lines
+    project(geo.edges, geo.edraw, geo.clip, raster.guard_band(sw, sh), sw, sh,
+            geo.eye.line_pull_w, geo.eye.line_pull_c, seg, valid)
     lines.line_rows(seg, valid, aa, sh, rows)
     span = np.maximum(rows[:, 1] // S - rows[:, 0] // S + 1, 0)
     bins = ws.get("lbins", (max(int(span[rows[:, 0] <= rows[:, 1]].sum()), 1),), np.int32)

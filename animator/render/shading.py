@@ -407,6 +407,18 @@ def flat_planes(ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, 
                     eye, back, ortho, lights, tpl, fs[t], sel[t], sh, mextra)
 
 
+@njit(**_OPTS)
+def flat_planes_serial(ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, back,
+                       ortho, lights, tpl, fs, sel, smaps, sdata, slots, soft, tnrm, owners,
+                       mself, mextra):
+    """flat_planes in one thread, for frames of fewer than frame.SERIAL_BELOW raster
+    triangles: the parallel loop costs the first run some 1.5 s more to compile."""
+    sh = (smaps, sdata, slots, soft, tnrm, owners, mself)
+    for c in range((ntri + CHUNK - 1) // CHUNK):
+        _flat_chunk(np.int64(c), ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient,
+                    eye, back, ortho, lights, tpl, fs[0], sel[0], sh, mextra)
+
+
 # ---------------------------------------------------------------- the deferred pass
 #
 # The rasterizer leaves, per pixel of a strip, the raster triangle (ids) and what it shows
