@@ -17,77 +17,66 @@ import numpy as np
 from numba import njit, prange
 
 from animator.render.raster import _outcode, _plane_dist
+from animator.render.serial import serial_twin
 
 _OPTS = dict(cache=True, error_model="numpy")
-
-
-@njit(inline="always")
-def _project_one(e, edges, edraw, clip, G, width, height, pull_w, pull_c, seg, valid):
-    """project_lines' work on edge e (inlined by numba into both kernels)."""
-    valid[e] = 0
-    if edraw[e] == 0:
-        return
-    a = edges[e, 0]
-    b = edges[e, 1]
-    ax, ay, az, aw = clip[a, 0], clip[a, 1], clip[a, 2], clip[a, 3]
-    bx, by, bz, bw = clip[b, 0], clip[b, 1], clip[b, 2], clip[b, 3]
-    if not (np.isfinite(ax) and np.isfinite(ay) and np.isfinite(az) and np.isfinite(aw)
-            and np.isfinite(bx) and np.isfinite(by) and np.isfinite(bz)
-            and np.isfinite(bw)):
-        return  # NaN or infinity (a degenerate camera): never indexed with
-    if _outcode(ax, ay, az, aw) & _outcode(bx, by, bz, bw):
-        return
-    t0 = 0.0
-    t1 = 1.0
-    for p in range(5):
-        da = _plane_dist(p, ax, ay, az, aw, G)
-        db = _plane_dist(p, bx, by, bz, bw, G)
-        if da < 0.0 and db < 0.0:
-            t1 = -1.0
-            break
-        if da < 0.0:
-            t0 = max(t0, da / (da - db))
-        elif db < 0.0:
-            t1 = min(t1, da / (da - db))
-    if not t0 <= t1:
-        return
-    hw = 0.5 * width
-    hh = 0.5 * height
-    for side in range(2):
-        t = t0 if side == 0 else t1
-        x = ax + t * (bx - ax)
-        y = ay + t * (by - ay)
-        z = az + t * (bz - az)
-        w = aw + t * (bw - aw)
-        iw = 1.0 / w
-        seg[e, 3 * side] = (x * iw + 1.0) * hw
-        seg[e, 3 * side + 1] = (1.0 - y * iw) * hh
-        seg[e, 3 * side + 2] = z * iw - pull_w * iw - pull_c
-    ok = True
-    for k in range(6):
-        v = seg[e, k]
-        if k % 3 == 2:
-            ok = ok and np.isfinite(v)
-        else:  # a pixel coordinate: within the guard band's 2^19 pixels (NaN is not)
-            ok = ok and abs(v) < 1e12
-    valid[e] = 1 if ok else 0
 
 
 @njit(parallel=True, **_OPTS)
 def project_lines(edges, edraw, clip, G, width, height, pull_w, pull_c, seg, valid):
     """seg[e] = (x0, y0, z0, x1, y1, z1) in screen pixels / z_ndc; valid[e] 0 or 1.
-    Parallel over the edges; project_lines_serial does the same in one thread, for
-    frames of fewer than frame.SERIAL_BELOW edges (a parallel loop costs the first run
-    some 0.5 s more to compile)."""
+    (project_lines_serial: its serial twin, serial.py, for small frames.)"""
     for e in prange(edges.shape[0]):
-        _project_one(e, edges, edraw, clip, G, width, height, pull_w, pull_c, seg, valid)
+        valid[e] = 0
+        if edraw[e] == 0:
+            continue
+        a = edges[e, 0]
+        b = edges[e, 1]
+        ax, ay, az, aw = clip[a, 0], clip[a, 1], clip[a, 2], clip[a, 3]
+        bx, by, bz, bw = clip[b, 0], clip[b, 1], clip[b, 2], clip[b, 3]
+        if not (np.isfinite(ax) and np.isfinite(ay) and np.isfinite(az) and np.isfinite(aw)
+                and np.isfinite(bx) and np.isfinite(by) and np.isfinite(bz)
+                and np.isfinite(bw)):
+            continue  # NaN or infinity (a degenerate camera): never indexed with
+        if _outcode(ax, ay, az, aw) & _outcode(bx, by, bz, bw):
+            continue
+        t0 = 0.0
+        t1 = 1.0
+        for p in range(5):
+            da = _plane_dist(p, ax, ay, az, aw, G)
+            db = _plane_dist(p, bx, by, bz, bw, G)
+            if da < 0.0 and db < 0.0:
+                t1 = -1.0
+                break
+            if da < 0.0:
+                t0 = max(t0, da / (da - db))
+            elif db < 0.0:
+                t1 = min(t1, da / (da - db))
+        if not t0 <= t1:
+            continue
+        hw = 0.5 * width
+        hh = 0.5 * height
+        for side in range(2):
+            t = t0 if side == 0 else t1
+            x = ax + t * (bx - ax)
+            y = ay + t * (by - ay)
+            z = az + t * (bz - az)
+            w = aw + t * (bw - aw)
+            iw = 1.0 / w
+            seg[e, 3 * side] = (x * iw + 1.0) * hw
+            seg[e, 3 * side + 1] = (1.0 - y * iw) * hh
+            seg[e, 3 * side + 2] = z * iw - pull_w * iw - pull_c
+        ok = True
+        for k in range(6):
+            v = seg[e, k]
+            if k % 3 == 2:
+                ok = ok and np.isfinite(v)
+            else:  # a pixel coordinate: within the guard band's 2^19 pixels (NaN is not)
+                ok = ok and abs(v) < 1e12
+        valid[e] = 1 if ok else 0
 
 
-@njit(**_OPTS)
-def project_lines_serial(edges, edraw, clip, G, width, height, pull_w, pull_c, seg, valid):
-    """project_lines in one thread."""
-    for e in range(edges.shape[0]):
-        _project_one(e, edges, edraw, clip, G, width, height, pull_w, pull_c, seg, valid)
+project_lines_serial = serial_twin(project_lines, "project_lines_serial")
 
 
 @njit(**_OPTS)

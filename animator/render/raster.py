@@ -57,6 +57,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from animator.render.serial import serial_twin
+
 SUBPIXEL = 256  # fixed-point steps per pixel (8 bits)
 HALF = 128  # a pixel center, in fixed-point steps from the pixel's corner
 STRIP = 16  # supersampled rows per strip of the screen owned by one thread (see strip_rows)
@@ -270,65 +272,6 @@ def _uv_planes(r, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, u0, v0, u1, v1, u2, v2,
     _plane(r, col + 6, iw0, iw1, iw2, X0, Y0, X1, Y1, X2, Y2, inv, tpl)
 
 
-@njit(inline="always")
-def _setup_chunk(c, nchunks, faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, nrm, vcol,
-                 vcolb, fcol, height, S, cull_back, tri, counts, mextra, vext, vextb, uvs):
-    """setup_faces' work on chunk c of its nchunks chunks of faces, tri its eight
-    triangle arrays (tflag .. tsrc). Inlined by numba into both kernels, each compiling
-    it as its own loop body. (The arrays come as a tuple: past 30 arguments Python
-    passes a call's arguments as *args, which numba's inliner does not take.)"""
-    tflag, tX, tY, tzp, trow, tpl, tmat, tsrc = tri
-    nf = faces.shape[0]
-    for s in range(counts.shape[1]):
-        counts[c, s] = 0
-    f0 = nf * c // nchunks
-    f1 = nf * (c + 1) // nchunks
-    # unsigned indices: vertex numbers read from `faces` are not known to be >= 0,
-    # and numba would test each access for wraparound
-    for f in range(np.uint64(f0), np.uint64(f1)):
-        i0 = np.uint64(faces[f, 0])
-        i1 = np.uint64(faces[f, 1])
-        i2 = np.uint64(faces[f, 2])
-        c0, c1, c2 = vcode[i0], vcode[i1], vcode[i2]
-        if c0 & c1 & c2 & 63:
-            tflag[f] = SKIP
-            continue
-        if (c0 | c1 | c2) & OUT_GUARD:
-            tflag[f] = NEEDS_CLIP
-            continue
-        X0, X1, X2 = np.int64(vx[i0]), np.int64(vx[i1]), np.int64(vx[i2])
-        Y0, Y1, Y2 = np.int64(vy[i0]), np.int64(vy[i1]), np.int64(vy[i2])
-        # culled and degenerate faces leave before anything else is read
-        area = (Y2 - Y1) * (X0 - X1) - (X2 - X1) * (Y0 - Y1)
-        if area == 0 or (area < 0 and cull_back):
-            tflag[f] = SKIP
-            continue
-        back = area < 0
-        m = fmat[f]
-        kind = mkind[m]
-        fl = _emit(f, X0, Y0, vz[i0], viw[i0], X1, Y1, vz[i1], viw[i1],
-                   X2, Y2, vz[i2], viw[i2], height, S, cull_back, moffset[m], kind,
-                   _attrs(kind, f, i0, nrm, vcol, vcolb, fcol, back),
-                   _attrs(kind, f, i1, nrm, vcol, vcolb, fcol, back),
-                   _attrs(kind, f, i2, nrm, vcol, vcolb, fcol, back),
-                   tX, tY, tzp, trow, tpl)
-        tflag[f] = fl
-        if fl != SKIP:
-            tmat[f] = m
-            tsrc[f] = f
-            if mextra[m, 1] > 0 and kind == PLANE_COLOR:
-                ext = vextb if back else vext
-                _extra_planes(f, mextra[m, 0], mextra[m, 1], X0, Y0, X1, Y1, X2, Y2,
-                              viw[i0], viw[i1], viw[i2], ext[i0], ext[i1], ext[i2], tpl)
-            if mextra[m, 2] != 0:
-                _uv_planes(f, X0, Y0, X1, Y1, X2, Y2, viw[i0], viw[i1], viw[i2],
-                           uvs[i0, 0], uvs[i0, 1], uvs[i1, 0], uvs[i1, 1], uvs[i2, 0],
-                           uvs[i2, 1], tpl)
-            if trow[f, 0] <= trow[f, 1]:
-                for s in range(trow[f, 0] // S, trow[f, 1] // S + 1):
-                    counts[c, s] += 1
-
-
 @njit(parallel=True, **_OPTS)
 def setup_faces(faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, nrm, vcol, vcolb,
                 fcol, height, S, cull_back, tflag, tX, tY, tzp, trow, tpl, tmat, tsrc,
@@ -337,30 +280,62 @@ def setup_faces(faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, nrm, vcol, 
     count per chunk of faces (counts' rows) the kept ones of each strip (its columns).
     mextra, vext, vextb: the extra planes (see the module's docstring); mextra[m, 2]
     set: material row m is textured, its triangles get the UV planes (_uv_planes)
-    from the vertices' uvs.
-
-    Parallel over the chunks. `setup_faces_serial` does the same in one thread, for
-    frames of fewer than frame.SERIAL_BELOW faces: a parallel loop costs the first run
-    about 2 s more to compile, which a small frame never wins back."""
+    from the vertices' uvs. Parallel over the chunks; setup_faces_serial is its serial
+    twin (serial.py), for small frames."""
     nchunks = counts.shape[0] - 1  # the last row is the clipped pieces'
+    nf = faces.shape[0]
     for c in prange(nchunks):
-        _setup_chunk(c, nchunks, faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, nrm,
-                     vcol, vcolb, fcol, height, S, cull_back,
-                     (tflag, tX, tY, tzp, trow, tpl, tmat, tsrc), counts, mextra, vext, vextb,
-                     uvs)
+        for s in range(counts.shape[1]):
+            counts[c, s] = 0
+        f0 = nf * c // nchunks
+        f1 = nf * (c + 1) // nchunks
+        # unsigned indices: vertex numbers read from `faces` are not known to be >= 0,
+        # and numba would test each access for wraparound
+        for f in range(np.uint64(f0), np.uint64(f1)):
+            i0 = np.uint64(faces[f, 0])
+            i1 = np.uint64(faces[f, 1])
+            i2 = np.uint64(faces[f, 2])
+            c0, c1, c2 = vcode[i0], vcode[i1], vcode[i2]
+            if c0 & c1 & c2 & 63:
+                tflag[f] = SKIP
+                continue
+            if (c0 | c1 | c2) & OUT_GUARD:
+                tflag[f] = NEEDS_CLIP
+                continue
+            X0, X1, X2 = np.int64(vx[i0]), np.int64(vx[i1]), np.int64(vx[i2])
+            Y0, Y1, Y2 = np.int64(vy[i0]), np.int64(vy[i1]), np.int64(vy[i2])
+            # culled and degenerate faces leave before anything else is read
+            area = (Y2 - Y1) * (X0 - X1) - (X2 - X1) * (Y0 - Y1)
+            if area == 0 or (area < 0 and cull_back):
+                tflag[f] = SKIP
+                continue
+            back = area < 0
+            m = fmat[f]
+            kind = mkind[m]
+            fl = _emit(f, X0, Y0, vz[i0], viw[i0], X1, Y1, vz[i1], viw[i1],
+                       X2, Y2, vz[i2], viw[i2], height, S, cull_back, moffset[m], kind,
+                       _attrs(kind, f, i0, nrm, vcol, vcolb, fcol, back),
+                       _attrs(kind, f, i1, nrm, vcol, vcolb, fcol, back),
+                       _attrs(kind, f, i2, nrm, vcol, vcolb, fcol, back),
+                       tX, tY, tzp, trow, tpl)
+            tflag[f] = fl
+            if fl != SKIP:
+                tmat[f] = m
+                tsrc[f] = f
+                if mextra[m, 1] > 0 and kind == PLANE_COLOR:
+                    ext = vextb if back else vext
+                    _extra_planes(f, mextra[m, 0], mextra[m, 1], X0, Y0, X1, Y1, X2, Y2,
+                                  viw[i0], viw[i1], viw[i2], ext[i0], ext[i1], ext[i2], tpl)
+                if mextra[m, 2] != 0:
+                    _uv_planes(f, X0, Y0, X1, Y1, X2, Y2, viw[i0], viw[i1], viw[i2],
+                               uvs[i0, 0], uvs[i0, 1], uvs[i1, 0], uvs[i1, 1], uvs[i2, 0],
+                               uvs[i2, 1], tpl)
+                if trow[f, 0] <= trow[f, 1]:
+                    for s in range(trow[f, 0] // S, trow[f, 1] // S + 1):
+                        counts[c, s] += 1
 
 
-@njit(**_OPTS)
-def setup_faces_serial(faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, nrm, vcol,
-                       vcolb, fcol, height, S, cull_back, tflag, tX, tY, tzp, trow, tpl, tmat,
-                       tsrc, counts, mextra, vext, vextb, uvs):
-    """setup_faces in one thread (the same chunks and counts)."""
-    nchunks = counts.shape[0] - 1
-    for c in range(nchunks):
-        _setup_chunk(c, nchunks, faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, nrm,
-                     vcol, vcolb, fcol, height, S, cull_back,
-                     (tflag, tX, tY, tzp, trow, tpl, tmat, tsrc), counts, mextra, vext, vextb,
-                     uvs)
+setup_faces_serial = serial_twin(setup_faces, "setup_faces_serial")
 
 
 @njit(parallel=True, **_OPTS)
@@ -579,39 +554,27 @@ def bin_offsets(counts, starts, offsets):
     return total
 
 
-@njit(inline="always")
-def _fill_chunk(c, nchunks, tflag, trow, nface, ntri, S, offsets, bins):
-    """fill_bins' work on chunk c (the last, c == nchunks: the clipped pieces)."""
-    if c < nchunks:
-        r0 = nface * c // nchunks
-        r1 = nface * (c + 1) // nchunks
-    else:
-        r0 = nface
-        r1 = ntri
-    for r in range(np.uint64(r0), np.uint64(r1)):  # unsigned: no wraparound tests
-        fl = tflag[r]
-        if (fl == FRONT or fl == BACK) and trow[r, 0] <= trow[r, 1]:
-            for s in range(trow[r, 0] // S, trow[r, 1] // S + 1):
-                bins[np.uint64(offsets[c, s])] = r
-                offsets[c, s] += 1
-
-
 @njit(parallel=True, **_OPTS)
 def fill_bins(tflag, trow, nface, ntri, S, offsets, bins):
-    """Each kept raster triangle into the bins of its strips, in drawing order (parallel
-    over the chunks; fill_bins_serial in one thread, for small frames as
-    setup_faces_serial)."""
+    """Each kept raster triangle into the bins of its strips, in drawing order
+    (fill_bins_serial: its serial twin, serial.py)."""
     nchunks = offsets.shape[0] - 1
     for c in prange(nchunks + 1):
-        _fill_chunk(c, nchunks, tflag, trow, nface, ntri, S, offsets, bins)
+        if c < nchunks:
+            r0 = nface * c // nchunks
+            r1 = nface * (c + 1) // nchunks
+        else:
+            r0 = nface
+            r1 = ntri
+        for r in range(np.uint64(r0), np.uint64(r1)):  # unsigned: no wraparound tests
+            fl = tflag[r]
+            if (fl == FRONT or fl == BACK) and trow[r, 0] <= trow[r, 1]:
+                for s in range(trow[r, 0] // S, trow[r, 1] // S + 1):
+                    bins[np.uint64(offsets[c, s])] = r
+                    offsets[c, s] += 1
 
 
-@njit(**_OPTS)
-def fill_bins_serial(tflag, trow, nface, ntri, S, offsets, bins):
-    """fill_bins in one thread."""
-    nchunks = offsets.shape[0] - 1
-    for c in range(nchunks + 1):
-        _fill_chunk(c, nchunks, tflag, trow, nface, ntri, S, offsets, bins)
+fill_bins_serial = serial_twin(fill_bins, "fill_bins_serial")
 
 
 @njit(inline="always")
