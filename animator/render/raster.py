@@ -798,7 +798,7 @@ TILE_SHIFT = 3  # depth maps keep, per tile of 8 x 8 texels, who drew in it
 TILE_EMPTY, TILE_MIXED = -1, -2
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def depth_strip(k0, k1, bins, tX, tY, tflag, tzp, trow, tmat, ys0, ys1, width, depth, owner,
                 nearer, nearer8):
     """Draw the rows in [ys0, ys1) of raster triangles bins[k0:k1] into `depth` (the
@@ -809,7 +809,11 @@ def depth_strip(k0, k1, bins, tX, tY, tflag, tzp, trow, tmat, ys0, ys1, width, d
     counts in a tile where it came nearest at a texel of it at least, so an object hidden
     from the light by one drawn before it (shadows.py draws the casters nearest
     first) leaves the tiles to that one. nearer: a scratch row of bytes (a whole
-    number of tiles wide), nearer8 the same memory as one uint64 a tile."""
+    number of tiles wide), nearer8 the same memory as one uint64 a tile.
+
+    A kernel of its own, called once a strip by shadows.draw_depth, as raster_strip is
+    by the strip pass: inlined under draw_depth's parallel loop it made that kernel's
+    first compile the longest of a shadowed frame."""
     for k in range(k0, k1):
         r = np.uint64(bins[k])
         m = tmat[r]
