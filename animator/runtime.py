@@ -3,8 +3,10 @@
 Importing this module only sets environment defaults (cheap: it imports no numpy, no
 numba), so it is best imported before numpy, as animator/__init__.py may do, for the
 BLAS variables to take effect. animator.render calls `choose()` before any parallel
-kernel runs; it also imports numba's array support, without the scipy.linalg import
-numba would spend on it (`_load_numba_array_support`).
+kernel runs. It also lets numba load cached kernels without first loading everything
+numba can compile (`_load_cached_kernels_lightly`: 0.4-0.6 s of a warm still), and has
+numba's array support imported without the scipy.linalg import numba would spend on it
+(`_load_numba_array_support`).
 
 Threading layer (numba.config.THREADING_LAYER), chosen once per process:
 - `tbb` when Intel TBB is installed (the `tbb` wheel): safe when several Python threads
@@ -93,8 +95,77 @@ def choose() -> str:
         _chosen = "workqueue"
     numba.config.THREADING_LAYER = _chosen
     _limit_blas()
-    _load_numba_array_support()
+    if not _load_cached_kernels_lightly():
+        _load_numba_array_support()
     return _chosen
+
+
+#: numba's `Cache.load_overload` as the light load below was checked against (0.68.1):
+#: it refreshes the whole target context before it reads a cached kernel
+_LOAD_OVERLOAD = '''
+def load_overload(self, sig, target_context):
+    target_context.refresh()
+    with self._guard_against_spurious_io_errors():
+        return self._load_overload(sig, target_context)
+'''
+
+
+def _load_cached_kernels_lightly() -> bool:
+    """Let numba load a cached kernel without first loading every implementation it
+    knows; return whether it now does.
+
+    Before its first cached kernel, numba refreshes its target context: it imports and
+    registers the implementations of everything it can compile (lists, dicts, random,
+    linear algebra, ...), 0.4-0.6 s here, of a warm still's 1.1 s. Loading machine code
+    from the cache needs none of that, only the runtime (NRT) started, which the refresh
+    also does first. So the load starts the runtime and reads the cache; a kernel that
+    must be compiled still gets the refresh, which numba's compiler does for itself
+    (after `_load_numba_array_support`, so that it too skips scipy.linalg).
+
+    Only where numba's load_overload and its registry loading read as above (compared
+    without comments, docstrings or blank lines); any other numba loads as it always
+    has."""
+    import inspect
+    import textwrap
+
+    try:
+        from numba.core import caching, cpu
+        from numba.core.runtime import rtsys
+
+        if getattr(caching.Cache.load_overload, "_animator_light", False):
+            return True
+        ours = _code_lines(textwrap.dedent(inspect.getsource(caching.Cache.load_overload)))
+        registries = _code_lines(textwrap.dedent(
+            inspect.getsource(cpu.CPUContext.load_additional_registries)))
+    except (ImportError, AttributeError, OSError, TypeError):
+        return False
+    started_first = [line.strip() for line in registries[1:2]] == ["rtsys.initialize(self)"]
+    if ours != _code_lines(_LOAD_OVERLOAD) or not started_first:
+        return False
+
+    def load_overload(self, sig, target_context):
+        rtsys.initialize(target_context)
+        found = None
+        with self._guard_against_spurious_io_errors():
+            found = self._load_overload(sig, target_context)
+        if found is None:  # numba compiles it next, and refreshes (docstring)
+            _load_numba_array_support()
+        return found
+
+    load_overload._animator_light = True
+    caching.Cache.load_overload = load_overload
+    return True
+
+
+def _code_lines(source: str) -> list[str]:
+    """A function's source as its statements: no comments, docstring or blank lines."""
+    import ast
+
+    tree = ast.parse(source).body[0]
+    if (tree.body and isinstance(tree.body[0], ast.Expr)
+            and isinstance(tree.body[0].value, ast.Constant)):
+        tree.body = tree.body[1:]
+    return ast.unparse(tree).splitlines()
 
 
 def _load_numba_array_support() -> None:

@@ -73,7 +73,7 @@ _BLAS = r"""
 import sys
 import numpy as np
 from animator import runtime
-runtime.choose()
+runtime._load_numba_array_support()
 import numba
 from numba.np import arraymath
 before = "scipy.linalg" in sys.modules
@@ -87,13 +87,63 @@ print(before, arraymath._HAVE_BLAS, dot(np.arange(3.0), np.arange(3.0)),
 
 def test_numbas_array_support_loads_without_scipy_linalg_and_blas_still_works():
     """numba's arraymath asks, on import, whether a BLAS is there by importing
-    scipy.linalg (0.15-0.25 s of a warm still); runtime.choose answers for it: it must
+    scipy.linalg (0.15-0.25 s of a first run); runtime answers for it: it must
     not import scipy.linalg, numba must still take BLAS as there, and a kernel calling
     np.dot must then compile against the real module and give the right answer."""
     done = subprocess.run([sys.executable, "-c", _BLAS], capture_output=True, text=True,
                           timeout=600)
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["False", "True", "5.0", "True"]
+
+
+#: In a fresh Python: render a storyboard whose kernels are all cached, then print the
+#: picture's digest and whether numba loaded its registries (typeddict: only numba's
+#: context refresh imports it) or its array support (arraymath).
+_WARM = r"""
+import hashlib, sys
+from animator.api import load, render_frame
+image = render_frame(load(sys.argv[1]), float(sys.argv[2]))
+print(hashlib.sha256(image.tobytes()).hexdigest(), "numba.typed.typeddict" in sys.modules,
+      "numba.np.arraymath" in sys.modules)
+"""
+
+
+def test_cached_kernels_load_without_numbas_registries_and_draw_the_same_picture():
+    """A warm process loads every kernel from numba's cache without the refresh that
+    imports and registers all numba can compile (0.4-0.6 s of a warm still): the
+    registries' modules stay unimported, and the picture is the one this process drew."""
+    import hashlib
+    from pathlib import Path
+
+    import animator.render  # noqa: F401  (choose(): the light load is installed)
+    from animator import runtime
+    from animator.api import load, render_frame
+    from numba.core import caching
+
+    assert runtime._load_cached_kernels_lightly()
+    assert caching.Cache.load_overload._animator_light
+    board = Path(__file__).resolve().parents[1] / "storyboards" / "lecture.yaml"
+    here = hashlib.sha256(render_frame(load(board), 2.0).tobytes()).hexdigest()
+    done = subprocess.run([sys.executable, "-c", _WARM, str(board), "2.0"],
+                          capture_output=True, text=True, timeout=600,
+                          env={**os.environ, "ANIMATOR_PREWARM": "0"})
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == [here, "False", "False"]
+
+
+def test_another_numba_cache_loader_is_left_as_it_is(monkeypatch):
+    """Where numba's load_overload is not the one the light load was checked against,
+    numba keeps its own."""
+    from animator import runtime
+    from numba.core import caching
+
+    def load_overload(self, sig, target_context):
+        target_context.refresh()
+        return self._load_overload(sig, target_context)
+
+    monkeypatch.setattr(caching.Cache, "load_overload", load_overload)
+    assert not runtime._load_cached_kernels_lightly()
+    assert caching.Cache.load_overload is load_overload
 
 
 @njit(nogil=True)
