@@ -1021,33 +1021,65 @@ def _level(v, srgb, lut, thresholds):
 
 
 @njit(**_OPTS)
-def encode_row(out, oy, xlo, xhi, src, scale, srgb, printer, lut, thresholds, bgrow):
+def _copy_outside(o, a, b, brow):
+    """o[:a] and o[b:] = brow's (a background row of 8-bit values, flat as o). (Loops
+    from index 0, so that they vectorise; not slice assignments: those check for
+    overlap and cost more than the copy.)"""
+    for i in range(a):
+        o[i] = brow[i]
+    tail = o[b:]
+    btail = brow[b:]
+    for i in range(tail.shape[0]):
+        tail[i] = btail[i]
+
+
+@njit(**_OPTS)
+def _interleave(dst, levels, n):
+    """dst[3 k + c] = levels[c, k] for k < n: planar levels into RGB pixels."""
+    l0, l1, l2 = levels[0], levels[1], levels[2]
+    for k in range(n):
+        dst[3 * k] = l0[k]
+        dst[3 * k + 1] = l1[k]
+        dst[3 * k + 2] = l2[k]
+
+
+@njit(**_OPTS)
+def encode_row(out, oy, xlo, xhi, src, scale, srgb, printer, lut, thresholds, bgrow, levels,
+               cell, value):
     """out[oy, xlo:xhi + 1] = the 8-bit encoding of the planar linear row src (times
-    scale); the rest of the row is copied from bgrow, the background's row. (Loops over
-    slices, indices from 0 so that they vectorise; not slice assignments: those check
-    for overlap and cost more than the copy.)"""
+    scale), as _level gives it; the rest of the row is copied from bgrow, the
+    background's row. levels (3, W) uint8, cell (W,) int32 and value (W,) float64: a
+    thread's scratch rows.
+
+    Channel by channel in passes, so that all but the table reads vectorise: the clamped
+    values and their cells (an int32 conversion, which AVX2 makes four at a time; the
+    uint64 one of _level is made one value at a time), then the two table reads per
+    value, then the pixels interleaved. The same levels as _level's, in half its time
+    (6.5 against 12.5 ns a pixel: rows of 601 pixels in a loop, one thread)."""
     o = out[oy].reshape(-1)
-    a = 3 * max(min(xlo, out.shape[1]), 0)
-    b = 3 * max(min(xhi + 1, out.shape[1]), 0)
+    a = max(min(xlo, out.shape[1]), 0)
+    b = max(min(xhi + 1, out.shape[1]), 0)
     if b < a:
         b = a
-    for i in range(a):
-        o[i] = bgrow[i]
-    tail = o[b:]
-    bgtail = bgrow[b:]
-    for i in range(tail.shape[0]):
-        tail[i] = bgtail[i]
-    x0 = a // 3
-    n = b // 3 - x0
-    dst = o[a:b]
-    r = src[0, x0:x0 + n]
-    g = src[1, x0:x0 + n]
-    bl = src[2, x0:x0 + n]
-    flip = 255 if printer else 0
-    for k in range(n):
-        dst[3 * k] = _level(r[k] * scale, srgb, lut, thresholds) ^ flip
-        dst[3 * k + 1] = _level(g[k] * scale, srgb, lut, thresholds) ^ flip
-        dst[3 * k + 2] = _level(bl[k] * scale, srgb, lut, thresholds) ^ flip
+    _copy_outside(o, 3 * a, 3 * b, bgrow)
+    n = b - a
+    flip = np.int32(255 if printer else 0)
+    for c in range(3):
+        s = src[c, a:b]
+        q = levels[c]
+        if srgb:
+            for k in range(n):
+                v = min(1.0, max(0.0, s[k] * scale))
+                value[k] = v
+                cell[k] = np.int32(v * LUT_SIZE)
+            for k in range(n):
+                i = np.uint64(cell[k])
+                q[k] = np.uint8((lut[i] + np.int32(value[k] >= thresholds[i])) ^ flip)
+        else:
+            for k in range(n):
+                v = min(1.0, max(0.0, s[k] * scale))
+                q[k] = np.uint8(np.int32(v * 255.0 + 0.5) ^ flip)
+    _interleave(o[3 * a:3 * b], levels, n)
 
 
 @njit(**_OPTS)
@@ -1067,34 +1099,47 @@ def _dithered(v, d, srgb, etab):
 
 
 @njit(**_OPTS)
-def encode_row_dither(out, oy, xlo, xhi, src, scale, srgb, printer, bgrows, etab, dpat):
-    """encode_row for an opaque dithered frame: src * scale inside xlo..xhi, dpat[oy %
-    P, x % P] added before rounding (P, the pattern's side, a power of two:
-    encode.DITHER is 8 x 8); outside, the background's dithered levels, copied from
-    bgrows[oy % P] (strips.draw_strips makes its P rows once a frame: the background is
-    one color, so its dithered levels repeat with the pattern). The copies are byte
-    loops over flat rows, as encode_row's, and vectorise."""
+def encode_row_dither(out, oy, xlo, xhi, src, scale, srgb, printer, bgrows, etab, drows, levels,
+                      cell, value):
+    """encode_row for an opaque dithered frame: src * scale inside xlo..xhi, with
+    drows[oy % P, x] added before rounding as _dithered does (drows: the dither pattern
+    (encode.DITHER, P x P, P a power of two) repeated along whole rows, P x W:
+    strips.draw_strips makes it once a frame); outside, the background's dithered
+    levels, copied from bgrows[oy % P] (made with it: the background is one color, so
+    its dithered levels repeat with the pattern). levels, cell, value: scratch rows, as
+    for encode_row, and the same passes: the cells and fractions; the table's levels
+    interpolated (the two reads per value); the offset, floor and clamp. The levels are
+    _dithered's, in 0.57 of its time (one thread)."""
     o = out[oy].reshape(-1)
     width = out.shape[1]
     a = max(min(xlo, width), 0)
     b = max(min(xhi + 1, width), 0)
     if b < a:
         b = a
-    mask = dpat.shape[0] - 1
-    drow = dpat[oy & mask]
-    brow = bgrows[oy & mask]
-    flip = 255 if printer else 0
-    for i in range(3 * a):
-        o[i] = brow[i]
-    tail = o[3 * b:]
-    btail = brow[3 * b:]
-    for i in range(tail.shape[0]):
-        tail[i] = btail[i]
-    for x in range(a, b):
-        d = drow[x & mask]
-        o[3 * x] = _dithered(src[0, x] * scale, d, srgb, etab) ^ flip
-        o[3 * x + 1] = _dithered(src[1, x] * scale, d, srgb, etab) ^ flip
-        o[3 * x + 2] = _dithered(src[2, x] * scale, d, srgb, etab) ^ flip
+    mask = drows.shape[0] - 1
+    drow = drows[oy & mask, a:b]
+    _copy_outside(o, 3 * a, 3 * b, bgrows[oy & mask])
+    n = b - a
+    flip = np.int32(255 if printer else 0)
+    for c in range(3):
+        s = src[c, a:b]
+        q = levels[c]
+        if srgb:
+            for k in range(n):
+                x = min(1.0, max(0.0, s[k] * scale)) * LUT_SIZE
+                i = min(np.int32(x), np.int32(LUT_SIZE - 1))
+                cell[k] = i
+                value[k] = x - i
+            for k in range(n):
+                i = np.uint64(cell[k])
+                value[k] = etab[i] + value[k] * (etab[i + np.uint64(1)] - etab[i])
+        else:
+            for k in range(n):
+                value[k] = min(1.0, max(0.0, s[k] * scale)) * 255.0
+        for k in range(n):
+            e = np.floor(value[k] + 0.5 + drow[k])
+            q[k] = np.uint8(np.int32(min(max(e, 0.0), 255.0)) ^ flip)
+    _interleave(o[3 * a:3 * b], levels, n)
 
 
 @njit(**_OPTS)

@@ -201,13 +201,22 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                     q = 255 - q if printer else q
                     for x in range(k, out.shape[1], period):
                         bgd[r, 3 * x + c] = q
+    # the dither pattern along whole rows (encode_row_dither), and the encoders' scratch
+    # rows (encode_row, encode_row_dither): made once a call, per thread
+    drows = np.empty((period, out.shape[1] if dither else 0))
+    for r in range(drows.shape[0]):
+        for x in range(drows.shape[1]):
+            drows[r, x] = dpat[r, x & (period - 1)]
+    levels = np.empty((3, out.shape[1]), np.uint8)
+    cell = np.empty(out.shape[1], np.int32)
+    value = np.empty(out.shape[1])
     # this thread's strip buffers start clean; after each strip only what it drew is
     # cleared
     _clear(width, zbuf[t], ibuf[t], cbuf[t], ebuf[t])
     # every argument array borrowed: the helpers called per chunk of pixels count no
-    # references (borrowed.py). bgl and bgq, made here, go as they are: a borrowed copy
-    # would not keep them alive (numba frees a local after its last use), and no other
-    # thread counts them
+    # references (borrowed.py). bgl, bgq, bgd, drows and the scratch rows, made here, go
+    # as they are: a borrowed copy would not keep them alive (numba frees a local after
+    # its last use), and no other thread counts them
     b = borrow
     starts, bins, tX, tY, tflag = b(starts), b(bins), b(tX), b(tY), b(tflag)
     tzp, trow, tpl, tmat, tsrc = b(tzp), b(trow), b(tpl), b(tmat), b(tsrc)
@@ -264,10 +273,11 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                     if lmode:
                         linear_row(lframe, lmode == 2, oy, olo, ohi, row, 1.0, cov, bgl)
                     elif plain:
-                        encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds, bgq)
+                        encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds, bgq,
+                                   levels, cell, value)
                     elif not alpha:
                         encode_row_dither(out, oy, olo, ohi, row, 1.0, srgb, printer, bgd, etab,
-                                          dpat)
+                                          drows, levels, cell, value)
                     else:
                         encode_row_alpha(out, oy, olo, ohi, row, 1.0, cov, srgb, printer, lut,
                                          thresholds, bg, dither, etab, dpat)
@@ -300,10 +310,10 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                         linear_row(lframe, lmode == 2, oy, olo, ohi, sums, norm, cov, bgl)
                     elif plain:
                         encode_row(out, oy, olo, ohi, sums, norm, srgb, printer, lut, thresholds,
-                                   bgq)
+                                   bgq, levels, cell, value)
                     elif not alpha:
                         encode_row_dither(out, oy, olo, ohi, sums, norm, srgb, printer, bgd, etab,
-                                          dpat)
+                                          drows, levels, cell, value)
                     else:
                         encode_row_alpha(out, oy, olo, ohi, sums, norm, cov, srgb, printer, lut,
                                          thresholds, bg, dither, etab, dpat)
