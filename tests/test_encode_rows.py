@@ -1,6 +1,7 @@
-"""The strip pass's row encoders (shading.encode_row, encode_row_dither) give, pixel by
-pixel, the levels of the per-value encoders (shading._level, _dithered) they are
-passes of, and copy the background outside the row's drawn columns."""
+"""The strip pass's row encoders (shading.encode_row, encode_row_dither,
+encode_row_alpha) give, pixel by pixel, the levels of the per-value encoders
+(shading._level, _dithered) they are passes of, and copy the background outside the
+row's drawn columns."""
 from __future__ import annotations
 
 import numpy as np
@@ -67,3 +68,52 @@ def test_row_encoders_give_the_per_value_levels(dither, srgb, printer, scale, xl
                                SRGB_CELL_THRESHOLD, bgrows[oy % 8], *scratch)
         np.testing.assert_array_equal(out[oy], want)
         assert not out[oy - 1].any() and not out[oy + 1].any()  # no other row written
+
+
+@njit
+def _alpha_one_by_one(src, scale, cov, srgb, printer, dither, oy, xlo, xhi, bg):
+    """A transparent row as the per-value encoders make it: inside xlo..xhi the mean of
+    the covered samples (src / cov) and alpha round(255 cov scale), outside the
+    background with alpha 0."""
+    out = np.empty((W, 4), np.uint8)
+    for x in range(W):
+        inside = xlo <= x <= xhi
+        d = DITHER[oy % 8, x % 8]
+        c = cov[x] if inside else 0.0
+        inv = 1.0 / c if c > 0.0 else 0.0
+        for ch in range(3):
+            v = src[ch, x] * inv if inside else bg[ch]
+            if dither:
+                q = shading._dithered(v, d, srgb, ENCODED_LEVELS)
+            else:
+                q = shading._level(v, srgb, SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD)
+            out[x, ch] = (255 - q) if printer else q
+        out[x, 3] = np.int32(c * scale * 255.0 + 0.5)
+    return out
+
+
+@pytest.mark.parametrize("dither", [False, True])
+@pytest.mark.parametrize("srgb", [True, False])
+@pytest.mark.parametrize("printer", [False, True])
+@pytest.mark.parametrize("scale", [1.0, 0.25])
+@pytest.mark.parametrize("xlo, xhi", [(0, W - 1), (13, 700), (50, 49), (900, W + 40)])
+def test_the_transparent_row_encoder_gives_the_per_value_levels(dither, srgb, printer, scale,
+                                                                xlo, xhi):
+    bg = np.zeros(3)  # a transparent frame's (frame.draw)
+    rng = np.random.default_rng(xlo + xhi)
+    bgrows = np.stack([_alpha_one_by_one(_row(0), scale, np.zeros(W), srgb, printer, dither,
+                                         r, W, -1, bg).reshape(-1) for r in range(8)])
+    drows = np.ascontiguousarray(np.tile(DITHER, (1, (W + 7) // 8))[:, :W])
+    scratch = (np.full((4, W), 7, np.uint8), np.full(W, -5, np.int32), np.full(W, np.nan),
+               np.full(W, np.nan))
+    for oy in range(1, 9):
+        # sums of samples: covered counts 0 .. 1 / scale, the colors' sums up to that
+        cov = rng.integers(0, int(round(1 / scale)) + 1, W).astype(np.float64)
+        src = _row(oy + xlo) * np.maximum(cov, 1.0)
+        want = _alpha_one_by_one(src, scale, cov, srgb, printer, dither, oy, xlo, xhi, bg)
+        out = np.zeros((10, W, 4), np.uint8)
+        shading.encode_row_alpha(out, oy, xlo, xhi, src, scale, cov, srgb, printer,
+                                 SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD, bgrows, dither,
+                                 ENCODED_LEVELS, drows, *scratch)
+        np.testing.assert_array_equal(out[oy], want)
+        assert not out[oy - 1].any() and not out[oy + 1].any()

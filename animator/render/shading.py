@@ -1035,12 +1035,71 @@ def _copy_outside(o, a, b, brow):
 
 @njit(**_OPTS)
 def _interleave(dst, levels, n):
-    """dst[3 k + c] = levels[c, k] for k < n: planar levels into RGB pixels."""
+    """dst[C k + c] = levels[c, k] for k < n, C = levels' rows (3, or 4 with alpha):
+    planar levels into pixels (a loop for each C, every channel stored in it)."""
     l0, l1, l2 = levels[0], levels[1], levels[2]
+    if levels.shape[0] == 3:
+        for k in range(n):
+            dst[3 * k] = l0[k]
+            dst[3 * k + 1] = l1[k]
+            dst[3 * k + 2] = l2[k]
+        return
+    l3 = levels[3]
     for k in range(n):
-        dst[3 * k] = l0[k]
-        dst[3 * k + 1] = l1[k]
-        dst[3 * k + 2] = l2[k]
+        dst[4 * k] = l0[k]
+        dst[4 * k + 1] = l1[k]
+        dst[4 * k + 2] = l2[k]
+        dst[4 * k + 3] = l3[k]
+
+
+@njit(**_OPTS)
+def _level_run(q, value, n, srgb, lut, thresholds, flip, cell):
+    """q[k] = _level(value[k]) ^ flip for k < n, in passes, so that all but the table
+    reads vectorise: the clamped values and their cells (an int32 conversion, which AVX2
+    makes four at a time; the uint64 one of _level is made one value at a time), then
+    the two table reads per value. value (clamped in place), cell: scratch rows."""
+    if srgb:
+        for k in range(n):
+            v = min(1.0, max(0.0, value[k]))
+            value[k] = v
+            cell[k] = np.int32(v * LUT_SIZE)
+        for k in range(n):
+            i = np.uint64(cell[k])
+            q[k] = np.uint8((lut[i] + np.int32(value[k] >= thresholds[i])) ^ flip)
+    else:
+        for k in range(n):
+            v = min(1.0, max(0.0, value[k]))
+            q[k] = np.uint8(np.int32(v * 255.0 + 0.5) ^ flip)
+
+
+@njit(**_OPTS)
+def _dithered_run(q, value, n, srgb, etab, drow, flip, cell):
+    """q[k] = _dithered(value[k], drow[k]) ^ flip for k < n, in passes as _level_run:
+    the cells and fractions; the table's levels interpolated (the two reads per value);
+    the offset, floor and clamp."""
+    if srgb:
+        for k in range(n):
+            x = min(1.0, max(0.0, value[k])) * LUT_SIZE
+            i = min(np.int32(x), np.int32(LUT_SIZE - 1))
+            cell[k] = i
+            value[k] = x - i
+        for k in range(n):
+            i = np.uint64(cell[k])
+            value[k] = etab[i] + value[k] * (etab[i + np.uint64(1)] - etab[i])
+    else:
+        for k in range(n):
+            value[k] = min(1.0, max(0.0, value[k])) * 255.0
+    for k in range(n):
+        e = np.floor(value[k] + 0.5 + drow[k])
+        q[k] = np.uint8(np.int32(min(max(e, 0.0), 255.0)) ^ flip)
+
+
+@njit(**_OPTS)
+def _columns(xlo, xhi, width):
+    """The drawn columns [a, b) of a row: xlo..xhi within the image."""
+    a = max(min(xlo, width), 0)
+    b = max(min(xhi + 1, width), 0)
+    return a, max(a, b)
 
 
 @njit(**_OPTS)
@@ -1049,37 +1108,20 @@ def encode_row(out, oy, xlo, xhi, src, scale, srgb, printer, lut, thresholds, bg
     """out[oy, xlo:xhi + 1] = the 8-bit encoding of the planar linear row src (times
     scale), as _level gives it; the rest of the row is copied from bgrow, the
     background's row. levels (3, W) uint8, cell (W,) int32 and value (W,) float64: a
-    thread's scratch rows.
-
-    Channel by channel in passes, so that all but the table reads vectorise: the clamped
-    values and their cells (an int32 conversion, which AVX2 makes four at a time; the
-    uint64 one of _level is made one value at a time), then the two table reads per
-    value, then the pixels interleaved. The same levels as _level's, in half its time
-    (6.5 against 12.5 ns a pixel: rows of 601 pixels in a loop, one thread)."""
+    thread's scratch rows. Channel by channel in passes (_level_run): the same levels
+    as _level's, in half its time (6.5 against 12.5 ns a pixel: rows of 601 pixels in a
+    loop, one thread)."""
     o = out[oy].reshape(-1)
-    a = max(min(xlo, out.shape[1]), 0)
-    b = max(min(xhi + 1, out.shape[1]), 0)
-    if b < a:
-        b = a
+    a, b = _columns(xlo, xhi, out.shape[1])
     _copy_outside(o, 3 * a, 3 * b, bgrow)
     n = b - a
     flip = np.int32(255 if printer else 0)
     for c in range(3):
         s = src[c, a:b]
-        q = levels[c]
-        if srgb:
-            for k in range(n):
-                v = min(1.0, max(0.0, s[k] * scale))
-                value[k] = v
-                cell[k] = np.int32(v * LUT_SIZE)
-            for k in range(n):
-                i = np.uint64(cell[k])
-                q[k] = np.uint8((lut[i] + np.int32(value[k] >= thresholds[i])) ^ flip)
-        else:
-            for k in range(n):
-                v = min(1.0, max(0.0, s[k] * scale))
-                q[k] = np.uint8(np.int32(v * 255.0 + 0.5) ^ flip)
-    _interleave(o[3 * a:3 * b], levels, n)
+        for k in range(n):
+            value[k] = s[k] * scale
+        _level_run(levels[c], value, n, srgb, lut, thresholds, flip, cell)
+    _interleave(o[3 * a:3 * b], levels[:3], n)
 
 
 @njit(**_OPTS)
@@ -1107,15 +1149,10 @@ def encode_row_dither(out, oy, xlo, xhi, src, scale, srgb, printer, bgrows, etab
     strips.draw_strips makes it once a frame); outside, the background's dithered
     levels, copied from bgrows[oy % P] (made with it: the background is one color, so
     its dithered levels repeat with the pattern). levels, cell, value: scratch rows, as
-    for encode_row, and the same passes: the cells and fractions; the table's levels
-    interpolated (the two reads per value); the offset, floor and clamp. The levels are
-    _dithered's, in 0.57 of its time (one thread)."""
+    for encode_row; in passes (_dithered_run), the levels _dithered's, in 0.57 of its
+    time (one thread)."""
     o = out[oy].reshape(-1)
-    width = out.shape[1]
-    a = max(min(xlo, width), 0)
-    b = max(min(xhi + 1, width), 0)
-    if b < a:
-        b = a
+    a, b = _columns(xlo, xhi, out.shape[1])
     mask = drows.shape[0] - 1
     drow = drows[oy & mask, a:b]
     _copy_outside(o, 3 * a, 3 * b, bgrows[oy & mask])
@@ -1123,48 +1160,41 @@ def encode_row_dither(out, oy, xlo, xhi, src, scale, srgb, printer, bgrows, etab
     flip = np.int32(255 if printer else 0)
     for c in range(3):
         s = src[c, a:b]
-        q = levels[c]
-        if srgb:
-            for k in range(n):
-                x = min(1.0, max(0.0, s[k] * scale)) * LUT_SIZE
-                i = min(np.int32(x), np.int32(LUT_SIZE - 1))
-                cell[k] = i
-                value[k] = x - i
-            for k in range(n):
-                i = np.uint64(cell[k])
-                value[k] = etab[i] + value[k] * (etab[i + np.uint64(1)] - etab[i])
-        else:
-            for k in range(n):
-                value[k] = min(1.0, max(0.0, s[k] * scale)) * 255.0
         for k in range(n):
-            e = np.floor(value[k] + 0.5 + drow[k])
-            q[k] = np.uint8(np.int32(min(max(e, 0.0), 255.0)) ^ flip)
-    _interleave(o[3 * a:3 * b], levels, n)
+            value[k] = s[k] * scale
+        _dithered_run(levels[c], value, n, srgb, etab, drow, flip, cell)
+    _interleave(o[3 * a:3 * b], levels[:3], n)
 
 
 @njit(**_OPTS)
-def encode_row_alpha(out, oy, xlo, xhi, src, scale, cov, srgb, printer, lut, thresholds, bg,
-                     dither, etab, dpat):
+def encode_row_alpha(out, oy, xlo, xhi, src, scale, cov, srgb, printer, lut, thresholds,
+                     bgrows, dither, etab, drows, levels, cell, value, weight):
     """encode_row for a transparent frame (out has 4 channels): src holds the sums of
     the pixel's samples with the background at 0, cov the number of covered ones; the
     color is their mean (src / cov), the alpha round(255 cov scale) (scale 1 /
-    antialias^2), straight. Pixels outside xlo..xhi are the background (bg, linear;
-    alpha 0). dither: dpat[oy % P, x % P] (P = dpat's size) is added to each color's
-    level before rounding (_dithered). (Opaque frames: encode_row, encode_row_dither.)"""
-    flip = 255 if printer else 0
-    period = dpat.shape[0]
-    drow = dpat[oy % period]
-    o = out[oy]
-    for x in range(out.shape[1]):
-        inside = x >= xlo and x <= xhi
-        d = drow[x % period] if dither else 0.0
-        c = cov[x] if inside else 0.0
-        inv = 1.0 / c if c > 0.0 else 0.0
-        for ch in range(3):
-            v = src[ch, x] * inv if inside else bg[ch]
-            if dither:
-                q = _dithered(v, d, srgb, etab)
-            else:
-                q = _level(v, srgb, lut, thresholds)
-            o[x, ch] = q ^ flip
-        o[x, 3] = np.int32(c * scale * 255.0 + 0.5)
+    antialias^2), straight. Outside xlo..xhi, the background's levels with alpha 0,
+    copied from bgrows[oy % P] (strips.draw_strips makes them, 4 bytes a pixel). dither:
+    drows[oy % P, x] (as for encode_row_dither) is added to each color's level before
+    rounding (_dithered). levels (4, W), cell, value, weight (W,) float64: scratch rows;
+    in passes, as the opaque encoders (_level_run, _dithered_run). (Opaque frames:
+    encode_row, encode_row_dither.)"""
+    o = out[oy].reshape(-1)
+    a, b = _columns(xlo, xhi, out.shape[1])
+    mask = bgrows.shape[0] - 1
+    _copy_outside(o, 4 * a, 4 * b, bgrows[oy & mask])
+    n = b - a
+    c = cov[a:b]
+    alpha = levels[3]
+    for k in range(n):
+        weight[k] = 1.0 / c[k] if c[k] > 0.0 else 0.0
+        alpha[k] = np.uint8(np.int32(c[k] * scale * 255.0 + 0.5))
+    flip = np.int32(255 if printer else 0)
+    for ch in range(3):
+        s = src[ch, a:b]
+        for k in range(n):
+            value[k] = s[k] * weight[k]
+        if dither:
+            _dithered_run(levels[ch], value, n, srgb, etab, drows[oy & mask, a:b], flip, cell)
+        else:
+            _level_run(levels[ch], value, n, srgb, lut, thresholds, flip, cell)
+    _interleave(o[4 * a:4 * b], levels, n)

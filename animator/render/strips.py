@@ -201,22 +201,32 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                     q = 255 - q if printer else q
                     for x in range(k, out.shape[1], period):
                         bgd[r, 3 * x + c] = q
-    # the dither pattern along whole rows (encode_row_dither), and the encoders' scratch
-    # rows (encode_row, encode_row_dither): made once a call, per thread
+    # the dither pattern along whole rows (encode_row_dither, encode_row_alpha), and the
+    # encoders' scratch rows: made once a call, per thread
     drows = np.empty((period, out.shape[1] if dither else 0))
     for r in range(drows.shape[0]):
         for x in range(drows.shape[1]):
             drows[r, x] = dpat[r, x & (period - 1)]
-    levels = np.empty((3, out.shape[1]), np.uint8)
+    levels = np.empty((4, out.shape[1]), np.uint8)
     cell = np.empty(out.shape[1], np.int32)
     value = np.empty(out.shape[1])
+    weight = np.empty(out.shape[1] if out.shape[2] == 4 else 0)
+    # a transparent frame's background: its levels (dithered or not) with alpha 0, as P
+    # whole rows of 4 bytes a pixel (encode_row_alpha copies them as encode_row bgq)
+    bga = np.zeros((period if out.shape[2] == 4 else 0, 4 * out.shape[1]), np.uint8)
+    for r in range(bga.shape[0]):
+        for x in range(out.shape[1]):
+            for c in range(3):
+                q = (_dithered(bg[c], dpat[r, x & (period - 1)], srgb, etab) if dither
+                     else _level(bg[c], srgb, lut, thresholds))
+                bga[r, 4 * x + c] = 255 - q if printer else q
     # this thread's strip buffers start clean; after each strip only what it drew is
     # cleared
     _clear(width, zbuf[t], ibuf[t], cbuf[t], ebuf[t])
     # every argument array borrowed: the helpers called per chunk of pixels count no
-    # references (borrowed.py). bgl, bgq, bgd, drows and the scratch rows, made here, go
-    # as they are: a borrowed copy would not keep them alive (numba frees a local after
-    # its last use), and no other thread counts them
+    # references (borrowed.py). bgl, bgq, bgd, bga, drows and the scratch rows, made
+    # here, go as they are: a borrowed copy would not keep them alive (numba frees a
+    # local after its last use), and no other thread counts them
     b = borrow
     starts, bins, tX, tY, tflag = b(starts), b(bins), b(tX), b(tY), b(tflag)
     tzp, trow, tpl, tmat, tsrc = b(tzp), b(trow), b(tpl), b(tmat), b(tsrc)
@@ -280,7 +290,8 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                                           drows, levels, cell, value)
                     else:
                         encode_row_alpha(out, oy, olo, ohi, row, 1.0, cov, srgb, printer, lut,
-                                         thresholds, bg, dither, etab, dpat)
+                                         thresholds, bga, dither, etab, drows, levels, cell,
+                                         value, weight)
             else:
                 if ohi >= olo:
                     u0 = np.uint64(olo)
@@ -316,7 +327,8 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                                           drows, levels, cell, value)
                     else:
                         encode_row_alpha(out, oy, olo, ohi, sums, norm, cov, srgb, printer, lut,
-                                         thresholds, bg, dither, etab, dpat)
+                                         thresholds, bga, dither, etab, drows, levels, cell,
+                                         value, weight)
         # (unsigned indices here and above: no wraparound test, so the loops store and load
         # contiguously instead of scattering and gathering)
         if export:
