@@ -215,11 +215,13 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
     # whole rows of 4 bytes a pixel (encode_row_alpha copies them as encode_row bgq)
     bga = np.zeros((period if out.shape[2] == 4 else 0, 4 * out.shape[1]), np.uint8)
     for r in range(bga.shape[0]):
-        for x in range(out.shape[1]):
+        for k in range(period):
             for c in range(3):
-                q = (_dithered(bg[c], dpat[r, x & (period - 1)], srgb, etab) if dither
+                q = (_dithered(bg[c], dpat[r, k], srgb, etab) if dither
                      else _level(bg[c], srgb, lut, thresholds))
-                bga[r, 4 * x + c] = 255 - q if printer else q
+                q = 255 - q if printer else q
+                for x in range(k, out.shape[1], period):
+                    bga[r, 4 * x + c] = q
     # this thread's strip buffers start clean; after each strip only what it drew is
     # cleared
     _clear(width, zbuf[t], ibuf[t], cbuf[t], ebuf[t])
