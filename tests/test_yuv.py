@@ -85,3 +85,43 @@ def test_ffmpeg_reads_the_planes_as_we_lay_them_out():
     # away from the colour edge (chroma is shared by 2 x 2 blocks)
     assert np.abs(back[:, :12] - (200, 40, 40)).max() <= 3
     assert np.abs(back[:, 21:] - (40, 40, 200)).max() <= 3
+
+
+def test_the_prepared_signature_is_the_one_frames_are_converted_with():
+    """yuv.prepare compiles the conversion for one signature before the first frame: it
+    must be the one to_yuv420 calls it with, or the first frame compiles it again."""
+    from numba import typeof
+
+    from animator.output import yuv
+
+    frame = np.zeros((4, 6, 3), np.uint8)  # as the renderer hands frames on
+    out = np.empty(frame_bytes(6, 4), np.uint8)
+    assert (typeof(frame.reshape(-1)), typeof(4), typeof(6), typeof(out)) == yuv._SIGNATURE
+
+
+#: In a fresh Python: open an MP4 writer, wait for the conversion it prepares, then
+#: write a frame: print the conversion's compiled signatures before and after the frame.
+_PREPARED = r"""
+import sys, threading
+import numpy as np
+from animator.output import yuv
+from animator.output.video import VideoWriter
+before = len(yuv._convert.signatures)
+with VideoWriter(sys.argv[1], size=(16, 8), fps=10, expected_frames=1) as writer:
+    for thread in threading.enumerate():
+        if thread.name == "yuv-compile":
+            thread.join()
+    ready = len(yuv._convert.signatures)
+    writer.write(np.full((8, 16, 3), 128, np.uint8))
+print(before, ready, len(yuv._convert.signatures))
+"""
+
+
+@pytest.mark.video
+def test_a_video_writer_has_the_conversion_ready_before_its_first_frame(tmp_path):
+    done = subprocess.run([__import__("sys").executable, "-c", _PREPARED,
+                           str(tmp_path / "p.mp4")], capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["0", "1", "1"]
+    assert (tmp_path / "p.mp4").stat().st_size > 0

@@ -48,6 +48,7 @@ import numpy as np
 from animator.errors import ExternalFailure
 from animator.runtime import kernel_lock
 from animator.output.files import ffmpeg_path
+from animator.output.yuv import prepare as prepare_yuv
 from animator.output.yuv import to_yuv420
 
 if TYPE_CHECKING:
@@ -442,6 +443,8 @@ class VideoWriter(_AllOrNothing):
         self._finished = False
         self._yuv: np.ndarray | None = None
         self._start()
+        if self.pix_fmt in ("yuv420p", "yuva420p"):
+            prepare_yuv()  # the conversion kernel, ready by the first frame (yuv.py)
 
     # -- lifecycle -------------------------------------------------------------------
 

@@ -14,8 +14,10 @@ and the chroma planes are rounded up, as ffmpeg's yuv420p lays them out.
 """
 from __future__ import annotations
 
+import threading
+
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
 
 KR, KB = 0.2126, 0.0722
 KG = 1.0 - KR - KB
@@ -102,6 +104,39 @@ def _convert(flat, h, w, out):
             out[y1 + x] = _luma(rc, gc, bc, kr, kg, kb)
             _chroma(np.float32(ra + rc), np.float32(ga + gc), np.float32(ba + bc),
                     np.float32(2.0), out, uo + np.uint64(cw - 1), vo + np.uint64(cw - 1))
+
+
+#: _convert's one signature, as to_yuv420 calls it: the frame's bytes, h, w, the planes
+_SIGNATURE = (types.Array(types.uint8, 1, "C"), types.int64, types.int64,
+              types.Array(types.uint8, 1, "C"))
+_prepare_lock = threading.Lock()
+_preparing = False
+
+
+def prepare() -> None:
+    """Compile the conversion kernel (or load it from the kernel cache) on a thread of
+    its own, once a process. The video writers call it as they open, before the first
+    frame is drawn: on the first run after installing it then compiles before the
+    renderer's own kernels (numba compiles one kernel at a time), instead of after the
+    first frame, when the frames queue behind it. Where the renderer's helper process
+    is the longer half of the first run (render/prewarm.py: the lecture storyboard),
+    that takes the conversion's 3 s off the first `animator render`; elsewhere it
+    moves them before the first frame. Not a daemon thread: a process that ends
+    meanwhile (an early error) waits for the compile rather than stop it inside LLVM.
+    Where it fails, the first frame compiles it as before."""
+    global _preparing
+    with _prepare_lock:
+        if _preparing or _convert.signatures:
+            return
+        _preparing = True
+    threading.Thread(target=_compile, name="yuv-compile").start()
+
+
+def _compile() -> None:
+    try:
+        _convert.compile(_SIGNATURE)
+    except Exception:  # noqa: BLE001 - the first frame compiles it, and says why
+        pass
 
 
 def to_yuv420(frame: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
