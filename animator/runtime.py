@@ -56,6 +56,7 @@ for _name in _BLAS_VARS:
 os.environ.setdefault("GOMP_SPINCOUNT", "0")
 
 _lock = threading.RLock()
+_array_support_lock = threading.Lock()
 _chosen: str | None = None
 
 
@@ -116,20 +117,22 @@ def _load_cached_kernels_lightly() -> bool:
 
     Before its first cached kernel, numba refreshes its target context: it imports and
     registers the implementations of everything it can compile (lists, dicts, random,
-    linear algebra, ...), 0.4-0.6 s here, of a warm still's 1.1 s. Loading machine code
-    from the cache needs none of that, only the runtime (NRT) started, which the refresh
-    also does first. So the load starts the runtime and reads the cache; a kernel that
-    must be compiled still gets the refresh, which numba's compiler does for itself
-    (after `_load_numba_array_support`, so that it too skips scipy.linalg).
+    linear algebra, ...), 0.4-0.6 s here (the refresh timed alone in a fresh process).
+    Loading machine code from the cache needs none of that, only the runtime (NRT)
+    started, which the refresh also does first, and third-party numba extensions
+    initialised, as the refresh also does. So the load does those two and reads the
+    cache; a kernel that must be compiled still gets the refresh, which numba's compiler
+    does for itself (after `_load_numba_array_support`, so that it too skips
+    scipy.linalg).
 
-    Only where numba's load_overload and its registry loading read as above (compared
-    without comments, docstrings or blank lines); any other numba loads as it always
-    has."""
+    Only where numba's load_overload reads as _LOAD_OVERLOAD (compared statement by
+    statement, without comments, docstrings or blank lines) and its registry loading
+    starts the runtime first; any other numba loads as it always has."""
     import inspect
     import textwrap
 
     try:
-        from numba.core import caching, cpu
+        from numba.core import caching, cpu, entrypoints
         from numba.core.runtime import rtsys
 
         if getattr(caching.Cache.load_overload, "_animator_light", False):
@@ -145,6 +148,7 @@ def _load_cached_kernels_lightly() -> bool:
 
     def load_overload(self, sig, target_context):
         rtsys.initialize(target_context)
+        entrypoints.init_all()  # third-party extensions, as the refresh loads them (once)
         found = None
         with self._guard_against_spurious_io_errors():
             found = self._load_overload(sig, target_context)
@@ -178,7 +182,12 @@ def _load_numba_array_support() -> None:
     without loading it (a stand-in module, for the length of that import only: numba
     imports the real one when it compiles a kernel that calls BLAS)."""
     name = "scipy.linalg.cython_blas"
-    with _lock:
+    if "numba.np.arraymath" in sys.modules or name in sys.modules:
+        return
+    # a lock of its own: the light load calls this holding numba's compiler lock, and
+    # _lock is kernel_lock(), which a frame holds while numba compiles or loads its
+    # kernels (the other order)
+    with _array_support_lock:
         if "numba.np.arraymath" in sys.modules or name in sys.modules:
             return
         spec = importlib.util.find_spec("scipy")

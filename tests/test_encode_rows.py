@@ -31,16 +31,17 @@ def _levels_one_by_one(src, scale, srgb, printer, dither, oy, xlo, xhi, bg):
     return out
 
 
-def _row(seed: int) -> np.ndarray:
+def _row(seed: int, dtype=np.float64) -> np.ndarray:
     """Linear values over and beyond [0, 1]: random, the sRGB table's cell edges and
-    thresholds, and NaN, infinities, 0 and 1."""
+    thresholds, and NaN, infinities, 0 and 1; float64 as the strip pass's rows are
+    (the shaded row and the antialias sums), or float32."""
     rng = np.random.default_rng(seed)
     values = np.concatenate([
         rng.uniform(-0.1, 1.1, 3 * W - 60),  # many: a level off by rounding shows
         SRGB_CELL_THRESHOLD[rng.integers(0, LUT_SIZE, 20)],
         rng.integers(0, LUT_SIZE, 20) / LUT_SIZE,
         [np.nan, np.inf, -np.inf, 0.0, 1.0, np.nextafter(1.0, 0.0)] + [0.5] * 14])
-    return rng.permutation(values).astype(np.float32).reshape(3, W)
+    return rng.permutation(values).astype(dtype).reshape(3, W)
 
 
 @pytest.mark.parametrize("dither", [False, True])
@@ -49,7 +50,8 @@ def _row(seed: int) -> np.ndarray:
 @pytest.mark.parametrize("scale", [1.0, 0.25])
 @pytest.mark.parametrize("xlo, xhi", [(0, W - 1), (13, 700), (40, 40), (50, 49),
                                       (900, W + 40)])
-def test_row_encoders_give_the_per_value_levels(dither, srgb, printer, scale, xlo, xhi):
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_row_encoders_give_the_per_value_levels(dither, srgb, printer, scale, xlo, xhi, dtype):
     bg = np.array([0.2, 0.5, 0.9])
     # the background rows as strips.draw_strips makes them
     bgrows = np.stack([_levels_one_by_one(_row(0), scale, srgb, printer, dither, r, W, -1,
@@ -57,7 +59,7 @@ def test_row_encoders_give_the_per_value_levels(dither, srgb, printer, scale, xl
     drows = np.ascontiguousarray(np.tile(DITHER, (1, (W + 7) // 8))[:, :W])
     scratch = (np.full((3, W), 7, np.uint8), np.full(W, -5, np.int32), np.full(W, np.nan))
     for oy in range(1, 9):  # every row of the dither pattern
-        src = _row(oy + xlo + 7 * xhi)
+        src = _row(oy + xlo + 7 * xhi, dtype)
         want = _levels_one_by_one(src, scale, srgb, printer, dither, oy, xlo, xhi, bg)
         out = np.zeros((10, W, 3), np.uint8)
         if dither:
@@ -103,7 +105,8 @@ def test_the_transparent_row_encoder_gives_the_per_value_levels(dither, srgb, pr
     rng = np.random.default_rng(xlo + xhi)
     bgrows = np.stack([_alpha_one_by_one(_row(0), scale, np.zeros(W), srgb, printer, dither,
                                          r, W, -1, bg).reshape(-1) for r in range(8)])
-    drows = np.ascontiguousarray(np.tile(DITHER, (1, (W + 7) // 8))[:, :W])
+    # as strips.draw_strips makes it: no columns where the frame is not dithered
+    drows = np.ascontiguousarray(np.tile(DITHER, (1, (W + 7) // 8))[:, :W if dither else 0])
     scratch = (np.full((4, W), 7, np.uint8), np.full(W, -5, np.int32), np.full(W, np.nan),
                np.full(W, np.nan))
     for oy in range(1, 9):

@@ -98,20 +98,21 @@ def test_numbas_array_support_loads_without_scipy_linalg_and_blas_still_works():
 
 #: In a fresh Python: render a storyboard whose kernels are all cached, then print the
 #: picture's digest and whether numba loaded its registries (typeddict: only numba's
-#: context refresh imports it) or its array support (arraymath).
+#: context refresh imports it), its array support (arraymath) or scipy.linalg.
 _WARM = r"""
 import hashlib, sys
 from animator.api import load, render_frame
 image = render_frame(load(sys.argv[1]), float(sys.argv[2]))
 print(hashlib.sha256(image.tobytes()).hexdigest(), "numba.typed.typeddict" in sys.modules,
-      "numba.np.arraymath" in sys.modules)
+      "numba.np.arraymath" in sys.modules, "scipy.linalg" in sys.modules)
 """
 
 
 def test_cached_kernels_load_without_numbas_registries_and_draw_the_same_picture():
     """A warm process loads every kernel from numba's cache without the refresh that
-    imports and registers all numba can compile (0.4-0.6 s of a warm still): the
-    registries' modules stay unimported, and the picture is the one this process drew."""
+    imports and registers all numba can compile (0.4-0.6 s of a warm still): a module
+    only the refresh imports stays unimported, and so do numba's array support and
+    scipy.linalg; the picture is the one this process drew."""
     import hashlib
     from pathlib import Path
 
@@ -128,7 +129,7 @@ def test_cached_kernels_load_without_numbas_registries_and_draw_the_same_picture
                           capture_output=True, text=True, timeout=600,
                           env={**os.environ, "ANIMATOR_PREWARM": "0"})
     assert done.returncode == 0, done.stderr
-    assert done.stdout.split() == [here, "False", "False"]
+    assert done.stdout.split() == [here, "False", "False", "False"]
 
 
 def test_another_numba_cache_loader_is_left_as_it_is(monkeypatch):

@@ -125,3 +125,14 @@ def test_a_video_writer_has_the_conversion_ready_before_its_first_frame(tmp_path
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["0", "1", "1"]
     assert (tmp_path / "p.mp4").stat().st_size > 0
+
+
+def test_prepare_leaves_a_plain_function_alone(monkeypatch):
+    """Under NUMBA_DISABLE_JIT the conversion is a plain function: nothing to prepare,
+    and a writer still opens."""
+    from animator.output import yuv
+
+    monkeypatch.setattr(yuv, "_convert", yuv._convert.py_func)
+    monkeypatch.setattr(yuv, "_preparing", False)
+    yuv.prepare()  # no AttributeError, no thread
+    assert not yuv._preparing

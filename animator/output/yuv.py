@@ -125,6 +125,8 @@ def prepare() -> None:
     meanwhile (an early error) waits for the compile rather than stop it inside LLVM.
     Where it fails, the first frame compiles it as before."""
     global _preparing
+    if not hasattr(_convert, "compile"):  # NUMBA_DISABLE_JIT: a plain function
+        return
     with _prepare_lock:
         if _preparing or _convert.signatures:
             return
