@@ -1,4 +1,4 @@
-"""The strip pass's row encoders (shading.encode_row, encode_row_dither,
+"""The strip pass's row encoders (shading.encode_row, opaque, dithered or not, and
 encode_row_alpha) give, pixel by pixel, the levels of the per-value encoders
 (shading._level, _dithered) they are passes of, and copy the background outside the
 row's drawn columns."""
@@ -53,21 +53,19 @@ def _row(seed: int, dtype=np.float64) -> np.ndarray:
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
 def test_row_encoders_give_the_per_value_levels(dither, srgb, printer, scale, xlo, xhi, dtype):
     bg = np.array([0.2, 0.5, 0.9])
-    # the background rows as strips.draw_strips makes them
+    # the background rows and pattern rows as strips.draw_strips makes them: one
+    # background row and no pattern columns where the frame is not dithered
     bgrows = np.stack([_levels_one_by_one(_row(0), scale, srgb, printer, dither, r, W, -1,
-                                          bg).reshape(-1) for r in range(8)])
-    drows = np.ascontiguousarray(np.tile(DITHER, (1, (W + 7) // 8))[:, :W])
+                                          bg).reshape(-1) for r in range(8 if dither else 1)])
+    drows = np.ascontiguousarray(np.tile(DITHER, (1, (W + 7) // 8))[:, :W if dither else 0])
     scratch = (np.full((3, W), 7, np.uint8), np.full(W, -5, np.int32), np.full(W, np.nan))
     for oy in range(1, 9):  # every row of the dither pattern
         src = _row(oy + xlo + 7 * xhi, dtype)
         want = _levels_one_by_one(src, scale, srgb, printer, dither, oy, xlo, xhi, bg)
         out = np.zeros((10, W, 3), np.uint8)
-        if dither:
-            shading.encode_row_dither(out, oy, xlo, xhi, src, scale, srgb, printer, bgrows,
-                                      ENCODED_LEVELS, drows, *scratch)
-        else:
-            shading.encode_row(out, oy, xlo, xhi, src, scale, srgb, printer, SRGB_CELL_LEVEL,
-                               SRGB_CELL_THRESHOLD, bgrows[oy % 8], *scratch)
+        shading.encode_row(out, oy, xlo, xhi, src, scale, srgb, printer, SRGB_CELL_LEVEL,
+                           SRGB_CELL_THRESHOLD, bgrows, dither, ENCODED_LEVELS, drows,
+                           *scratch)
         np.testing.assert_array_equal(out[oy], want)
         assert not out[oy - 1].any() and not out[oy + 1].any()  # no other row written
 
@@ -104,7 +102,8 @@ def test_the_transparent_row_encoder_gives_the_per_value_levels(dither, srgb, pr
     bg = np.zeros(3)  # a transparent frame's (frame.draw)
     rng = np.random.default_rng(xlo + xhi)
     bgrows = np.stack([_alpha_one_by_one(_row(0), scale, np.zeros(W), srgb, printer, dither,
-                                         r, W, -1, bg).reshape(-1) for r in range(8)])
+                                         r, W, -1, bg).reshape(-1)
+                       for r in range(8 if dither else 1)])
     # as strips.draw_strips makes it: no columns where the frame is not dithered
     drows = np.ascontiguousarray(np.tile(DITHER, (1, (W + 7) // 8))[:, :W if dither else 0])
     scratch = (np.full((4, W), 7, np.uint8), np.full(W, -5, np.int32), np.full(W, np.nan),

@@ -1103,28 +1103,6 @@ def _columns(xlo, xhi, width):
 
 
 @njit(**_OPTS)
-def encode_row(out, oy, xlo, xhi, src, scale, srgb, printer, lut, thresholds, bgrow, levels,
-               cell, value):
-    """out[oy, xlo:xhi + 1] = the 8-bit encoding of the planar linear row src (times
-    scale), as _level gives it; the rest of the row is copied from bgrow, the
-    background's row. levels (3, W) uint8, cell (W,) int32 and value (W,) float64: a
-    thread's scratch rows. Channel by channel in passes (_level_run): the same levels
-    as _level's, in half its time (6.5 against 12.5 ns a pixel: rows of 601 pixels in a
-    loop, one thread)."""
-    o = out[oy].reshape(-1)
-    a, b = _columns(xlo, xhi, out.shape[1])
-    _copy_outside(o, 3 * a, 3 * b, bgrow)
-    n = b - a
-    flip = np.int32(255 if printer else 0)
-    for c in range(3):
-        s = src[c, a:b]
-        for k in range(n):
-            value[k] = s[k] * scale
-        _level_run(levels[c], value, n, srgb, lut, thresholds, flip, cell)
-    _interleave(o[3 * a:3 * b], levels[:3], n)
-
-
-@njit(**_OPTS)
 def _dithered(v, d, srgb, etab):
     """The 8-bit level of linear v with the dither offset d (|d| < 1/2) added before
     rounding: floor(e + 1/2 + d), e = 255 v (linear) or 255 srgb(v), read from etab
@@ -1141,28 +1119,33 @@ def _dithered(v, d, srgb, etab):
 
 
 @njit(**_OPTS)
-def encode_row_dither(out, oy, xlo, xhi, src, scale, srgb, printer, bgrows, etab, drows, levels,
-                      cell, value):
-    """encode_row for an opaque dithered frame: src * scale inside xlo..xhi, with
-    drows[oy % P, x] added before rounding as _dithered does (drows: the dither pattern
-    (encode.DITHER, P x P, P a power of two) repeated along whole rows, P x W:
-    strips.draw_strips makes it once a frame); outside, the background's dithered
-    levels, copied from bgrows[oy % P] (made with it: the background is one color, so
-    its dithered levels repeat with the pattern). levels, cell, value: scratch rows, as
-    for encode_row; in passes (_dithered_run), the levels _dithered's, in 0.57 of its
-    time (one thread)."""
+def encode_row(out, oy, xlo, xhi, src, scale, srgb, printer, lut, thresholds, bgrows, dither,
+               etab, drows, levels, cell, value):
+    """out[oy, xlo:xhi + 1] = the 8-bit encoding of the planar linear row src (times
+    scale), as _level gives it, or with dither as _dithered does with drows[oy % P, x]
+    added before rounding (drows: the dither pattern, encode.DITHER, P x P with P a power
+    of two, repeated along whole rows: P x W). The rest of the row is copied from the
+    background's levels, bgrows[oy % R] (R rows: P where dithered, the background being
+    one color whose dithered levels repeat with the pattern, else 1; strips.draw_strips
+    makes them once a frame). levels (3 or 4, W) uint8, cell (W,) int32 and value (W,)
+    float64: a thread's scratch rows. Channel by channel in passes (_level_run,
+    _dithered_run): the levels are the per-value encoders', in half their time (6.5
+    against 12.5 ns a pixel plain, 7.0 against 12.4 dithered: rows of 601 pixels in a
+    loop, one thread). (Transparent frames: encode_row_alpha.)"""
     o = out[oy].reshape(-1)
     a, b = _columns(xlo, xhi, out.shape[1])
-    mask = drows.shape[0] - 1
-    drow = drows[oy & mask, a:b]
-    _copy_outside(o, 3 * a, 3 * b, bgrows[oy & mask])
+    _copy_outside(o, 3 * a, 3 * b, bgrows[oy & (bgrows.shape[0] - 1)])
     n = b - a
+    drow = drows[oy & (drows.shape[0] - 1), a:b]
     flip = np.int32(255 if printer else 0)
     for c in range(3):
         s = src[c, a:b]
         for k in range(n):
             value[k] = s[k] * scale
-        _dithered_run(levels[c], value, n, srgb, etab, drow, flip, cell)
+        if dither:
+            _dithered_run(levels[c], value, n, srgb, etab, drow, flip, cell)
+        else:
+            _level_run(levels[c], value, n, srgb, lut, thresholds, flip, cell)
     _interleave(o[3 * a:3 * b], levels[:3], n)
 
 
@@ -1173,16 +1156,15 @@ def encode_row_alpha(out, oy, xlo, xhi, src, scale, cov, srgb, printer, lut, thr
     the pixel's samples with the background at 0, cov the number of covered ones; the
     color is their mean (src / cov), the alpha round(255 cov scale) (scale 1 /
     antialias^2), straight. Outside xlo..xhi, the background's levels with alpha 0,
-    copied from bgrows[oy % P] (strips.draw_strips makes them, 4 bytes a pixel). dither:
-    drows[oy % P, x] (as for encode_row_dither) is added to each color's level before
-    rounding (_dithered). levels (4, W), cell, value, weight (W,) float64: scratch rows;
-    in passes, as the opaque encoders (_level_run, _dithered_run). (Opaque frames:
-    encode_row, encode_row_dither.)"""
+    copied from bgrows[oy % R] (as for encode_row, 4 bytes a pixel). dither:
+    drows[oy % P, x] (as for encode_row) is added to each color's level before rounding
+    (_dithered). levels (4, W), cell, value, weight (W,) float64: scratch rows; in
+    passes, as encode_row's (_level_run, _dithered_run). (Opaque frames: encode_row.)"""
     o = out[oy].reshape(-1)
     a, b = _columns(xlo, xhi, out.shape[1])
-    mask = bgrows.shape[0] - 1
-    _copy_outside(o, 4 * a, 4 * b, bgrows[oy & mask])
+    _copy_outside(o, 4 * a, 4 * b, bgrows[oy & (bgrows.shape[0] - 1)])
     n = b - a
+    drow = drows[oy & (drows.shape[0] - 1), a:b]
     c = cov[a:b]
     alpha = levels[3]
     for k in range(n):
@@ -1194,7 +1176,7 @@ def encode_row_alpha(out, oy, xlo, xhi, src, scale, cov, srgb, printer, lut, thr
         for k in range(n):
             value[k] = s[k] * weight[k]
         if dither:
-            _dithered_run(levels[ch], value, n, srgb, etab, drows[oy & mask, a:b], flip, cell)
+            _dithered_run(levels[ch], value, n, srgb, etab, drow, flip, cell)
         else:
             _level_run(levels[ch], value, n, srgb, lut, thresholds, flip, cell)
     _interleave(o[4 * a:4 * b], levels, n)

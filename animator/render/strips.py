@@ -24,8 +24,7 @@ from numba import njit, prange
 from animator.render.borrowed import borrow
 from animator.render.lines import line_strip
 from animator.render.raster import raster_strip
-from animator.render.shading import (_dithered, _level, encode_row, encode_row_alpha,
-                                     encode_row_dither)
+from animator.render.shading import _dithered, _level, encode_row, encode_row_alpha
 from animator.render.tasks import fetch_add
 
 _OPTS = dict(cache=True, error_model="numpy")
@@ -175,34 +174,30 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
     nstrips = starts.shape[0] - 1
     width = out.shape[1] * aa
     norm = 1.0 / (aa * aa)
-    # the background's row of 8-bit values (averaged as a block of aa x aa samples)
-    bgq = np.empty(out.shape[1] * 3, np.uint8)
-    # and its linear values, as the encoder of this frame takes them (linear_row)
+    # the background's linear values, as the encoder of this frame takes them (averaged
+    # as a block of aa x aa samples where it is neither dithered nor transparent)
     bgl = np.empty(3)
     for c in range(3):
         v = 0.0
         for i in range(aa * aa):
             v += bg[c]
         bgl[c] = bg[c] if dither or out.shape[2] == 4 else v * norm
-        q = _level(v * norm, srgb, lut, thresholds)
-        q = 255 - q if printer else q
-        for x in range(out.shape[1]):
-            bgq[3 * x + c] = q
-    # a dithered frame's background: one constant color, so P x P levels, laid out as
-    # P whole output rows of 8-bit values (pattern row r: bgd[r]) that encode_row_dither
-    # copies as encode_row copies bgq
+    # and its 8-bit levels, as the encoders make them: one color, so P x P levels where
+    # dithered (else one row), laid out as whole output rows (pattern row r: bgrows[r];
+    # alpha 0) that the encoders copy outside the drawn columns
     period = dpat.shape[0]
-    bgd = np.empty((period, 3 * out.shape[1] if dither else 0), np.uint8)
-    if dither:
-        for r in range(period):
-            for k in range(period):
-                for c in range(3):
-                    q = _dithered(bg[c], dpat[r, k], srgb, etab)
-                    q = 255 - q if printer else q
-                    for x in range(k, out.shape[1], period):
-                        bgd[r, 3 * x + c] = q
-    # the dither pattern along whole rows (encode_row_dither, encode_row_alpha), and the
-    # encoders' scratch rows: made once a call, per thread
+    C = out.shape[2]
+    bgrows = np.zeros((period if dither else 1, C * out.shape[1]), np.uint8)
+    for r in range(bgrows.shape[0]):
+        for k in range(period):
+            for c in range(3):
+                q = (_dithered(bgl[c], dpat[r, k], srgb, etab) if dither
+                     else _level(bgl[c], srgb, lut, thresholds))
+                q = 255 - q if printer else q
+                for x in range(k, out.shape[1], period):
+                    bgrows[r, C * x + c] = q
+    # the dither pattern along whole rows, and the encoders' scratch rows: made once a
+    # call, per thread
     drows = np.empty((period, out.shape[1] if dither else 0))
     for r in range(drows.shape[0]):
         for x in range(drows.shape[1]):
@@ -211,23 +206,12 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
     cell = np.empty(out.shape[1], np.int32)
     value = np.empty(out.shape[1])
     weight = np.empty(out.shape[1] if out.shape[2] == 4 else 0)
-    # a transparent frame's background: its levels (dithered or not) with alpha 0, as P
-    # whole rows of 4 bytes a pixel (encode_row_alpha copies them as encode_row bgq)
-    bga = np.zeros((period if out.shape[2] == 4 else 0, 4 * out.shape[1]), np.uint8)
-    for r in range(bga.shape[0]):
-        for k in range(period):
-            for c in range(3):
-                q = (_dithered(bg[c], dpat[r, k], srgb, etab) if dither
-                     else _level(bg[c], srgb, lut, thresholds))
-                q = 255 - q if printer else q
-                for x in range(k, out.shape[1], period):
-                    bga[r, 4 * x + c] = q
     # this thread's strip buffers start clean; after each strip only what it drew is
     # cleared
     _clear(width, zbuf[t], ibuf[t], cbuf[t], ebuf[t])
     # every argument array borrowed: the helpers called per chunk of pixels count no
-    # references (borrowed.py). bgl, bgq, bgd, bga, drows and the scratch rows, made
-    # here, go as they are: a borrowed copy would not keep them alive (numba frees a
+    # references (borrowed.py). bgl, bgrows, drows and the scratch rows, made here, go
+    # as they are: a borrowed copy would not keep them alive (numba frees a
     # local after its last use), and no other thread counts them
     b = borrow
     starts, bins, tX, tY, tflag = b(starts), b(bins), b(tX), b(tY), b(tflag)
@@ -247,8 +231,7 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
     ext, row, sums, scratch = b(ebuf[t]), b(rowbuf[t]), b(acc[t]), b(fs[t])
     out, depth_full, ids_full = b(out), b(depth_full), b(ids_full)
     alpha = out.shape[2] == 4
-    # encode_row; an opaque dithered frame encode_row_dither; a transparent one encode_row_alpha
-    plain = not (alpha or dither)
+    # an opaque frame's rows: encode_row; a transparent one's: encode_row_alpha
     cov = sums[3]  # covered samples per output pixel (alpha)
     height = out.shape[0] * aa
     # strip by strip: raster, lines, shade (`shade`, the row shader), encode, clear
@@ -284,15 +267,12 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                 if upto > 2:
                     if lmode:
                         linear_row(lframe, lmode == 2, oy, olo, ohi, row, 1.0, cov, bgl)
-                    elif plain:
-                        encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds, bgq,
-                                   levels, cell, value)
                     elif not alpha:
-                        encode_row_dither(out, oy, olo, ohi, row, 1.0, srgb, printer, bgd, etab,
-                                          drows, levels, cell, value)
+                        encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds,
+                                   bgrows, dither, etab, drows, levels, cell, value)
                     else:
                         encode_row_alpha(out, oy, olo, ohi, row, 1.0, cov, srgb, printer, lut,
-                                         thresholds, bga, dither, etab, drows, levels, cell,
+                                         thresholds, bgrows, dither, etab, drows, levels, cell,
                                          value, weight)
             else:
                 if ohi >= olo:
@@ -321,15 +301,12 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                 if upto > 2:
                     if lmode:
                         linear_row(lframe, lmode == 2, oy, olo, ohi, sums, norm, cov, bgl)
-                    elif plain:
-                        encode_row(out, oy, olo, ohi, sums, norm, srgb, printer, lut, thresholds,
-                                   bgq, levels, cell, value)
                     elif not alpha:
-                        encode_row_dither(out, oy, olo, ohi, sums, norm, srgb, printer, bgd, etab,
-                                          drows, levels, cell, value)
+                        encode_row(out, oy, olo, ohi, sums, norm, srgb, printer, lut, thresholds,
+                                   bgrows, dither, etab, drows, levels, cell, value)
                     else:
                         encode_row_alpha(out, oy, olo, ohi, sums, norm, cov, srgb, printer, lut,
-                                         thresholds, bga, dither, etab, drows, levels, cell,
+                                         thresholds, bgrows, dither, etab, drows, levels, cell,
                                          value, weight)
         # (unsigned indices here and above: no wraparound test, so the loops store and load
         # contiguously instead of scattering and gathering)
