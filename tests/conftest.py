@@ -84,12 +84,16 @@ def strip_call(monkeypatch) -> Callable[..., tuple]:
     from animator.render import frame, prewarm, strips
     from animator.render.pipeline import workspace
 
+    run = frame.tasks.run_on_threads
+
     def call(state, **kw) -> tuple:
         seen = []
 
         def capture(kernel, args, threads):
             if kernel is strips.draw_strips:
                 seen.append(args)
+            else:  # the set-up's kernels run as they would
+                run(kernel, args, threads)
 
         monkeypatch.setattr(frame.tasks, "run_on_threads", capture)
         monkeypatch.setattr(prewarm, "_started", True)  # no helper from these draws

@@ -193,3 +193,70 @@ def test_an_error_on_any_thread_is_raised_after_every_thread_has_ended():
     with pytest.raises(ValueError, match="strip 1 failed"):
         tasks.run_on_threads(kernel, (), 3)
     assert sorted(ended) == [0, 2]
+
+
+def test_two_callers_at_once_each_get_every_thread_number():
+    # the workers serve one caller at a time; a second caller meanwhile goes to an
+    # executor, and neither waits for the other's calls or loses one of its own
+    started = threading.Event()
+    results: dict[str, list[int]] = {"a": [], "b": []}
+    lock = threading.Lock()
+
+    def kernel(name, t):
+        if name == "a":
+            started.set()
+            threading.Event().wait(0.2)  # "a" holds the workers while "b" runs
+        with lock:
+            results[name].append(t)
+
+    other = threading.Thread(target=tasks.run_on_threads, args=(kernel, ("a",), 3))
+    other.start()
+    assert started.wait(5)
+    tasks.run_on_threads(kernel, ("b",), 3)
+    other.join(5)
+    assert sorted(results["a"]) == [0, 1, 2]
+    assert sorted(results["b"]) == [0, 1, 2]
+
+
+def test_the_workers_serve_the_next_call_after_an_error():
+    def failing(t):
+        if t == 2:
+            raise RuntimeError("worker 2 failed")
+
+    with pytest.raises(RuntimeError, match="worker 2 failed"):
+        tasks.run_on_threads(failing, (), 3)
+    n = 2000
+    taken = np.full(n, -1, np.int64)
+    counter = tasks.new_counter()
+    tasks.run_on_threads(_take_all, (counter, n, taken), 3)
+    assert (taken >= 0).all() and counter[0] == n + 3
+
+
+def test_the_error_of_this_thread_comes_first():
+    def failing(t):
+        raise ValueError(f"call {t}")
+
+    with pytest.raises(ValueError, match="call 0"):
+        tasks.run_on_threads(failing, (), 3)
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
+def test_a_forked_child_makes_workers_of_its_own():
+    out: list[int] = []
+    tasks.run_on_threads(lambda out, t: out.append(t), (out,), 2)  # workers made here
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: the parent's workers are not running here
+        try:
+            seen: list[int] = []
+            tasks.run_on_threads(lambda seen, t: seen.append(t), (seen,), 3)
+            os.write(write, bytes(sorted(seen)))
+        finally:
+            os._exit(0)
+    os.close(write)
+    try:
+        got = os.read(read, 16)
+    finally:
+        os.close(read)
+        os.waitpid(pid, 0)
+    assert list(got) == [0, 1, 2]

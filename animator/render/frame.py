@@ -32,10 +32,12 @@ _PLANE_KIND = {
 ITEMS_PER_TASK = 4096  # vertices or edges per task of a parallel loop
 FACE_TASKS_PER_THREAD = 4  # setup and binning: face chunks per thread
 # Below this many faces (set-up, binning), raster triangles (flat colors) or edges
-# (lines), a frame takes the serial kernel (raster.setup_faces_serial and the like):
-# a parallel loop costs the first run 0.5-2 s more to compile each, which a frame this
-# small never wins back (its serial set-up takes some 0.05 ms; at 5,120 faces the
-# serial set-up made a 640x480 sphere frame 3.6 % slower, so the line is below that).
+# (lines), a frame sets up on one thread: the set-up and binning kernels run on one
+# thread or as tasks on all (tasks.run_on_threads; one kernel either way), the others
+# have a serial twin (shading.flat_planes_serial and the like: a parallel loop costs
+# the first run 0.5-2 s more to compile each, which a frame this small never wins
+# back; its serial set-up takes some 0.05 ms, and at 5,120 faces the serial set-up
+# made a 640x480 sphere frame 3.6 % slower, so the line is below that).
 SERIAL_BELOW = 4096
 
 
@@ -164,6 +166,10 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
             # None: no shadow maps / no textures this frame, and their code is not
             # compiled for it (shading.shade_row's `on`)
             True if stables[2].shape[0] else None, True if geo.textures else None,
+            # and which row writer is compiled in (strips._row_out): the encoder of
+            # opaque or of transparent frames, or the linear rows
+            True if transparent and not lmode else None, True if lmode else None,
+            True if geo.edges.shape[0] else None,  # lines drawn (strips._lines_if)
             state.encoding == "srgb", state.tone == "printer", SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD,
             bool(state.dither), ENCODED_LEVELS, DITHER, lin, lmode,
             ws.get("zbuf", (pool, S, pad), np.float64),
@@ -322,11 +328,11 @@ def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, v
     counts = ws.get("counts", (FACE_TASKS_PER_THREAD * nthreads + 1, nstrips), np.int64)
     bufs = buffers(nface)
     moffset = np.ascontiguousarray(geo.mats[:, shading.M_OFFSET])
-    small = nface < SERIAL_BELOW  # in one thread (SERIAL_BELOW)
-    setup = raster.setup_faces_serial if small else raster.setup_faces
-    setup(geo.faces, geo.fmat, mkind, moffset, geo.vx, geo.vy, geo.vz, geo.viw, geo.vcode,
-          geo.nrm, vcol, vcolb, fcol, sh, S, cull_back, *bufs, counts, mextra, vext, vextb,
-          geo.uvs)
+    threads = 1 if nface < SERIAL_BELOW else nthreads  # in one thread (SERIAL_BELOW)
+    tasks.run_on_threads(raster.setup_faces, (
+        geo.faces, geo.fmat, mkind, moffset, geo.vx, geo.vy, geo.vz, geo.viw, geo.vcode,
+        geo.nrm, vcol, vcolb, fcol, sh, S, cull_back, *bufs, counts, mextra, vext, vextb,
+        geo.uvs, tasks.new_counter()), threads)
     todo = np.flatnonzero(bufs[0] == raster.NEEDS_CLIP)
     npieces = 0
     if todo.size:
@@ -341,8 +347,8 @@ def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, v
     offsets = ws.get("offsets", counts.shape, np.int64)
     total = raster.bin_offsets(counts, starts, offsets)
     bins = ws.get("bins", (max(total, 1),), np.int32)
-    (raster.fill_bins_serial if small else raster.fill_bins)(bufs[0], bufs[4], nface, ntri,
-                                                             S, offsets, bins)
+    tasks.run_on_threads(raster.fill_bins, (bufs[0], bufs[4], nface, ntri, S, offsets, bins,
+                                            tasks.new_counter()), threads)
     tflag, tX, tY, tzp, trow, tpl, tmat, tsrc = bufs
     mflat = geo.mmode == shading.FLAT
     if mflat.any():

@@ -65,11 +65,20 @@ def _as_python() -> list:
                 swapped.append((mod, name, value))
                 setattr(mod, name, value.py_func)
     # the kernel-only helpers: what their compiled versions do, in Python
-    for name, stand_in in (("_visibility_if", lambda shon, n, fs, slot, sh, every, me: False),
-                           ("_texel_run_if", lambda *args: None)):
-        swapped.append((shading, name, getattr(shading, name)))
-        setattr(shading, name, stand_in)
+    for mod, name, stand_in in (
+            (shading, "_visibility_if", lambda shon, n, fs, slot, sh, every, me: False),
+            (shading, "_texel_run_if", lambda *args: None),
+            (raster, "fetch_add", _fetch_add)):
+        swapped.append((mod, name, getattr(mod, name)))
+        setattr(mod, name, stand_in)
     return swapped
+
+
+def _fetch_add(counter):
+    """tasks.fetch_add in Python (one thread: no atomics needed)."""
+    value = int(counter[0])
+    counter[0] += 1
+    return value
 
 
 def _restore(swapped: list) -> None:

@@ -5,7 +5,8 @@ Steps, each a numba kernel:
   against the view frustum and the guard band, and, where it lies inside the guard band
   in front of the near plane, its fixed-point screen position (1/256 pixel), z_ndc and
   1 / w. A face then needs only integer work to be rejected, culled or kept.
-- `setup_faces` (parallel over chunks of faces): trivially reject what lies outside the
+- `setup_faces` (chunks of faces, each a task taken by whichever thread is free:
+  tasks.run_on_threads, as the strip pass's strips): trivially reject what lies outside the
   view frustum, mark what needs clipping, cull the rest by the sign of the exact
   integer area, and for each kept raster triangle store what the later passes need:
   its corners, its depth plane, its rows, and the screen-space planes of its shading
@@ -14,8 +15,8 @@ Steps, each a numba kernel:
   clip space against the near plane and a guard band, the polygon re-triangulated as a
   fan. Every clipped corner keeps its barycentric coordinates in the source face, so
   its attributes are those of the source face at that point.
-- `fill_bins` (parallel): the raster triangles of each strip of STRIP rows, in drawing
-  order (faces, then clipped pieces).
+- `fill_bins` (the same chunks as tasks): the raster triangles of each strip of STRIP
+  rows, in drawing order (faces, then clipped pieces).
 - `raster_strip` (called per strip by strips.draw_strips): coverage is exact: integer
   edge functions at pixel centers with the top-left fill rule, each row's span of
   covered pixels found by testing every column of the bounding box (narrow triangles,
@@ -57,7 +58,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from animator.render.serial import serial_twin
+from animator.render import lean
+from animator.render.tasks import fetch_add
 
 SUBPIXEL = 256  # fixed-point steps per pixel (8 bits)
 HALF = 128  # a pixel center, in fixed-point steps from the pixel's corner
@@ -81,6 +83,9 @@ NPLANE = 12  # floats per raster triangle: three attributes, then 1 / w, each (C
 UV_PLANES = 9  # a textured triangle's last floats: the planes of u / w, v / w and 1 / w
 
 _OPTS = dict(cache=True, error_model="numpy")
+#: the kernels run as tasks on every thread (tasks.run_on_threads): released from the
+#: GIL, compiled through numba's parallel pipeline with nothing made parallel (lean.py)
+_TASK_OPTS = dict(_OPTS, nogil=True, **lean.OPTS)
 
 
 def guard_band(width: int, height: int) -> float:
@@ -272,21 +277,29 @@ def _uv_planes(r, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, u0, v0, u1, v1, u2, v2,
     _plane(r, col + 6, iw0, iw1, iw2, X0, Y0, X1, Y1, X2, Y2, inv, tpl)
 
 
-@njit(parallel=True, **_OPTS)
+@njit(**_TASK_OPTS)
 def setup_faces(faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, nrm, vcol, vcolb,
                 fcol, height, S, cull_back, tflag, tX, tY, tzp, trow, tpl, tmat, tsrc,
-                counts, mextra, vext, vextb, uvs):
+                counts, mextra, vext, vextb, uvs, counter, t):
     """Flag every face (SKIP / FRONT / BACK / NEEDS_CLIP), set up the kept ones, and
     count per chunk of faces (counts' rows) the kept ones of each strip (its columns).
     mextra, vext, vextb: the extra planes (see the module's docstring); mextra[m, 2]
     set: material row m is textured, its triangles get the UV planes (_uv_planes)
-    from the vertices' uvs. Parallel over the chunks; setup_faces_serial is its serial
-    twin (serial.py), for small frames."""
+    from the vertices' uvs. Each call takes the next chunk from `counter`
+    (tasks.fetch_add) until none is left: tasks.run_on_threads runs it on every thread
+    at once, or on one for a small frame (one kernel either way, and no parallel
+    loop, which costs the first run some seconds to compile: tasks.py)."""
     nchunks = counts.shape[0] - 1  # the last row is the clipped pieces'
     nf = faces.shape[0]
-    for c in prange(nchunks):
+    # a chunk's counts, kept here and stored once it is done: two threads counting in
+    # neighbouring rows of `counts` would share their cache lines
+    mine = np.empty(counts.shape[1], np.int64)
+    while True:
+        c = fetch_add(counter)
+        if c >= nchunks:
+            break
         for s in range(counts.shape[1]):
-            counts[c, s] = 0
+            mine[s] = 0
         f0 = nf * c // nchunks
         f1 = nf * (c + 1) // nchunks
         # unsigned indices: vertex numbers read from `faces` are not known to be >= 0,
@@ -332,27 +345,31 @@ def setup_faces(faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, nrm, vcol, 
                                uvs[i2, 1], tpl)
                 if trow[f, 0] <= trow[f, 1]:
                     for s in range(trow[f, 0] // S, trow[f, 1] // S + 1):
-                        counts[c, s] += 1
+                        mine[s] += 1
+        for s in range(counts.shape[1]):
+            counts[c, s] = mine[s]
 
 
-setup_faces_serial = serial_twin(setup_faces, "setup_faces_serial")
-
-
-@njit(parallel=True, **_OPTS)
+@njit(**_TASK_OPTS)
 def setup_depth(faces, fmat, mcull, vx, vy, vz, vcode, height, S, tflag, tX, tY, tzp,
-                trow, tmat, counts):
+                trow, tmat, counts, counter, t):
     """setup_faces for a depth-only pass (the shadow maps): each face flagged, and the
     kept ones' corners, depth plane, rows and material row stored (nothing else: no
     shading planes). mcull[m], per material row: 0 keeps both sides, 1 drops the faces
     seen from behind (area < 0), -1 those seen from the front (shadows.py: the side of
-    a closed mesh that can never be nearest to the light)."""
+    a closed mesh that can never be nearest to the light). Its chunks taken from
+    `counter` as setup_faces takes them (tasks.run_on_threads)."""
     nchunks = counts.shape[0] - 1  # the last row is the clipped pieces'
     nf = faces.shape[0]
     dummy = (0.0, 0.0, 0.0)
     tpl = np.zeros((1, 1))
-    for c in prange(nchunks):
+    mine = np.empty(counts.shape[1], np.int64)  # a chunk's counts (as setup_faces)
+    while True:
+        c = fetch_add(counter)
+        if c >= nchunks:
+            break
         for s in range(counts.shape[1]):
-            counts[c, s] = 0
+            mine[s] = 0
         f0 = nf * c // nchunks
         f1 = nf * (c + 1) // nchunks
         for f in range(np.uint64(f0), np.uint64(f1)):
@@ -381,7 +398,9 @@ def setup_depth(faces, fmat, mcull, vx, vy, vz, vcode, height, S, tflag, tX, tY,
             tmat[f] = m
             if trow[f, 0] <= trow[f, 1]:
                 for s in range(trow[f, 0] // S, trow[f, 1] // S + 1):
-                    counts[c, s] += 1
+                    mine[s] += 1
+        for s in range(counts.shape[1]):
+            counts[c, s] = mine[s]
 
 
 @njit(inline="always")
@@ -554,27 +573,34 @@ def bin_offsets(counts, starts, offsets):
     return total
 
 
-@njit(parallel=True, **_OPTS)
-def fill_bins(tflag, trow, nface, ntri, S, offsets, bins):
-    """Each kept raster triangle into the bins of its strips, in drawing order
-    (fill_bins_serial: its serial twin, serial.py)."""
+@njit(**_TASK_OPTS)
+def fill_bins(tflag, trow, nface, ntri, S, offsets, bins, counter, t):
+    """Each kept raster triangle into the bins of its strips, in drawing order; a chunk
+    of setup_faces (and the clipped pieces, the last) a task, taken from `counter`
+    as setup_faces takes them (tasks.run_on_threads)."""
     nchunks = offsets.shape[0] - 1
-    for c in prange(nchunks + 1):
+    mine = np.empty(offsets.shape[1], np.int64)
+    while True:
+        c = fetch_add(counter)
+        if c > nchunks:
+            break
         if c < nchunks:
             r0 = nface * c // nchunks
             r1 = nface * (c + 1) // nchunks
         else:
             r0 = nface
             r1 = ntri
+        for s in range(offsets.shape[1]):  # (this chunk's row, kept here: setup_faces)
+            mine[s] = offsets[c, s]
         for r in range(np.uint64(r0), np.uint64(r1)):  # unsigned: no wraparound tests
             fl = tflag[r]
             if (fl == FRONT or fl == BACK) and trow[r, 0] <= trow[r, 1]:
                 for s in range(trow[r, 0] // S, trow[r, 1] // S + 1):
-                    bins[np.uint64(offsets[c, s])] = r
-                    offsets[c, s] += 1
+                    bins[np.uint64(mine[s])] = r
+                    mine[s] += 1
+        for s in range(offsets.shape[1]):
+            offsets[c, s] = mine[s]
 
-
-fill_bins_serial = serial_twin(fill_bins, "fill_bins_serial")
 
 
 @njit(inline="always")

@@ -47,7 +47,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from animator.render import raster
+from animator.render import raster, tasks
 from animator.render.pipeline import Geometry, Workspace
 from animator.render.shading import (
     BLINN_PHONG, DIRECTIONAL, FLAT, GOURAUD, L_SHADOW, L_TYPE, M_RECEIVE, PHONG,
@@ -735,9 +735,9 @@ def draw_map(m: _Map, geo: Geometry, faces, fmat, depth: np.ndarray, owner: np.n
 
     counts = ws.get("sh_counts", (FACE_TASKS_PER_THREAD * nthreads + 1, nstrips), np.int64)
     bufs = buffers(nface)
-    with numba.parallel_chunksize(1):
-        raster.setup_depth(faces, fmat, mcull, vx, vy, vz, vcode, size, S, *bufs[:5], bufs[6],
-                           counts)
+    tasks.run_on_threads(raster.setup_depth, (faces, fmat, mcull, vx, vy, vz, vcode, size, S,
+                                              *bufs[:5], bufs[6], counts, tasks.new_counter()),
+                         nthreads)
     todo = np.flatnonzero(bufs[0] == raster.NEEDS_CLIP)
     npieces = 0
     if todo.size:
@@ -753,6 +753,7 @@ def draw_map(m: _Map, geo: Geometry, faces, fmat, depth: np.ndarray, owner: np.n
     total = raster.bin_offsets(counts, starts, offsets)
     bins = ws.get("sh_bins", (max(total, 1),), np.int32)
     tflag, tX, tY, tzp, trow = bufs[:5]
+    tasks.run_on_threads(raster.fill_bins, (tflag, trow, nface, ntri, S, offsets, bins,
+                                            tasks.new_counter()), nthreads)
     with numba.parallel_chunksize(1):
-        raster.fill_bins(tflag, trow, nface, ntri, S, offsets, bins)
         draw_depth(starts, bins, tX, tY, tflag, tzp, trow, bufs[6], S, depth, owner, far)

@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
+from numba.core import types
+from numba.extending import overload
 
 from animator.render.borrowed import borrow
 from animator.render.lines import line_strip
@@ -142,11 +144,72 @@ def _clear(width, depth, ids, mc, ext):
         ext[ly, 1] = -1
 
 
+def _lines_if(lnon, k0, k1, lbins, seg, ecol, aa, ys0, ys1, width, height, depth, ids, mc,
+              ext):
+    """The strip's line segments lbins[k0:k1] (lines.line_strip) where lnon is True;
+    nothing where it is None (a frame without wireframe or hidden-line edges, whose
+    strip pass is compiled without the line drawing)."""
+    raise NotImplementedError("only inside a kernel")
+
+
+@overload(_lines_if)
+def _lines_if_impl(lnon, k0, k1, lbins, seg, ecol, aa, ys0, ys1, width, height, depth, ids,
+                   mc, ext):
+    if isinstance(lnon, types.NoneType):
+        return (lambda lnon, k0, k1, lbins, seg, ecol, aa, ys0, ys1, width, height, depth,
+                ids, mc, ext: None)
+
+    def impl(lnon, k0, k1, lbins, seg, ecol, aa, ys0, ys1, width, height, depth, ids, mc,
+             ext):
+        for k in range(k0, k1):
+            line_strip(lbins[k], seg, ecol, aa, ys0, ys1, width, height, depth, ids, mc, ext)
+    return impl
+
+
+def _row_out(aon, lon, lframe, lmode, out, oy, xlo, xhi, src, scale, cov, bgl, srgb,
+             printer, lut, thresholds, bgrows, dither, etab, drows, levels, cell, value,
+             weight):
+    """An output row's pixels, from src * scale: linear_row into lframe where lon is
+    True (lmode 2 adds), else encode_row into out where aon is None (an opaque frame),
+    else encode_row_alpha. Chosen by the switches' types when draw_strips is compiled:
+    a frame compiles the one it uses (encode_row_alpha and linear_row, some seconds of
+    the first run's compile, only for a transparent or a motion-blurred frame)."""
+    raise NotImplementedError("only inside a kernel")
+
+
+@overload(_row_out)
+def _row_out_impl(aon, lon, lframe, lmode, out, oy, xlo, xhi, src, scale, cov, bgl, srgb,
+                  printer, lut, thresholds, bgrows, dither, etab, drows, levels, cell, value,
+                  weight):
+    if not isinstance(lon, types.NoneType):
+        def linear(aon, lon, lframe, lmode, out, oy, xlo, xhi, src, scale, cov, bgl, srgb,
+                   printer, lut, thresholds, bgrows, dither, etab, drows, levels, cell, value,
+                   weight):
+            linear_row(lframe, lmode == 2, oy, xlo, xhi, src, scale, cov, bgl)
+        return linear
+    if isinstance(aon, types.NoneType):
+        def opaque(aon, lon, lframe, lmode, out, oy, xlo, xhi, src, scale, cov, bgl, srgb,
+                   printer, lut, thresholds, bgrows, dither, etab, drows, levels, cell, value,
+                   weight):
+            encode_row(out, oy, xlo, xhi, src, scale, srgb, printer, lut, thresholds, bgrows,
+                       dither, etab, drows, levels, cell, value)
+        return opaque
+
+    def transparent(aon, lon, lframe, lmode, out, oy, xlo, xhi, src, scale, cov, bgl, srgb,
+                    printer, lut, thresholds, bgrows, dither, etab, drows, levels, cell,
+                    value, weight):
+        encode_row_alpha(out, oy, xlo, xhi, src, scale, cov, srgb, printer, lut, thresholds,
+                         bgrows, dither, etab, drows, levels, cell, value, weight)
+    return transparent
+
+
 @njit(nogil=True, **_OPTS)
 def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
                 mcode, mplanes, mextra, lstarts, lbins, seg, ecol, faces, pos, bg, linecol,
                 mats, ortho, back, dray, unproj, ambient, has_point, eye, lights, smaps, sdata,
-                slots, soft, tnrm, owners, mself, tex, ttab, tlev, shon, txon, srgb, printer, lut,
+                slots, soft, tnrm, owners, mself, tex, ttab, tlev, shon, txon, aon, lon, lnon, srgb,
+                printer,
+                lut,
                 thresholds, dither, etab, dpat, lframe, lmode, zbuf, ibuf, cbuf, abuf, ebuf,
                 rowbuf, acc, fs, out, export, depth_full, ids_full, upto, counter, t):
     """Draw, shade and encode the strips this thread takes: tasks.run_on_threads runs it
@@ -159,7 +222,10 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
     slots, soft, tnrm, owners, mself: the shadow tables (visibility.py); mextra: the extra planes of
     each material row (raster.py); tex, ttab, tlev: the textures (sampling.py); shon, txon:
     None where the frame has no shadow maps / no textures, else True (their types pick
-    what is compiled: shading.shade_row); dither,
+    what is compiled: shading.shade_row); aon, lon: None, or True for a transparent
+    frame / linear rows (lmode > 0): which of the row writers is compiled (_row_out);
+    lnon: None for a frame without line segments, whose pass leaves them out (_lines_if);
+    dither,
     etab, dpat: add dpat's offsets before rounding (encode.DITHER, ENCODED_LEVELS);
     lmode 1 / 2: write / add the linear rows to lframe ((H, W, 3 or 4) float64, linear_row)
     instead of encoding them to out (whose shape still sets the frame's); lmode 0: out;
@@ -231,7 +297,7 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
     ext, row, sums, scratch = b(ebuf[t]), b(rowbuf[t]), b(acc[t]), b(fs[t])
     out, depth_full, ids_full = b(out), b(depth_full), b(ids_full)
     alpha = out.shape[2] == 4
-    # an opaque frame's rows: encode_row; a transparent one's: encode_row_alpha
+    # an opaque frame's rows: encode_row; a transparent one's: encode_row_alpha (_row_out)
     cov = sums[3]  # covered samples per output pixel (alpha)
     height = out.shape[0] * aa
     # strip by strip: raster, lines, shade (`shade`, the row shader), encode, clear
@@ -243,8 +309,8 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
         ys1 = min(ys0 + S, height)
         raster_strip(starts[s], starts[s + 1], bins, tmat, mcode, mplanes, tX, tY, tflag, tzp,
                      trow, tpl, ys0, ys1, width, depth, ids, mc, att, ext, mextra)
-        for k in range(lstarts[s], lstarts[s + 1]):
-            line_strip(lbins[k], seg, ecol, aa, ys0, ys1, width, height, depth, ids, mc, ext)
+        _lines_if(lnon, lstarts[s], lstarts[s + 1], lbins, seg, ecol, aa, ys0, ys1, width,
+                  height, depth, ids, mc, ext)
         for oy in range(ys0 // aa, ys1 // aa if upto > 1 else ys0 // aa):
             # the output columns something was drawn in
             lo = width
@@ -265,15 +331,9 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                         for x in range(olo, ohi + 1):
                             cov[np.uint64(x)] = 1.0 if mc[ly, np.uint64(x)] != -1 else 0.0
                 if upto > 2:
-                    if lmode:
-                        linear_row(lframe, lmode == 2, oy, olo, ohi, row, 1.0, cov, bgl)
-                    elif not alpha:
-                        encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds,
-                                   bgrows, dither, etab, drows, levels, cell, value)
-                    else:
-                        encode_row_alpha(out, oy, olo, ohi, row, 1.0, cov, srgb, printer, lut,
-                                         thresholds, bgrows, dither, etab, drows, levels, cell,
-                                         value, weight)
+                    _row_out(aon, lon, lframe, lmode, out, oy, olo, ohi, row, 1.0, cov, bgl,
+                             srgb, printer, lut, thresholds, bgrows, dither, etab, drows, levels,
+                             cell, value, weight)
             else:
                 if ohi >= olo:
                     u0 = np.uint64(olo)
@@ -299,15 +359,9 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                                     if mc[ly, x * np.uint64(aa) + np.uint64(i)] != -1:
                                         cov[x] += 1.0
                 if upto > 2:
-                    if lmode:
-                        linear_row(lframe, lmode == 2, oy, olo, ohi, sums, norm, cov, bgl)
-                    elif not alpha:
-                        encode_row(out, oy, olo, ohi, sums, norm, srgb, printer, lut, thresholds,
-                                   bgrows, dither, etab, drows, levels, cell, value)
-                    else:
-                        encode_row_alpha(out, oy, olo, ohi, sums, norm, cov, srgb, printer, lut,
-                                         thresholds, bgrows, dither, etab, drows, levels, cell,
-                                         value, weight)
+                    _row_out(aon, lon, lframe, lmode, out, oy, olo, ohi, sums, norm, cov, bgl,
+                             srgb, printer, lut, thresholds, bgrows, dither, etab, drows, levels,
+                             cell, value, weight)
         # (unsigned indices here and above: no wraparound test, so the loops store and load
         # contiguously instead of scattering and gathering)
         if export:

@@ -10,6 +10,13 @@ run_on_threads calls it on get_num_threads() Python threads at once; each call t
 the next strip from a shared counter (fetch_add, one atomic add) until none is left.
 As with a parallel loop of chunk size 1, a thread the system preempts (for the video
 encoder, say) holds up one strip, not a share of the frame fixed in advance.
+
+The set-up's kernels over chunks of faces (raster.setup_faces, fill_bins,
+setup_depth) run the same way, one chunk a task: as parallel loops they cost the
+first run some seconds more to compile (6.8 s against 3.5 for the face set-up) and
+needed a serial twin for small frames (a second compile); as tasks one kernel serves
+one thread or all. A launch costs what a numba parallel loop's does: the calls go to
+worker threads of this module's own, each woken by a lock (run_on_threads).
 """
 from __future__ import annotations
 
@@ -53,10 +60,110 @@ def new_counter() -> np.ndarray:
 def run_on_threads(kernel: Callable[..., None], args: tuple, threads: int) -> None:
     """kernel(*args, t) for t = 0 .. threads - 1, all at once (t = 0 on this thread),
     returning when every call has; the first error raised is raised here, after all
-    calls have ended (so no thread still writes to the caller's buffers)."""
+    calls have ended (so no thread still writes to the caller's buffers).
+
+    The other calls go to the process's own worker threads (_Worker), each woken by a
+    lock of its own and answering by another: 18 us a launch on this machine, as a numba
+    parallel loop's, against 48-60 us through a ThreadPoolExecutor (its queue, futures
+    and conditions), and a frame makes a launch per pass. While another thread of this
+    process has the workers (two frames drawn at once), the calls go to an executor."""
     if threads <= 1:
         kernel(*args, 0)
         return
+    taken = _take_workers(threads - 1)
+    if taken is None:
+        _run_on_executor(kernel, args, threads)
+        return
+    busy, workers = taken
+    error: BaseException | None = None
+    try:
+        for t, worker in enumerate(workers, start=1):
+            worker.start(kernel, args, t)
+        try:
+            kernel(*args, 0)
+        except BaseException as exc:  # re-raised once the other threads are done
+            error = exc
+        for worker in workers:
+            failed = worker.finish()
+            error = error or failed
+    except BaseException:
+        # interrupted while waking or waiting for a worker: the workers' locks no longer
+        # say who is done, so these are left to finish alone and new ones made next time
+        _drop_workers()
+        raise
+    finally:
+        busy.release()
+    if error is not None:
+        raise error
+
+
+class _Worker:
+    """A daemon thread that runs one call at a time: `start` hands it the call and
+    releases its `go` lock; it runs the call and releases `done`, which `finish` takes."""
+
+    def __init__(self) -> None:
+        self.go = threading.Lock()
+        self.go.acquire()
+        self.done = threading.Lock()
+        self.done.acquire()
+        self.call: tuple | None = None
+        self.error: BaseException | None = None
+        threading.Thread(target=self._loop, name="animator-strips", daemon=True).start()
+
+    def start(self, kernel: Callable[..., None], args: tuple, t: int) -> None:
+        self.call = (kernel, args, t)
+        self.go.release()
+
+    def finish(self) -> BaseException | None:
+        """Wait for the call to end; the error it raised, if any."""
+        self.done.acquire()
+        error, self.error = self.error, None
+        return error
+
+    def _loop(self) -> None:
+        while True:
+            self.go.acquire()
+            kernel, args, t = self.call
+            self.call = None
+            try:
+                kernel(*args, t)
+            except BaseException as exc:
+                self.error = exc
+            del kernel, args  # the caller's buffers are not kept alive between frames
+            self.done.release()
+
+
+_busy = threading.Lock()
+_workers: list[_Worker] = []
+_workers_pid = -1
+
+
+def _take_workers(count: int) -> tuple[threading.Lock, list[_Worker]] | None:
+    """`count` of the process's workers and the lock that keeps them, taken (the caller
+    releases it), or None while another thread has them. Made anew in a forked child, which inherits the list
+    but not the threads."""
+    global _busy, _workers, _workers_pid
+    with _lock:
+        if _workers_pid != os.getpid():
+            _busy = threading.Lock()
+            _workers = []
+            _workers_pid = os.getpid()
+        if not _busy.acquire(blocking=False):
+            return None
+        while len(_workers) < count:
+            _workers.append(_Worker())
+        return _busy, _workers[:count]
+
+
+def _drop_workers() -> None:
+    global _workers
+    with _lock:
+        _workers = []
+
+
+def _run_on_executor(kernel: Callable[..., None], args: tuple, threads: int) -> None:
+    """run_on_threads through a ThreadPoolExecutor: for a call made while another
+    thread of this process has the workers."""
     pool = _pool(threads - 1)
     futures = [pool.submit(kernel, *args, t) for t in range(1, threads)]
     error: BaseException | None = None
