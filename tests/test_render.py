@@ -129,7 +129,7 @@ def test_gouraud_vertex_colors_are_the_formula_at_each_vertex(shininess):
     """Lit in float32 chunks of shading.CHUNK vertices; the formula in float64 here."""
     import numba
 
-    from animator.render import shading
+    from animator.render import shading, tasks
 
     rng = np.random.default_rng(7)
     nv = 2 * shading.CHUNK + 37  # two whole chunks and a part
@@ -144,9 +144,9 @@ def test_gouraud_vertex_colors_are_the_formula_at_each_vertex(shininess):
     front, back = np.zeros((nv, 3)), np.zeros((nv, 3))
     fs = np.zeros((numba.config.NUMBA_NUM_THREADS, shading.NSCRATCH, shading.CHUNK),
                   np.float32)
-    shading.vertex_colors(pos, nrm, material_table([mat], 1)[0], 0.25, eye,
-                          np.array([0.0, 0.0, 1.0]), False, light_table(lights), front, back,
-                          True, fs)
+    tasks.run_on_threads(shading.vertex_colors, (
+        pos, nrm, material_table([mat], 1)[0], 0.25, eye, np.array([0.0, 0.0, 1.0]), False,
+        light_table(lights), front, back, True, fs, tasks.new_counter()), 2)
     for i in range(nv):
         assert front[i] == pytest.approx(formula(pos[i], nrm[i], eye, mat, lights, 0.25),
                                          abs=2e-6)
@@ -160,7 +160,7 @@ def test_a_point_light_of_no_range_on_a_vertex_lights_nothing():
     """d = 0 and range = 0 at once: the light is skipped, not a NaN in the sums."""
     import numba
 
-    from animator.render import shading
+    from animator.render import shading, tasks
 
     pos = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
     nrm = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
@@ -169,9 +169,10 @@ def test_a_point_light_of_no_range_on_a_vertex_lights_nothing():
     fs = np.zeros((numba.config.NUMBA_NUM_THREADS, shading.NSCRATCH, shading.CHUNK),
                   np.float32)
     mat = material("gouraud", color=(1.0, 1.0, 1.0), diffuse=0.8, specular=0.0, shininess=8.0)
-    shading.vertex_colors_serial(pos, nrm, material_table([mat], 1)[0], 0.25,
-                                 np.array([0.0, 0.0, 3.0]), np.array([0.0, 0.0, 1.0]),
-                                 False, light_table(lights), out, out, False, fs)
+    tasks.run_on_threads(shading.vertex_colors, (
+        pos, nrm, material_table([mat], 1)[0], 0.25, np.array([0.0, 0.0, 3.0]),
+        np.array([0.0, 0.0, 1.0]), False, light_table(lights), out, out, False, fs,
+        tasks.new_counter()), 1)
     assert out == pytest.approx(np.full((2, 3), 0.8))  # the directional light alone
 
 

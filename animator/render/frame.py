@@ -32,12 +32,12 @@ _PLANE_KIND = {
 ITEMS_PER_TASK = 4096  # vertices or edges per task of a parallel loop
 FACE_TASKS_PER_THREAD = 4  # setup and binning: face chunks per thread
 # Below this many faces (set-up, binning), raster triangles (flat colors) or edges
-# (lines), a frame sets up on one thread: the set-up and binning kernels run on one
-# thread or as tasks on all (tasks.run_on_threads; one kernel either way), the others
-# have a serial twin (shading.flat_planes_serial and the like: a parallel loop costs
-# the first run 0.5-2 s more to compile each, which a frame this small never wins
-# back; its serial set-up takes some 0.05 ms, and at 5,120 faces the serial set-up
-# made a 640x480 sphere frame 3.6 % slower, so the line is below that).
+# (lines), a frame sets up on one thread: the set-up, binning and flat color kernels
+# run on one thread or as tasks on all (tasks.run_on_threads; one kernel either way);
+# the lines have a serial twin (lines.project_lines_serial: a parallel loop costs the
+# first run 0.5-2 s more to compile, which a frame this small never wins back). A
+# small frame's serial set-up takes some 0.05 ms, and at 5,120 faces the serial set-up
+# made a 640x480 sphere frame 3.6 % slower, so the line is below that.
 SERIAL_BELOW = 4096
 
 
@@ -289,20 +289,22 @@ def _precomputed_colors(state: FrameState, geo: Geometry, cull_back: bool, ws: W
     if not (geo.mmode == shading.GOURAUD).any():
         return vcol, vcolb, fcol, vext, vextb
     fs = _scratch(ws)
-    with numba.parallel_chunksize(ITEMS_PER_TASK // shading.CHUNK):  # chunks of vertices
-        for k, v0, v1, f0, f1 in geo.spans:
-            if geo.mmode[k] == shading.GOURAUD and v1 > v0:
-                if mextra[k, 1]:
-                    shading.vertex_colors_split(
-                        geo.pos[v0:v1], geo.nrm[v0:v1], geo.mats[k], ambient, eye.position,
-                        eye.back, ortho, geo.lights, vcol[v0:v1], vcolb[v0:v1], vext[v0:v1],
-                        vextb[v0:v1], mextra[k, 0], not cull_back, fs, stables)
-                    continue
-                kernel = (shading.vertex_colors if v1 - v0 >= PARALLEL_MIN
-                          else shading.vertex_colors_serial)
-                kernel(geo.pos[v0:v1], geo.nrm[v0:v1], geo.mats[k], ambient, eye.position,
-                       eye.back, ortho, geo.lights, vcol[v0:v1], vcolb[v0:v1], not cull_back,
-                       fs)
+    nthreads = numba.get_num_threads()
+    for k, v0, v1, f0, f1 in geo.spans:
+        if geo.mmode[k] == shading.GOURAUD and v1 > v0:
+            # chunks of vertices as tasks: on every thread for a large mesh
+            threads = nthreads if v1 - v0 >= PARALLEL_MIN else 1
+            if mextra[k, 1]:
+                tasks.run_on_threads(shading.vertex_colors_split, (
+                    geo.pos[v0:v1], geo.nrm[v0:v1], geo.mats[k], ambient, eye.position,
+                    eye.back, ortho, geo.lights, vcol[v0:v1], vcolb[v0:v1], vext[v0:v1],
+                    vextb[v0:v1], mextra[k, 0], not cull_back, fs, stables,
+                    tasks.new_counter()), threads)
+                continue
+            tasks.run_on_threads(shading.vertex_colors, (
+                geo.pos[v0:v1], geo.nrm[v0:v1], geo.mats[k], ambient, eye.position, eye.back,
+                ortho, geo.lights, vcol[v0:v1], vcolb[v0:v1], not cull_back, fs,
+                tasks.new_counter()), threads)
     return vcol, vcolb, fcol, vext, vextb
 
 
@@ -353,13 +355,12 @@ def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, v
     mflat = geo.mmode == shading.FLAT
     if mflat.any():
         eye = geo.eye
-        # a task per 4096 triangles (16 chunks of shading.CHUNK)
-        with numba.parallel_chunksize(ITEMS_PER_TASK // shading.CHUNK):
-            flat = shading.flat_planes_serial if ntri < SERIAL_BELOW else shading.flat_planes
-            flat(ntri, tflag, tmat, tsrc, mflat, geo.mats, geo.faces, geo.pos, float(ambient),
-                 eye.position, eye.back, bool(eye.orthographic), geo.lights, tpl,
-                 _scratch(ws), ws.get("fsel", (_pool(), shading.CHUNK), np.int64), *stables,
-                 mextra)
+        # a task per chunk of shading.CHUNK triangles, on every thread for a large frame
+        tasks.run_on_threads(shading.flat_planes, (
+            ntri, tflag, tmat, tsrc, mflat, geo.mats, geo.faces, geo.pos, float(ambient),
+            eye.position, eye.back, bool(eye.orthographic), geo.lights, tpl, _scratch(ws),
+            ws.get("fsel", (_pool(), shading.CHUNK), np.int64), *stables, mextra,
+            tasks.new_counter()), 1 if ntri < SERIAL_BELOW else nthreads)
     return Triangles(tflag=tflag, tX=tX, tY=tY, tzp=tzp, trow=trow, tpl=tpl, tmat=tmat,
                      tsrc=tsrc, nface=nface, ntri=ntri, starts=starts, bins=bins,
                      mkind=mkind)

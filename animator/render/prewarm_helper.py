@@ -68,7 +68,7 @@ def _as_python() -> list:
     for mod, name, stand_in in (
             (shading, "_visibility_if", lambda shon, n, fs, slot, sh, every, me: False),
             (shading, "_texel_run_if", lambda *args: None),
-            (raster, "fetch_add", _fetch_add)):
+            (raster, "fetch_add", _fetch_add), (shading, "fetch_add", _fetch_add)):
         swapped.append((mod, name, getattr(mod, name)))
         setattr(mod, name, stand_in)
     return swapped

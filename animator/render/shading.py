@@ -26,13 +26,15 @@ times their per-pixel v_j, then clamps: a shadow's edge crosses a face cleanly.
 from __future__ import annotations
 
 import numpy as np
-from numba import get_thread_id, njit, prange, types
+from numba import njit, prange, types
 from numba.extending import overload
 
 from animator import properties
+from animator.render import lean
 from animator.render.encode import LUT_SIZE
 from animator.render.raster import BACK, FRONT, NPLANE, UV_PLANES
 from animator.render.sampling import texel_run
+from animator.render.tasks import fetch_add
 from animator.render.visibility import SL_LIGHT, no_shadows
 from animator.render.visibility import visibility_rows as _visibility
 
@@ -103,6 +105,8 @@ M_TEXTURE, M_TEX_OFFSET, M_TEX_REPEAT = (_M["texture"], _M["texture_offset"],
 MAX_EXPONENT = 256  # a whole shininess up to this is raised by repeated squaring
 
 _OPTS = dict(cache=True, error_model="numpy")
+#: the kernels run as tasks (tasks.run_on_threads), as raster.py's set-up kernels
+_TASK_OPTS = dict(_OPTS, nogil=True, **lean.OPTS)
 # The helpers below are compiled as functions of their own, not inlined by numba
 # (inline="always" copies a helper's code into each caller before typing it, which made
 # shade_row the slowest kernel of the first run to compile); LLVM still inlines the
@@ -168,22 +172,6 @@ def _flip_normals(n, fs):
 
 
 @njit(**_OPTS)
-def _vertex_chunk(c, pos, nrm, mat, ambient, eye, back, ortho, lights, out_front, out_back,
-                  both, fs, sh):
-    """Gouraud colors of vertices c CHUNK .. (c + 1) CHUNK - 1, lit together in the
-    scratch rows fs as the deferred pass lights a chunk of pixels."""
-    v0 = c * CHUNK
-    n = min(CHUNK, pos.shape[0] - v0)
-    _vertex_rows(n, v0, pos, nrm, eye, back, ortho, fs)
-    _colors(n, fs, mat, ambient, lights, eye, sh)
-    _vertex_out(n, v0, fs, out_front)
-    if both:
-        _flip_normals(n, fs)
-        _colors(n, fs, mat, ambient, lights, eye, sh)
-        _vertex_out(n, v0, fs, out_back)
-
-
-@njit(**_OPTS)
 def _colors(n, fs, mat, ambient, lights, eye, sh):
     """I (Phong's specular) of the n points in the scratch rows fs (positions relative
     to the eye) for material row `mat` (a row of the material table), left in
@@ -240,16 +228,22 @@ def _split_out(n, v0, fs, mat, ambient, lights, eye, sh, out, ext, xfirst):
     _vertex_out(n, v0, fs, out)
 
 
-@njit(parallel=True, **_OPTS)
+@njit(**_TASK_OPTS)
 def vertex_colors_split(pos, nrm, mat, ambient, eye, back, ortho, lights, out_front,
-                        out_back, ext_front, ext_back, xfirst, both, fs, sh):
+                        out_back, ext_front, ext_back, xfirst, both, fs, sh, counter, t):
     """Gouraud on a shadow receiver: at each vertex (and, if `both`, with the flipped
     normal) the part of I no shadow darkens into out_*, and each shadowed light's share
     into ext_* from column xfirst on, three columns a shadow slot (_split_out); all
-    unclamped: the deferred pass weighs the shares by their visibility and clamps."""
-    for c in prange((pos.shape[0] + CHUNK - 1) // CHUNK):
-        f = fs[get_thread_id()]
-        v0 = np.int64(c) * CHUNK  # (int64, as in the serial kernels: one compile)
+    unclamped: the deferred pass weighs the shares by their visibility and clamps.
+    CHUNK vertices a task, taken from `counter` (tasks.run_on_threads; fs[t]: this
+    call's scratch rows)."""
+    f = fs[t]
+    nchunks = (pos.shape[0] + CHUNK - 1) // CHUNK
+    while True:
+        c = fetch_add(counter)
+        if c >= nchunks:
+            break
+        v0 = c * CHUNK
         n = min(CHUNK, pos.shape[0] - v0)
         _vertex_rows(n, v0, pos, nrm, eye, back, ortho, f)
         _split_out(n, v0, f, mat, ambient, lights, eye, sh, out_front, ext_front, xfirst)
@@ -267,26 +261,30 @@ def _vertex_out(n, v0, fs, out):
         out[i, 2] = fs[_DB, k]
 
 
-@njit(parallel=True, **_OPTS)
+@njit(**_TASK_OPTS)
 def vertex_colors(pos, nrm, mat, ambient, eye, back, ortho, lights, out_front, out_back,
-                  both, fs):
+                  both, fs, counter, t):
     """Gouraud: I at each vertex, with its normal (and, if `both`, the flipped one),
     CHUNK vertices at a time in float32 (as the deferred pass lights pixels); mat: the
     object's row of the material table; lights: the light table; fs: per-thread
-    scratch (threads, NSCRATCH, CHUNK)."""
+    scratch (threads, NSCRATCH, CHUNK). A chunk a task, taken from `counter`
+    (tasks.run_on_threads: on one thread for a small mesh, on all for a large one)."""
     sh = no_shadows()
-    for c in prange((pos.shape[0] + CHUNK - 1) // CHUNK):
-        _vertex_chunk(np.int64(c), pos, nrm, mat, ambient, eye, back, ortho, lights,
-                      out_front, out_back, both, fs[get_thread_id()], sh)
-
-
-@njit(**_OPTS)
-def vertex_colors_serial(pos, nrm, mat, ambient, eye, back, ortho, lights, out_front,
-                         out_back, both, fs):
-    sh = no_shadows()
-    for c in range((pos.shape[0] + CHUNK - 1) // CHUNK):
-        _vertex_chunk(c, pos, nrm, mat, ambient, eye, back, ortho, lights, out_front,
-                      out_back, both, fs[0], sh)
+    f = fs[t]
+    nchunks = (pos.shape[0] + CHUNK - 1) // CHUNK
+    while True:
+        c = fetch_add(counter)
+        if c >= nchunks:
+            break
+        v0 = c * CHUNK
+        n = min(CHUNK, pos.shape[0] - v0)
+        _vertex_rows(n, v0, pos, nrm, eye, back, ortho, f)
+        _colors(n, f, mat, ambient, lights, eye, sh)
+        _vertex_out(n, v0, f, out_front)
+        if both:
+            _flip_normals(n, f)
+            _colors(n, f, mat, ambient, lights, eye, sh)
+            _vertex_out(n, v0, f, out_back)
 
 
 @njit(**_OPTS)
@@ -389,34 +387,26 @@ def _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, ey
             tpl[t, 6] = fs[_DB, k] if has else 0.0
 
 
-@njit(parallel=True, **_OPTS)
+@njit(**_TASK_OPTS)
 def flat_planes(ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, back, ortho,
                 lights, tpl, fs, sel, smaps, sdata, slots, soft, tnrm, owners, mself,
-                mextra):
+                mextra, counter, t):
     """Flat: the lit color of each kept raster triangle's source face (its constant
     plane, raster.py), once per triangle drawn: the face normal turned toward the eye,
     V from the centroid; a face seen from behind (cull: none) is lit as seen. CHUNK
-    triangles at a time in float32, as the deferred pass lights pixels; mats, lights:
-    the material and light tables; fs, sel: per-thread scratch (the float32 rows; the
-    triangles lit together); smaps, sdata, slots, soft: the shadow tables
-    (visibility.py), mextra: each material row's extra planes (raster.py)."""
+    triangles at a time in float32, as the deferred pass lights pixels, a chunk a task
+    taken from `counter` (tasks.run_on_threads); mats, lights: the material and light
+    tables; fs, sel: per-thread scratch (the float32 rows; the triangles lit together;
+    row t is this call's); smaps, sdata, slots, soft: the shadow tables (visibility.py),
+    mextra: each material row's extra planes (raster.py)."""
     sh = (smaps, sdata, slots, soft, tnrm, owners, mself)
-    for c in prange((ntri + CHUNK - 1) // CHUNK):
-        t = get_thread_id()
-        _flat_chunk(np.int64(c), ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient,
-                    eye, back, ortho, lights, tpl, fs[t], sel[t], sh, mextra)
-
-
-@njit(**_OPTS)
-def flat_planes_serial(ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, back,
-                       ortho, lights, tpl, fs, sel, smaps, sdata, slots, soft, tnrm, owners,
-                       mself, mextra):
-    """flat_planes in one thread, for frames of fewer than frame.SERIAL_BELOW raster
-    triangles: the parallel loop costs the first run some 1.5 s more to compile."""
-    sh = (smaps, sdata, slots, soft, tnrm, owners, mself)
-    for c in range((ntri + CHUNK - 1) // CHUNK):
-        _flat_chunk(np.int64(c), ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient,
-                    eye, back, ortho, lights, tpl, fs[0], sel[0], sh, mextra)
+    nchunks = (ntri + CHUNK - 1) // CHUNK
+    while True:
+        c = fetch_add(counter)
+        if c >= nchunks:
+            break
+        _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, back,
+                    ortho, lights, tpl, fs[t], sel[t], sh, mextra)
 
 
 # ---------------------------------------------------------------- the deferred pass
