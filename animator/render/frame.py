@@ -103,9 +103,10 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
     # the first run: the strip pass compiled in a helper process meanwhile (prewarm.py)
     prewarm.start(state, export, linear, add)
     # Every parallel loop is scheduled dynamically: its iterations (vertices, edges:
-    # ITEMS_PER_TASK of them; face chunks and row strips: one) go to whichever thread
-    # is free, so a thread the system preempts (for the video encoder, say) holds up
-    # one task, not a half of the frame fixed in advance.
+    # ITEMS_PER_TASK of them) go to whichever thread is free, so a thread the system
+    # preempts (for the video encoder, say) holds up one task, not a half of the frame
+    # fixed in advance; the colors, the set-up and the strips are tasks taken so too
+    # (tasks.run_on_threads).
     with numba.parallel_chunksize(ITEMS_PER_TASK):
         geo = gather(state, sw, sh, aa, ws)
     t1 = clock() if clock else 0.0
@@ -113,13 +114,11 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
     stables = shadows.prepare(state, geo, ws)
     mextra, nextra = _extras(geo, stables)
     t1s = clock() if clock else 0.0
-    with numba.parallel_chunksize(ITEMS_PER_TASK):
-        vcol, vcolb, fcol, vext, vextb = _precomputed_colors(state, geo, cull_back, ws,
-                                                             stables, mextra, nextra)
-        t2 = clock() if clock else 0.0
-    with numba.parallel_chunksize(1):
-        tri = _triangles(geo, sw, sh, S, cull_back, vcol, vcolb, fcol, nthreads, ws,
-                         float(state.ambient), stables, mextra, nextra, vext, vextb)
+    vcol, vcolb, fcol, vext, vextb = _precomputed_colors(state, geo, cull_back, ws, stables,
+                                                         mextra, nextra, nthreads)
+    t2 = clock() if clock else 0.0
+    tri = _triangles(geo, sw, sh, S, cull_back, vcol, vcolb, fcol, nthreads, ws,
+                     float(state.ambient), stables, mextra, nextra, vext, vextb)
     if stables[2].shape[0]:  # each triangle's face normal, for the shadow lookups
         tnrm = ws.get("tnrm", (max(tri.ntri, 1), 3), np.float32)
         with numba.parallel_chunksize(ITEMS_PER_TASK):
@@ -269,7 +268,7 @@ def _extras(geo: Geometry, stables) -> tuple[np.ndarray, int]:
 
 
 def _precomputed_colors(state: FrameState, geo: Geometry, cull_back: bool, ws: Workspace,
-                        stables, mextra: np.ndarray, nextra: int):
+                        stables, mextra: np.ndarray, nextra: int, nthreads: int):
     """Gouraud vertex colors (front, and flipped for back faces when they are drawn), for
     the objects that use them; the rest of the rows stay unset; on a shadow receiver
     split into the unshadowed part and each shadowed light's share (the extra columns
@@ -289,7 +288,6 @@ def _precomputed_colors(state: FrameState, geo: Geometry, cull_back: bool, ws: W
     if not (geo.mmode == shading.GOURAUD).any():
         return vcol, vcolb, fcol, vext, vextb
     fs = _scratch(ws)
-    nthreads = numba.get_num_threads()
     for k, v0, v1, f0, f1 in geo.spans:
         if geo.mmode[k] == shading.GOURAUD and v1 > v0:
             # chunks of vertices as tasks: on every thread for a large mesh

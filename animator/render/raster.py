@@ -56,7 +56,7 @@ source face (`tsrc`).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from animator.render import lean
 from animator.render.tasks import fetch_add

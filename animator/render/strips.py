@@ -26,7 +26,8 @@ from numba.extending import overload
 from animator.render.borrowed import borrow
 from animator.render.lines import line_strip
 from animator.render.raster import raster_strip
-from animator.render.shading import _dithered, _level, encode_row, encode_row_alpha
+from animator.render.shading import (_columns, _dithered, _level, encode_row,
+                                     encode_row_alpha)
 from animator.render.tasks import fetch_add
 
 _OPTS = dict(cache=True, error_model="numpy")
@@ -41,10 +42,7 @@ def linear_row(lin, add, oy, xlo, xhi, src, scale, cov, bgl):
     outside. (The branch on `add` is the same for the whole row: it is hoisted.)"""
     o = lin[oy]
     width = o.shape[0]
-    a = max(min(xlo, width), 0)
-    b = max(min(xhi + 1, width), 0)
-    if b < a:
-        b = a
+    a, b = _columns(xlo, xhi, width)
     if o.shape[1] == 4:
         for x in range(width):
             inside = x >= a and x < b
@@ -207,10 +205,9 @@ def _row_out_impl(aon, lon, lframe, lmode, out, oy, xlo, xhi, src, scale, cov, b
 def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
                 mcode, mplanes, mextra, lstarts, lbins, seg, ecol, faces, pos, bg, linecol,
                 mats, ortho, back, dray, unproj, ambient, has_point, eye, lights, smaps, sdata,
-                slots, soft, tnrm, owners, mself, tex, ttab, tlev, shon, txon, aon, lon, lnon, srgb,
-                printer,
-                lut,
-                thresholds, dither, etab, dpat, lframe, lmode, zbuf, ibuf, cbuf, abuf, ebuf,
+                slots, soft, tnrm, owners, mself, tex, ttab, tlev, shon, txon, aon, lon, lnon,
+                srgb, printer, lut, thresholds, dither, etab, dpat, lframe, lmode, zbuf, ibuf,
+                cbuf, abuf, ebuf,
                 rowbuf, acc, fs, out, export, depth_full, ids_full, upto, counter, t):
     """Draw, shade and encode the strips this thread takes: tasks.run_on_threads runs it
     on every thread at once, and each call takes the next strip from `counter`

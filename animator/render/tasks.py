@@ -71,21 +71,18 @@ def run_on_threads(kernel: Callable[..., None], args: tuple, threads: int) -> No
         kernel(*args, 0)
         return
     taken = _take_workers(threads - 1)
-    if taken is None:
-        _run_on_executor(kernel, args, threads)
+    if taken is None:  # another thread has the workers: an executor's threads instead
+        pool = _pool(threads - 1)
+        futures = [pool.submit(kernel, *args, t) for t in range(1, threads)]
+        error = _this_one_then_wait(kernel, args, [f.exception for f in futures])
+        if error is not None:
+            raise error
         return
     busy, workers = taken
-    error: BaseException | None = None
     try:
         for t, worker in enumerate(workers, start=1):
             worker.start(kernel, args, t)
-        try:
-            kernel(*args, 0)
-        except BaseException as exc:  # re-raised once the other threads are done
-            error = exc
-        for worker in workers:
-            failed = worker.finish()
-            error = error or failed
+        error = _this_one_then_wait(kernel, args, [w.finish for w in workers])
     except BaseException:
         # interrupted while waking or waiting for a worker: the workers' locks no longer
         # say who is done, so these are left to finish alone and new ones made next time
@@ -140,8 +137,8 @@ _workers_pid = -1
 
 def _take_workers(count: int) -> tuple[threading.Lock, list[_Worker]] | None:
     """`count` of the process's workers and the lock that keeps them, taken (the caller
-    releases it), or None while another thread has them. Made anew in a forked child, which inherits the list
-    but not the threads."""
+    releases it), or None while another thread has them. Made anew in a forked child,
+    which inherits the list but not the threads."""
     global _busy, _workers, _workers_pid
     with _lock:
         if _workers_pid != os.getpid():
@@ -161,23 +158,20 @@ def _drop_workers() -> None:
         _workers = []
 
 
-def _run_on_executor(kernel: Callable[..., None], args: tuple, threads: int) -> None:
-    """run_on_threads through a ThreadPoolExecutor: for a call made while another
-    thread of this process has the workers."""
-    pool = _pool(threads - 1)
-    futures = [pool.submit(kernel, *args, t) for t in range(1, threads)]
+def _this_one_then_wait(kernel: Callable[..., None], args: tuple,
+                        waits: list[Callable[[], BaseException | None]]) -> BaseException | None:
+    """kernel(*args, 0) on this thread, then each of `waits` (each waits for one other
+    call and returns the error it raised, or None); the first error of all, this
+    thread's first."""
     error: BaseException | None = None
     try:
         kernel(*args, 0)
-    except BaseException as exc:  # re-raised once the other threads are done
+    except BaseException as exc:  # returned once the other threads are done
         error = exc
-    for future in futures:
-        try:
-            future.result()
-        except BaseException as exc:
-            error = error or exc
-    if error is not None:
-        raise error
+    for wait in waits:
+        failed = wait()
+        error = error or failed
+    return error
 
 
 def _pool(size: int) -> ThreadPoolExecutor:
