@@ -312,3 +312,49 @@ def test_a_flat_plate_over_the_floor_still_casts():
     assert shadows._can_shadow(light, planes, [0, 1], [0, 1], bounds).tolist() == [True, True]
     under_light = point_light((0.0, -3.0, 0.0), shadows=True)  # below both: the floor is beyond the ball
     assert shadows._can_shadow(under_light, planes, [0, 1], [0, 1], bounds).tolist() == [False, True]
+
+
+def test_a_frame_like_the_last_keeps_its_maps_and_any_change_draws_them_again(monkeypatch):
+    """Drawn again with the same lights, objects and camera, a frame takes the last
+    frame's shadow tables and maps (none drawn); a change to anything they are made of
+    gives the picture a fresh workspace draws (the maps drawn again where it matters)."""
+    from animator.render import shadows
+    from animator.render.frame import draw
+    from animator.render.pipeline import Workspace
+
+    drawn = []
+    real = shadows.draw_map
+    monkeypatch.setattr(shadows, "draw_map", lambda *a: (drawn.append(1), real(*a))[1])
+    light = spot_light((0.6, 3.0, 0.4), (-0.2, -1.0, -0.1), inner=20, outer=50, shadows=True)
+    base = scene(light, softness=1.0, map_size=512)
+    floor, ball = base.objects
+    ws = Workspace()
+    first = draw(base, ws).image.copy()
+    assert drawn == [1]
+    again = draw(base, ws).image
+    assert drawn == [1]  # kept: no map drawn
+    np.testing.assert_array_equal(again, first)
+    moved = translate(CENTER + np.array([0.4, 0.0, 0.0]))
+    changes = {
+        "the light moved": dict(lights=(dataclasses.replace(
+            light, position=np.array([0.2, 3.0, 0.4])),)),
+        "its cone widened": dict(lights=(dataclasses.replace(light, outer_angle=60.0),)),
+        "the ball moved": dict(objects=(floor, dataclasses.replace(ball, world=moved))),
+        "the ball has other vertices": dict(objects=(floor, dataclasses.replace(
+            ball, vertices=ball.vertices * 1.25))),
+        "the floor receives none": dict(objects=(
+            dataclasses.replace(floor, receive_shadows=False), ball)),
+        "the ball casts none": dict(objects=(floor, dataclasses.replace(
+            ball, cast_shadows=False))),
+        "the camera moved": dict(camera=camera(**dict(CAM, position=(0.5, 4.5, 5.0)))),
+        "softer": dict(shadow_softness=2.0),
+        "a larger map": dict(shadow_map_size=1024),
+    }
+    for what, change in changes.items():
+        state = dataclasses.replace(base, **change)
+        got = draw(state, ws).image
+        want = draw(state, Workspace()).image
+        assert (got == want).all(), what
+        assert (got != first).any(), what  # (a change the picture shows)
+        draw(base, ws)  # back to the first frame: the maps drawn again, as they were
+        np.testing.assert_array_equal(draw(base, ws).image, first)

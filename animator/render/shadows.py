@@ -353,10 +353,55 @@ def prepare(state: FrameState, geo: Geometry, ws: Workspace):
     """Draw the frame's shadow maps; mark the shadowed lights (their L_SHADOW: a slot)
     and the receiving material rows (M_RECEIVE) in geo's tables. Returns the shadow
     tables (visibility.py): map table, texels, slot table, softness, and a place for
-    the raster triangles' face normals (frame.py fills it in)."""
+    the raster triangles' face normals (frame.py fills it in).
+
+    A frame whose lights, objects (the very vertex and face arrays, their world
+    matrices, who casts and receives, their shading) and camera are the last frame's
+    gets the last frame's tables again, its maps still in the workspace: a scene
+    standing still under a shadowed light pays for the comparison alone, not for
+    fitting its maps and laying out their tables again (most of a kept frame's shadow
+    pass)."""
     shadowed = [j for j, light in enumerate(state.lights) if light.shadows]
     if not shadowed:
         return empty_tables()
+    memo = ws.shadow_memo
+    key = _frame_key(state, geo)
+    last = memo.pop("frame", None)  # (dropped while the maps are worked on)
+    if last is not None and _same_frame(last[0], key):
+        _, marks, receivers, tables = memo["frame"] = last
+        for j, slot in marks:
+            geo.lights[j, L_SHADOW] = slot
+        geo.mats[receivers, M_RECEIVE] = 1.0
+        return tables
+    tables = _prepare(state, geo, ws, shadowed)
+    memo["frame"] = (key, [(j, geo.lights[j, L_SHADOW]) for j in shadowed],
+                     np.flatnonzero(geo.mats[:, M_RECEIVE] != 0.0), tables)
+    return tables
+
+
+def _frame_key(state: FrameState, geo: Geometry) -> tuple:
+    """What a frame's shadow tables and maps are made of (prepare)."""
+    def values(a) -> bytes:
+        return np.asarray(a, dtype=np.float64).tobytes()
+
+    lights = tuple((light.type, bool(light.shadows), values(light.position),
+                    values(light.direction), float(light.range), float(light.inner_angle),
+                    float(light.outer_angle)) for light in state.lights)
+    objs = tuple((o.vertices, o.faces, values(o.world), bool(o.cast_shadows),
+                  bool(o.receive_shadows)) for o in state.objects)
+    return (lights, objs, geo.mmode.tobytes(), values(geo.eye.view_proj),
+            values(geo.eye.position), tuple(state.size), int(state.shadow_map_size),
+            float(state.shadow_softness))
+
+
+def _same_frame(a: tuple, b: tuple) -> bool:
+    """Whether two _frame_keys are alike: equal values, the very same mesh arrays."""
+    return (a[0] == b[0] and a[2:] == b[2:] and len(a[1]) == len(b[1]) and all(
+        x[0] is y[0] and x[1] is y[1] and x[2:] == y[2:] for x, y in zip(a[1], b[1])))
+
+
+def _prepare(state: FrameState, geo: Geometry, ws: Workspace, shadowed: list[int]):
+    """prepare's work for a frame unlike the last one."""
     lit = np.isin(geo.mmode, _LIT)
     objs = state.objects
     casters = [k for k, o in enumerate(objs) if o.cast_shadows and lit[k]
