@@ -332,7 +332,10 @@ def _triangles(geo: Geometry, sw: int, sh: int, S: int, cull_back: bool, vcol, v
     tasks.run_on_threads(raster.setup_faces, (
         geo.faces, geo.fmat, mkind, moffset, geo.vx, geo.vy, geo.vz, geo.viw, geo.vcode,
         geo.nrm, vcol, vcolb, fcol, sh, S, cull_back, *bufs, counts, mextra, vext, vextb,
-        geo.uvs, tasks.new_counter()), threads)
+        geo.uvs,
+        # None where no row has extra planes / UV planes: compiled without them
+        True if mextra[:, 1].any() else None, True if uvp else None,
+        tasks.new_counter()), threads)
     todo = np.flatnonzero(bufs[0] == raster.NEEDS_CLIP)
     npieces = 0
     if todo.size:

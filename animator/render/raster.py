@@ -56,7 +56,8 @@ source face (`tsrc`).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from animator.render import lean
 from animator.render.tasks import fetch_add
@@ -277,15 +278,57 @@ def _uv_planes(r, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, u0, v0, u1, v1, u2, v2,
     _plane(r, col + 6, iw0, iw1, iw2, X0, Y0, X1, Y1, X2, Y2, inv, tpl)
 
 
+def _extra_if(exon, r, first, count, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, ext, i0, i1, i2,
+              tpl):
+    """_extra_planes of raster triangle r from rows i0, i1, i2 of ext where exon is
+    True; nothing where it is None (a frame without extra planes: setup_faces is
+    compiled without them)."""
+    raise NotImplementedError("only inside a kernel")
+
+
+@overload(_extra_if, inline="always")
+def _extra_if_impl(exon, r, first, count, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, ext, i0, i1,
+                   i2, tpl):
+    if isinstance(exon, types.NoneType):
+        return (lambda exon, r, first, count, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, ext, i0,
+                i1, i2, tpl: None)
+
+    def impl(exon, r, first, count, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, ext, i0, i1, i2,
+             tpl):
+        _extra_planes(r, first, count, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, ext[i0],
+                      ext[i1], ext[i2], tpl)
+    return impl
+
+
+def _uv_if(uvon, r, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, u0, v0, u1, v1, u2, v2, tpl):
+    """_uv_planes where uvon is True; nothing where it is None (a frame without
+    textures: setup_faces is compiled without them)."""
+    raise NotImplementedError("only inside a kernel")
+
+
+@overload(_uv_if, inline="always")
+def _uv_if_impl(uvon, r, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, u0, v0, u1, v1, u2, v2, tpl):
+    if isinstance(uvon, types.NoneType):
+        return (lambda uvon, r, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, u0, v0, u1, v1, u2, v2,
+                tpl: None)
+
+    def impl(uvon, r, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, u0, v0, u1, v1, u2, v2, tpl):
+        _uv_planes(r, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, u0, v0, u1, v1, u2, v2, tpl)
+    return impl
+
+
 @njit(**_TASK_OPTS)
 def setup_faces(faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, nrm, vcol, vcolb,
                 fcol, height, S, cull_back, tflag, tX, tY, tzp, trow, tpl, tmat, tsrc,
-                counts, mextra, vext, vextb, uvs, counter, t):
+                counts, mextra, vext, vextb, uvs, exon, uvon, counter, t):
     """Flag every face (SKIP / FRONT / BACK / NEEDS_CLIP), set up the kept ones, and
     count per chunk of faces (counts' rows) the kept ones of each strip (its columns).
     mextra, vext, vextb: the extra planes (see the module's docstring); mextra[m, 2]
     set: material row m is textured, its triangles get the UV planes (_uv_planes)
-    from the vertices' uvs. Each call takes the next chunk from `counter`
+    from the vertices' uvs. exon, uvon: None where no material row has extra planes /
+    UV planes this frame, else True: by their types the kernel is compiled with or
+    without that code (_extra_if, _uv_if), as the strip pass is for shadows and
+    textures. Each call takes the next chunk from `counter`
     (tasks.fetch_add) until none is left: tasks.run_on_threads runs it on every thread
     at once, or on one for a small frame (one kernel either way, and no parallel
     loop, which costs the first run some seconds to compile: tasks.py)."""
@@ -336,13 +379,13 @@ def setup_faces(faces, fmat, mkind, moffset, vx, vy, vz, viw, vcode, nrm, vcol, 
                 tmat[f] = m
                 tsrc[f] = f
                 if mextra[m, 1] > 0 and kind == PLANE_COLOR:
-                    ext = vextb if back else vext
-                    _extra_planes(f, mextra[m, 0], mextra[m, 1], X0, Y0, X1, Y1, X2, Y2,
-                                  viw[i0], viw[i1], viw[i2], ext[i0], ext[i1], ext[i2], tpl)
+                    _extra_if(exon, f, mextra[m, 0], mextra[m, 1], X0, Y0, X1, Y1, X2, Y2,
+                              viw[i0], viw[i1], viw[i2], vextb if back else vext, i0, i1, i2,
+                              tpl)
                 if mextra[m, 2] != 0:
-                    _uv_planes(f, X0, Y0, X1, Y1, X2, Y2, viw[i0], viw[i1], viw[i2],
-                               uvs[i0, 0], uvs[i0, 1], uvs[i1, 0], uvs[i1, 1], uvs[i2, 0],
-                               uvs[i2, 1], tpl)
+                    _uv_if(uvon, f, X0, Y0, X1, Y1, X2, Y2, viw[i0], viw[i1], viw[i2],
+                           uvs[i0, 0], uvs[i0, 1], uvs[i1, 0], uvs[i1, 1], uvs[i2, 0],
+                           uvs[i2, 1], tpl)
                 if trow[f, 0] <= trow[f, 1]:
                     for s in range(trow[f, 0] // S, trow[f, 1] // S + 1):
                         mine[s] += 1

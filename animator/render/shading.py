@@ -768,6 +768,126 @@ def _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, txon, fs, outr, outg, o
 
 
 @njit(**_OPTS)
+def _receiver_run(x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl, mats, mextra,
+                  unproj, eye, sh, fs, outr, outg, outb, tx, shon, txon):
+    """shade_row's pixels x .. x1 - 1 of a run of a flat or gouraud material that
+    receives shadows: the unshadowed part plus each shadowed light's share (flat:
+    constant planes; gouraud: color / w planes) times its visibility at the pixel,
+    seen with the face's own normal; CHUNK pixels at a time (their P and face normals
+    in the scratch rows, like phong's). A kernel of its own, compiled only into a
+    frame with shadow maps (_receiver_if)."""
+    nslots = sh[2].shape[0]
+    fpx, fpy, fpz = fs[_PX], fs[_PY], fs[_PZ]
+    flat = mats[code, M_MODE] == FLAT
+    me = np.int64(code) if sh[6][code] != 0 else np.int64(-3)
+    xf = mextra[code, 0]
+    w0 = unproj[0, 3] + unproj[2, 3] * fy
+    wx, wz = unproj[1, 3], unproj[3, 3]
+    tn = sh[4]
+    vis = fs[_VIS]
+    for x0 in range(x, x1, CHUNK):
+        n = min(CHUNK, x1 - x0)
+        o = np.uint64(x0)
+        for k in range(n):
+            u = o + np.uint64(k)
+            r = np.uint64(idrow[u])
+            fx = float(x0 + k)
+            qx, qy, qz = _pixel_point(unproj, fx, fy, zs[u], eye)
+            fpx[k] = qx
+            fpy[k] = qy
+            fpz[k] = qz
+            fs[_FNX, k] = tn[r, 0]
+            fs[_FNY, k] = tn[r, 1]
+            fs[_FNZ, k] = tn[r, 2]
+            if flat:
+                outr[u] = tpl[r, 0]
+                outg[u] = tpl[r, 3]
+                outb[u] = tpl[r, 6]
+            else:
+                inv = 1.0 / ((w0 + wx * fx) + wz * zs[u])
+                outr[u] = arow0[u] * inv
+                outg[u] = arow1[u] * inv
+                outb[u] = arow2[u] * inv
+        for s in range(nslots):
+            _visibility_if(shon, n, fs, s, sh, True, me)
+            for k in range(n):
+                u = o + np.uint64(k)
+                if flat:
+                    r = np.uint64(idrow[u])
+                    col = NPLANE + 3 * (xf + 3 * s)
+                    v = np.float64(vis[k])
+                    outr[u] += v * tpl[r, col]
+                    outg[u] += v * tpl[r, col + 3]
+                    outb[u] += v * tpl[r, col + 6]
+                else:
+                    a = 3 + xf + 3 * s
+                    v = vis[k] / ((w0 + wx * float(x0 + k)) + wz * zs[u])
+                    outr[u] += v * att[a, ly, u]
+                    outg[u] += v * att[a + 1, ly, u]
+                    outb[u] += v * att[a + 2, ly, u]
+        for k in range(n):
+            u = o + np.uint64(k)
+            outr[u] = min(max(outr[u], 0.0), 1.0)
+            outg[u] = min(max(outg[u], 0.0), 1.0)
+            outb[u] = min(max(outb[u], 0.0), 1.0)
+    if mats[code, M_TEXTURE] >= 0.0:
+        _times_texels_if(txon, x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb)
+
+
+def _receiver_if(shon, x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl, mats,
+                 mextra, unproj, eye, sh, fs, outr, outg, outb, tx, txon):
+    """_receiver_run where shon is True; nothing where it is None (a frame without shadow
+    maps has no receiver: its row shader is compiled without that code)."""
+    raise NotImplementedError("only inside a kernel")
+
+
+@overload(_receiver_if)
+def _receiver_if_impl(shon, x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl,
+                      mats, mextra, unproj, eye, sh, fs, outr, outg, outb, tx, txon):
+    if isinstance(shon, types.NoneType):
+        return (lambda shon, x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl,
+                mats, mextra, unproj, eye, sh, fs, outr, outg, outb, tx, txon: None)
+
+    def impl(shon, x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl, mats,
+             mextra, unproj, eye, sh, fs, outr, outg, outb, tx, txon):
+        _receiver_run(x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl, mats,
+                      mextra, unproj, eye, sh, fs, outr, outg, outb, tx, shon, txon)
+    return impl
+
+
+def _texels_if(txon, n, x0, fy, idrow, tpl, mats, code, tx, fs):
+    """_texels where txon is True; nothing where it is None (a frame without textures:
+    its row shader is compiled without the texture code, as _texel_run_if leaves the
+    sampler out)."""
+    raise NotImplementedError("only inside a kernel")
+
+
+@overload(_texels_if)
+def _texels_if_impl(txon, n, x0, fy, idrow, tpl, mats, code, tx, fs):
+    if isinstance(txon, types.NoneType):
+        return lambda txon, n, x0, fy, idrow, tpl, mats, code, tx, fs: None
+
+    def impl(txon, n, x0, fy, idrow, tpl, mats, code, tx, fs):
+        _texels(n, x0, fy, idrow, tpl, mats, code, tx, txon, fs)
+    return impl
+
+
+def _times_texels_if(txon, x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb):
+    """_times_texels where txon is True; nothing where it is None (_texels_if)."""
+    raise NotImplementedError("only inside a kernel")
+
+
+@overload(_times_texels_if)
+def _times_texels_if_impl(txon, x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb):
+    if isinstance(txon, types.NoneType):
+        return lambda txon, x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb: None
+
+    def impl(txon, x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb):
+        _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, txon, fs, outr, outg, outb)
+    return impl
+
+
+@njit(**_OPTS)
 def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, linecol, tflag,
               tsrc, faces, pos, mats, view, lights, sh, mextra, tx, on):
     """Linear colors of pixels xlo..xhi of supersampled row py (strip row ly) into
@@ -780,7 +900,8 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
     albedo of the diffuse and ambient terms; flat, gouraud, lit at faces or vertices:
     their lit color). on: (shon, txon), each None where the frame has no shadow maps
     or no textures, else True: by their types the kernels compiled for a frame leave
-    out what it does not use (_visibility_if, _texel_run_if).
+    out what it does not use (_visibility_if, _texel_run_if; the texture code and the
+    flat and gouraud shadow receivers: _texels_if, _times_texels_if, _receiver_if).
 
     One function for the whole row, its views of the buffers made once: a view made
     per run or per chunk (or a call taking arrays) costs two atomic reference-count
@@ -897,7 +1018,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                 er, eg, eb = _emission_terms(mats[code, M_EMISSION], mats[code, M_EMISSION + 1],
                                              mats[code, M_EMISSION + 2])
                 if textured:
-                    _texels(n, x0, fy, idrow, tpl, mats, code, tx, txon, fs)
+                    _texels_if(txon, n, x0, fy, idrow, tpl, mats, code, tx, fs)
                     tr, tg, tb = fs[_TR], fs[_TG], fs[_TB]
                     for k in range(n):
                         u = o + np.uint64(k)
@@ -911,64 +1032,9 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                         outg[u] = _lit(cg, amb, ia, dg[k], ks, sg[k], eg)
                         outb[u] = _lit(cb, amb, ia, db[k], ks, sb[k], eb)
         elif nslots > 0 and mats[code, M_RECEIVE] != 0.0:
-            # flat or gouraud on a shadow receiver: the unshadowed part plus each shadowed
-            # light's share (flat: constant planes; gouraud: color / w planes) times its
-            # visibility at the pixel, seen with the face's own normal; CHUNK pixels at a
-            # time (their P and face normals in the scratch rows, like phong's)
-            flat = mats[code, M_MODE] == FLAT
-            me = np.int64(code) if sh[6][code] != 0 else np.int64(-3)
-            xf = mextra[code, 0]
-            w0 = unproj[0, 3] + unproj[2, 3] * fy
-            wx, wz = unproj[1, 3], unproj[3, 3]
-            tn = sh[4]
-            vis = fs[_VIS]
-            for x0 in range(x, x1, CHUNK):
-                n = min(CHUNK, x1 - x0)
-                o = np.uint64(x0)
-                for k in range(n):
-                    u = o + np.uint64(k)
-                    r = np.uint64(idrow[u])
-                    fx = float(x0 + k)
-                    qx, qy, qz = _pixel_point(unproj, fx, fy, zs[u], eye)
-                    fpx[k] = qx
-                    fpy[k] = qy
-                    fpz[k] = qz
-                    fs[_FNX, k] = tn[r, 0]
-                    fs[_FNY, k] = tn[r, 1]
-                    fs[_FNZ, k] = tn[r, 2]
-                    if flat:
-                        outr[u] = tpl[r, 0]
-                        outg[u] = tpl[r, 3]
-                        outb[u] = tpl[r, 6]
-                    else:
-                        inv = 1.0 / ((w0 + wx * fx) + wz * zs[u])
-                        outr[u] = arow0[u] * inv
-                        outg[u] = arow1[u] * inv
-                        outb[u] = arow2[u] * inv
-                for s in range(nslots):
-                    _visibility_if(shon, n, fs, s, sh, True, me)
-                    for k in range(n):
-                        u = o + np.uint64(k)
-                        if flat:
-                            r = np.uint64(idrow[u])
-                            col = NPLANE + 3 * (xf + 3 * s)
-                            v = np.float64(vis[k])
-                            outr[u] += v * tpl[r, col]
-                            outg[u] += v * tpl[r, col + 3]
-                            outb[u] += v * tpl[r, col + 6]
-                        else:
-                            a = 3 + xf + 3 * s
-                            v = vis[k] / ((w0 + wx * float(x0 + k)) + wz * zs[u])
-                            outr[u] += v * att[a, ly, u]
-                            outg[u] += v * att[a + 1, ly, u]
-                            outb[u] += v * att[a + 2, ly, u]
-                for k in range(n):
-                    u = o + np.uint64(k)
-                    outr[u] = min(max(outr[u], 0.0), 1.0)
-                    outg[u] = min(max(outg[u], 0.0), 1.0)
-                    outb[u] = min(max(outb[u], 0.0), 1.0)
-            if mats[code, M_TEXTURE] >= 0.0:
-                _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, txon, fs, outr, outg, outb)
+            # flat or gouraud on a shadow receiver (_receiver_run)
+            _receiver_if(shon, x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl,
+                         mats, mextra, unproj, eye, sh, fs, outr, outg, outb, tx, txon)
         elif mats[code, M_MODE] == FLAT:
             # a flat triangle's planes are constant (A = B = 0, 1 / w = 1): its color
             for k in range(n):
@@ -978,7 +1044,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                 outg[u] = tpl[r, 3]
                 outb[u] = tpl[r, 6]
             if mats[code, M_TEXTURE] >= 0.0:
-                _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, txon, fs, outr, outg, outb)
+                _times_texels_if(txon, x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb)
         else:
             # gouraud: the color / w the rasterizer wrote, over 1 / w. That is the
             # homogeneous w of the pixel's point mapped back (unproj), a function of
@@ -993,7 +1059,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                 outg[u] = arow1[u] * inv
                 outb[u] = arow2[u] * inv
             if mats[code, M_TEXTURE] >= 0.0:
-                _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, txon, fs, outr, outg, outb)
+                _times_texels_if(txon, x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb)
         x = x1
 
 
