@@ -133,25 +133,14 @@ def transform_stacked(verts, normals, src, dst, count, worlds, normal_ms, view_p
                            nrm, clip, vx, vy, vz, viw, vcode)
 
 
-@njit(inline="always")
-def _offset_one(f, src, offset, flip, out):
-    ncol = src.shape[1]
-    for c in range(ncol):
-        s = ncol - c if flip and c > 0 else c
-        out[f, c] = src[f, s] + offset
-
-
-@njit(parallel=True, **_OPTS)
-def offset_indices(src, offset, flip, out):
-    """out = src + offset, swapping columns 1 and 2 when flip (reversed winding)."""
-    for f in prange(src.shape[0]):
-        _offset_one(f, src, offset, flip, out)
-
-
-@njit(**_OPTS)
-def offset_indices_serial(src, offset, flip, out):
-    for f in range(src.shape[0]):
-        _offset_one(f, src, offset, flip, out)
+def offset_indices(src: np.ndarray, offset: int, flip: bool, out: np.ndarray) -> None:
+    """out = src + offset (int32), swapping columns 1 and 2 when flip (reversed winding).
+    numpy, not a kernel: gather copies a face or edge list only when it moved (its
+    memo), and a kernel here cost the first run a compile of its own (and a parallel
+    twin for large meshes another)."""
+    if flip and src.shape[1] > 2:
+        src = src[:, [0, 2, 1]]
+    np.add(src, np.int32(offset), out=out, casting="unsafe")
 
 
 @njit(**_OPTS)
@@ -517,8 +506,7 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
             if not (slot.get("faces") is obj.faces and slot.get("fo") == fo
                     and slot.get("flip") == flip and slot.get("fk") == k):
                 fs = np.ascontiguousarray(obj.faces, dtype=np.int32)
-                kernel = offset_indices if nfo >= PARALLEL_MIN else offset_indices_serial
-                kernel(fs, np.int32(vo), flip, faces[fo:fo + nfo])
+                offset_indices(fs, vo, flip, faces[fo:fo + nfo])
                 fmat[fo:fo + nfo] = k
                 slot.update(faces=obj.faces, fo=fo, flip=flip, fk=k)
             fo += nfo
@@ -526,8 +514,7 @@ def gather(state: FrameState, width: int, height: int, aa: int, ws: Workspace) -
             slot.pop("faces", None)
         if mode in (WIREFRAME, HIDDEN_LINE) and len(obj.edges):
             es = np.ascontiguousarray(obj.edges, dtype=np.int32)
-            kernel = offset_indices if len(es) >= PARALLEL_MIN else offset_indices_serial
-            kernel(es, np.int32(vo), False, edges[eo:eo + len(es)])
+            offset_indices(es, vo, False, edges[eo:eo + len(es)])
             ecol[eo:eo + len(es)] = len(linecol)
             if mode == WIREFRAME and cull_back and len(obj.faces):
                 culled.append((obj, vo, n, eo, len(es), flip))  # once pos is set, below
