@@ -161,6 +161,18 @@ def run_helper(work: Path, state, *, theirs: str | None = None):
                           cwd=work, capture_output=True, text=True, timeout=600)
 
 
+def test_the_helper_compiles_at_o2_unless_the_user_chose_a_level(tmp_path, monkeypatch):
+    """NUMBA_OPT 2 in the helper's environment (the strip pass compiles faster, its
+    frames as fast), a user's own NUMBA_OPT kept; its own cache, no helper of its own."""
+    state = animator.timeline(animator.load(BOARDS / "lecture.yaml")).at(Fraction(1))
+    monkeypatch.delenv("NUMBA_OPT", raising=False)
+    env = prewarm.prepare(tmp_path, state, False, None, False)
+    assert env["NUMBA_OPT"] == "2" and env["ANIMATOR_PREWARM"] == "0"
+    assert env["NUMBA_CACHE_DIR"] == str(tmp_path / "cache")
+    monkeypatch.setenv("NUMBA_OPT", "3")
+    assert prewarm.prepare(tmp_path, state, False, None, False)["NUMBA_OPT"] == "3"
+
+
 @pytest.mark.parametrize("name, at", [("lecture", 1), ("shadows", 1), ("textures", 2)])
 def test_the_helper_draws_the_reduced_frame_and_names_its_types(name, at, tmp_path,
                                                                 strip_call):
