@@ -15,7 +15,8 @@ spread (the middle half of the rounds).
 
 Scenes: those of benchmarks/frame_scenes.py (build_scenes), plus `dense-floor`,
 `crowd-spot` (shadows on; `-plain` for the same without), `textured`, `dense-flat`,
-`dense-gouraud`, and `sphere-dither` and `dense-dither` (dithered, as a storyboard's sRGB
+`dense-gouraud`, `dense-floor-flat`, `dense-floor-gouraud` (shadow receivers lit at
+faces or vertices), and `sphere-dither` and `dense-dither` (dithered, as a storyboard's sRGB
 frames are by default).
 """
 from __future__ import annotations
@@ -43,6 +44,11 @@ for name, state in fs.shadow_scenes(False).items():
 scenes["textured"] = fs.textured_sphere_frame()
 for model in ("flat", "gouraud"):
     scenes["dense-" + model] = fs.sphere_frame(6, shading=model)
+    # shadow receivers lit at faces or vertices (shading._receiver_run)
+    floor = scenes["dense-floor"]
+    scenes["dense-floor-" + model] = dataclasses.replace(floor, objects=tuple(
+        dataclasses.replace(o, material=dataclasses.replace(o.material, shading=model))
+        for o in floor.objects))
 for name in ("sphere", "dense"):  # dithered, as a storyboard's sRGB frames are
     scenes[name + "-dither"] = dataclasses.replace(scenes[name], dither=True)
 wanted = sys.argv[1].split(",")

@@ -767,15 +767,16 @@ def _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, txon, fs, outr, outg, o
             outb[u] *= tb[k]
 
 
-@njit(**_OPTS)
+@njit(inline="always")
 def _receiver_run(x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl, mats, mextra,
                   unproj, eye, sh, fs, outr, outg, outb, tx, shon, txon):
     """shade_row's pixels x .. x1 - 1 of a run of a flat or gouraud material that
     receives shadows: the unshadowed part plus each shadowed light's share (flat:
     constant planes; gouraud: color / w planes) times its visibility at the pixel,
     seen with the face's own normal; CHUNK pixels at a time (their P and face normals
-    in the scratch rows, like phong's). A kernel of its own, compiled only into a
-    frame with shadow maps (_receiver_if)."""
+    in the scratch rows, like phong's). Inlined into shade_row (its arrays then cost no
+    reference counts per run), and only into the row shader of a frame with shadow
+    maps (_receiver_if)."""
     nslots = sh[2].shape[0]
     fpx, fpy, fpz = fs[_PX], fs[_PY], fs[_PZ]
     flat = mats[code, M_MODE] == FLAT
@@ -841,7 +842,7 @@ def _receiver_if(shon, x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att,
     raise NotImplementedError("only inside a kernel")
 
 
-@overload(_receiver_if)
+@overload(_receiver_if, inline="always")
 def _receiver_if_impl(shon, x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl,
                       mats, mextra, unproj, eye, sh, fs, outr, outg, outb, tx, txon):
     if isinstance(shon, types.NoneType):
