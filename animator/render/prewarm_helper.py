@@ -68,29 +68,10 @@ def _as_python() -> list:
     for mod, name, stand_in in (
             (shading, "_visibility_if", lambda shon, n, fs, slot, sh, every, me: False),
             (shading, "_texel_run_if", lambda *args: None),
-            (raster, "_extra_if", _extra_if), (raster, "_uv_if", _uv_if),
             (raster, "fetch_add", _fetch_add), (shading, "fetch_add", _fetch_add)):
         swapped.append((mod, name, getattr(mod, name)))
         setattr(mod, name, stand_in)
     return swapped
-
-
-def _extra_if(exon, r, first, count, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, ext, i0, i1, i2,
-              tpl):
-    """raster._extra_if in Python (raster's kernels are their Python bodies here)."""
-    from animator.render import raster
-
-    if exon is not None:
-        raster._extra_planes(r, first, count, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, ext[i0],
-                             ext[i1], ext[i2], tpl)
-
-
-def _uv_if(uvon, r, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, u0, v0, u1, v1, u2, v2, tpl):
-    """raster._uv_if in Python."""
-    from animator.render import raster
-
-    if uvon is not None:
-        raster._uv_planes(r, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, u0, v0, u1, v1, u2, v2, tpl)
 
 
 def _fetch_add(counter):

@@ -282,8 +282,12 @@ def _extra_if(exon, r, first, count, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, ext,
               tpl):
     """_extra_planes of raster triangle r from rows i0, i1, i2 of ext where exon is
     True; nothing where it is None (a frame without extra planes: setup_faces is
-    compiled without them)."""
-    raise NotImplementedError("only inside a kernel")
+    compiled without them). In a kernel, the overload below decides by exon's type;
+    this body is the same in Python (the prewarm helper runs setup_faces' Python
+    function)."""
+    if exon is not None:
+        _extra_planes(r, first, count, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, ext[i0],
+                      ext[i1], ext[i2], tpl)
 
 
 @overload(_extra_if, inline="always")
@@ -302,8 +306,9 @@ def _extra_if_impl(exon, r, first, count, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2,
 
 def _uv_if(uvon, r, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, u0, v0, u1, v1, u2, v2, tpl):
     """_uv_planes where uvon is True; nothing where it is None (a frame without
-    textures: setup_faces is compiled without them)."""
-    raise NotImplementedError("only inside a kernel")
+    textures: setup_faces is compiled without them). In Python as _extra_if."""
+    if uvon is not None:
+        _uv_planes(r, X0, Y0, X1, Y1, X2, Y2, iw0, iw1, iw2, u0, v0, u1, v1, u2, v2, tpl)
 
 
 @overload(_uv_if, inline="always")
