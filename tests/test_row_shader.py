@@ -43,10 +43,12 @@ def test_the_row_shader_takes_the_types_the_strip_pass_hands_it(name, at, strip_
     assert sig.args[6] == typeof(named["abuf"][0]) == types.Array(types.float32, 3, "C")
     assert sig.args[8] == typeof(named["zbuf"][0]) == types.Array(types.float64, 2, "C")
     assert sig.args[17] == typeof(named["mats"])
-    # the two switches: None without shadow maps / textures, else a boolean
+    # the three switches: None without shadow maps / textures / point or spot lights,
+    # else a boolean (lecture: one directional light; shadows: a spot; textures: a point)
     switches = sig.args[23].types
     assert switches == (types.none if name != "shadows" else types.boolean,
-                        types.none if name != "textures" else types.boolean)
+                        types.none if name != "textures" else types.boolean,
+                        types.none if name == "lecture" else types.boolean)
     # every array contiguous: numba would silently pass a C array where the signature
     # said any layout (slower code), but never the other way round
     assert arrays_in(sig.args) and all(a.layout == "C" for a in arrays_in(sig.args))

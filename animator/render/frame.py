@@ -162,9 +162,10 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
             geo.ecol, geo.faces,
             geo.pos, background, linecol, geo.mats,
             *_view(state, geo, sw, sh), geo.lights, *stables, *_textures(geo, ws),
-            # None: no shadow maps / no textures this frame, and their code is not
-            # compiled for it (shading.shade_row's `on`)
+            # None: no shadow maps / no textures / no point or spot light this frame,
+            # and their code is not compiled for it (shading.shade_row's `on`)
             True if stables[2].shape[0] else None, True if geo.textures else None,
+            True if geo.has_point else None,  # point or spot lights (shading._point_terms_if)
             # and which row writer is compiled in (strips._row_out): the encoder of
             # opaque or of transparent frames, or the linear rows
             True if transparent and not lmode else None, True if lmode else None,

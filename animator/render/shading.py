@@ -177,7 +177,7 @@ def _colors(n, fs, mat, ambient, lights, eye, sh):
     to the eye) for material row `mat` (a row of the material table), left in
     _DR.._DB."""
     _light_sums(n, fs, np.bool_(False), np.int64(mat[M_EXPONENT]), mat[M_SHININESS], lights,
-                eye, np.int64(ALL_LIGHTS), sh, np.int64(-3), None)
+                eye, np.int64(ALL_LIGHTS), sh, np.int64(-3), None, True)
     cr, cg, cb, ks32, amb, ia = _lit_terms(mat[M_COLOR], mat[M_COLOR + 1], mat[M_COLOR + 2],
                                            mat[M_DIFFUSE], mat[M_SPECULAR], ambient)
     er, eg, eb = _emission_terms(mat[M_EMISSION], mat[M_EMISSION + 1], mat[M_EMISSION + 2])
@@ -194,7 +194,7 @@ def _share(n, fs, mat, ambient, lights, eye, sh, sel):
     + emission, over the lights without shadows; with sel a light's row, that light's
     share color kd (1 - ambient) D_j + ks S_j."""
     _light_sums(n, fs, np.bool_(False), np.int64(mat[M_EXPONENT]), mat[M_SHININESS], lights,
-                eye, np.int64(sel), sh, np.int64(-3), None)
+                eye, np.int64(sel), sh, np.int64(-3), None, True)
     cr, cg, cb, ks, amb, ia = _lit_terms(mat[M_COLOR], mat[M_COLOR + 1], mat[M_COLOR + 2],
                                          mat[M_DIFFUSE], mat[M_SPECULAR], ambient)
     if sel == UNSHADOWED:
@@ -544,8 +544,91 @@ ALL_SHADOWED = -2  # every light, a shadowed one's terms times its visibility
 UNSHADOWED = -3  # the lights without shadows only
 
 
+@njit(inline="always")
+def _point_terms(j, n, fs, blinn, lights, origin):
+    """_light_sums' diffuse factor -N.L (_DIF), specular base (_BASE) and light share
+    (_K: distance falloff, times the cone for a spot) of point or spot light j at the
+    n points of the scratch rows fs."""
+    if lights[j, L_TYPE] == SPOT:
+        qx = np.float32(lights[j, L_POS] - origin[0])
+        qy = np.float32(lights[j, L_POS + 1] - origin[1])
+        qz = np.float32(lights[j, L_POS + 2] - origin[2])
+        rng = np.float32(lights[j, L_RANGE])
+        ax = np.float32(lights[j, L_DIR])
+        ay = np.float32(lights[j, L_DIR + 1])
+        az = np.float32(lights[j, L_DIR + 2])
+        cc = np.float32(lights[j, L_CONE_COS])
+        cs = np.float32(lights[j, L_CONE_SCALE])
+        for k in range(n):
+            nx, ny, nz = fs[_NX, k], fs[_NY, k], fs[_NZ, k]
+            lx, ly_, lz, ndl, ok, att = _point_light(
+                fs[_PX, k], fs[_PY, k], fs[_PZ, k], qx, qy, qz, rng, nx, ny, nz)
+            # the cone: s^2, s the cosine of the angle from the axis, rescaled
+            c = min(max((lx * ax + ly_ * ay + lz * az - cc) * cs, _F0), _F1)
+            fs[_DIF, k] = -ndl if ok else _F0
+            fs[_K, k] = att * c * c if ok else _F0
+            fs[_BASE, k] = (_blinn_base(nx, ny, nz, fs[_VX, k], fs[_VY, k], fs[_VZ, k],
+                                        lx, ly_, lz) if blinn else
+                            _phong_base(nx, ny, nz, fs[_VX, k], fs[_VY, k], fs[_VZ, k],
+                                        lx, ly_, lz, ndl))
+        return
+    qx = np.float32(lights[j, L_POS] - origin[0])
+    qy = np.float32(lights[j, L_POS + 1] - origin[1])
+    qz = np.float32(lights[j, L_POS + 2] - origin[2])
+    rng = np.float32(lights[j, L_RANGE])
+    # (two loops, as for directional lights: each vectorises)
+    if blinn:
+        for k in range(n):
+            nx, ny, nz = fs[_NX, k], fs[_NY, k], fs[_NZ, k]
+            lx, ly_, lz, ndl, ok, att = _point_light(
+                fs[_PX, k], fs[_PY, k], fs[_PZ, k], qx, qy, qz, rng, nx, ny, nz)
+            fs[_DIF, k] = -ndl if ok else _F0
+            fs[_K, k] = att if ok else _F0
+            fs[_BASE, k] = _blinn_base(nx, ny, nz, fs[_VX, k], fs[_VY, k],
+                                       fs[_VZ, k], lx, ly_, lz)
+    else:
+        for k in range(n):
+            nx, ny, nz = fs[_NX, k], fs[_NY, k], fs[_NZ, k]
+            lx, ly_, lz, ndl, ok, att = _point_light(
+                fs[_PX, k], fs[_PY, k], fs[_PZ, k], qx, qy, qz, rng, nx, ny, nz)
+            fs[_DIF, k] = -ndl if ok else _F0
+            fs[_K, k] = att if ok else _F0
+            fs[_BASE, k] = _phong_base(nx, ny, nz, fs[_VX, k], fs[_VY, k],
+                                       fs[_VZ, k], lx, ly_, lz, ndl)
+
+
+def _point_terms_if(pton, j, n, fs, blinn, lights, origin):
+    """_point_terms where pton is True; where it is None (a frame without point or spot
+    lights: its row shader is compiled without their code) _DIF, _K and _BASE set to 0
+    instead, so that such a light, were there one, would add nothing. In a kernel the
+    overload below decides by pton's type; this body is the same in Python (the
+    prewarm helper runs the set-up kernels' Python functions)."""
+    if pton is not None:
+        _point_terms(j, n, fs, blinn, lights, origin)
+        return
+    for k in range(n):
+        fs[_DIF, k] = _F0
+        fs[_K, k] = _F0
+        fs[_BASE, k] = _F0
+
+
+@overload(_point_terms_if, inline="always")
+def _point_terms_if_impl(pton, j, n, fs, blinn, lights, origin):
+    if isinstance(pton, types.NoneType):
+        def nothing(pton, j, n, fs, blinn, lights, origin):
+            for k in range(n):
+                fs[_DIF, k] = _F0
+                fs[_K, k] = _F0
+                fs[_BASE, k] = _F0
+        return nothing
+
+    def impl(pton, j, n, fs, blinn, lights, origin):
+        _point_terms(j, n, fs, blinn, lights, origin)
+    return impl
+
+
 @njit(**_OPTS)
-def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh, me, shon):
+def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh, me, shon, pton):
     """The light sums of n points, light by light, over the float32 scratch rows fs
     (CHUNK wide): from unit normals N (_NX.._NZ), unit V (_VX.._VZ) and, for point
     and spot lights (and shadows), positions P relative to `origin` (_PX.._PZ: P -
@@ -557,8 +640,10 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh, me, shon):
     visibility_rows with the shadow maps `sh`, me: the points' material row if their
     object cannot shadow itself; UNSHADOWED; or one light's row). shon: None where
     nothing here is shadowed (ALL_SHADOWED is then ALL_LIGHTS, and the shadow lookup is
-    not compiled: _visibility_if), else True. Each step is one loop over the chunk without a test inside (so it
-    vectorises). lights: the light table."""
+    not compiled: _visibility_if), else True. pton: None where the light table has no
+    point or spot light (their code is then not compiled: _point_terms_if), else True.
+    Each step is one loop over the chunk without a test inside (so it vectorises).
+    lights: the light table."""
     shin32 = np.float32(shin)
     first = True
     for j in range(lights.shape[0]):
@@ -588,52 +673,9 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh, me, shon):
                     fs[_BASE, k] = _phong_base(nx, ny, nz, fs[_VX, k], fs[_VY, k],
                                                fs[_VZ, k], lx, ly_, lz, ndl)
                     fs[_K, k] = _F1
-        elif lights[j, L_TYPE] == SPOT:
-            qx = np.float32(lights[j, L_POS] - origin[0])
-            qy = np.float32(lights[j, L_POS + 1] - origin[1])
-            qz = np.float32(lights[j, L_POS + 2] - origin[2])
-            rng = np.float32(lights[j, L_RANGE])
-            ax = np.float32(lights[j, L_DIR])
-            ay = np.float32(lights[j, L_DIR + 1])
-            az = np.float32(lights[j, L_DIR + 2])
-            cc = np.float32(lights[j, L_CONE_COS])
-            cs = np.float32(lights[j, L_CONE_SCALE])
-            for k in range(n):
-                nx, ny, nz = fs[_NX, k], fs[_NY, k], fs[_NZ, k]
-                lx, ly_, lz, ndl, ok, att = _point_light(
-                    fs[_PX, k], fs[_PY, k], fs[_PZ, k], qx, qy, qz, rng, nx, ny, nz)
-                # the cone: s^2, s the cosine of the angle from the axis, rescaled
-                c = min(max((lx * ax + ly_ * ay + lz * az - cc) * cs, _F0), _F1)
-                fs[_DIF, k] = -ndl if ok else _F0
-                fs[_K, k] = att * c * c if ok else _F0
-                fs[_BASE, k] = (_blinn_base(nx, ny, nz, fs[_VX, k], fs[_VY, k], fs[_VZ, k],
-                                            lx, ly_, lz) if blinn else
-                                _phong_base(nx, ny, nz, fs[_VX, k], fs[_VY, k], fs[_VZ, k],
-                                            lx, ly_, lz, ndl))
         else:
-            qx = np.float32(lights[j, L_POS] - origin[0])
-            qy = np.float32(lights[j, L_POS + 1] - origin[1])
-            qz = np.float32(lights[j, L_POS + 2] - origin[2])
-            rng = np.float32(lights[j, L_RANGE])
-            # (two loops, as for directional lights: each vectorises)
-            if blinn:
-                for k in range(n):
-                    nx, ny, nz = fs[_NX, k], fs[_NY, k], fs[_NZ, k]
-                    lx, ly_, lz, ndl, ok, att = _point_light(
-                        fs[_PX, k], fs[_PY, k], fs[_PZ, k], qx, qy, qz, rng, nx, ny, nz)
-                    fs[_DIF, k] = -ndl if ok else _F0
-                    fs[_K, k] = att if ok else _F0
-                    fs[_BASE, k] = _blinn_base(nx, ny, nz, fs[_VX, k], fs[_VY, k],
-                                               fs[_VZ, k], lx, ly_, lz)
-            else:
-                for k in range(n):
-                    nx, ny, nz = fs[_NX, k], fs[_NY, k], fs[_NZ, k]
-                    lx, ly_, lz, ndl, ok, att = _point_light(
-                        fs[_PX, k], fs[_PY, k], fs[_PZ, k], qx, qy, qz, rng, nx, ny, nz)
-                    fs[_DIF, k] = -ndl if ok else _F0
-                    fs[_K, k] = att if ok else _F0
-                    fs[_BASE, k] = _phong_base(nx, ny, nz, fs[_VX, k], fs[_VY, k],
-                                               fs[_VZ, k], lx, ly_, lz, ndl)
+            # point and spot lights: compiled only for a frame that has one (pton)
+            _point_terms_if(pton, j, n, fs, blinn, lights, origin)
         # specular: c ** n, 0 where c <= 0 (1 if n == 0); a whole n by
         # repeated squaring, one pass over the chunk per bit
         if e >= 0:
@@ -899,17 +941,18 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
     mextra, raster.py). tx: the frame's textures (sampling.pack_textures); a textured
     material's texel multiplies its diffuse color per pixel (phong, blinn-phong: the
     albedo of the diffuse and ambient terms; flat, gouraud, lit at faces or vertices:
-    their lit color). on: (shon, txon), each None where the frame has no shadow maps
-    or no textures, else True: by their types the kernels compiled for a frame leave
-    out what it does not use (_visibility_if, _texel_run_if; the texture code and the
-    flat and gouraud shadow receivers: _texels_if, _times_texels_if, _receiver_if).
+    their lit color). on: (shon, txon, pton), each None where the frame has no shadow
+    maps, no textures or no point or spot light, else True: by their types the kernels
+    compiled for a frame leave out what it does not use (_visibility_if, _texel_run_if;
+    the texture code and the flat and gouraud shadow receivers: _texels_if,
+    _times_texels_if, _receiver_if; the point and spot lights' terms: _point_terms_if).
 
     One function for the whole row, its views of the buffers made once: a view made
     per run or per chunk (or a call taking arrays) costs two atomic reference-count
     updates for each array. Pixel indices are unsigned (no wraparound test: the loops
     vectorise)."""
     ortho, back, dray, unproj, ambient, has_point, eye = view
-    shon, txon = on
+    shon, txon, pton = on
     fy = float(py)
     codes = mc[ly]
     idrow = ids[ly]
@@ -1012,7 +1055,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                 blinn = mats[code, M_BLINN] != 0.0
                 e = np.int64(mats[code, M_EXPONENT])
                 _light_sums(n, fs, blinn, e, mats[code, M_SHININESS], lights, eye,
-                            ALL_SHADOWED if receive else ALL_LIGHTS, sh, me, shon)
+                            ALL_SHADOWED if receive else ALL_LIGHTS, sh, me, shon, pton)
                 cr, cg, cb, ks, amb, ia = _lit_terms(
                     mats[code, M_COLOR], mats[code, M_COLOR + 1], mats[code, M_COLOR + 2],
                     mats[code, M_DIFFUSE], mats[code, M_SPECULAR], ambient)
