@@ -19,6 +19,14 @@ Threading layer (numba.config.THREADING_LAYER), chosen once per process:
   `kernel_lock()` (render() does), and threads take turns.
 NUMBA_THREADING_LAYER in the environment wins over all of this.
 
+LLVM optimises the kernels at -O2 (NUMBA_OPT=2, set on import unless the environment
+sets a level; numba reads it when it is first imported, so after animator) rather than
+numba's default -O3: the first frame's kernels compile in 10.0-10.5 s of CPU against
+11.4-11.9 s (`ANIMATOR_PREWARM=0 benchmarks/compile.py`), and they draw as fast
+(benchmarks/ab.py, every kernel at -O2 against -O3, 12 and 24 rounds: 0.97-1.04 on
+eight scenes, the middle half of each spanning 1). Processes started from this one (the
+prewarm helper, the farm's workers) inherit it.
+
 Threads: numba uses every core (NUMBA_NUM_THREADS, or numba.set_num_threads); numpy's
 BLAS (OpenBLAS / MKL) is held to one thread, so its pool never competes with the
 kernels on a small machine (the renderer makes only tiny BLAS calls). Variables already
@@ -54,6 +62,9 @@ for _name in _BLAS_VARS:
 # once, when it is loaded: by the first parallel kernel, or by choose() asking whether
 # the omp layer is there, so it is set here, before either
 os.environ.setdefault("GOMP_SPINCOUNT", "0")
+#: LLVM's optimisation level for the kernels (see above), unless the environment sets one
+LLVM_OPT = "2"
+os.environ.setdefault("NUMBA_OPT", LLVM_OPT)
 
 _lock = threading.RLock()
 _array_support_lock = threading.Lock()

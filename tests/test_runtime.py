@@ -260,3 +260,19 @@ def test_a_forked_child_makes_workers_of_its_own():
         os.close(read)
         os.waitpid(pid, 0)
     assert list(got) == [0, 1, 2]
+
+
+_OPT_LEVEL = "import animator, numba; print(int(numba.config.OPT))"
+
+
+@pytest.mark.parametrize("given, expected", [(None, 2), ("3", 3), ("1", 1)])
+def test_kernels_compile_at_o2_unless_the_environment_chose_a_level(given, expected):
+    """numba's LLVM level as a fresh process that imports animator first sees it: -O2
+    (the kernels compile faster and draw as fast), a user's own NUMBA_OPT kept."""
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_OPT"}
+    if given is not None:
+        env["NUMBA_OPT"] = given
+    done = subprocess.run([sys.executable, "-c", _OPT_LEVEL], env=env, capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert int(done.stdout) == expected

@@ -50,7 +50,7 @@ import threading
 import time
 from pathlib import Path
 
-from animator.runtime import usable_cores
+from animator.runtime import LLVM_OPT, usable_cores
 
 _OFF = "ANIMATOR_PREWARM"
 _HELPER = ("import sys; from animator.render.prewarm_helper import main; "
@@ -59,8 +59,9 @@ _HELPER = ("import sys; from animator.render.prewarm_helper import main; "
 #: after it starts) and for its compile, before compiling itself
 SIGNATURE_WAIT = 120.0
 COMPILE_WAIT = 900.0
-#: LLVM's optimisation level for the helper's compiles (NUMBA_OPT), unless set
-HELPER_OPT = "2"
+#: LLVM's optimisation level for the helper's compiles (NUMBA_OPT), unless set: the
+#: same as this process's (animator.runtime)
+HELPER_OPT = LLVM_OPT
 #: the name under which this process or the helper claims the row shader (`claim`)
 ROW_SHADER = "row-shader"
 _lock = threading.Lock()
@@ -137,9 +138,9 @@ def prepare(work: Path, state, export: bool, linear, add: bool) -> dict[str, str
     (work / "frame.pickle").write_bytes(pickle.dumps((state, export, spec, add,
                                                       str(Path(__file__).resolve()))))
     env = dict(os.environ, NUMBA_CACHE_DIR=str(work / "cache"), **{_OFF: "0"})
-    # LLVM at -O2 rather than numba's -O3 unless the user chose a level: the strip pass
-    # compiles some 15 % faster (the longer of the first frame's two compiles), and
-    # draws its frames in the same time (benchmarks/ab.py, every kernel at -O2)
+    # LLVM at -O2 rather than numba's -O3 unless the user chose a level, as in this
+    # process (animator.runtime): the strip pass compiles some 15 % faster (the longer
+    # of the first frame's two compiles), and draws its frames in the same time
     env.setdefault("NUMBA_OPT", HELPER_OPT)
     root = Path(__file__).resolve().parents[2]
     if root.name not in ("site-packages", "dist-packages"):
