@@ -25,8 +25,8 @@ numba's default -O3: the first frame's kernels compile in 10.0-10.5 s of CPU aga
 11.4-11.9 s (`ANIMATOR_PREWARM=0 benchmarks/compile.py`), and they draw about as
 fast (benchmarks/ab.py, every kernel at -O2 against -O3, 12 and 24 rounds: 0.97-1.04 on
 eight scenes; -O3 against -O2 on the crowd's scenes 0.98-1.00: a percent or two at
-most). Processes started from this one (the
-prewarm helper, the farm's workers) inherit it.
+most). Processes started from this one (the prewarm helper, the farm's workers)
+inherit it.
 
 Threads: numba uses every core (NUMBA_NUM_THREADS, or numba.set_num_threads); numpy's
 BLAS (OpenBLAS / MKL) is held to one thread, so its pool never competes with the
