@@ -59,9 +59,6 @@ _HELPER = ("import sys; from animator.render.prewarm_helper import main; "
 #: after it starts) and for its compile, before compiling itself
 SIGNATURE_WAIT = 120.0
 COMPILE_WAIT = 900.0
-#: LLVM's optimisation level for the helper's compiles (NUMBA_OPT), unless set: the
-#: same as this process's (animator.runtime)
-HELPER_OPT = LLVM_OPT
 #: the name under which this process or the helper claims the row shader (`claim`)
 ROW_SHADER = "row-shader"
 _lock = threading.Lock()
@@ -141,7 +138,7 @@ def prepare(work: Path, state, export: bool, linear, add: bool) -> dict[str, str
     # LLVM at -O2 rather than numba's -O3 unless the user chose a level, as in this
     # process (animator.runtime): the strip pass compiles some 15 % faster (the longer
     # of the first frame's two compiles), and draws its frames in the same time
-    env.setdefault("NUMBA_OPT", HELPER_OPT)
+    env.setdefault("NUMBA_OPT", LLVM_OPT)
     root = Path(__file__).resolve().parents[2]
     if root.name not in ("site-packages", "dist-packages"):
         path = os.environ.get("PYTHONPATH")

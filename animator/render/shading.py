@@ -549,11 +549,11 @@ def _point_terms(j, n, fs, blinn, lights, origin):
     """_light_sums' diffuse factor -N.L (_DIF), specular base (_BASE) and light share
     (_K: distance falloff, times the cone for a spot) of point or spot light j at the
     n points of the scratch rows fs."""
+    qx = np.float32(lights[j, L_POS] - origin[0])
+    qy = np.float32(lights[j, L_POS + 1] - origin[1])
+    qz = np.float32(lights[j, L_POS + 2] - origin[2])
+    rng = np.float32(lights[j, L_RANGE])
     if lights[j, L_TYPE] == SPOT:
-        qx = np.float32(lights[j, L_POS] - origin[0])
-        qy = np.float32(lights[j, L_POS + 1] - origin[1])
-        qz = np.float32(lights[j, L_POS + 2] - origin[2])
-        rng = np.float32(lights[j, L_RANGE])
         ax = np.float32(lights[j, L_DIR])
         ay = np.float32(lights[j, L_DIR + 1])
         az = np.float32(lights[j, L_DIR + 2])
@@ -572,10 +572,6 @@ def _point_terms(j, n, fs, blinn, lights, origin):
                             _phong_base(nx, ny, nz, fs[_VX, k], fs[_VY, k], fs[_VZ, k],
                                         lx, ly_, lz, ndl))
         return
-    qx = np.float32(lights[j, L_POS] - origin[0])
-    qy = np.float32(lights[j, L_POS + 1] - origin[1])
-    qz = np.float32(lights[j, L_POS + 2] - origin[2])
-    rng = np.float32(lights[j, L_RANGE])
     # (two loops, as for directional lights: each vectorises)
     if blinn:
         for k in range(n):
