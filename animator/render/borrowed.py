@@ -38,3 +38,14 @@ def borrow(typingctx, array):
         return out._getvalue()
 
     return array(array), codegen
+
+
+@intrinsic
+def keep(typingctx, owned):
+    """Nothing, compiled to no code: a use of `owned` (an array or a tuple of them) where
+    it is called, so that numba keeps them alive up to there (it frees a local after
+    its last use) and borrowed copies of them stay valid until then."""
+    def codegen(context, builder, signature, args):
+        return context.get_dummy_value()
+
+    return types.void(owned), codegen

@@ -23,7 +23,7 @@ from numba import njit, prange
 from numba.core import types
 from numba.extending import overload
 
-from animator.render.borrowed import borrow
+from animator.render.borrowed import borrow, keep
 from animator.render.lines import line_strip
 from animator.render.raster import raster_strip
 from animator.render.shading import (_columns, _dithered, _level, encode_row,
@@ -274,10 +274,15 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
     # cleared
     _clear(width, zbuf[t], ibuf[t], cbuf[t], ebuf[t])
     # every argument array borrowed: the helpers called per chunk of pixels count no
-    # references (borrowed.py). bgl, bgrows, drows and the scratch rows, made here, go
-    # as they are: a borrowed copy would not keep them alive (numba frees a
-    # local after its last use), and no other thread counts them
+    # references (borrowed.py). bgl, bgrows, drows and the scratch rows, made here, too:
+    # the tuple `owned` holds them to the end of the call (keep), so their borrowed
+    # copies stay valid; counted, they cost encode_row and its level runs two atomic
+    # updates an array a call, several times a row (7 % of the sphere's frame on one
+    # thread, perf)
     b = borrow
+    owned = (bgl, bgrows, drows, levels, cell, value, weight)
+    bgl, bgrows, drows, levels = b(bgl), b(bgrows), b(drows), b(levels)
+    cell, value, weight = b(cell), b(value), b(weight)
     starts, bins, tX, tY, tflag = b(starts), b(bins), b(tX), b(tY), b(tflag)
     tzp, trow, tpl, tmat, tsrc = b(tzp), b(trow), b(tpl), b(tmat), b(tsrc)
     mcode, mplanes, mextra = b(mcode), b(mplanes), b(mextra)
@@ -378,3 +383,4 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                     mc[ly, u] = -1
             ext[ly, 0] = width
             ext[ly, 1] = -1
+    keep(owned)
