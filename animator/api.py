@@ -265,8 +265,9 @@ def render_video(storyboard: Storyboard, out_path: str | os.PathLike | None = No
     transparent background the frames keep their alpha (not in MP4). output.audio is
     muxed into MP4 (at the join of its chunks) and WebM.
 
-    The file appears only when it is complete and decodes to the expected frame
-    count; an earlier file at the same path is left as it was on any failure.
+    The file appears only when it is complete and holds the expected frame count
+    (read back from the file, or decoded: output.video); an earlier file at the same
+    path is left as it was on any failure.
     `progress`: None shows a progress bar only on a terminal.
 
     MP4 is rendered in chunks (animator.output.farm): one H.264 segment per chunk of

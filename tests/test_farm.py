@@ -291,6 +291,45 @@ def test_segments_that_disagree_are_not_joined(timeline, source, tmp_path):
     assert not (tmp_path / "joined.mp4").exists()
 
 
+@pytest.mark.video
+def test_the_join_reads_every_frame_back_and_a_file_cut_short_reads_fewer(timeline, source,
+                                                                         tmp_path):
+    from animator.output.video import read_frames
+
+    small = farm.Encoding(size=(64, 48), fps=timeline.fps, quality="good")
+    a, b = tmp_path / "a.mp4", tmp_path / "b.mp4"
+    farm.render_segment(source, farm.Chunk(0, 0, 3), small, a)
+    farm.render_segment(source, farm.Chunk(1, 3, 6), small, b)
+    joined = tmp_path / "joined.mp4"
+    farm.join_segments([a, b], joined, 6)
+    assert read_frames(joined) == count_frames(joined) == 6
+    # the joined file's index is at its front (faststart): cut in the middle of its
+    # frame data, the index still names six frames, and fewer are read back
+    data = joined.read_bytes()
+    at = data.index(b"mdat")
+    cut = tmp_path / "cut.mp4"
+    cut.write_bytes(data[:at + (len(data) - at) // 2])
+    assert read_frames(cut) < 6
+
+
+@pytest.mark.video
+def test_a_joined_file_short_of_frames_is_not_saved(timeline, source, tmp_path, monkeypatch):
+    from animator.output import video
+
+    small = farm.Encoding(size=(64, 48), fps=timeline.fps, quality="good")
+    a, b = tmp_path / "a.mp4", tmp_path / "b.mp4"
+    farm.render_segment(source, farm.Chunk(0, 0, 3), small, a)
+    farm.render_segment(source, farm.Chunk(1, 3, 6), small, b)
+    out = tmp_path / "joined.mp4"
+    out.write_bytes(b"the previous render")
+    monkeypatch.setattr(video, "read_frames", lambda path: 5)
+    with pytest.raises(ExternalFailure, match=r"joined .* holds 5 frames, not 6"):
+        farm.join_segments([a, b], out, 6)
+    assert out.read_bytes() == b"the previous render"
+    assert not video._partial_path(out).exists()
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
 # -- Dask ---------------------------------------------------------------------------------
 
 def _cluster(workers: int = 2):

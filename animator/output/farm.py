@@ -9,8 +9,8 @@ resumed after any interruption, on any number of workers, is byte for byte the
 uninterrupted one. The segments are then joined losslessly by ffmpeg's concat demuxer
 with stream copy, after checking that their stream parameters (codec, profile, level,
 pixel format, colour, size, frame rate, time base, and the SPS/PPS bytes themselves)
-agree, and the joined file must decode to exactly the expected frame count before it
-replaces the target.
+agree, and exactly the expected frames must be read back from the joined file
+(video.read_frames) before it replaces the target.
 
 Resume: the segments live in a work folder beside the output,
 ``.NAME.chunks-HASH``, where HASH (:func:`render_key`) covers everything that decides
@@ -225,7 +225,7 @@ def write_manifest(out_path: str | os.PathLike, digests: Iterable[tuple[int, str
 
 def _segment_writer(path: Path, encoding: Encoding, frames: int):
     """A fresh encoder for one segment, with the settings every segment shares (closed
-    GOPs, SEGMENT_THREADS), counted from its index when done (the join decodes it)."""
+    GOPs, SEGMENT_THREADS), counted from its index when done (the join reads every frame back)."""
     from animator.output.video import VideoWriter
 
     return VideoWriter(path, size=encoding.size, fps=encoding.fps, quality=encoding.quality,
@@ -693,11 +693,13 @@ def join_segments(segments: Sequence[Path], out_path: Path, expected_frames: int
     """Join H.264 segments losslessly into ``out_path`` (all or nothing), with the
     sound track ``audio`` (encoded here, at the join: the segments are video only).
 
-    Their stream parameters must agree; the joined file must decode to
-    ``expected_frames``. A temporary file beside the target takes its name at the end.
+    Their stream parameters must agree; every one of ``expected_frames`` frames must be
+    read back from the joined file (video.read_frames: stream copy of what x264 wrote
+    needs no decoding again). A temporary file beside the target takes its name at the
+    end.
     """
-    from animator.output.video import _partial_path, count_frames, ffmpeg_exe, ffmpeg_path, \
-        last_line
+    from animator.output.video import _partial_path, ffmpeg_exe, ffmpeg_path, last_line, \
+        read_frames
 
     # one ffmpeg probe per segment, run side by side (each is mostly ffmpeg's start-up)
     with ThreadPoolExecutor(max_workers=min(len(segments), 2 * usable_cores())) as pool:
@@ -730,9 +732,9 @@ def join_segments(segments: Sequence[Path], out_path: Path, expected_frames: int
                 f"ffmpeg could not join the segments into {out_path} (exit code "
                 f"{result.returncode}): "
                 f"{last_line(result.stderr.decode('utf-8', 'replace').splitlines())}")
-        decoded = count_frames(partial)
-        if decoded != expected_frames:
-            raise ExternalFailure(f"the joined {out_path} decodes to {decoded} frames, not "
+        found = read_frames(partial)
+        if found != expected_frames:
+            raise ExternalFailure(f"the joined {out_path} holds {found} frames, not "
                                   f"{expected_frames}; the video was not saved")
         with open(partial, "rb") as done:
             os.fsync(done.fileno())

@@ -1175,10 +1175,27 @@ def count_frames(path: str | os.PathLike[str]) -> int:
     """How many frames the first video stream of ``path`` decodes to (every frame
     decoded; without the deblocking filter, which changes pixels, not the count, and
     takes 40 % of the decoding time of an H.264 file)."""
+    return _ffmpeg_frame_count(path, ["-skip_loop_filter", "all"], [], "decode")
+
+
+def read_frames(path: str | os.PathLike[str]) -> int:
+    """How many frames (packets) of the first video stream of ``path`` ffmpeg reads back
+    from the file, every one of them (stream copy into nothing: demuxed and parsed, not
+    decoded). A file cut short reads fewer than its index names (ffmpeg stops at the
+    end of the data). Used for the joined MP4 of a chunked render (output.farm), made
+    by stream copy of segments x264 wrote: 0.02-0.05 s for ten seconds of 720p, where
+    decoding it again (count_frames) took 0.26-0.41 s, after everything else was done."""
+    return _ffmpeg_frame_count(path, [], ["-c", "copy"], "read")
+
+
+def _ffmpeg_frame_count(path: str | os.PathLike[str], before: list[str], after: list[str],
+                        verb: str) -> int:
+    """The frame count ffmpeg reports (-progress) for the first video stream of ``path``
+    sent to its null muxer; ``before`` / ``after``: options before the input and
+    after the stream map; ``verb`` names the check in the error ("cannot decode")."""
     command = [
-        ffmpeg_exe(), "-hide_banner", "-nostdin", "-loglevel", "error",
-        "-skip_loop_filter", "all",
-        "-i", ffmpeg_path(path), "-map", "0:v:0",
+        ffmpeg_exe(), "-hide_banner", "-nostdin", "-loglevel", "error", *before,
+        "-i", ffmpeg_path(path), "-map", "0:v:0", *after,
         "-fps_mode", "passthrough",  # count what is in the file, no CFR dup/drop
         "-f", "null", "-progress", "pipe:1", "-nostats", "-",
     ]
@@ -1189,7 +1206,7 @@ def count_frames(path: str | os.PathLike[str]) -> int:
     stderr = result.stderr.decode("utf-8", "replace").splitlines()
     if result.returncode != 0:
         raise ExternalFailure(
-            f"ffmpeg cannot decode {os.fspath(path)} (exit code {result.returncode}): "
+            f"ffmpeg cannot {verb} {os.fspath(path)} (exit code {result.returncode}): "
             f"{last_line(stderr)}"
         )
     frames = None
