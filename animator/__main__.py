@@ -1,4 +1,4 @@
 """`python -m animator` is the `animator` command."""
-from animator.cli import main
+from animator.cli import run
 
-raise SystemExit(main())
+run()

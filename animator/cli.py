@@ -13,6 +13,7 @@ Warnings go to stderr as `FILE:LINE:COL: warning: ...` and never change the code
 from __future__ import annotations
 
 import argparse
+import atexit
 import os
 import re
 import signal
@@ -469,6 +470,31 @@ class Terminated(KeyboardInterrupt):
 
 def _terminate(signum, frame) -> None:
     raise Terminated()
+
+
+def run() -> None:
+    """The `animator` command (and `python -m animator`): main(), then leave at once.
+
+    Python's own exit tears the interpreter down object by object after the exit
+    handlers, and with numba's compiled kernels loaded that took 0.24 s after a warm
+    `animator still` of the sphere (a quarter of its time) and 0.7 s after a first one
+    that compiled them. Everything the command wrote is closed by then; so once the exit
+    handlers have run (temporary folders, helper processes, logging) and stdout and
+    stderr are flushed, the process ends with main()'s exit code (os._exit). Where a
+    Python thread that is not a daemon is still running, Python's exit runs as usual
+    (it waits for it)."""
+    code = main()
+    if any(not t.daemon for t in threading.enumerate() if t is not threading.main_thread()):
+        sys.exit(code)
+    try:
+        atexit._run_exitfuncs()
+    finally:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):  # the reader has gone; a closed stream
+                pass
+    os._exit(code)
 
 
 def main(argv: list[str] | None = None) -> int:

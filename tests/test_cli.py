@@ -152,6 +152,39 @@ def test_a_reader_that_stops_reading_is_not_an_error(board):
     assert result.stderr == ""
 
 
+@pytest.mark.parametrize("args, code", [(["info", "{b}"], 0), (["info", "{b}x"], 2)])
+def test_the_command_leaves_with_its_exit_code_output_flushed_and_handlers_run(board, args,
+                                                                               code):
+    # cli.run ends the process at once (os._exit) once the exit handlers have run: what
+    # the command and a handler printed (buffered: a newcomer's shell sets no
+    # PYTHONUNBUFFERED) must still reach the pipe, and the exit code be main()'s
+    argv = ["animator", *[a.format(b=board) for a in args]]
+    script = ("import atexit, sys\n"
+              "atexit.register(lambda: print('an exit handler ran'))\n"
+              f"sys.argv = {argv!r}\n"
+              "from animator.cli import run\n"
+              "run()\n")
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                            cwd=ROOT, env={**_clean_environment(), "PYTHONPATH": str(ROOT)})
+    assert result.returncode == code, result.stderr
+    assert result.stdout.endswith("an exit handler ran\n")
+    if code == 0:
+        assert "64x48" in result.stdout and result.stderr == ""
+    else:
+        assert result.stderr.count("\n") == 1 and "does not exist" in result.stderr
+
+
+def test_the_command_with_a_reader_that_stopped_reading_leaves_quietly(board):
+    script = ("import os, sys\n"
+              "r, w = os.pipe(); os.close(r); os.dup2(w, 1)\n"
+              f"sys.argv = ['animator', 'info', '--json', {str(board)!r}]\n"
+              "from animator.cli import run\n"
+              "run()\n")
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                            cwd=ROOT, env={**_clean_environment(), "PYTHONPATH": str(ROOT)})
+    assert (result.returncode, result.stderr) == (0, "")
+
+
 # ---------------------------------------------------------------- what a fuzz campaign found (issue 19)
 
 def _run(args: list[str], cwd: Path, env: dict | None = None, timeout: float = 300):
