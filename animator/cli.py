@@ -143,10 +143,16 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     tl = timeline(sb)
     _authoring_warnings(sb)
     faces = sum(len(o.mesh.faces) for o in sb.objects.values())
-    print(f"{args.storyboard}: ok: {float(sb.output.duration):g} s, {tl.frame_count} frames at "
-          f"{sb.output.fps} fps, {sb.output.size[0]}x{sb.output.size[1]}, "
-          f"{len(sb.objects)} objects ({faces} faces), {len(tl.tracks)} tracks")
+    print(f"{args.storyboard}: ok: {float(sb.output.duration):g} s, "
+          f"{_count(tl.frame_count, 'frame')} at {sb.output.fps} fps, "
+          f"{sb.output.size[0]}x{sb.output.size[1]}, {_count(len(sb.objects), 'object')} "
+          f"({_count(faces, 'face')}), {_count(len(tl.tracks), 'track')}")
     return 0
+
+
+def _count(n: int, noun: str) -> str:
+    """'1 frame', '2 frames'."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
 
 
 def _cmd_still(args: argparse.Namespace) -> int:
@@ -406,7 +412,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Plot every animated property over time: its value and "
                                    "its speed, the keys, the frame times, jumps and "
                                    "overshoot. Needs matplotlib (pip install "
-                                   "'animator[plot]').")
+                                   "matplotlib; in a clone, pip install -e '.[plot]').")
     p.add_argument("storyboard")
     p.add_argument("-o", "--output", help="PNG (or .svg, .pdf) file (default: "
                                           "renders/NAME-curves.png)")

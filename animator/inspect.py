@@ -177,6 +177,20 @@ class KeyInfo:
     group: str | None = None  # keyed through this group
     offset: Fraction = Fraction(0)  # its member's share of the key frame's stagger
     delta: Any = None  # the {by: delta} written
+    ease_location: Location | None = None  # where its ease was written (None: the default)
+    ease_level: str | None = None  # on the "property", the "entity" or the "keyframe"
+
+
+def _ease_origin(key: KeyInfo, target: str) -> str:
+    """Where the ease arriving at `key` comes from, as explain says it: where it was
+    written (on the property, on its object or group in the key frame, or on the key
+    frame), or that none was: the default, linear."""
+    if key.implicit or key.ease_location is None:
+        return "the default: no ease is written for this key"
+    on = {"property": "on the property",
+          "entity": f"on {key.group or target.partition('.')[0]} in the key frame",
+          "keyframe": "on the key frame"}.get(key.ease_level or "", "")
+    return f"written {on}, {key.ease_location}" if on else f"written at {key.ease_location}"
 
 
 def track_keys(sb: Storyboard, timeline: Timeline, target: str) -> list[KeyInfo]:
@@ -196,7 +210,8 @@ def track_keys(sb: Storyboard, timeline: Timeline, target: str) -> list[KeyInfo]
         else:
             key = written[i - implicit]
             result.append(KeyInfo(i, t, key.value, key.ease, False, key.location, True,
-                                  key.group, key.offset, key.delta))
+                                  key.group, key.offset, key.delta, key.ease_location,
+                                  key.ease_level))
     return result
 
 
@@ -346,7 +361,8 @@ def format_info(data: dict) -> str:
     lines = [f"{data['file']}" + (f": {data['title']}" if data["title"] else "")]
     w, h = data["size"]
     loop = "; loops (the last frame is left out)" if data["loop"] else ""
-    lines.append(f"  duration   {data['duration']}, {data['frames']} frames at {data['fps']} fps "
+    frames = f"{data['frames']} frame{'' if data['frames'] == 1 else 's'}"
+    lines.append(f"  duration   {data['duration']}, {frames} at {data['fps']} fps "
                  f"(the last shows {data['last_frame_time']}){loop}")
     lines.append(f"  size       {w}x{h}" + ("; transparent background (alpha)"
                                             if data.get("transparent") else ""))
@@ -358,7 +374,8 @@ def format_info(data: dict) -> str:
     if blur and blur["samples"] > 1:
         lines.append(f"  motion blur {blur['samples']} samples over {number(blur['shutter'])} "
                      f"frame intervals ({blur['samples']} renders a frame)")
-    lines.append(f"  objects    {len(data['objects'])}, {data['triangles']} triangles")
+    lines.append(f"  objects    {len(data['objects'])}, {data['triangles']} triangle"
+                 f"{'' if data['triangles'] == 1 else 's'}")
     rows = []
     for o in data["objects"]:
         extra = []
@@ -555,9 +572,7 @@ def format_explain(data: dict) -> str:
                      f"{seconds(span)} segment)")
         ease = data["ease"]
         ease_from = ("the track's own, over the whole path: pace uniform ignores the keys' "
-                     "eases" if data["paced"] else
-                     f"written on the key it arrives at, {k1.location}" if not k1.implicit
-                     else "the default")
+                     "eases" if data["paced"] else _ease_origin(k1, data["property"]))
         lines.append(f"  ease {ease} ({ease_from}): eased progress u = {data['u']:.4f}"
                      + (" (overshoot: u is outside 0..1)" if not 0 <= data["u"] <= 1 else "")
                      + (" (clamped to 0..1)" if data["clamp"] else ""))

@@ -14,7 +14,7 @@ A bezier track's handles are drawn from their keys (thin lines ending in dots), 
 storyboard with several cameras gets a strip on top naming the camera live at each
 time. Noise is part of the sampled values, so it shows as it moves.
 
-matplotlib draws it (`pip install 'animator[plot]'`), through its Agg canvas only:
+matplotlib draws it (`pip install -e '.[plot]'` in a clone, or `pip install matplotlib`), through its Agg canvas only:
 no pyplot, no global backend switch.
 """
 from __future__ import annotations
@@ -240,8 +240,8 @@ def _matplotlib():
         from matplotlib.figure import Figure
     except ImportError:
         raise ExternalFailure(
-            "animator curves needs matplotlib: pip install 'animator[plot]' "
-            "(or pip install matplotlib)") from None
+            "animator curves needs matplotlib: pip install matplotlib (in a clone of "
+            "animator, .venv/bin/pip install -e '.[plot]' does it)") from None
     return Figure, FigureCanvasAgg
 
 

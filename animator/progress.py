@@ -15,9 +15,12 @@ from typing import Callable, TextIO
 #: The shortest time between two redraws, in seconds (about ten redraws a second).
 REDRAW_INTERVAL = 0.1
 BAR_WIDTH = 20
-#: What a terminal is told while numba compiles the renderer's kernels (the first run
-#: after installing, or after animator changed), which takes a minute or so.
-COMPILING = "compiling the renderer, first run only"
+#: What a terminal is told while numba compiles the renderer's kernels: the first run
+#: after installing (or after animator changed), and the first run of a storyboard that
+#: uses what none before it did (shadows, textures, point lights, transparency,
+#: another shading model: the kernels are compiled for what a frame uses), some seconds
+#: to half a minute on two cores.
+COMPILING = "compiling the renderer, first run only for this kind of scene"
 
 
 def _is_terminal(stream: TextIO) -> bool:

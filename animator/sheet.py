@@ -235,6 +235,22 @@ def wrap(text: str, fnt, width: int, max_lines: int) -> list[str]:
     return lines or [""]
 
 
+def _wrap_parts(text: str, fnt, width: int, max_lines: int) -> list[str]:
+    """`text`'s parts (split at ' · ': key, time, frame, name) in lines at most `width`
+    pixels wide, a part kept whole where it fits a line; the last line cut short with
+    '…' when they do not fit in `max_lines`. A panel's time line: 'key 3 · 0.4 s ·
+    frame 12' stays readable in a narrow panel, its frame on the next line."""
+    lines: list[str] = []
+    for part in text.split(" · "):
+        if lines and fnt.getlength(lines[-1] + " · " + part) <= width:
+            lines[-1] += " · " + part
+        else:
+            lines.append(part)
+    if len(lines) > max_lines:
+        lines = lines[:max_lines - 1] + [" · ".join(lines[max_lines - 1:])]
+    return [_fit(line, fnt, width) for line in lines]
+
+
 def _fit(line: str, fnt, width: int) -> str:
     """`line`, cut short with '…' if it is wider than `width` pixels."""
     if fnt.getlength(line) <= width:
@@ -271,7 +287,7 @@ def _captions(shots_: list[_Shot], width: int) -> tuple[tuple[tuple[str, str], .
     for shot in shots_:
         if shot.kind in ("key", "start"):
             lines = [("heading", line) for line in wrap(shot.heading, heading, width, 2)]
-            lines.append(("time", _fit(shot.lines[0], text, width)))
+            lines += [("time", line) for line in _wrap_parts(shot.lines[0], text, width, 2)]
             body = [line for extra in shot.lines[1:] for line in wrap(extra, text, width, 2)]
             if len(body) > MAX_BODY_LINES:
                 body = body[:MAX_BODY_LINES]

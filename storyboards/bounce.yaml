@@ -35,6 +35,7 @@ keyframes:
     ball: {position: {value: [-2, 0.5, 0], ease: out-bounce}}
   - at: 2s
     label: a pause
+    ball: {position: [-2, 0.5, 0], rotation: [0, 0, 0]}   # at rest, not yet turning
   - at: 4s
     label: it rolls two units to the right
     ease: in-out-cubic

@@ -52,6 +52,8 @@ keyframes:
     ball: {position: {value: [-1.6, 0.5, 0.3], ease: out-bounce}}
   - at: 2s
     label: a pause
+    ball: {position: [-1.6, 0.5, 0.3], rotation: [0, 0, 0]}   # at rest, not yet turning
+    spot: {outer_angle: 30, inner_angle: 16}   # it narrows as the ball rolls, not before
   - at: 4s
     label: it rolls into the spot, which narrows
     ease: in-out-cubic

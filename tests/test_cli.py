@@ -360,7 +360,7 @@ def test_compiling_says_so_once_on_a_terminal(monkeypatch):
     from animator import cli
     from animator.progress import COMPILING
 
-    assert COMPILING == "compiling the renderer, first run only"
+    assert COMPILING == "compiling the renderer, first run only for this kind of scene"
     terminal = _Terminal()
     monkeypatch.setattr(sys, "stderr", terminal)
     monkeypatch.setattr(cli, "_said_compiling", False)

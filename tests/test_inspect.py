@@ -120,9 +120,19 @@ def test_explain_command_output(known_file, capsys):
     assert "and key 3 at 2 s: [4, 0, 0]    known.yaml:19:12" in out
     assert "local progress p = 0.5000" in out
     u = easing.get("out-cubic")(0.5)
-    assert f"ease out-cubic (written on the key it arrives at, known.yaml:19:12): " \
+    # the ease's own line: written on the key frame at 2 s
+    assert f"ease out-cubic (written on the key frame, known.yaml:18:5): " \
            f"eased progress u = {u:.4f}" in out
     assert f"value [{4 * u:.6g}, 0, 0]" in out
+
+
+def test_explain_says_where_the_ease_was_written_or_that_none_was(known_file, capsys):
+    assert main(["explain", known_file, "ball.position", "--at", "5f"]) == 0
+    out = capsys.readouterr().out
+    assert "ease in-quad (written on the property, known.yaml:16:41): " in out
+    assert main(["explain", known_file, "ball.rotation", "--at", "5f"]) == 0
+    out = capsys.readouterr().out
+    assert "ease linear (the default: no ease is written for this key): " in out
 
 
 def test_explain_on_a_cut_after_the_end_and_when_not_keyed(known_file, capsys):

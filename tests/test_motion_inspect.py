@@ -182,7 +182,7 @@ keyframes:
     assert message.startswith("w.yaml:11:12: ")  # at the key the ease shapes
     assert "curve: smooth (line 5)" in message and "written on the key frame (line 10)" in message
     assert "slows it to a stop at its inner key at 2 s" in message
-    assert "{value: ..., ease: linear}" in message  # how to get the other behaviour
+    assert "({value: ..., ease: linear}) or" in message  # how to get the other behaviour
     # written on the property itself, the stop is deliberate: no warning
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

@@ -116,6 +116,29 @@ def test_captions_carry_label_time_frame_and_what_changes(sheet):
     assert "ease in-out-sine" in captions[2]
 
 
+def test_a_narrow_panel_wraps_its_time_line_at_the_dots_instead_of_cutting_it():
+    from animator.sheet import TEXT_SIZE, _wrap_parts, font
+
+    text = font(TEXT_SIZE)
+    line = "key 11 · 3.1 s · frame 93 · land"
+    width = int(text.getlength("key 11 · 3.1 s · frame 93")) + 2
+    assert _wrap_parts(line, text, width, 2) == ["key 11 · 3.1 s · frame 93", "land"]
+    narrower = int(max(text.getlength("key 11 · 3.1 s"), text.getlength("frame 93 · land"))) + 2
+    assert _wrap_parts(line, text, narrower, 2) == ["key 11 · 3.1 s", "frame 93 · land"]
+    # what does not fit in two lines is cut short on the second, with an ellipsis
+    cut = _wrap_parts(line, text, int(text.getlength("frame 93")) + 2, 2)
+    assert cut[0] == "key 11" and cut[1].endswith("…") and len(cut) == 2
+
+
+def test_every_time_line_of_the_stagger_sheet_is_whole():
+    sb = animator.load(Path(__file__).parents[1] / "storyboards" / "stagger.yaml")
+    sheet = make_sheet(sb)
+    for panel in sheet.panels:
+        shown = " ".join(line for line in panel.caption if line.startswith("key ")
+                         or line.startswith("frame "))
+        assert "…" not in shown and "frame " in shown, panel.caption
+
+
 def test_the_title_is_on_top(small):
     plain = make_sheet(replace(small, title=None), width=400)
     titled = make_sheet(small, width=400)

@@ -743,7 +743,7 @@ def _ease_problem(target: str, options, keys: list[Key]) -> tuple[Location, str]
         inner_end = i < last and times[i + 1] > times[i]
         inner_start = i - 1 > 0 and times[i - 1] > times[i - 2]
         fix = (f"To pass through it, give {prop} its own ease there ({{value: ..., ease: "
-               "linear}}) or write the key frame's ease only on the properties that need "
+               "linear}) or write the key frame's ease only on the properties that need "
                "it; to stop there on purpose, write the ease on the property itself")
         if abs(end) < _STILL and inner_end:
             return key.location, (
