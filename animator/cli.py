@@ -320,7 +320,8 @@ def _cmd_bake(args: argparse.Namespace) -> int:
         return 0
     out = write_bake(baked, tl, args.output)
     if not args.quiet:
-        print(f"{out} ({len(baked['frame'])} frames, {len(names)} properties)")
+        print(f"{out} ({_count(len(baked['frame']), 'frame')}, {len(names)} "
+              f"propert{'y' if len(names) == 1 else 'ies'})")
     return 0
 
 
@@ -380,16 +381,23 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"frames per MP4 segment (default {CHUNK_FRAMES})")
     p.set_defaults(run=_cmd_render)
 
-    p = sub.add_parser("still", help="render one frame to PNG (RGBA when transparent)")
+    p = sub.add_parser("still", help="render one frame to PNG (RGBA when transparent)",
+                       description="Render the frame at one time to a PNG: the picture a "
+                                   "video of the storyboard shows then (motion blur "
+                                   "included), RGBA over a transparent background.")
     p.add_argument("storyboard")
     p.add_argument("--at", default="0s", help="time: 1.5s, 500ms, 45f (default 0s)")
     p.add_argument("-o", "--output", help="PNG file (default: renders/NAME-Ts.png)")
-    p.add_argument("-q", "--quiet", action="store_true")
+    p.add_argument("-q", "--quiet", action="store_true", help="do not print the output path")
     p.add_argument("--watch", action="store_true",
                    help="render again whenever the storyboard changes (Ctrl-C to stop)")
     p.set_defaults(run=_cmd_still)
 
-    p = sub.add_parser("validate", help="check a storyboard without rendering")
+    p = sub.add_parser("validate", help="check a storyboard without rendering",
+                       description="Read and check a storyboard as render would, without "
+                                   "drawing a frame: every error with its file, line and "
+                                   "key (exit code 2), the warnings, then a one-line "
+                                   "summary.")
     p.add_argument("storyboard")
     p.set_defaults(run=_cmd_validate)
 
@@ -403,7 +411,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="add N faded in-betweens per gap between key frames")
     p.add_argument("--width", type=int, default=1280, metavar="PX",
                    help="the sheet's width in pixels (default 1280)")
-    p.add_argument("-q", "--quiet", action="store_true")
+    p.add_argument("-q", "--quiet", action="store_true", help="do not print the output path")
     p.add_argument("--watch", action="store_true",
                    help="draw again whenever the storyboard changes (Ctrl-C to stop)")
     p.set_defaults(run=_cmd_sheet)
@@ -418,7 +426,7 @@ def build_parser() -> argparse.ArgumentParser:
                                           "renders/NAME-curves.png)")
     p.add_argument("--track", action="append", metavar="NAME",
                    help="only this property (repeatable; patterns like 'ball.*' work)")
-    p.add_argument("-q", "--quiet", action="store_true")
+    p.add_argument("-q", "--quiet", action="store_true", help="do not print the output path")
     p.set_defaults(run=_cmd_curves)
 
     p = sub.add_parser("preview", help="a live page to scrub, play and inspect a storyboard",
@@ -438,7 +446,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="do not open the page in the default browser")
     p.set_defaults(run=_cmd_preview)
 
-    p = sub.add_parser("info", help="duration, frames, objects, tracks, eases and curves")
+    p = sub.add_parser("info", help="duration, frames, objects, tracks, eases and curves",
+                       description="What a storyboard holds: its duration and frames, "
+                                   "size, objects (with their meshes and materials), "
+                                   "lights, cameras and tracks with their eases and "
+                                   "curves.")
     p.add_argument("storyboard")
     p.add_argument("--json", action="store_true", help="as JSON")
     p.set_defaults(run=_cmd_info)
@@ -454,16 +466,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--at", required=True, help="time: 1.25s, 500ms, 45f")
     p.set_defaults(run=_cmd_explain)
 
-    p = sub.add_parser("bake", help="every animated property at every frame, as CSV or NPZ")
+    p = sub.add_parser("bake", help="every animated property at every frame, as CSV or NPZ",
+                       description="Every animated property's value at every frame (a "
+                                   "column per channel), as the renderer sees it: CSV on "
+                                   "stdout or to a file, or NPZ arrays, for tests and "
+                                   "other tools.")
     p.add_argument("storyboard")
     p.add_argument("-o", "--output", help=".csv or .npz file (default: CSV on stdout)")
     p.add_argument("--track", action="append", metavar="NAME",
                    help="only this property (repeatable; patterns like 'ball.*' work)")
     p.add_argument("--frames", metavar="A:B", help="frames A up to, not including, B")
-    p.add_argument("-q", "--quiet", action="store_true")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="do not print the output path (with -o)")
     p.set_defaults(run=_cmd_bake)
 
-    p = sub.add_parser("schema", help="print the JSON Schema of the storyboard format")
+    p = sub.add_parser("schema", help="print the JSON Schema of the storyboard format",
+                       description="Print the JSON Schema of the storyboard format (the one "
+                                   "in docs/storyboard.schema.json), for an editor's "
+                                   "completion and checks.")
     p.add_argument("-o", "--output", help="write it to this file instead")
     p.set_defaults(run=_cmd_schema)
     return parser
@@ -518,7 +538,10 @@ def main(argv: list[str] | None = None) -> int:
         return e.exit_code
     except KeyboardInterrupt as e:
         how = "stopped (SIGTERM)" if isinstance(e, Terminated) else "interrupted"
-        print(f"animator: {how}; earlier output left as it was", file=sys.stderr)
+        resume = ("; a render to MP4 keeps the chunks it finished, and the same command "
+                  "resumes from them (--fresh starts over)"
+                  if getattr(args, "run", None) is _cmd_render else "")
+        print(f"animator: {how}; earlier output left as it was{resume}", file=sys.stderr)
         return 130
     except BrokenPipeError:  # the reader stopped reading (`animator bake ... | head`)
         # Python's advice (the signal module's docs, "Note on SIGPIPE"): point stdout at

@@ -594,7 +594,9 @@ def test_stopping_a_render_on_workers_stops_every_process_it_started(board, tmp_
             proc.wait()
     assert proc.returncode == 130
     said = "stopped (SIGTERM)" if how == "SIGTERM" else "interrupted"
-    assert err == f"animator: {said}; earlier output left as it was\n"
+    assert err == (f"animator: {said}; earlier output left as it was; a render to MP4 keeps "
+                   "the chunks it finished, and the same command resumes from them (--fresh "
+                   "starts over)\n")
     assert _all_gone(below) == set()
     assert not out.exists()
     assert not list(tmp_path.glob(".out.mp4.chunks-*/.*partial-*"))

@@ -69,6 +69,11 @@ def test_without_names_a_word_is_a_bad_time():
           "or a key frame's name")
 
 
+def test_without_names_a_name_and_an_offset_say_that_no_key_frame_has_a_name():
+    error(HEAD + "  - at: pop + 1s\n", 6, 9, "'pop + 1s' counts from key frame 'pop', but no "
+          "key frame has a name (write name: pop on the one it means)")
+
+
 def test_by_adds_to_the_previous_key():
     sb = load(HEAD + """  - at: 1s
     ball: {position: {by: [1, 0, 0]}, scale: {by: 0.5}}

@@ -426,6 +426,10 @@ def test_missing_and_unreadable_mesh_files(tmp_path):
     (tmp_path / "bunny.obj").write_text(TRI)
     mesh_error(tmp_path, "{file: bunny.ojb}", "does not exist", "did you mean 'bunny.obj'?")
     mesh_error(tmp_path, "{file: nowhere/bunny.obj}", "does not exist")
+    # the suggestions are mesh files: not the MTL beside an OBJ, however like the name
+    (tmp_path / "die.mtl").write_text("newmtl m\n")
+    err = mesh_error(tmp_path, "{file: die.stl}", "does not exist")
+    assert "did you mean" not in err.message
     (tmp_path / "folder.obj").mkdir()
     mesh_error(tmp_path, "{file: folder.obj}", "is a folder")
     mesh_error(tmp_path, "{file: [a]}", "must be a string")

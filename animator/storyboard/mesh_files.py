@@ -92,8 +92,9 @@ def load_mesh_file(text: str, folder: Path, loc: Location | None) -> Mesh:
     if not path.exists():
         hint = ""
         if path.parent.is_dir():
-            try:
-                siblings = [p.name for p in path.parent.iterdir()]
+            try:  # the mesh files there (not, say, the MTL beside an OBJ)
+                siblings = [p.name for p in path.parent.iterdir()
+                            if p.suffix.lower() in FORMATS]
             except OSError:
                 siblings = []
             hint = suggestion(path.name, siblings)

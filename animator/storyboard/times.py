@@ -77,6 +77,9 @@ def _resolve_at(node: Node | None, what: str, fps: Fraction, previous: Fraction 
         return value
     if text[:1].isalpha():
         name, sign, offset = _split(text, names)
+        if sign is not None and not names:  # 'pop + 1s': a name's form, and none has one
+            raise fail(node, f"{what} '{node.text}' counts from key frame '{name}', but no "
+                             f"key frame has a name (write name: {name} on the one it means)")
         base = _named(node, name, what, names, index, times)
         if sign is None:
             return base

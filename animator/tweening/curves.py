@@ -283,12 +283,14 @@ def tcb_tangents(nb: Neighbours, tension: float, continuity: float,
     chord_l = _pick(nb.slope, nb.left, d) * hl  # p_i - p_{i-1}
     chord_r = _pick(nb.slope, nb.right, d) * hr  # p_{i+1} - p_i
     t, c, b = tension, continuity, bias
+    # (where a key has no neighbour on one side the scale is infinite and the products
+    # not numbers: those keys take `one` below)
     with np.errstate(divide="ignore", invalid="ignore"):
         scale = 2.0 / (hl + hr)  # the paper's adjustment for unequal spacing, per second
-    arriving = ((1 - t) * (1 + b) * (1 - c) / 2 * chord_l +
-                (1 - t) * (1 - b) * (1 + c) / 2 * chord_r) * scale
-    leaving = ((1 - t) * (1 + b) * (1 + c) / 2 * chord_l +
-               (1 - t) * (1 - b) * (1 - c) / 2 * chord_r) * scale
+        arriving = ((1 - t) * (1 + b) * (1 - c) / 2 * chord_l +
+                    (1 - t) * (1 - b) * (1 + c) / 2 * chord_r) * scale
+        leaving = ((1 - t) * (1 + b) * (1 + c) / 2 * chord_l +
+                   (1 - t) * (1 - b) * (1 - c) / 2 * chord_r) * scale
     both = ((nb.left >= 0) & (nb.right >= 0))[:, None]
     one = _pick(nb.slope, np.where(nb.right >= 0, nb.right, nb.left), d) * (1 - t)
     arriving = np.where(both, arriving, one)
