@@ -523,8 +523,25 @@ def run() -> None:
     os._exit(code)
 
 
+def _negative_times_joined(argv: list[str]) -> list[str]:
+    """'--at -1s' as '--at=-1s': argparse reads a value that starts with '-' and is not
+    a plain number as an option, and would answer '--at: expected one argument' instead
+    of saying what is wrong with the time."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        if argv[i] == "--at" and i + 1 < len(argv) and re.match(r"-[0-9.]", argv[i + 1]):
+            out.append(f"--at={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(argv[i])
+        i += 1
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser().parse_args(_negative_times_joined(argv))
     warnings.showwarning = _show_warning
     previous = None
     if threading.current_thread() is threading.main_thread():

@@ -103,6 +103,7 @@ def test_a_bad_storyboard_leaves_the_earlier_output_byte_identical(board, tmp_pa
 @pytest.mark.parametrize("args,message", [
     (["still", "{b}", "--at", "soon"], "--at takes a time"),
     (["still", "{b}", "--at", "3s"], "after the storyboard's end"),
+    (["still", "{b}", "--at", "-1s"], "--at takes a time like 1.5s, 500ms or 45f, got '-1s'"),
     (["still", "{b}", "-o", "x.jpg"], "does not end in .png"),
     (["render", "{b}", "--frames", "5:2"], "is empty"),
     (["render", "{b}", "--frames", "5:99"], "outside the storyboard's frames 0:11"),
