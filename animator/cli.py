@@ -420,7 +420,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Plot every animated property over time: its value and "
                                    "its speed, the keys, the frame times, jumps and "
                                    "overshoot. Needs matplotlib (pip install "
-                                   "matplotlib; in a clone, pip install -e '.[plot]').")
+                                   "matplotlib; in a clone, pip install '.[plot]').")
     p.add_argument("storyboard")
     p.add_argument("-o", "--output", help="PNG (or .svg, .pdf) file (default: "
                                           "renders/NAME-curves.png)")

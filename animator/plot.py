@@ -14,8 +14,8 @@ A bezier track's handles are drawn from their keys (thin lines ending in dots), 
 storyboard with several cameras gets a strip on top naming the camera live at each
 time. Noise is part of the sampled values, so it shows as it moves.
 
-matplotlib draws it (`pip install -e '.[plot]'` in a clone, or `pip install matplotlib`), through its Agg canvas only:
-no pyplot, no global backend switch.
+matplotlib draws it (`pip install '.[plot]'` in a clone, or `pip install matplotlib`),
+through its Agg canvas only: no pyplot, no global backend switch.
 """
 from __future__ import annotations
 
@@ -241,7 +241,7 @@ def _matplotlib():
     except ImportError:
         raise ExternalFailure(
             "animator curves needs matplotlib: pip install matplotlib (in a clone of "
-            "animator, .venv/bin/pip install -e '.[plot]' does it)") from None
+            "animator, .venv/bin/pip install '.[plot]' does it)") from None
     return Figure, FigureCanvasAgg
 
 
