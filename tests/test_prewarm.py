@@ -74,6 +74,84 @@ def test_a_helper_only_when_the_strip_pass_is_not_cached_and_not_turned_off(
     assert prewarm._helper is None
 
 
+@pytest.mark.parametrize("shader_missing, strips_missing, helper", [
+    (True, True, True), (True, False, False), (False, True, False)])
+def test_a_new_kind_gets_the_helper_late_when_neither_kernel_is_cached(
+        shader_missing, strips_missing, helper, monkeypatch):
+    """The strip pass has a cache (start launches nothing), but not for this frame's
+    kind: at the strip pass's call the helper is launched after all, when the row
+    shader also has to be compiled (this process takes that, the helper the strip
+    pass); when only one of the two must be compiled, this process does it alone."""
+    started = []
+
+    class Proc:
+        def poll(self):
+            return 0
+
+    monkeypatch.setattr(prewarm.subprocess, "Popen",
+                        lambda *a, **k: started.append(a) or Proc())
+    monkeypatch.setattr(strips, "draw_strips", _NotCompiled())
+    monkeypatch.setattr(prewarm, "_has_cache", lambda dispatcher: True)
+    monkeypatch.setattr(prewarm, "_missing", lambda dispatcher, sig: (
+        shader_missing if dispatcher is shading.shade_row else strips_missing))
+    monkeypatch.setattr(prewarm, "usable_cores", lambda: 2)
+    monkeypatch.delenv("ANIMATOR_PREWARM", raising=False)
+    monkeypatch.setattr(prewarm, "_started", False)
+    monkeypatch.setattr(prewarm, "_pending", None)
+    monkeypatch.setattr(prewarm, "SIGNATURE_WAIT", 0.5)
+    state = animator.timeline(animator.load(BOARDS / "orbit.yaml")).at(Fraction(0))
+    prewarm.start(state, False, None, False)
+    assert prewarm._helper is None and prewarm._pending is not None
+    launched = []
+    real = prewarm._launch
+    monkeypatch.setattr(prewarm, "_launch", lambda *a, **k: launched.append(
+        (prewarm._pending, k)) or real(*a, **k))
+    shader = _Shader()
+    prewarm.wait((shader,))
+    assert len(started) == (1 if helper else 0)
+    assert prewarm._pending is None  # asked once, on the first frame
+    # launched late, this process took the row shader at once and compiled it
+    assert shader.compiled == (1 if helper else 0)
+    assert prewarm._helper is None  # ended with the call (no types came)
+    prewarm.wait((shader,))
+    assert len(started) == (1 if helper else 0)
+
+
+def test_a_late_helpers_kernels_join_this_process_cache(tmp_path):
+    """_take_kernel where this process's cache holds the kernel already (another kind):
+    the helper's versions are added to it, the ones it had kept, and both load."""
+    import os
+    import textwrap
+
+    (tmp_path / "kernels.py").write_text(textwrap.dedent("""
+        from numba import njit
+
+        @njit(cache=True)
+        def plus(x):
+            return x + 1
+        """))
+    root = Path(__file__).resolve().parents[1]
+
+    def run(code: str, cache: Path) -> str:
+        env = dict(os.environ, NUMBA_CACHE_DIR=str(cache),
+                   PYTHONPATH=os.pathsep.join([str(tmp_path), str(root)]))
+        done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                              text=True, timeout=300)
+        assert done.returncode == 0, done.stderr
+        return done.stdout.strip()
+
+    theirs = Path(run("from kernels import plus; plus(1.5); print(plus._cache._cache_path)",
+                      tmp_path / "theirs"))
+    run("from kernels import plus; plus(1)", tmp_path / "mine")
+    run("from pathlib import Path; from kernels import plus; "
+        "from animator.render import prewarm; "
+        f"prewarm._take_kernel(plus, Path({str(theirs)!r}))", tmp_path / "mine")
+    out = run("from kernels import plus; print(len(plus._cache._cache_file._load_index()), "
+              "plus(1), plus(1.5), sorted(map(str, plus.stats.cache_hits)), "
+              "len(plus.stats.cache_misses), sep='|')", tmp_path / "mine")
+    assert out.split("|") == ["2", "2", "2.5", "['(float64,)', '(int64,)']", "0"], out
+
+
 class _Shader(row_shader.RowShader):
     """A row shader that counts its compiles instead of compiling."""
 

@@ -33,7 +33,10 @@ and the row shader goes to whichever of the two is free first:
   different (or the helper failed), it stops the helper and compiles as before.
 
 Only when draw_strips has no valid cache at all (the first run after installing, or
-after strips.py changed) and JIT is on; never inside the helper itself
+after strips.py changed), or, launched late at the strip pass's call (`_late`), when
+neither it nor the row shader is cached for that frame's kind (a storyboard that brings
+what none before it did: its versions then join this process's cache,
+`_merge_kernel`); and JIT is on; never inside the helper itself
 (ANIMATOR_PREWARM=0, which also turns it off for a user). Measured with `python
 benchmarks/compile.py` (the first frame, empty cache): see docs/rendering.md.
 """
@@ -67,6 +70,10 @@ _helper: tuple[subprocess.Popen, Path] | None = None
 #: whether this process claimed the row shader when it launched the helper (it had it
 #: cached already: loading it takes milliseconds, the helper's compile some seconds)
 _row_mine = False
+#: the first frame's arguments of `start`, kept where the strip pass had a cache then:
+#: `wait` launches the helper after all if neither the strip pass nor the row shader
+#: is cached for that frame's kind (`_late`)
+_pending: tuple | None = None
 
 
 def _has_cache(dispatcher) -> bool:
@@ -97,22 +104,26 @@ def start(state, export: bool, linear, add: bool) -> None:
         _launch(state, export, linear, add)
 
 
-def _launch(state, export: bool, linear, add: bool) -> None:
-    global _helper, _row_mine
+def _launch(state, export: bool, linear, add: bool, late: bool = False) -> None:
+    global _helper, _row_mine, _pending
     import numba
 
     from animator.render.shading import shade_row
     from animator.render.strips import draw_strips
 
     if os.environ.get(_OFF) == "0" or numba.config.DISABLE_JIT or draw_strips.signatures \
-            or usable_cores() < 2 or _has_cache(draw_strips):
+            or usable_cores() < 2:
+        return
+    if not late and _has_cache(draw_strips):
+        _pending = (state, export, linear, add)  # for `wait`: another kind, maybe
         return
     work = Path(tempfile.mkdtemp(prefix="animator-prewarm-"))
     try:
         # the row shader cached here already (only strips.py changed, say): this
         # process keeps it, before the helper could begin on it (if its cache lacks
-        # this frame's kind, this process compiles it, as without a helper)
-        _row_mine = _has_cache(shade_row) and claim(work, ROW_SHADER)
+        # this frame's kind, this process compiles it, as without a helper); launched
+        # late, this process has its set-up done and takes the row shader at once
+        _row_mine = (late or _has_cache(shade_row)) and claim(work, ROW_SHADER)
         env = prepare(work, state, export, linear, add)
         # run in its folder: from the current folder a source tree of animator there
         # would be imported instead of this one (whose cache files are the ones to take)
@@ -165,11 +176,53 @@ def wait(args: tuple) -> None:
     the helper has begun on it; then, if the helper compiles draw_strips for these
     argument types, wait for it and take its compiled kernels into this process's
     cache."""
+    if _helper is None and _pending is not None:
+        _late(args)
     if _helper is None:
         return
     with _lock:
         if _helper is not None:
             _wait(args)
+
+
+def _late(args: tuple) -> None:
+    """The first frame of a kind this process's cache has not seen (a storyboard that
+    brings shadows, textures, a point light, transparency, lines: the kernels are
+    compiled for what a frame uses), where the strip pass had a cache, so `start` did
+    not launch the helper: launch it now if neither the strip pass nor the row shader
+    is cached for these arguments. Then, as on the first run, the helper compiles the
+    strip pass while this process compiles the row shader, instead of the two one
+    after the other here; its strip pass joins this process's cache (_take_kernel)."""
+    global _pending
+    from numba import typeof
+
+    from animator.render.row_shader import RowShader
+    from animator.render.shading import shade_row
+    from animator.render.strips import draw_strips
+
+    with _lock:
+        if _pending is None:
+            return
+        state, export, linear, add = _pending
+        _pending = None
+        try:
+            if not (isinstance(args[0], RowShader) and _missing(shade_row, args[0].signature())
+                    and _missing(draw_strips, tuple(typeof(a) for a in (*args, 0)))):
+                return
+        except Exception:  # not knowable: compile here, as before
+            return
+        _launch(state, export, linear, add, late=True)
+
+
+def _missing(dispatcher, sig) -> bool:
+    """Whether `dispatcher` has neither compiled nor cached a version for `sig` (a
+    tuple of argument types, or a Signature, as it is compiled with)."""
+    args = tuple(sig.args) if hasattr(sig, "args") else tuple(sig)
+    if args in dispatcher.overloads:
+        return False
+    cache = dispatcher._cache
+    key = cache._index_key(sig, dispatcher.targetctx.codegen())
+    return key not in cache._cache_file._load_index()
 
 
 def claim(work: Path, name: str) -> bool:
@@ -222,14 +275,17 @@ def _take(work: Path) -> None:
 
 def _take_kernel(dispatcher, theirs: Path) -> None:
     """Copy the cache files of `dispatcher` in folder `theirs` (the helper's cache) into
-    this process's cache, where this process has no valid cache of it (its index would
-    be replaced: the overloads it lists would be lost). Each file is written under a
-    temporary name and renamed (another process may be reading them), the index last."""
-    if _has_cache(dispatcher):
-        return
+    this process's cache. Where this process has no valid cache of it, the files as
+    they are: each written under a temporary name and renamed (another process may be
+    reading them), the index last. Where it has one (a helper launched late, for a new
+    kind: `_late`), each entry it lacks is added to it, through numba's own cache file
+    (its index would otherwise be replaced, and the versions it lists lost)."""
     index = Path(dispatcher._cache._cache_file._index_path)
     found = theirs / index.name
     if not found.exists():
+        return
+    if _has_cache(dispatcher):
+        _merge_kernel(dispatcher, theirs)
         return
     index.parent.mkdir(parents=True, exist_ok=True)
     stem = index.name[:-len(".nbi")]
@@ -237,3 +293,19 @@ def _take_kernel(dispatcher, theirs: Path) -> None:
         temp = index.parent / f".{source.name}.{os.getpid()}.tmp"
         shutil.copyfile(source, temp)
         os.replace(temp, index.parent / source.name)
+
+
+def _merge_kernel(dispatcher, theirs: Path) -> None:
+    """The entries of `dispatcher`'s cache in folder `theirs` that this process's cache
+    lacks, saved into it as numba saves a compiled version (a data file under a free
+    name, then the index)."""
+    import copy
+
+    mine = dispatcher._cache._cache_file
+    other = copy.copy(mine)
+    other._cache_path = str(theirs)
+    other._index_path = os.path.join(str(theirs), mine._index_name)
+    have = mine._load_index()
+    for key, name in other._load_index().items():
+        if key not in have:
+            mine.save(key, other._load_data(name))
