@@ -142,17 +142,14 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     check_scene(sb)
     tl = timeline(sb)
     _authoring_warnings(sb)
+    from animator.inspect import counted
+
     faces = sum(len(o.mesh.faces) for o in sb.objects.values())
     print(f"{args.storyboard}: ok: {float(sb.output.duration):g} s, "
-          f"{_count(tl.frame_count, 'frame')} at {sb.output.fps} fps, "
-          f"{sb.output.size[0]}x{sb.output.size[1]}, {_count(len(sb.objects), 'object')} "
-          f"({_count(faces, 'face')}), {_count(len(tl.tracks), 'track')}")
+          f"{counted(tl.frame_count, 'frame')} at {sb.output.fps} fps, "
+          f"{sb.output.size[0]}x{sb.output.size[1]}, {counted(len(sb.objects), 'object')} "
+          f"({counted(faces, 'face')}), {counted(len(tl.tracks), 'track')}")
     return 0
-
-
-def _count(n: int, noun: str) -> str:
-    """'1 frame', '2 frames'."""
-    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
 
 
 def _cmd_still(args: argparse.Namespace) -> int:
@@ -297,7 +294,7 @@ def _cmd_explain(args: argparse.Namespace) -> int:
 def _cmd_bake(args: argparse.Namespace) -> int:
     from animator.api import load, timeline
     from animator.frames import parse_frame_range
-    from animator.inspect import bake, bake_csv, select, write_bake
+    from animator.inspect import bake, bake_csv, counted, select, write_bake
 
     sb = load(args.storyboard)
     tl = timeline(sb)
@@ -320,8 +317,8 @@ def _cmd_bake(args: argparse.Namespace) -> int:
         return 0
     out = write_bake(baked, tl, args.output)
     if not args.quiet:
-        print(f"{out} ({_count(len(baked['frame']), 'frame')}, {len(names)} "
-              f"propert{'y' if len(names) == 1 else 'ies'})")
+        print(f"{out} ({counted(len(baked['frame']), 'frame')}, "
+              f"{counted(len(names), 'property', 'properties')})")
     return 0
 
 

@@ -69,6 +69,11 @@ def frame_text(t: Fraction, fps: Fraction) -> str:
     return f"frame {float(f):.4g}, between frames {math.floor(f)} and {math.floor(f) + 1}"
 
 
+def counted(n: int, noun: str, plural: str | None = None) -> str:
+    """'1 frame', '2 frames', '1 property' (plural: 'properties')."""
+    return f"{n} {noun}" if n == 1 else f"{n} {plural or noun + 's'}"
+
+
 def number(v: float) -> str:
     v = float(v)
     if v == 0:
@@ -361,8 +366,8 @@ def format_info(data: dict) -> str:
     lines = [f"{data['file']}" + (f": {data['title']}" if data["title"] else "")]
     w, h = data["size"]
     loop = "; loops (the last frame is left out)" if data["loop"] else ""
-    frames = f"{data['frames']} frame{'' if data['frames'] == 1 else 's'}"
-    lines.append(f"  duration   {data['duration']}, {frames} at {data['fps']} fps "
+    lines.append(f"  duration   {data['duration']}, {counted(data['frames'], 'frame')} at "
+                 f"{data['fps']} fps "
                  f"(the last shows {data['last_frame_time']}){loop}")
     lines.append(f"  size       {w}x{h}" + ("; transparent background (alpha)"
                                             if data.get("transparent") else ""))
@@ -374,8 +379,7 @@ def format_info(data: dict) -> str:
     if blur and blur["samples"] > 1:
         lines.append(f"  motion blur {blur['samples']} samples over {number(blur['shutter'])} "
                      f"frame intervals ({blur['samples']} renders a frame)")
-    lines.append(f"  objects    {len(data['objects'])}, {data['triangles']} triangle"
-                 f"{'' if data['triangles'] == 1 else 's'}")
+    lines.append(f"  objects    {len(data['objects'])}, {counted(data['triangles'], 'triangle')}")
     rows = []
     for o in data["objects"]:
         extra = []

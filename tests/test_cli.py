@@ -165,8 +165,7 @@ def test_the_command_leaves_with_its_exit_code_output_flushed_and_handlers_run(b
               f"sys.argv = {argv!r}\n"
               "from animator.cli import run\n"
               "run()\n")
-    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                            cwd=ROOT, env={**_clean_environment(), "PYTHONPATH": str(ROOT)})
+    result = _python(script)
     assert result.returncode == code, result.stderr
     assert result.stdout.endswith("an exit handler ran\n")
     if code == 0:
@@ -181,8 +180,7 @@ def test_the_command_with_a_reader_that_stopped_reading_leaves_quietly(board):
               f"sys.argv = ['animator', 'info', '--json', {str(board)!r}]\n"
               "from animator.cli import run\n"
               "run()\n")
-    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                            cwd=ROOT, env={**_clean_environment(), "PYTHONPATH": str(ROOT)})
+    result = _python(script)
     assert (result.returncode, result.stderr) == (0, "")
 
 
@@ -205,18 +203,23 @@ def _clean_environment() -> dict:
     return {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
 
 
+def _python(script: str) -> subprocess.CompletedProcess:
+    """`script` in a Python of its own, as a newcomer's shell runs it (no
+    PYTHONUNBUFFERED: what is printed stays in stdout's buffer until the end)."""
+    return subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          cwd=ROOT, env={**_clean_environment(), "PYTHONPATH": str(ROOT)})
+
+
 @pytest.mark.parametrize("args", [["info", "--json", "{b}"], ["bake", "{b}"]])
 def test_a_reader_that_stops_reading_is_not_an_error_with_buffered_output(board, args):
     # as a newcomer's shell runs it: without PYTHONUNBUFFERED, so what main() printed
     # is still in stdout's buffer when it returns
-    env = _clean_environment()
     argv = [a.format(b=board) for a in args]
     script = ("import os, sys\n"
               "from animator.cli import main\n"
               "r, w = os.pipe(); os.close(r); os.dup2(w, 1)\n"
               f"sys.exit(main({argv!r}))\n")
-    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                            cwd=ROOT, env={**env, "PYTHONPATH": str(ROOT)})
+    result = _python(script)
     assert (result.returncode, result.stderr) == (0, "")
 
 

@@ -42,11 +42,11 @@ class _NotCompiled:
     signatures: list = []
 
 
-@pytest.mark.parametrize("cached, env, helper, row_cached", [
-    (True, {}, False, False), (False, {"ANIMATOR_PREWARM": "0"}, False, False),
-    (False, {}, True, False), (False, {}, True, True)])
-def test_a_helper_only_when_the_strip_pass_is_not_cached_and_not_turned_off(
-        cached, env, helper, row_cached, monkeypatch):
+@pytest.fixture
+def launches(monkeypatch):
+    """The helpers prewarm launches, recorded instead of started (each a process that
+    has ended at once), with the strip pass compiled nowhere, on two cores, prewarm on
+    and this process's first frame still to come."""
     started = []
 
     class Proc:
@@ -56,13 +56,23 @@ def test_a_helper_only_when_the_strip_pass_is_not_cached_and_not_turned_off(
     monkeypatch.setattr(prewarm.subprocess, "Popen",
                         lambda *a, **k: started.append(a) or Proc())
     monkeypatch.setattr(strips, "draw_strips", _NotCompiled())
-    monkeypatch.setattr(prewarm, "_has_cache", lambda dispatcher: row_cached
-                        if dispatcher is shading.shade_row else cached)
     monkeypatch.setattr(prewarm, "usable_cores", lambda: 2)
     monkeypatch.delenv("ANIMATOR_PREWARM", raising=False)
+    monkeypatch.setattr(prewarm, "_started", False)
+    monkeypatch.setattr(prewarm, "_pending", None)
+    return started
+
+
+@pytest.mark.parametrize("cached, env, helper, row_cached", [
+    (True, {}, False, False), (False, {"ANIMATOR_PREWARM": "0"}, False, False),
+    (False, {}, True, False), (False, {}, True, True)])
+def test_a_helper_only_when_the_strip_pass_is_not_cached_and_not_turned_off(
+        cached, env, helper, row_cached, monkeypatch, launches):
+    started = launches
+    monkeypatch.setattr(prewarm, "_has_cache", lambda dispatcher: row_cached
+                        if dispatcher is shading.shade_row else cached)
     for k, v in env.items():
         monkeypatch.setenv(k, v)
-    monkeypatch.setattr(prewarm, "_started", False)
     state = animator.timeline(animator.load(BOARDS / "orbit.yaml")).at(Fraction(0))
     prewarm.start(state, False, None, False)
     assert (prewarm._helper is not None) == helper
@@ -77,35 +87,19 @@ def test_a_helper_only_when_the_strip_pass_is_not_cached_and_not_turned_off(
 @pytest.mark.parametrize("shader_missing, strips_missing, helper", [
     (True, True, True), (True, False, False), (False, True, False)])
 def test_a_new_kind_gets_the_helper_late_when_neither_kernel_is_cached(
-        shader_missing, strips_missing, helper, monkeypatch):
+        shader_missing, strips_missing, helper, monkeypatch, launches):
     """The strip pass has a cache (start launches nothing), but not for this frame's
     kind: at the strip pass's call the helper is launched after all, when the row
     shader also has to be compiled (this process takes that, the helper the strip
     pass); when only one of the two must be compiled, this process does it alone."""
-    started = []
-
-    class Proc:
-        def poll(self):
-            return 0
-
-    monkeypatch.setattr(prewarm.subprocess, "Popen",
-                        lambda *a, **k: started.append(a) or Proc())
-    monkeypatch.setattr(strips, "draw_strips", _NotCompiled())
+    started = launches
     monkeypatch.setattr(prewarm, "_has_cache", lambda dispatcher: True)
     monkeypatch.setattr(prewarm, "_missing", lambda dispatcher, sig: (
         shader_missing if dispatcher is shading.shade_row else strips_missing))
-    monkeypatch.setattr(prewarm, "usable_cores", lambda: 2)
-    monkeypatch.delenv("ANIMATOR_PREWARM", raising=False)
-    monkeypatch.setattr(prewarm, "_started", False)
-    monkeypatch.setattr(prewarm, "_pending", None)
     monkeypatch.setattr(prewarm, "SIGNATURE_WAIT", 0.5)
     state = animator.timeline(animator.load(BOARDS / "orbit.yaml")).at(Fraction(0))
     prewarm.start(state, False, None, False)
     assert prewarm._helper is None and prewarm._pending is not None
-    launched = []
-    real = prewarm._launch
-    monkeypatch.setattr(prewarm, "_launch", lambda *a, **k: launched.append(
-        (prewarm._pending, k)) or real(*a, **k))
     shader = _Shader()
     prewarm.wait((shader,))
     assert len(started) == (1 if helper else 0)
