@@ -328,6 +328,7 @@ def test_a_degenerate_camera_is_refused_not_a_crash(tmp_path, section, shading):
     ({"output": {"duration": "1e1000s"}}, 2),
     ({"camera": {"look_at": [0, 0, Yaml("-1e308")]}}, 3),
     ({"output": {"fps": Yaml("1e-320")}}, 2),
+    ({"output": {"duration": Yaml("0." + "1" * 5000)}}, 2),  # ValueError: 4300 digits
 ])
 def test_extreme_numbers_are_one_line_at_their_place_not_a_traceback(tmp_path, capsys, change,
                                                                      line):
@@ -338,6 +339,16 @@ def test_extreme_numbers_are_one_line_at_their_place_not_a_traceback(tmp_path, c
         err = capsys.readouterr().err
         assert err.startswith(f"{board}:{line}:") and len(err.splitlines()) == 1, err
         assert "Traceback" not in err
+
+
+def test_a_title_no_output_can_encode_is_refused_at_its_line(tmp_path, capsys):
+    board = tmp_path / "b.yaml"
+    board.write_text(small_board(title=Yaml(r'"\ud800"')))  # a lone surrogate, escaped
+    for command in ("validate", "info"):
+        assert main([command, str(board)]) == 2  # info: UnicodeEncodeError, exit 1
+        assert capsys.readouterr().err == (
+            f"{board}:2:8: the text holds '\\ud800', half of a UTF-16 surrogate pair, which "
+            "is not a character; write the character itself (or its \\U escape)\n")
 
 
 def test_an_empty_storyboard_is_an_error_not_a_black_video(tmp_path, capsys):

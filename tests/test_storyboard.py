@@ -907,6 +907,31 @@ def test_numbers_past_their_limits_are_refused_at_their_line(tmp_path, text, lin
     error(tmp_path, text + "\n", line, col, fragment)
 
 
+@pytest.mark.parametrize("text, col, message", [
+    # Python turns at most 4,300 digits into an integer (a ValueError traceback before)
+    ("output: {duration: 0." + "1" * 5000 + "}", 20,
+     "this number is written with 5,001 digits; a storyboard's numbers have at most 1,000"),
+    ("output: {fps: 1e" + "1" * 5000 + "}", 15,
+     "this number is written with 5,001 digits; a storyboard's numbers have at most 1,000"),
+    ("output: {fps: '" + "9" * 3000 + "/" + "9" * 2999 + "'}", 15,
+     "output.fps must be a number of frames per second like 30 or a fraction like "
+     "30000/1001, got '" + "9" * 56 + "..."),
+])
+def test_numbers_of_thousands_of_digits_are_refused_where_written(tmp_path, text, col,
+                                                                  message):
+    assert error(tmp_path, text + "\n", 1, col).message == message
+
+
+def test_a_lone_surrogate_escape_is_refused_where_written(tmp_path):
+    # "\ud800" made a string no output can encode: `info` printed a traceback
+    for text, col in (('title: "\\ud800 x"', 8), ('objects: {"b\\udc00": {mesh: box}}', 11)):
+        err = error(tmp_path, text + "\n", 1, col)
+        assert err.message == (
+            f"the text holds '\\u{'d800' if col == 8 else 'dc00'}', half of a UTF-16 "
+            "surrogate pair, which is not a character; write the character itself (or its "
+            "\\U escape)")
+
+
 def test_numbers_at_their_limits_are_accepted(tmp_path):
     with pytest.warns(StoryboardWarning, match="fov is 0.01: fov is in degrees"):
         sb = load_text(tmp_path, """

@@ -18,7 +18,7 @@ from animator.errors import Location
 from animator.properties import MAX_TIME
 from animator.storyboard.names import suggestion
 from animator.storyboard.units import TIME_FORMS, exact, fail, time_from_text, time_text
-from animator.storyboard.yaml_source import Node, Scalar, kind_name
+from animator.storyboard.yaml_source import Node, Scalar, kind_name, render
 
 _NAMED = re.compile(r"^\s*(?P<name>[A-Za-z][A-Za-z0-9_-]*?)\s*"
                     r"(?:(?P<sign>[-+])\s*(?P<offset>[0-9.].*?))?\s*$")
@@ -42,7 +42,7 @@ def _duration(node: Node, text: str, what: str, fps: Fraction) -> Fraction:
         value = time_from_text(text, fps)
     except ValueError as error:
         if str(error) == "too large":
-            raise fail(node, f"{what} is too large, got '{node.text}'") from None
+            raise fail(node, f"{what} is too large, got {render(node)}") from None
         raise fail(node, f"{what} must be {AT_FORMS}; got '{node.text}'") from None
     if value < 0:
         raise fail(node, f"{what} must be {AT_FORMS}; got '{node.text}'")
@@ -137,6 +137,6 @@ def signed_time(node: Node | None, what: str, fps: Fraction) -> Fraction:
             return time_from_text(node.text, fps)
         except ValueError as error:
             if str(error) == "too large":
-                raise fail(node, f"{what} is too large, got '{node.text}'") from None
+                raise fail(node, f"{what} is too large, got {render(node)}") from None
     raise fail(node, f"{what} must be a time such as -0.3s, 250ms or 6f; got "
                      f"{kind_name(node) if not isinstance(node, Scalar) else repr(node.text)}")

@@ -17,8 +17,8 @@ from animator.errors import Location, StoryboardError
 from animator.properties import MAX_FPS, MAX_TIME, MIN_FPS, TIME_PATTERN
 from animator.storyboard.css_colors import CSS_COLORS
 from animator.storyboard.names import one_of, suggestion
-from animator.storyboard.yaml_source import Map, Node, Scalar, Seq, kind_name, \
-    number_from_text, render
+from animator.storyboard.yaml_source import MAX_DIGITS, Map, Node, Scalar, Seq, kind_name, \
+    digit_count, number_from_text, render
 
 Vec3 = tuple[float, float, float]
 
@@ -266,6 +266,8 @@ def fps(node: Node, what: str = "output.fps") -> Fraction:
         value = exact(node, what)
     elif isinstance(node, Scalar) and node.kind == "str":
         m = _FRACTION.match(node.text)
+        if m and len(m.group(1)) + len(m.group(2)) > MAX_DIGITS:
+            m = None
         if m and int(m.group(2)) != 0:
             value = Fraction(int(m.group(1)), int(m.group(2)))
         elif number_from_text(node.text.strip()) is not None:
@@ -289,11 +291,13 @@ def time_from_text(text: str, frame_rate: Fraction) -> Fraction:
 
     The one time grammar (animator.properties.TIME_PATTERN), for storyboards and the
     command line. Raises ValueError('form') when the text is not a time, and
-    ValueError('too large') for an exponent beyond +-1000; the sign is kept."""
+    ValueError('too large') for an exponent beyond +-1000 or more than MAX_DIGITS digits;
+    the sign is kept."""
     m = _TIME.match(text)
     if not m:
         raise ValueError("form")
-    if abs(int(re.split(r"[eE]", m.group("num") + "e0")[1])) > 1000:
+    if digit_count(m.group("num")) > MAX_DIGITS or \
+            abs(int(re.split(r"[eE]", m.group("num") + "e0")[1])) > 1000:
         raise ValueError("too large")
     value = Fraction(m.group("num"))
     unit = m.group("unit") or "s"
@@ -313,7 +317,7 @@ def time(node: Node, what: str, frame_rate: Fraction) -> Fraction:
             value = time_from_text(node.text, frame_rate)
         except ValueError as error:
             if str(error) == "too large":
-                raise fail(node, f"{what} is too large, got '{node.text}'") from None
+                raise fail(node, f"{what} is too large, got {render(node)}") from None
             raise fail(node, f"{what} must be a time: {TIME_FORMS}; got '{node.text}'") \
                 from None
     else:

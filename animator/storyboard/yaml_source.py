@@ -37,6 +37,10 @@ _TRUE = {"yes", "true", "on", "y"}
 
 MAX_NODES = 1_000_000  # scalars, lists and mappings (and keys) after expanding aliases
 MAX_DEPTH = 200
+#: The most digits a number may be written with (Python converts at most 4,300 digits
+#: of a decimal to an integer, and a storyboard needs far fewer).
+MAX_DIGITS = 1000
+_SURROGATE = re.compile("[\ud800-\udfff]")
 
 
 @dataclass(eq=False)
@@ -100,9 +104,17 @@ def _short_tag(tag: str) -> str:
     return "!!" + tag[len(_TAG):] if tag.startswith(_TAG) else tag
 
 
+def digit_count(text: str) -> int:
+    """How many digits the number `text` is written with (its exponent's included)."""
+    return sum(c.isdigit() for c in text)
+
+
 def number_from_text(text: str) -> Fraction | float | None:
-    """The exact value of a decimal literal, inf/nan as floats, None if not a number."""
+    """The exact value of a decimal literal, inf/nan as floats, None if not a number
+    (nor one of more than MAX_DIGITS digits, which the reader refuses where written)."""
     m = _DECIMAL.match(text)
+    if m and digit_count(text) > MAX_DIGITS:
+        return None
     if m:
         exponent = m.group(1)
         if exponent is not None and abs(int(exponent)) > 1000:
@@ -194,6 +206,7 @@ class _Builder:
     def scalar(self, node: yaml.ScalarNode, loc: Location) -> Scalar:
         tag, text = node.tag, node.value
         quoted = node.style in ("'", '"')
+        self.check_text(text, node)
         if tag == _TAG + "str":
             if node.style is None:
                 value = number_from_text(text)
@@ -214,6 +227,17 @@ class _Builder:
         self.bad_tag(node)
         raise AssertionError
 
+    def check_text(self, text: str, node: yaml.ScalarNode) -> None:
+        """A scalar's text: a number of at most MAX_DIGITS digits, no lone surrogate."""
+        surrogate = _SURROGATE.search(text)
+        if surrogate:
+            self.fail(f"the text holds '\\u{ord(surrogate.group()):04x}', half of a UTF-16 "
+                      "surrogate pair, which is not a character; write the character "
+                      "itself (or its \\U escape)", node.start_mark)
+        if node.style is None and _DECIMAL.match(text) and digit_count(text) > MAX_DIGITS:
+            self.fail(f"this number is written with {digit_count(text):,} digits; a "
+                      f"storyboard's numbers have at most {MAX_DIGITS:,}", node.start_mark)
+
     def mapping(self, node: yaml.MappingNode, loc: Location, path: str | None,
                 depth: int) -> Map:
         result = Map(loc)
@@ -228,6 +252,7 @@ class _Builder:
                                     _TAG + "bool", _TAG + "null", _TAG + "timestamp"):
                 self.bad_tag(key_node)
             key = key_node.value
+            self.check_text(key, key_node)
             if key in explicit:
                 first = explicit[key].start_mark
                 where = f"{path} " if path else "this mapping "
