@@ -24,7 +24,7 @@ import warnings
 from fractions import Fraction
 from pathlib import Path
 
-from animator.errors import AnimatorError, ExternalFailure, StoryboardError, UsageError
+from animator.errors import AnimatorError, ExternalFailure, StoryboardError, UsageError, one_line
 
 def parse_time(text: str, fps: Fraction) -> Fraction:
     """`1.5s`, `500ms`, `45f` (frames at fps) or a bare number of seconds, exactly (the
@@ -45,7 +45,7 @@ LOCATED = re.compile(r"^(?P<where>.+?:\d+:\d+): (?P<what>.*)$", re.DOTALL)
 
 def warning_line(message: object) -> str:
     """`FILE:LINE:COL: warning: ...` for a located message, else `warning: ...`."""
-    text = str(message)
+    text = one_line(str(message))
     located = LOCATED.match(text)
     if located:
         return f"{located.group('where')}: warning: {located.group('what')}"
@@ -548,7 +548,8 @@ def main(argv: list[str] | None = None) -> int:
         sys.stdout.flush()  # here, where a reader that has gone is caught, not at exit
         return code
     except AnimatorError as e:
-        print(f"animator: {e}" if not isinstance(e, StoryboardError) else str(e), file=sys.stderr)
+        print(f"animator: {one_line(str(e))}" if not isinstance(e, StoryboardError) else str(e),
+              file=sys.stderr)
         return e.exit_code
     except KeyboardInterrupt as e:
         how = "stopped (SIGTERM)" if isinstance(e, Terminated) else "interrupted"

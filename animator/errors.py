@@ -6,7 +6,18 @@ is a bug in animator (exit 1).
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
+
+#: What would break a message's line: control characters, DEL, NEL and Unicode's line
+#: and paragraph separators.
+_BREAKS = re.compile("[\x00-\x1f\x7f\x85\u2028\u2029]")
+
+
+def one_line(text: str) -> str:
+    """`text` with control characters and line breaks written as escapes ('\\n',
+    '\\x00'), so that a message stays one line whatever a storyboard's strings hold."""
+    return _BREAKS.sub(lambda m: repr(m.group())[1:-1], text)
 
 
 @dataclass(frozen=True)
@@ -33,7 +44,7 @@ class StoryboardError(AnimatorError):
     exit_code = 2
 
     def __init__(self, message: str, location: Location | None = None):
-        self.message = message
+        self.message = message = one_line(message)
         self.location = location
         super().__init__(f"{location}: {message}" if location else message)
 

@@ -107,10 +107,13 @@ def test_a_bad_storyboard_leaves_the_earlier_output_byte_identical(board, tmp_pa
     (["still", "{b}", "-o", "x.jpg"], "does not end in .png"),
     (["render", "{b}", "--frames", "5:2"], "is empty"),
     (["render", "{b}", "--frames", "5:99"], "outside the storyboard's frames 0:11"),
+    (["still", "{b}", "--at", "1\nsoon"],
+     "animator: --at takes a time like 1.5s, 500ms or 45f, got '1\\nsoon'\n"),
 ])
 def test_bad_command_lines_exit_2_with_a_reason(board, capsys, args, message):
     assert main([a.format(b=board) for a in args]) == 2
-    assert message in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert message in err and len(err.splitlines()) == 1
 
 
 def test_python_dash_m_animator_runs_the_command(board):
@@ -349,6 +352,26 @@ def test_a_title_no_output_can_encode_is_refused_at_its_line(tmp_path, capsys):
         assert capsys.readouterr().err == (
             f"{board}:2:8: the text holds '\\ud800', half of a UTF-16 surrogate pair, which "
             "is not a character; write the character itself (or its \\U escape)\n")
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"objects": {"ball": {"material": {"texture": Yaml('"t/a\\nb.png"')}}}},
+     "5:83: texture 't/a\\nb.png' does not exist (looked in {t})"),
+    ({"objects": {"ball": {"mesh": Yaml('{file: "t/a\\nb.obj"}')}}},
+     "5:23: mesh file 't/a\\nb.obj' does not exist (looked in {t})"),
+    ({"output": {"audio": Yaml('"t/a\\rb.wav"')}},
+     "2:56: audio file 't/a\\rb.wav' does not exist (looked in {t})"),
+    ({"output": {"size": Yaml('"6\\u20284"')}},
+     "2:16: output.size must be [width, height] with 2 positive integers, got '6\\u20284'"),
+])
+def test_a_line_break_in_a_name_is_written_as_an_escape_in_a_one_line_error(
+        tmp_path, capsys, change, message):
+    (tmp_path / "t").mkdir()
+    board = tmp_path / "b.yaml"
+    board.write_text(small_board(**change))
+    assert main(["validate", str(board)]) == 2  # two lines before: the name's break
+    assert capsys.readouterr().err == \
+        f"{board}:{message.format(t=tmp_path / 't')}\n"
 
 
 def test_an_empty_storyboard_is_an_error_not_a_black_video(tmp_path, capsys):
