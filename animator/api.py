@@ -96,9 +96,13 @@ def target_problem(storyboard: Storyboard, path: str | os.PathLike, *,
             what = "the storyboard itself" if source == storyboard.path else \
                 f"a file the storyboard reads ({source})"
             return f"'{text}' is {what}: writing there would destroy it; choose another name"
-    if path.exists() and not path.is_file() and not (folder and path.is_dir()):
-        kind = "a folder" if path.is_dir() else "not a regular file (a device, a pipe or a socket)"
-        return f"cannot write '{text}': it is {kind}; give a file name"
+    try:
+        if path.exists() and not path.is_file() and not (folder and path.is_dir()):
+            kind = "a folder" if path.is_dir() else \
+                "not a regular file (a device, a pipe or a socket)"
+            return f"cannot write '{text}': it is {kind}; give a file name"
+    except OSError as error:  # a path too long to open, a folder on the way not searchable
+        return f"cannot write '{text}': {error.strerror or error}"
     return None
 
 

@@ -374,6 +374,35 @@ def test_a_line_break_in_a_name_is_written_as_an_escape_in_a_one_line_error(
         f"{board}:{message.format(t=tmp_path / 't')}\n"
 
 
+LONG = "x" * 300
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"objects": {"ball": {"material": {"texture": f"t/{LONG}.png"}}}},
+     f"5:83: texture 't/{'x' * 35}...' holds a name ('{'x' * 37}...') that is 304 bytes "
+     "long; file names can be at most 255"),
+    ({"objects": {"ball": {"mesh": Yaml(f"{{file: {LONG}.obj}}")}}},
+     f"5:23: mesh file '{'x' * 37}...' is 304 bytes long; file names can be at most 255"),
+    ({"output": {"audio": f"{LONG}.wav"}},
+     f"2:56: audio file '{'x' * 37}...' is 304 bytes long; file names can be at most 255"),
+    ({"output": {"file": "a/" * 2100 + "x.mp4"}},
+     f"2:55: output.file '{'a/' * 18}a...' is 4,205 bytes long; a path can be at most 4,096"),
+])
+def test_a_file_name_too_long_to_open_is_refused_at_its_line(tmp_path, capsys, change,
+                                                            message):
+    board = tmp_path / "b.yaml"
+    board.write_text(small_board(**change))
+    assert main(["validate", str(board)]) == 2  # 'File name too long' and exit 3 before
+    assert capsys.readouterr().err == f"{board}:{message}\n"
+
+
+def test_an_output_path_too_long_to_open_is_a_usage_error(board, tmp_path, capsys):
+    out = tmp_path / ("a/" * 2100 + "x.png")
+    assert main(["still", str(board), "-o", str(out)]) == 2  # exit 3 before
+    err = capsys.readouterr().err
+    assert err == f"animator: cannot write '{out}': File name too long\n"
+
+
 def test_an_empty_storyboard_is_an_error_not_a_black_video(tmp_path, capsys):
     board = tmp_path / "empty.yaml"
     board.write_text("# nothing yet\n# still nothing\n")

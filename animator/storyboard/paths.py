@@ -19,6 +19,8 @@ import struct
 from pathlib import Path, PurePosixPath, PureWindowsPath
 from urllib.parse import unquote, urlsplit
 
+from animator.output.files import NAME_MAX
+
 _MTL_MAPS = ("map_ka", "map_kd", "map_ks", "map_ke", "map_ns", "map_d", "map_bump",
              "bump", "disp", "decal", "refl", "norm", "map_pr", "map_pm", "map_ps",
              "map_aat")
@@ -26,6 +28,9 @@ _MTL_MAPS = ("map_ka", "map_kd", "map_ks", "map_ke", "map_ns", "map_d", "map_bum
 _MTL_OPTIONS = {"-blendu": 1, "-blendv": 1, "-boost": 1, "-mm": 2, "-o": 3, "-s": 3,
                 "-t": 3, "-texres": 1, "-clamp": 1, "-bm": 1, "-imfchan": 1, "-type": 1,
                 "-cc": 1}
+#: The longest path a file system opens, in bytes (Linux's PATH_MAX; a name between
+#: slashes is at most NAME_MAX).
+PATH_MAX = 4096
 
 
 def is_absolute(text: str) -> bool:
@@ -42,10 +47,34 @@ def inside(path: Path, folder: Path) -> bool:
     return resolved == folder or folder in resolved.parents
 
 
+def _shown(text: str) -> str:
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def length_problem(text: str, what: str) -> str | None:
+    """Why no file system opens the path `text`, or None: a name in it (between slashes)
+    of more than NAME_MAX bytes, or more than PATH_MAX bytes in all."""
+    size = len(text.encode("utf-8", "surrogatepass"))
+    if size > PATH_MAX:
+        return (f"{what} '{_shown(text)}' is {size:,} bytes long; a path can be at most "
+                f"{PATH_MAX:,}")
+    for name in re.split(r"[\\/]", text):
+        size = len(name.encode("utf-8", "surrogatepass"))
+        if size > NAME_MAX:
+            which = "is" if name == text else f"holds a name ('{_shown(name)}') that is"
+            return (f"{what} '{_shown(text)}' {which} {size} bytes long; file names can be "
+                    f"at most {NAME_MAX}")
+    return None
+
+
 def check_relative_inside(text: str, base: Path, folder: Path, what: str) -> str | None:
-    """`text` (relative to `base`) must be relative and stay inside `folder`."""
+    """`text` (relative to `base`) must be relative, of a length the file system takes,
+    and stay inside `folder`."""
     if "\x00" in text:
         return f"{what} '{text}' holds a NUL character"
+    problem = length_problem(text, what)
+    if problem:
+        return problem
     if is_absolute(text):
         return (f"{what} '{text}' must be a relative path (relative to the storyboard's "
                 "folder); absolute paths are not allowed")
@@ -90,7 +119,12 @@ def regular_inside(text: str, base: Path, folder: Path, what: str, *, read: bool
     if problem:
         raise FileProblem(problem)
     path = base / text
-    if not path.exists():
+    try:
+        exists = path.exists()
+    except OSError as error:  # a folder on the way that cannot be searched
+        raise FileProblem(f"{what} '{text}' cannot be read: {error.strerror or error}") \
+            from None
+    if not exists:
         hint = ""
         if path.parent.is_dir():
             try:
@@ -131,6 +165,9 @@ def check_output_file(text: str) -> str | None:
                 "to the current directory); absolute paths are not allowed")
     if ".." in re.split(r"[\\/]", text):
         return f"output.file '{text}' must not contain '..'"
+    problem = length_problem(text, "output.file")
+    if problem:
+        return problem
     if text.endswith(("/", "\\")):
         return f"output.file '{text}' names a folder; give a file name like renders/x.mp4"
     return None
