@@ -20,7 +20,7 @@ from animator.output.audio import SAMPLE_RATE, AudioTrack
 from animator.output.video import ffmpeg_exe
 from animator.storyboard.loader import load
 
-from builders import small_board
+from builders import Yaml, small_board
 
 RATE = 44100  # the file's own rate: the track is resampled to 48 kHz
 
@@ -92,6 +92,18 @@ def test_bad_audio_is_an_error_at_its_line(write_board, tmp_path, audio, fragmen
     with pytest.raises(StoryboardError) as info:
         load(write_board(audio_board(audio)))
     assert info.value.location.line == 2 and fragment in str(info.value), str(info.value)
+
+
+@pytest.mark.parametrize("offset, shown", [("1e999s", "1e999s"), (Yaml("-1e900"), "-1e900s"),
+                                           ("86401s", "86401s")])
+def test_an_offset_past_the_limit_of_times_is_refused_at_its_line(write_board, tmp_path,
+                                                                  capsys, offset, shown):
+    write_wav(tmp_path / "sound" / "tone.wav", 1)
+    path = write_board(audio_board({"file": "sound/tone.wav", "offset": offset}))
+    assert main(["info", str(path)]) == 2  # validate passed, info's OverflowError: exit 1
+    assert capsys.readouterr().err == (
+        f"{path}:2:87: output.audio offset must be within -86400 s and 86400 s (24 hours "
+        f"either way, the limit of times), got {shown}\n")
 
 
 def test_a_missing_audio_file_suggests_one_close_to_it(write_board, tmp_path):

@@ -226,3 +226,21 @@ keyframes:
   - at: 1s
     sun: {direction: [0, -1, 0]}
 """, "t.yaml")
+
+
+@pytest.mark.parametrize("handle, col", [("[-1e999s, [0, 0, 0]]", 55), ("[1e400, [0, 0, 0]]", 56)])
+def test_a_handle_time_past_the_limit_of_times_is_refused_at_its_line(handle, col):
+    side = "handle_left" if handle.startswith("[-") else "handle_right"
+    with pytest.raises(StoryboardError) as info:  # OverflowError in the timeline before
+        loads(f"""objects:
+  ball: {{mesh: icosphere, tracks: {{position: {{curve: bezier}}}}}}
+keyframes:
+  - at: 1s
+    ball: {{position: {{value: [1, 0, 0], {side}: {handle}}}}}
+""", "t.yaml")
+    written = handle[1:handle.index(",")]
+    assert str(info.value) == (
+        f"t.yaml:5:{col}: {side} time of ball.position in key frame at 1s must be within "
+        f"-86400 s and 86400 s (24 hours either way, the limit of times), got "
+        f"{written if written.endswith('s') else written + 's'}")
+

@@ -110,10 +110,11 @@ def read_background(node: Node | None):
 def _signed_time(node: Node, what: str, ctx: Context) -> Fraction:
     """A time that may be negative: -1s starts the sound 1 s into the video."""
     if isinstance(node, Scalar) and node.kind == "number":
-        return units.exact(node, what)
+        return units.within_time_limit(node, units.exact(node, what), what)
     if isinstance(node, Scalar) and node.kind == "str":
         try:
-            return units.time_from_text(node.text, ctx.fps)
+            return units.within_time_limit(node, units.time_from_text(node.text, ctx.fps),
+                                           what)
         except ValueError:
             pass
     raise fail(node, f"{what} must be a time like 0s, 1.5s, -500ms or 45f (the audio's "

@@ -17,7 +17,9 @@ from fractions import Fraction
 from animator.errors import Location
 from animator.properties import MAX_TIME
 from animator.storyboard.names import suggestion
-from animator.storyboard.units import TIME_FORMS, exact, fail, time_from_text, time_text
+from animator.storyboard.units import (
+    TIME_FORMS, exact, fail, time_from_text, time_text, within_time_limit,
+)
 from animator.storyboard.yaml_source import Node, Scalar, kind_name, render
 
 _NAMED = re.compile(r"^\s*(?P<name>[A-Za-z][A-Za-z0-9_-]*?)\s*"
@@ -129,12 +131,12 @@ def _named(node: Node, name: str, what: str, names: dict[str, Named], index: int
 
 
 def signed_time(node: Node | None, what: str, fps: Fraction) -> Fraction:
-    """A time that may be negative: -0.3s, 0.25s, -12f, 0."""
+    """A time that may be negative: -0.3s, 0.25s, -12f, 0 (within a day of 0)."""
     if isinstance(node, Scalar) and node.kind == "number":
-        return exact(node, what)
+        return within_time_limit(node, exact(node, what), what)
     if isinstance(node, Scalar) and node.kind == "str":
         try:
-            return time_from_text(node.text, fps)
+            return within_time_limit(node, time_from_text(node.text, fps), what)
         except ValueError as error:
             if str(error) == "too large":
                 raise fail(node, f"{what} is too large, got {render(node)}") from None

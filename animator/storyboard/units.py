@@ -330,6 +330,15 @@ def time(node: Node, what: str, frame_rate: Fraction) -> Fraction:
     return value
 
 
+def within_time_limit(node: Node, value: Fraction, what: str) -> Fraction:
+    """A time that may be negative (a handle's offset, the audio's), within a day of 0."""
+    if abs(value) > MAX_TIME:
+        raise fail(node, f"{what} must be within -{MAX_TIME} s and {MAX_TIME} s "
+                         f"({MAX_TIME // 3600} hours either way, the limit of times), got "
+                         f"{time_text(node)}")
+    return value
+
+
 def bare_seconds(node: Node) -> bool:
     """True if the time `node` is a number written without a unit (seconds)."""
     if isinstance(node, Scalar) and node.kind == "number":
