@@ -93,7 +93,7 @@ def _written_turn(sb: Storyboard, path: str | None) -> tuple[np.ndarray, float] 
         axis = [_number_at(sb, sb.locations.get(f"{base}.axis.{i}")) for i in range(3)]
         if angle is not None and None not in axis:
             a = np.asarray(axis, dtype=float)
-            n = float(np.linalg.norm(a))
+            n = math.hypot(*axis)  # [1e308, 1e308, 0]: no square overflows
             if n > 0:
                 return a / n, angle
     return None

@@ -94,6 +94,10 @@ MAX_SCALE = 1e6
 MAX_WORLD = 1e12
 #: The smallest orthographic view height (2 / height must stay a sane number).
 MIN_HEIGHT = 1e-6
+#: The shortest direction (a light's, the camera's up, an orientation's axis): its
+#: length means nothing, but the squares of a far shorter one's components vanish on
+#: the way to a unit vector (the lighting was NaN).
+MIN_DIRECTION = 1e-9
 #: The narrowest field of view, in degrees; under FOV_WARN the loader warns (radians?).
 MIN_FOV = 0.01
 FOV_WARN = 5

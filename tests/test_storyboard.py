@@ -728,6 +728,43 @@ def test_degenerate_light_direction_in_key_frames(tmp_path):
     """, 5, 11, "is directional, so it has no range")
 
 
+@pytest.mark.parametrize("text, line, col, message", [
+    # its length underflowed to 0 on the way to a unit vector: NaN lighting, no error
+    ("lights:\n  sun: {direction: [1e-300, -2e-300, 0]}", 2, 20,
+     "light 'sun' direction [1e-300, -2e-300, 0] is too short to point anywhere: its length "
+     "must be at least 1e-9 (only its direction counts: [0.5, -1, 0] points the same way)"),
+    ("camera: {up: [0, 1e-200, 1e-200]}", 1, 14,
+     "camera up [0, 1e-200, 1e-200] is too short to point anywhere: its length must be at "
+     "least 1e-9 (only its direction counts: [0, 1, 1] points the same way)"),
+    ("keyframes:\n  - at: 1\n    default-light: {direction: [0, 0, -1e-12]}", 3, 32,
+     "default-light.direction in key frame at 1s [0, 0, -1e-12] is too short to point "
+     "anywhere: its length must be at least 1e-9 (only its direction counts: [0, 0, -1] "
+     "points the same way)"),
+    # a ZeroDivisionError traceback before
+    ("objects:\n  b: {mesh: box, orientation: {axis: [1e-300, 0, 0], angle: 10}}", 2, 38,
+     "object 'b' orientation axis [1e-300, 0, 0] is too short to point anywhere: its length "
+     "must be at least 1e-9 (only its direction counts: [1, 0, 0] points the same way)"),
+])
+def test_a_direction_too_short_to_point_anywhere_is_refused(tmp_path, text, line, col,
+                                                            message):
+    assert error(tmp_path, text + "\n", line, col).message == message
+
+
+def test_quaternions_and_axes_of_extreme_lengths_are_normalised(tmp_path):
+    # their squares over- or underflowed: 'must not be zero' for [1e200, 0, 0, 0]
+    sb = load_text(tmp_path, """
+        objects:
+          a: {mesh: box, orientation: {quaternion: [1e200, 0, 0, 0]}}
+          b: {mesh: box, orientation: {quaternion: [1e-300, 0, 0, 0]}}
+          c: {mesh: box, orientation: {quaternion: [1e300, 0, 1e300, 0]}}
+          d: {mesh: box, orientation: {axis: [0, 1e300, 1e300], angle: 180}}
+    """)
+    assert sb.objects["a"].orientation == sb.objects["b"].orientation == (1, 0, 0, 0)
+    assert sb.objects["c"].orientation == pytest.approx((math.sqrt(0.5), 0, math.sqrt(0.5), 0))
+    assert sb.objects["d"].orientation == pytest.approx((0, 0, math.sqrt(0.5), math.sqrt(0.5)),
+                                                       abs=1e-12)
+
+
 def test_parent_cycle(tmp_path):
     error(tmp_path, """
         objects:

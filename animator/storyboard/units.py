@@ -14,7 +14,7 @@ from fractions import Fraction
 from typing import Iterable
 
 from animator.errors import Location, StoryboardError
-from animator.properties import MAX_FPS, MAX_TIME, MIN_FPS, TIME_PATTERN
+from animator.properties import MAX_FPS, MAX_TIME, MIN_DIRECTION, MIN_FPS, TIME_PATTERN
 from animator.storyboard.css_colors import CSS_COLORS
 from animator.storyboard.names import one_of, suggestion
 from animator.storyboard.yaml_source import MAX_DIGITS, Map, Node, Scalar, Seq, kind_name, \
@@ -173,6 +173,12 @@ def vec3(node: Node, what: str, *, nonzero: bool = False, limit: float | None = 
     x, y, z = numbers(node, what, 3, "[x, y, z]", limit)
     if nonzero and x == 0 and y == 0 and z == 0:
         raise fail(node, f"{what} {render(node)} must not be zero")
+    if nonzero and math.hypot(x, y, z) < MIN_DIRECTION:
+        big = max(abs(x), abs(y), abs(z))
+        same = ", ".join(f"{c / big:.6g}" for c in (x, y, z))
+        raise fail(node, f"{what} {render(node)} is too short to point anywhere: its length "
+                         f"must be at least {_fmt(MIN_DIRECTION)} (only its direction "
+                         f"counts: [{same}] points the same way)")
     return (x, y, z)
 
 
@@ -205,7 +211,7 @@ def orientation(node: Node, what: str) -> tuple[float, float, float, float]:
             raise fail(node, f"{what} must be either {forms}, not both")
         q_node = node.get("quaternion")
         w, x, y, z = numbers(q_node, f"{what} quaternion", 4, "[w, x, y, z]")
-        norm = math.sqrt(w * w + x * x + y * y + z * z)
+        norm = math.hypot(w, x, y, z)  # no square under- or overflows
         if norm == 0 or not math.isfinite(norm):
             raise fail(q_node, f"{what} quaternion {render(q_node)} must not be zero")
         return (w / norm, x / norm, y / norm, z / norm)
@@ -215,7 +221,7 @@ def orientation(node: Node, what: str) -> tuple[float, float, float, float]:
                          f"write {forms}")
     ax, ay, az = vec3(node.get("axis"), f"{what} axis", nonzero=True)
     degrees = angle(node.get("angle"), f"{what} angle")
-    norm = math.sqrt(ax * ax + ay * ay + az * az)
+    norm = math.hypot(ax, ay, az)
     half = math.radians(degrees) / 2
     s = math.sin(half) / norm
     return (math.cos(half), ax * s, ay * s, az * s)
