@@ -78,6 +78,34 @@ def test_default_bounds_are_centered(name, low, high):
     assert mesh.digest == "" and mesh.source.startswith(name + "(")
 
 
+@pytest.mark.parametrize("scale", [1e-3, 3e-4, 1e-9, 1e-300])
+@pytest.mark.parametrize("name", list(PRIMITIVES))
+def test_a_small_primitive_keeps_every_face_and_its_shape(name, scale):
+    # trimesh's tolerances are absolute: at 1e-3 a uv_sphere lost a quarter of its faces,
+    # at 3e-4 all of them, and validate crashed on the empty mesh
+    values = {p.name: p.default if p.kind in ("count", "subdivisions") else
+              tuple(c * scale for c in p.default) if isinstance(p.default, tuple) else
+              p.default * scale for p in PRIMITIVES[name]}
+    small, unit = primitive(name, cache=False, **values), primitive(name, cache=False)
+    np.testing.assert_array_equal(small.faces, unit.faces)
+    np.testing.assert_allclose(small.vertices, unit.vertices * scale, rtol=1e-9,
+                               atol=1e-12 * scale)
+
+
+def test_a_small_cone_validates_and_draws(tmp_path, capsys):
+    from animator.cli import main
+
+    path = board(tmp_path, """
+        output: {size: [16, 12]}
+        objects:
+          tip: {mesh: {cone: {radius: 3e-4, height: 3e-4}}}
+        camera: {position: [0, 0, 1e-3], near: 1e-5}
+    """)
+    assert main(["validate", str(path)]) == 0  # a ValueError traceback, exit 1, before
+    assert main(["still", str(path), "-o", str(tmp_path / "tip.png"), "-q"]) == 0
+    assert capsys.readouterr().err == ""
+
+
 @pytest.mark.parametrize("name", ["icosphere", "uv_sphere", "box", "cylinder", "cone",
                                   "torus", "capsule"])
 def test_closed_primitives_wind_outward(name):

@@ -195,12 +195,28 @@ def primitive(name: str, cache: bool = True, **params) -> Mesh:
     if stored is not None and _fits(stored):
         vertices, faces, uvs = stored["vertices"], stored["faces"], stored["corner_uvs"]
     else:
-        vertices, faces = _BUILDERS[name](**values)
+        vertices, faces = _built_at_unit_size(name, values)
         uvs = primitive_uvs(name, values, vertices, faces)
         if cache:
             BUILT.store(key, {"vertices": np.asarray(vertices, dtype=np.float64),
                               "faces": np.asarray(faces, dtype=np.int64), "corner_uvs": uvs})
     return make_mesh(vertices, faces, source, corner_uvs=uvs)
+
+
+def _built_at_unit_size(name: str, values: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The primitive's vertices and faces. trimesh's tolerances are absolute, so it
+    drops the faces of a small primitive as degenerate (a uv_sphere of radius 1e-3
+    lost a quarter of them, one of 3e-4 all): one whose largest length is under 1 is
+    built with that length 1 and scaled down (its vertices are linear in its lengths)."""
+    lengths = {p.name: values[p.name] for p in PRIMITIVES[name] if p.kind != "count"
+               and p.kind != "subdivisions"}
+    largest = max(max(v) if isinstance(v, tuple) else v for v in lengths.values())
+    if largest >= 1:
+        return _BUILDERS[name](**values)
+    unit = {k: tuple(c / largest for c in v) if isinstance(v, tuple) else v / largest
+            for k, v in lengths.items()}
+    vertices, faces = _BUILDERS[name](**{**values, **unit})
+    return np.asarray(vertices, dtype=np.float64) * largest, faces
 
 
 def _fits(stored: dict) -> bool:
