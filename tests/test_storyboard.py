@@ -407,6 +407,14 @@ def test_parents_come_first(tmp_path):
     assert list(sb.objects) == ["star", "planet", "moon", "comet"]
 
 
+def test_a_chain_of_thousands_of_parents_loads(tmp_path):
+    # the aim check and the ordering recursed once per parent: RecursionError, exit 1
+    chain = "".join(f"  o{i}: {{mesh: none, parent: o{i + 1}}}\n" for i in range(3000))
+    sb = load(write(tmp_path, "objects:\n" + chain + "  o3000: {mesh: box}\n"
+                              "  eye: {mesh: box, aim: {at: o0}}\n"))
+    assert list(sb.objects)[:2] == ["o3000", "o2999"] and list(sb.objects)[-2:] == ["o0", "eye"]
+
+
 def test_look_at_an_object_and_keyed_look_at(tmp_path):
     sb = load_text(tmp_path, """
         camera: {look_at: ball}

@@ -357,17 +357,16 @@ def finish_objects(drafts: dict[str, ObjectDraft]) -> dict[str, Object]:
     _check_aims(drafts)
     ordered: list[str] = []
     placed: set[str] = set()
-
-    def place(name: str) -> None:
-        if name in placed:
-            return
-        placed.add(name)
-        for first in _needs(drafts[name]):
-            place(first)
-        ordered.append(name)
-
-    for name in drafts:
-        place(name)
+    for start in drafts:  # depth first, with a stack of its own (no recursion limit)
+        todo = [(start, False)]
+        while todo:
+            name, ready = todo.pop()
+            if ready:
+                ordered.append(name)
+            elif name not in placed:
+                placed.add(name)
+                todo.append((name, True))
+                todo.extend((first, False) for first in reversed(_needs(drafts[name])))
     objects = {}
     for name in ordered:
         draft = drafts[name]
@@ -413,24 +412,27 @@ def _check_aims(drafts: dict[str, ObjectDraft]) -> None:
     for start in drafts:
         if start in done:
             continue
-        stack: list[tuple[str, str]] = []  # (object, how it was reached)
-        on_path: dict[str, int] = {}
-
-        def visit(name: str, how: str) -> None:
+        # a depth-first walk with a stack of its own: a chain of thousands of parents
+        # is no RecursionError
+        path: list[tuple[str, str]] = [(start, "")]  # (object, how it was reached)
+        on_path: dict[str, int] = {start: 0}
+        todo = [iter(edges(start))]
+        while todo:
+            step = next(todo[-1], None)
+            if step is None:
+                todo.pop()
+                name, _ = path.pop()
+                del on_path[name]
+                done.add(name)
+                continue
+            name, how = step
             if name in done:
-                return
+                continue
             if name in on_path:
-                cycle = stack[on_path[name]:] + [(name, how)]
-                _cycle_error(drafts, cycle)
-            on_path[name] = len(stack)
-            stack.append((name, how))
-            for nxt, kind in edges(name):
-                visit(nxt, kind)
-            stack.pop()
-            del on_path[name]
-            done.add(name)
-
-        visit(start, "")
+                _cycle_error(drafts, path[on_path[name]:] + [(name, how)])
+            on_path[name] = len(path)
+            path.append((name, how))
+            todo.append(iter(edges(name)))
 
 
 def _cycle_error(drafts: dict[str, ObjectDraft], cycle: list[tuple[str, str]]) -> None:
