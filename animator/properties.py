@@ -111,6 +111,12 @@ MAX_SCENE_FACES = 20_000_000
 BYTES_PER_FACE = 400
 #: The largest output width or height, in pixels.
 MAX_SIZE = 8192
+#: The most iterations a track may play, short of infinite (a day of 1 ms iterations is
+#: 86,400,000; a count of a thousand digits overflowed).
+MAX_ITERATIONS = 10 ** 9
+#: The fastest track noise, per second: the highest frame rate (faster noise changes
+#: more than once between any two frames; far faster overflowed to NaN).
+MAX_NOISE_FREQUENCY = MAX_FPS
 
 #: The time grammar: a number of seconds, optionally signed and with an exponent, and
 #: an optional unit (s, ms, or f: frames at output.fps). The loader, the command line

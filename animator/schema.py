@@ -391,7 +391,8 @@ def _definitions() -> dict:
                 "delay": _with(_ref("time"), properties.get("track", "delay").doc, 0),
                 "iterations": {"description": properties.get("track", "iterations").doc,
                                "default": 1,
-                               "anyOf": [{"type": "number", "exclusiveMinimum": 0},
+                               "anyOf": [{"type": "number", "exclusiveMinimum": 0,
+                                          "maximum": properties.MAX_ITERATIONS},
                                          {"const": "infinite"}]},
                 "noise": {"description": properties.get("track", "noise").doc,
                           "type": "object", "additionalProperties": False,
@@ -405,6 +406,7 @@ def _definitions() -> dict:
                                                        "maxItems": 3, "items": {
                                                            "type": "number", "minimum": 0}}]},
                               "frequency": {"type": "number", "exclusiveMinimum": 0,
+                                            "maximum": properties.MAX_NOISE_FREQUENCY,
                                             "default": 1,
                                             "description": "Lattice points per second"},
                               "seed": {"type": "integer", "minimum": 0, "default": 0,

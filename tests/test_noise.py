@@ -11,6 +11,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import animator
+from animator.errors import StoryboardError
 from animator.storyboard.loader import loads
 from animator.tweening.noise import noise
 
@@ -133,3 +134,15 @@ keyframes:
     x = tl.sample("ball.position", [0.0, 1.0, 2.0])[:, 0]
     base = [0.0, 1.0, 2.0]
     assert np.all(np.abs(x - base) <= 0.5) and np.any(np.abs(x - base) > 1e-3)
+
+
+@pytest.mark.parametrize("frequency", ["1e308", "1001"])
+def test_a_frequency_past_the_highest_frame_rate_is_refused_at_its_line(frequency):
+    # 1e308 overflowed to NaN noise: numpy's warnings, a NaN camera, a still's traceback
+    with pytest.raises(StoryboardError) as info:
+        loads("objects:\n  ball: {mesh: box, tracks: {position: {noise: {amplitude: 1, "
+              f"frequency: {frequency}}}}}}}}}\n", "n.yaml")
+    assert str(info.value) == (
+        f"n.yaml:2:74: object 'ball' tracks.position noise frequency (per second) must be "
+        f"in (0, 1000], got {frequency}")
+

@@ -132,6 +132,10 @@ keyframes:
         ("{loop: cycle, iterations: 2}", 31, "has both loop (line 5) and iterations"),
         ("{iterations: 0}", 30, "iterations must be a number greater than 0"),
         ("{iterations: forever}", 30, "or infinite, got 'forever'"),
+        # a float of a 1000-digit count overflowed: OverflowError, exit 1
+        ("{iterations: 1e999}", 30, "iterations must be a number greater than 0 (2.5 plays "
+                                    "two and a half times) and at most 1,000,000,000, or "
+                                    "infinite, got 1e999"),
         ("{direction: backwards}", 29, "must be one of 'normal', 'reverse', 'alternate' "
                                        "or 'alternate-reverse'"),
         ("{delay: -1s}", 25, "must not be negative"),

@@ -418,11 +418,12 @@ def _iterations(node: Node, what: str) -> Fraction | float:
         return math.inf
     if isinstance(node, Scalar) and node.kind == "number" and not isinstance(node.value, float):
         value = units.exact(node, what)
-        if value > 0:
+        if 0 < value <= properties.MAX_ITERATIONS:
             return value
     hint = suggestion(node.text, ["infinite"]) if isinstance(node, Scalar) else ""
     raise fail(node, f"{what} must be a number greater than 0 (2.5 plays two and a half "
-                     f"times) or infinite, got {render(node)}{hint}")
+                     f"times) and at most {properties.MAX_ITERATIONS:,}, or infinite, got "
+                     f"{render(node)}{hint}")
 
 
 def _noise(node: Node, what: str, spec: properties.Property | None):
@@ -451,7 +452,7 @@ def _noise(node: Node, what: str, spec: properties.Property | None):
     fields: dict = {"amplitude": amplitude}
     if (v := _value(opts, "frequency", f"{what} frequency")) is not None:
         fields["frequency"] = units.number(v, f"{what} frequency (per second)", low=0,
-                                           low_open=True)
+                                           low_open=True, high=properties.MAX_NOISE_FREQUENCY)
     if (v := _value(opts, "seed", f"{what} seed")) is not None:
         fields["seed"] = units.integer(v, f"{what} seed", 0)
     if (v := _value(opts, "octaves", f"{what} octaves")) is not None:
