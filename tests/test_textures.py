@@ -390,6 +390,15 @@ def test_a_truncated_png_is_an_error_not_a_traceback(folder):
     texture_error(folder, "textures/cut.png", "could not be read as PNG")
 
 
+def test_a_png_cut_after_its_header_is_named_without_pillows_internals(folder):
+    data = (folder / "textures" / "checker.png").read_bytes()
+    (folder / "textures" / "cut.png").write_bytes(data[:40])
+    err = texture_error(folder, "textures/cut.png")
+    # Pillow's "cannot identify image file <_io.BytesIO object at 0x7f...>" before
+    assert err.message == ("texture 'textures/cut.png' could not be read as PNG: it is "
+                           "truncated or damaged past its first bytes")
+
+
 def test_a_texture_outside_the_folder(folder, tmp_path_factory):
     outside = tmp_path_factory.mktemp("outside") / "x.png"
     write_png(outside, quadrants())

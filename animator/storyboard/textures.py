@@ -53,7 +53,7 @@ def _what_it_is(data: bytes) -> str:
 
 def decode(data: bytes, name: str) -> np.ndarray:
     """The (H, W, 3) uint8 RGB pixels of a PNG or JPEG; TextureFileError otherwise."""
-    from PIL import Image
+    from PIL import Image, UnidentifiedImageError
 
     kind = image_format(data)
     if kind is None:
@@ -69,6 +69,9 @@ def decode(data: bytes, name: str) -> np.ndarray:
             pixels = _rgb(image)
     except TextureFileError:
         raise
+    except UnidentifiedImageError:  # its message names the BytesIO, at its address
+        raise TextureFileError(f"texture '{name}' could not be read as {kind}: it is "
+                               "truncated or damaged past its first bytes") from None
     except Exception as error:  # Pillow on a truncated or malformed file
         raise TextureFileError(f"texture '{name}' could not be read as {kind}: "
                                f"{type(error).__name__}: {error}") from None
