@@ -209,3 +209,15 @@ def test_an_undecodable_audio_file_fails_validate_at_its_line(write_board, tmp_p
     assert "ffmpeg cannot decode it" in err
     write_wav(tmp_path / "tone.wav", 1)
     assert main(["validate", str(write_board(audio_board("tone.wav"), "ok.yaml"))]) == 0
+
+
+@pytest.mark.video
+def test_a_picture_given_as_the_sound_is_said_to_have_none(write_board, tmp_path, capsys):
+    from PIL import Image
+
+    Image.new("RGB", (4, 4), "white").save(tmp_path / "cover.png")
+    path = write_board(audio_board("cover.png"))
+    assert main(["validate", str(path)]) == 2
+    # ffmpeg's last line before: "Error opening output files: Invalid argument"
+    assert capsys.readouterr().err == (
+        f"{path}:2:49: audio file 'cover.png': it has no sound (no audio stream)\n")

@@ -86,10 +86,9 @@ def probe(path: str | os.PathLike) -> tuple[str | None, float | None]:
             from None
     stderr = result.stderr.decode("utf-8", "replace").splitlines()
     if result.returncode != 0:
-        text = last_line(stderr)
-        if "matches no streams" in text:
-            return "it has no sound (no audio stream)", None
-        return f"ffmpeg cannot decode it: {text}", None
+        if any("matches no streams" in line for line in stderr):  # not the last line,
+            return "it has no sound (no audio stream)", None  # in ffmpeg 6 and 7
+        return f"ffmpeg cannot decode it: {last_line(stderr)}", None
     seconds = None
     for line in result.stdout.decode("utf-8", "replace").splitlines():
         key, _, value = line.partition("=")
