@@ -92,6 +92,19 @@ def test_a_small_primitive_keeps_every_face_and_its_shape(name, scale):
                                atol=1e-12 * scale)
 
 
+@pytest.mark.parametrize("spec, source", [
+    ("{cylinder: {radius: 1e-9}}", "cylinder(radius=1e-09, height=1, sections=32)"),
+    ("{torus: {minor_radius: 1e-320}}",
+     "torus(major_radius=1, minor_radius=1e-320, major_sections=32, minor_sections=32)"),
+])
+def test_a_primitive_too_thin_to_have_faces_is_refused_at_its_line(tmp_path, spec, source):
+    # trimesh dropped every triangle: validate crashed on the empty mesh, exit 1
+    err = mesh_error(tmp_path, spec, col=12)
+    assert err.message == (f"{source} has no faces: its smallest length is too small beside "
+                           "its largest, and trimesh drops every triangle that thin; make it "
+                           "less extreme (the object's scale can stretch it)")
+
+
 def test_a_small_cone_validates_and_draws(tmp_path, capsys):
     from animator.cli import main
 

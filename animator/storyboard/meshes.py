@@ -280,7 +280,13 @@ def _read_param(param: Param, node: Node, prim: str) -> object:
 
 def primitive_from_node(name: str, node: Node | None, name_loc: Location,
                         cache: MeshCache) -> Mesh:
-    return cache.primitive(name, primitive_values(name, node, name_loc))
+    mesh = cache.primitive(name, primitive_values(name, node, name_loc))
+    if not len(mesh.faces):  # a cylinder of radius 1e-9 and height 1: an empty mesh
+        raise units.fail(name_loc, f"{mesh.source} has no faces: its smallest length is too "
+                                   "small beside its largest, and trimesh drops every "
+                                   "triangle that thin; make it less extreme (the object's "
+                                   "scale can stretch it)")
+    return mesh
 
 
 def primitive_values(name: str, node: Node | None, name_loc: Location) -> dict:
