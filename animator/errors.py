@@ -46,7 +46,7 @@ class StoryboardError(AnimatorError):
     def __init__(self, message: str, location: Location | None = None):
         self.message = message = one_line(message)
         self.location = location
-        super().__init__(f"{location}: {message}" if location else message)
+        super().__init__(one_line(f"{location}: {message}") if location else message)
 
 
 class ExternalFailure(AnimatorError):

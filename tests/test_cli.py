@@ -374,6 +374,15 @@ def test_a_line_break_in_a_name_is_written_as_an_escape_in_a_one_line_error(
         f"{board}:{message.format(t=tmp_path / 't')}\n"
 
 
+def test_a_storyboard_named_with_a_line_break_is_named_on_one_line(tmp_path, capsys):
+    board = tmp_path / "a\nb.yaml"
+    board.write_text(small_board(output={"size": "big"}))
+    assert main(["validate", str(board)]) == 2
+    assert capsys.readouterr().err == (
+        f"{tmp_path}/a\\nb.yaml:2:16: output.size must be [width, height] with 2 positive "
+        "integers, got 'big'\n")
+
+
 LONG = "x" * 300
 
 
