@@ -203,15 +203,21 @@ def primitive(name: str, cache: bool = True, **params) -> Mesh:
     return make_mesh(vertices, faces, source, corner_uvs=uvs)
 
 
+#: the largest length under which a primitive is built at unit size (_built_at_unit_size)
+UNIT_BELOW = 0.1
+
+
 def _built_at_unit_size(name: str, values: dict) -> tuple[np.ndarray, np.ndarray]:
     """The primitive's vertices and faces. trimesh's tolerances are absolute, so it
     drops the faces of a small primitive as degenerate (a uv_sphere of radius 1e-3
-    lost a quarter of them, one of 3e-4 all): one whose largest length is under 1 is
-    built with that length 1 and scaled down (its vertices are linear in its lengths)."""
+    lost a quarter of them, one of 3e-4 all; at 0.01 every primitive keeps them): one
+    whose largest length is under UNIT_BELOW is built with that length 1 and scaled
+    down (its vertices are linear in its lengths). Larger ones are built as they are,
+    so the vertices of the usual sizes stay exactly what trimesh makes of them."""
     lengths = {p.name: values[p.name] for p in PRIMITIVES[name] if p.kind != "count"
                and p.kind != "subdivisions"}
     largest = max(max(v) if isinstance(v, tuple) else v for v in lengths.values())
-    if largest >= 1:
+    if largest >= UNIT_BELOW:
         return _BUILDERS[name](**values)
     unit = {k: tuple(c / largest for c in v) if isinstance(v, tuple) else v / largest
             for k, v in lengths.items()}
