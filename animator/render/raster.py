@@ -907,6 +907,39 @@ def depth_strip(k0, k1, bins, tX, tY, tflag, tzp, trow, tmat, ys0, ys1, width, d
             i0 = 1.0 / float(e[0]) if e[0] != 0 else 0.0
             i1 = 1.0 / float(e[3]) if e[3] != 0 else 0.0
             i2 = 1.0 / float(e[6]) if e[6] != 0 else 0.0
+        if small and c0 + SMALL <= width:
+            # a narrow triangle: each row's SMALL columns from c0 in one loop of fixed
+            # length, each tested by the edge functions and the depth (no loop whose
+            # length varies from row to row, whose ends the processor mispredicts)
+            a0, a1, a2 = e[0], e[3], e[6]
+            split = ((c0 >> TILE_SHIFT) + 1) << TILE_SHIFT
+            for py in range(y0, y1 + 1):
+                w0 = e[1] * py + e[2] + a0 * c0
+                w1 = e[4] * py + e[5] + a1 * c0
+                w2 = e[7] * py + e[8] + a2 * c0
+                zrow = zc + dzy * py
+                v = np.uint64(py)
+                n0 = False
+                n1 = False
+                for i in range(SMALL):
+                    px = c0 + i
+                    u = np.uint64(px)
+                    z = np.float32(zrow + dzx * np.float64(np.int32(px)))
+                    d = depth[v, u]
+                    win = (((w0 + a0 * i) | (w1 + a1 * i) | (w2 + a2 * i)) >= 0) & (z < d)
+                    depth[v, u] = z if win else d
+                    n0 |= win & (px < split)
+                    n1 |= win & (px >= split)
+                ty = np.uint64(py >> TILE_SHIFT)
+                if n0:
+                    t = np.uint64(c0 >> TILE_SHIFT)
+                    was = owner[ty, t]
+                    owner[ty, t] = m if was == TILE_EMPTY or was == m else TILE_MIXED
+                if n1:
+                    t = np.uint64((c0 >> TILE_SHIFT) + 1)
+                    was = owner[ty, t]
+                    owner[ty, t] = m if was == TILE_EMPTY or was == m else TILE_MIXED
+            continue
         for py in range(y0, y1 + 1):
             if small:
                 lo, hi = _scan_row(e, py, c0, c1)
