@@ -399,6 +399,28 @@ def test_a_png_cut_after_its_header_is_named_without_pillows_internals(folder):
                            "truncated or damaged past its first bytes")
 
 
+@pytest.mark.parametrize("pillow_limit", [10, 5])  # 16 texels: its warning, its error
+def test_pillows_decompression_bomb_limit_does_not_decide(folder, monkeypatch, recwarn,
+                                                          pillow_limit):
+    from animator.storyboard import textures
+
+    write_png(folder / "textures" / "four.png", np.zeros((4, 4, 3)))
+    monkeypatch.setattr(Image, "MAX_IMAGE_PIXELS", pillow_limit)
+    sb = load(board_at(folder, textured_board("textures/four.png")))
+    assert sb.materials["tiles"].texture.image.size == (4, 4)
+    assert not recwarn.list, [str(w.message) for w in recwarn.list]
+    assert Image.MAX_IMAGE_PIXELS == pillow_limit  # put back after
+    monkeypatch.setattr(textures, "MAX_TEXELS", 10)
+    err = texture_error(folder, "textures/four.png")
+    assert err.message == ("texture 'textures/four.png' is 4x4; at most 10 texels "
+                           "(16384x16384) are allowed")
+    monkeypatch.setattr(textures, "MAX_TEXELS", 5)  # past twice ours: Pillow refuses
+    err = texture_error(folder, "textures/four.png")
+    assert err.message == ("texture 'textures/four.png' is over 10 texels; at most 5 "
+                           "texels (16384x16384) are allowed")
+    assert not recwarn.list, [str(w.message) for w in recwarn.list]
+
+
 def test_a_texture_outside_the_folder(folder, tmp_path_factory):
     outside = tmp_path_factory.mktemp("outside") / "x.png"
     write_png(outside, quadrants())

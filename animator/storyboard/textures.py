@@ -14,8 +14,11 @@ becomes RGB. Linearising and the mip pyramid are the timeline's (scene/texture.p
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import io
+import threading
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +31,8 @@ from animator.storyboard.model import TextureImage
 MAX_TEXELS = 16384 * 16384
 #: The formats a texture may have, by the first bytes of the file.
 SIGNATURES = {"PNG": b"\x89PNG\r\n\x1a\n", "JPEG": b"\xff\xd8\xff"}
+#: Held while Pillow's own limit is set to MAX_TEXELS (see _our_limit).
+_LIMIT_LOCK = threading.Lock()
 
 
 class TextureFileError(Exception):
@@ -51,6 +56,28 @@ def _what_it_is(data: bytes) -> str:
     return "not an image animator reads" if data else "empty"
 
 
+def _too_large(name: str, size: str) -> TextureFileError:
+    return TextureFileError(f"texture '{name}' is {size}; at most {MAX_TEXELS:,} texels "
+                            "(16384x16384) are allowed")
+
+
+@contextlib.contextmanager
+def _our_limit():
+    """While opening: MAX_TEXELS decides, not Pillow's lower decompression-bomb limit
+    (its warning, unlocated, is silenced; its error kept only past twice MAX_TEXELS,
+    where decode names it in our words). Pillow's setting is put back after."""
+    from PIL import Image
+
+    with _LIMIT_LOCK, warnings.catch_warnings():
+        warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+        before = Image.MAX_IMAGE_PIXELS
+        Image.MAX_IMAGE_PIXELS = MAX_TEXELS
+        try:
+            yield
+        finally:
+            Image.MAX_IMAGE_PIXELS = before
+
+
 def decode(data: bytes, name: str) -> np.ndarray:
     """The (H, W, 3) uint8 RGB pixels of a PNG or JPEG; TextureFileError otherwise."""
     from PIL import Image, UnidentifiedImageError
@@ -60,15 +87,18 @@ def decode(data: bytes, name: str) -> np.ndarray:
         raise TextureFileError(f"texture '{name}' is {_what_it_is(data[:8])}; a texture "
                                "must be PNG or JPEG")
     try:
-        with Image.open(io.BytesIO(data), formats=[kind]) as image:
+        with _our_limit():
+            opened = Image.open(io.BytesIO(data), formats=[kind])
+        with opened as image:
             width, height = image.size
             if width * height > MAX_TEXELS:
-                raise TextureFileError(f"texture '{name}' is {width}x{height}; at most "
-                                       f"{MAX_TEXELS:,} texels (16384x16384) are allowed")
+                raise _too_large(name, f"{width}x{height}")
             image.load()
             pixels = _rgb(image)
     except TextureFileError:
         raise
+    except Image.DecompressionBombError:  # past twice MAX_TEXELS: not even opened
+        raise _too_large(name, f"over {2 * MAX_TEXELS:,} texels") from None
     except UnidentifiedImageError:  # its message names the BytesIO, at its address
         raise TextureFileError(f"texture '{name}' could not be read as {kind}: it is "
                                "truncated or damaged past its first bytes") from None
