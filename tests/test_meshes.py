@@ -444,6 +444,23 @@ def test_broken_mesh_files(tmp_path, name, content, fragment):
     mesh_error(tmp_path, f"{{file: {name}}}", fragment, col=18)
 
 
+# trimesh says "AssertionError: " (nothing), or a numpy TypeError about strings
+@pytest.mark.parametrize("name, content", [
+    ("short.gltf", '{"asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}], '
+     '"nodes": [{"mesh": 0}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}], '
+     '"accessors": [{"bufferView": 0, "count": 3, "type": "VEC3", "componentType": 5126}], '
+     '"bufferViews": [{"buffer": 0, "byteLength": 36}], '
+     '"buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAA"}]}'),
+    ("ragged.off", "OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n5 0 1 2 0 1\n"),
+])
+def test_a_malformed_mesh_file_is_named_in_our_words(tmp_path, name, content):
+    (tmp_path / name).write_text(content)
+    kind = "glTF" if name.endswith(".gltf") else "OFF"
+    err = mesh_error(tmp_path, f"{{file: {name}}}", col=18)
+    assert err.message == (f"mesh file '{name}' could not be read as {kind}: the file "
+                           f"is not a valid {kind} (its reader found it malformed)")
+
+
 def test_ply_with_indices_out_of_range(tmp_path):
     (tmp_path / "bad.ply").write_text(textwrap.dedent("""\
         ply

@@ -134,7 +134,7 @@ def load_mesh_file(text: str, folder: Path, loc: Location | None) -> Mesh:
         raise
     except Exception as error:  # trimesh on a malformed file: never a traceback
         raise fail(f"mesh file '{text}' could not be read as {kind}: "
-                   f"{type(error).__name__}: {error}") from None
+                   f"{_reader_said(error, kind)}") from None
     for message in loaded.warnings:
         warnings.warn(f"{loc}: mesh file '{text}': {message}" if loc else message,
                       StoryboardWarning, stacklevel=3)
@@ -513,6 +513,20 @@ def _check_ply(data: bytes) -> None:
         if need > lines:
             raise MeshFileError(f"its header declares {declared} ({need:,} lines), but only "
                                 f"{lines:,} lines follow the header")
+
+
+#: Errors whose text is about the reader's own code, not the file (trimesh's asserts,
+#: a variable it never set, numpy refusing a ragged list).
+_READER_INTERNAL = (AssertionError, NameError, AttributeError, TypeError)
+
+
+def _reader_said(error: Exception, kind: str) -> str:
+    """What a reader's exception says about the file, in our words when its own are
+    empty or about the reader's code."""
+    said = str(error).strip()
+    if not said or isinstance(error, _READER_INTERNAL):
+        return f"the file is not a valid {kind} (its reader found it malformed)"
+    return f"{type(error).__name__}: {said}"
 
 
 def _load_simple(data: bytes, kind: str) -> Loaded:
