@@ -148,3 +148,21 @@ keyframes:
 """, "aim.yaml")
     assert str(info.value).startswith("aim.yaml:5:9:")
     assert "which is aimed (aim, line 2)" in str(info.value)
+
+
+@pytest.mark.parametrize("key", ["aim", "parent"])
+def test_a_cycle_of_thousands_of_objects_is_named_by_its_first_few(key):
+    n = 3000
+    value = "{{at: o{}}}" if key == "aim" else "o{}"
+    objects = "".join(f"  o{i}: {{mesh: box, {key}: {value.format((i + 1) % n)}}}\n"
+                      for i in range(n))
+    with pytest.raises(StoryboardError) as info:
+        loads("objects:\n" + objects, "ring.yaml")
+    message = info.value.message
+    assert len(message) < 400 and "\n" not in str(info.value), message
+    if key == "aim":
+        assert message.startswith("aim cycle: 'o0' aims at 'o1' (line 2), 'o1' aims at 'o2' "
+                                  "(line 3), 'o2' aims at 'o3' (line 4), … (3,000 objects), "
+                                  "'o2999' aims at 'o0' (line 3001); an aim needs"), message
+    else:
+        assert message.startswith("parent cycle: o0 -> o1 -> o2 -> … (3,000 objects) -> o0;")

@@ -435,6 +435,18 @@ def _check_aims(drafts: dict[str, ObjectDraft]) -> None:
             todo.append(iter(edges(name)))
 
 
+#: A cycle of more objects than this is named by its first few and its length.
+LONGEST_CYCLE_SHOWN = 8
+
+
+def _elided(parts: list[str], objects: int) -> list[str]:
+    """`parts` of a cycle of `objects` objects, past LONGEST_CYCLE_SHOWN the first three,
+    their count and the last (so the error stays one readable line)."""
+    if objects <= LONGEST_CYCLE_SHOWN:
+        return parts
+    return parts[:3] + [f"… ({objects:,} objects)"] + parts[-1:]
+
+
 def _cycle_error(drafts: dict[str, ObjectDraft], cycle: list[tuple[str, str]]) -> None:
     """cycle: [(a, ''), (b, 'aim'), (a, 'aim')]: a aims at b, b aims back at a."""
     steps = []
@@ -450,9 +462,9 @@ def _cycle_error(drafts: dict[str, ObjectDraft], cycle: list[tuple[str, str]]) -
         lines.append(loc)
     first_aim = next(i for i, (_, how) in enumerate(cycle[1:]) if how == "aim")
     where = lines[first_aim]
-    raise fail(where, "aim cycle: " + ", ".join(steps) + "; an aim needs its target's "
-               "position first, so an object cannot aim at one that aims back at it or "
-               "moves with it")
+    raise fail(where, "aim cycle: " + ", ".join(_elided(steps, len(steps))) +
+               "; an aim needs its target's position first, so an object cannot aim at "
+               "one that aims back at it or moves with it")
 
 
 def _check_cycles(drafts: dict[str, ObjectDraft]) -> None:
@@ -464,7 +476,8 @@ def _check_cycles(drafts: dict[str, ObjectDraft]) -> None:
             if name in chain:
                 cycle = chain[chain.index(name):] + [name]
                 first = drafts[cycle[0]]
-                raise fail(first.parent_loc, "parent cycle: " + " -> ".join(cycle) +
+                raise fail(first.parent_loc, "parent cycle: " +
+                           " -> ".join(_elided(cycle, len(cycle) - 1)) +
                            "; an object cannot be its own ancestor")
             chain.append(name)
             name = drafts[name].fields.get("parent")
