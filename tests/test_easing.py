@@ -475,6 +475,13 @@ def test_critical_spring_settling_time():
     ("spring(1, 2, 3, 4, 5)", "spring takes at most 4 parameters (mass, stiffness, damping, velocity), got 5"),
     ("spring(0)", "spring mass must be > 0, got 0"),
     ("spring(1, 100, -1)", "spring damping must be >= 0, got -1"),
+    # past these its exponentials overflowed: NaN, or values that overflowed the property
+    ("spring(1, 100, 10, 1e308)",
+     "spring velocity must be within -1e6 to 1e6 (beyond it the spring's arithmetic "
+     "overflows), got 1e+308"),
+    ("spring(1, 1, 1e300)", "spring damping must be within 0 to 1e6"),
+    ("spring(1e-9)", "spring mass must be within 1e-6 to 1e6"),
+    ("spring(1, 1e7)", "spring stiffness must be within 1e-6 to 1e6"),
     ("out-back(inf)", "out-back overshoot must be a number, got 'inf'"),
 ])
 def test_bad_specs_say_what_is_wrong(spec, message):

@@ -668,6 +668,11 @@ class LinearStopsEase(Ease):
 # --------------------------------------------------------------------------- #
 SPRING_DEFAULTS = (1.0, 100.0, 10.0, 0.0)  # mass, stiffness, damping, velocity
 SPRING_PARAMETERS = ("mass", "stiffness", "damping", "velocity")
+#: The spring's parameters' range: mass and stiffness from SPRING_LEAST to SPRING_MOST,
+#: damping to SPRING_MOST, velocity within +-SPRING_MOST. Inside it every spring over a
+#: segment of up to a day stays finite; far outside, its exponentials overflowed (a
+#: damping of 1e300 gave NaN, a velocity of 1e308 values that overflowed the property).
+SPRING_LEAST, SPRING_MOST = 1e-6, 1e6
 SETTLE_TOLERANCE = 0.01  # "settled": within 1 % of the distance
 NEVER = 1e9  # seconds (30 years): a spring settling later than this never does
 
@@ -710,6 +715,16 @@ class SpringEase(Ease):
         for label, value, ok, rule in checks:
             if not (ok and math.isfinite(value)):
                 raise ValueError(f"spring {label} must be {rule}, got {_fmt(value)}")
+        limits = (
+            ("mass", mass, SPRING_LEAST <= mass <= SPRING_MOST, "1e-6 to 1e6"),
+            ("stiffness", stiffness, SPRING_LEAST <= stiffness <= SPRING_MOST, "1e-6 to 1e6"),
+            ("damping", damping, damping <= SPRING_MOST, "0 to 1e6"),
+            ("velocity", velocity, abs(velocity) <= SPRING_MOST, "-1e6 to 1e6"),
+        )
+        for label, value, ok, span in limits:
+            if not ok:
+                raise ValueError(f"spring {label} must be within {span} (beyond it the "
+                                 f"spring's arithmetic overflows), got {_fmt(value)}")
         self.mass, self.stiffness = float(mass), float(stiffness)
         self.damping, self.velocity = float(damping), float(velocity)
         self.duration = float(duration)
