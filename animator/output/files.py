@@ -33,6 +33,12 @@ def sibling(path: Path, prefix: str, suffix: str) -> Path:
     return path.with_name(f"{prefix}{short}~{digest}{suffix}")
 
 
+def shortened(text: str) -> str:
+    """`text` as an error shows a name or path that may be very long: its first 37
+    characters and '...' past 40."""
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
 def name_problem(path: str | os.PathLike, also: str = "") -> str | None:
     """Why `path`'s file name cannot be written (longer than NAME_MAX bytes), or None;
     `also`: a suffix animator adds for a file beside it (`.frames.sha256`)."""
@@ -40,10 +46,9 @@ def name_problem(path: str | os.PathLike, also: str = "") -> str | None:
     size = len((name + also).encode())
     if size <= NAME_MAX:
         return None
-    shown = name if len(name) <= 40 else name[:37] + "..."
     added = f" with '{also}'" if also else ""
-    return (f"the file name '{shown}'{added} is {size} bytes long; file names can be at "
-            f"most {NAME_MAX}")
+    return (f"the file name '{shortened(name)}'{added} is {size} bytes long; file names "
+            f"can be at most {NAME_MAX}")
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path:

@@ -53,7 +53,6 @@ from animator import properties
 from animator.errors import Location, StoryboardError, StoryboardWarning
 from animator.storyboard import paths, textures, units
 from animator.storyboard.model import Mesh, TextureImage
-from animator.storyboard.names import suggestion
 
 MAX_FACES = 5_000_000
 MAX_COORDINATE = properties.MAX_COORDINATE
@@ -89,16 +88,10 @@ def load_mesh_file(text: str, folder: Path, loc: Location | None) -> Mesh:
     if problem:
         raise fail(problem)
     path = folder / text
-    if not path.exists():
-        hint = ""
-        if path.parent.is_dir():
-            try:  # the mesh files there (not, say, the MTL beside an OBJ)
-                siblings = [p.name for p in path.parent.iterdir()
-                            if p.suffix.lower() in FORMATS]
-            except OSError:
-                siblings = []
-            hint = suggestion(path.name, siblings)
-        raise fail(f"mesh file '{text}' does not exist (looked in {path.parent}){hint}")
+    # (a "did you mean" among the mesh files there: not, say, the MTL beside an OBJ)
+    problem = paths.missing_problem(text, path, "mesh file", FORMATS)
+    if problem:
+        raise fail(problem)
     if path.is_dir():
         raise fail(f"mesh file '{text}' is a folder, not a file")
     if not path.is_file():  # a FIFO or a device would block or never end: never opened

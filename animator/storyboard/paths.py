@@ -17,9 +17,10 @@ import re
 import stat
 import struct
 from pathlib import Path, PurePosixPath, PureWindowsPath
+from typing import Collection
 from urllib.parse import unquote, urlsplit
 
-from animator.output.files import NAME_MAX
+from animator.output.files import NAME_MAX, shortened
 
 _MTL_MAPS = ("map_ka", "map_kd", "map_ks", "map_ke", "map_ns", "map_d", "map_bump",
              "bump", "disp", "decal", "refl", "norm", "map_pr", "map_pm", "map_ps",
@@ -47,22 +48,18 @@ def inside(path: Path, folder: Path) -> bool:
     return resolved == folder or folder in resolved.parents
 
 
-def _shown(text: str) -> str:
-    return text if len(text) <= 40 else text[:37] + "..."
-
-
 def length_problem(text: str, what: str) -> str | None:
     """Why no file system opens the path `text`, or None: a name in it (between slashes)
     of more than NAME_MAX bytes, or more than PATH_MAX bytes in all."""
     size = len(text.encode("utf-8", "surrogatepass"))
     if size > PATH_MAX:
-        return (f"{what} '{_shown(text)}' is {size:,} bytes long; a path can be at most "
+        return (f"{what} '{shortened(text)}' is {size:,} bytes long; a path can be at most "
                 f"{PATH_MAX:,}")
     for name in re.split(r"[\\/]", text):
         size = len(name.encode("utf-8", "surrogatepass"))
         if size > NAME_MAX:
-            which = "is" if name == text else f"holds a name ('{_shown(name)}') that is"
-            return (f"{what} '{_shown(text)}' {which} {size} bytes long; file names can be "
+            which = "is" if name == text else f"holds a name ('{shortened(name)}') that is"
+            return (f"{what} '{shortened(text)}' {which} {size} bytes long; file names can be "
                     f"at most {NAME_MAX}")
     return None
 
@@ -110,6 +107,30 @@ class FileProblem(Exception):
     """A file a storyboard names that cannot be used (the message says why)."""
 
 
+def missing_problem(text: str, path: Path, what: str,
+                    suffixes: Collection[str] | None = None) -> str | None:
+    """Why the file `text` (at `path`) cannot be found, or None where it exists: it does
+    not (with a "did you mean" among the files beside it, those with `suffixes` only
+    when given), or a folder on the way cannot be searched."""
+    try:
+        exists = path.exists()
+    except OSError as error:  # a folder on the way that cannot be searched
+        return f"{what} '{text}' cannot be read: {error.strerror or error}"
+    if exists:
+        return None
+    hint = ""
+    if path.parent.is_dir():
+        try:
+            from animator.storyboard.names import suggestion
+
+            names = [p.name for p in path.parent.iterdir()
+                     if suffixes is None or p.suffix.lower() in suffixes]
+            hint = suggestion(path.name, names)
+        except OSError:
+            hint = ""
+    return f"{what} '{text}' does not exist (looked in {path.parent}){hint}"
+
+
 def regular_inside(text: str, base: Path, folder: Path, what: str, *, read: bool = True
                    ) -> bytes:
     """The bytes of the file `text` (relative to `base`; b"" unless `read`), which must
@@ -119,21 +140,9 @@ def regular_inside(text: str, base: Path, folder: Path, what: str, *, read: bool
     if problem:
         raise FileProblem(problem)
     path = base / text
-    try:
-        exists = path.exists()
-    except OSError as error:  # a folder on the way that cannot be searched
-        raise FileProblem(f"{what} '{text}' cannot be read: {error.strerror or error}") \
-            from None
-    if not exists:
-        hint = ""
-        if path.parent.is_dir():
-            try:
-                from animator.storyboard.names import suggestion
-
-                hint = suggestion(path.name, [p.name for p in path.parent.iterdir()])
-            except OSError:
-                hint = ""
-        raise FileProblem(f"{what} '{text}' does not exist (looked in {path.parent}){hint}")
+    problem = missing_problem(text, path, what)
+    if problem:
+        raise FileProblem(problem)
     if path.is_dir():
         raise FileProblem(f"{what} '{text}' is a folder, not a file")
     try:
