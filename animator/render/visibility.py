@@ -86,6 +86,84 @@ def no_shadows():
             np.zeros((0, 3), np.float32), np.zeros(0, np.int32), np.zeros(0, np.int8))
 
 
+# how far outside a map a point's texel coordinates are taken as they are: beyond, as
+# this far (the tiles are clamped to the map's edge anyway; and a float beyond int64's
+# range has no integer floor)
+_FAR_TEXELS = 1e9
+
+
+@njit(inline="always")
+def _group_box(px, py, pz, k0, m, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z, w1w,
+               w2x, w2y, w2z, w2w, d15, d16, d17, d18, size):
+    """The texels under the filter boxes of points k0 .. k0 + m - 1: the least and
+    greatest integer floor of u - rad, u + rad, v - rad, v + rad (as visibility_rows
+    takes u and v), and how many points lie at or behind a perspective map's near plane.
+    In integers, so that the reductions run in vector registers."""
+    far = _FAR_TEXELS
+    ilo = jlo = np.int64(1) << 40
+    ihi = jhi = -ilo
+    unseen = 0
+    for i in range(m):
+        k = np.uint64(k0 + i)
+        qx, qy, qz = np.float64(px[k]), np.float64(py[k]), np.float64(pz[k])
+        X = w0x * qx + w0y * qy + w0z * qz + w0w
+        Y = w1x * qx + w1y * qy + w1z * qz + w1w
+        if ortho:
+            u = (X - d15) * d16
+            v = (d17 - Y) * d18
+        else:
+            Z = w2x * qx + w2y * qy + w2z * qz + w2w
+            unseen += 0 if -Z > d16 else 1
+            kw = d17 / max(-Z, d16)
+            u = (X * kw + 1.0) * 0.5 * size
+            v = (1.0 - Y * kw) * 0.5 * size
+        u = min(max(u, -far), far)
+        v = min(max(v, -far), far)
+        ilo = min(ilo, np.int64(np.floor(u - rad)))
+        ihi = max(ihi, np.int64(np.floor(u + rad)))
+        jlo = min(jlo, np.int64(np.floor(v - rad)))
+        jhi = max(jhi, np.int64(np.floor(v + rad)))
+    return ilo, ihi, jlo, jhi, unseen
+
+
+@njit(error_model="numpy")
+def _lit_groups(n, px, py, pz, out, owners, me, ortho, size, tbase, rad, w0x, w0y, w0z,
+                w0w, w1x, w1y, w1z, w1w, w2x, w2y, w2z, w2w, d15, d16, d17, d18):
+    """visibility_rows' first pass over a single map: GROUP points at a time, where the
+    filter boxes of all of them lie in tiles that nobody or only `me` drew in, they are
+    lit (most of a scene) and are marked so (out = 2) for its loop; every other point's
+    out is 0. A kernel of its own, called once per chunk of points (its arrays counted
+    in and out once a chunk), whose groups of GROUP points (_group_box: loops of fixed
+    length, integer reductions) run in vector registers."""
+    nt = (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT
+    for k in range(n):
+        out[np.uint64(k)] = np.float32(0.0)
+    for g0 in range(0, n, GROUP):
+        if g0 + GROUP <= n:
+            ilo, ihi, jlo, jhi, unseen = _group_box(
+                px, py, pz, g0, GROUP, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z, w1w,
+                w2x, w2y, w2z, w2w, d15, d16, d17, d18, size)
+        else:
+            ilo, ihi, jlo, jhi, unseen = _group_box(
+                px, py, pz, g0, n - g0, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z,
+                w1w, w2x, w2y, w2z, w2w, d15, d16, d17, d18, size)
+        if unseen != 0:
+            continue
+        tx0 = min(max(ilo >> TILE_SHIFT, 0), nt - 1)
+        tx1 = min(max(ihi >> TILE_SHIFT, 0), nt - 1)
+        ty0 = min(max(jlo >> TILE_SHIFT, 0), nt - 1)
+        ty1 = min(max(jhi >> TILE_SHIFT, 0), nt - 1)
+        if (tx1 - tx0 + 1) * (ty1 - ty0 + 1) > 16:
+            continue  # spread over the map: point by point
+        alone = True
+        for ty in range(ty0, ty1 + 1):
+            for tx in range(tx0, tx1 + 1):
+                who = owners[np.uint64(tbase + ty * nt + tx)]
+                alone &= (who == TILE_EMPTY) | (who == me)
+        if alone:
+            for k in range(g0, min(g0 + GROUP, n)):
+                out[np.uint64(k)] = np.float32(2.0)
+
 @njit
 def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me):
     """The share in [0, 1] of shadow slot `slot`'s light that reaches each of n points
@@ -112,57 +190,14 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
     slope = BIAS_SLOPE * (rad + 1.0)
     area = 1.0 / (4.0 * rad * rad) if rad > 0.0 else 1.0
     small = 2.0 * rad < (1 << TILE_SHIFT) - 1  # the filter's box spans at most 2 tiles
-    if not cube:
-        # first GROUP points at a time: where the filter boxes of all of them lie in
-        # tiles that nobody or only `me` drew in, they are lit (most of a scene), and
-        # are marked so (2) for the loop below
+    if not cube:  # first, GROUP points at a time: those lit at once are marked 2
         r = np.uint64(first)
-        ortho = smaps[r, MP_ORTHO] != 0.0
-        size = np.int64(smaps[r, MP_SIZE])
-        nt = (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT
-        tbase = np.int64(smaps[r, MP_TILES])
-        near = smaps[r, 16]
-        w0x, w0y, w0z, w0w = smaps[r, 3], smaps[r, 4], smaps[r, 5], smaps[r, 6]
-        w1x, w1y, w1z, w1w = smaps[r, 7], smaps[r, 8], smaps[r, 9], smaps[r, 10]
-        w2x, w2y, w2z, w2w = smaps[r, 11], smaps[r, 12], smaps[r, 13], smaps[r, 14]
-        d15, d16, d17, d18 = smaps[r, 15], smaps[r, 16], smaps[r, 17], smaps[r, 18]
-        for g0 in range(0, n, GROUP):
-            g1 = min(g0 + GROUP, n)
-            ulo, uhi, vlo, vhi = np.inf, -np.inf, np.inf, -np.inf
-            seen = True
-            for kq in range(g0, g1):
-                k = np.uint64(kq)
-                out[k] = np.float32(0.0)
-                qx, qy, qz = np.float64(px[k]), np.float64(py[k]), np.float64(pz[k])
-                X = w0x * qx + w0y * qy + w0z * qz + w0w
-                Y = w1x * qx + w1y * qy + w1z * qz + w1w
-                if ortho:
-                    u = (X - d15) * d16
-                    v = (d17 - Y) * d18
-                else:
-                    Z = w2x * qx + w2y * qy + w2z * qz + w2w
-                    seen &= -Z > near
-                    kw = d17 / max(-Z, near)
-                    u = (X * kw + 1.0) * 0.5 * size
-                    v = (1.0 - Y * kw) * 0.5 * size
-                ulo, uhi = min(ulo, u), max(uhi, u)
-                vlo, vhi = min(vlo, v), max(vhi, v)
-            if not seen:
-                continue
-            tx0 = min(max(np.int64(np.floor(ulo - rad)) >> TILE_SHIFT, 0), nt - 1)
-            tx1 = min(max(np.int64(np.floor(uhi + rad)) >> TILE_SHIFT, 0), nt - 1)
-            ty0 = min(max(np.int64(np.floor(vlo - rad)) >> TILE_SHIFT, 0), nt - 1)
-            ty1 = min(max(np.int64(np.floor(vhi + rad)) >> TILE_SHIFT, 0), nt - 1)
-            if (tx1 - tx0 + 1) * (ty1 - ty0 + 1) > 16:
-                continue  # spread over the map: point by point
-            alone = True
-            for ty in range(ty0, ty1 + 1):
-                for tx in range(tx0, tx1 + 1):
-                    who = owners[np.uint64(tbase + ty * nt + tx)]
-                    alone &= (who == TILE_EMPTY) | (who == me)
-            if alone:
-                for k in range(g0, g1):
-                    out[k] = np.float32(2.0)
+        _lit_groups(n, px, py, pz, out, owners, me, smaps[r, MP_ORTHO] != 0.0,
+                    np.int64(smaps[r, MP_SIZE]), np.int64(smaps[r, MP_TILES]), rad,
+                    smaps[r, 3], smaps[r, 4], smaps[r, 5], smaps[r, 6],
+                    smaps[r, 7], smaps[r, 8], smaps[r, 9], smaps[r, 10],
+                    smaps[r, 11], smaps[r, 12], smaps[r, 13], smaps[r, 14],
+                    smaps[r, 15], smaps[r, 16], smaps[r, 17], smaps[r, 18])
     # the map's constants, read into locals for the row in use (one row but for a cube:
     # read again only where a point's face differs from the last point's)
     cur = np.int64(-1)
