@@ -872,6 +872,50 @@ TILE_SHIFT = 3  # depth maps keep, per tile of 8 x 8 texels, who drew in it
 TILE_EMPTY, TILE_MIXED = -1, -2
 
 
+@njit(inline="always")
+def _depth_window(W, e, c0, y0, y1, zc, dzx, dzy, m, depth, owner):
+    """depth_strip's rows y0..y1 of a triangle of edge functions e, tested at the W
+    columns from c0 (W a constant of its call: the loop is of fixed length); the tiles
+    where it came nearest (up to three: W is at most two tiles) noted in owner."""
+    a0, a1, a2 = e[0], e[3], e[6]
+    split = ((c0 >> TILE_SHIFT) + 1) << TILE_SHIFT
+    split2 = split + (1 << TILE_SHIFT)
+    for py in range(y0, y1 + 1):
+        w0 = e[1] * py + e[2] + a0 * c0
+        w1 = e[4] * py + e[5] + a1 * c0
+        w2 = e[7] * py + e[8] + a2 * c0
+        zrow = zc + dzy * py
+        v = np.uint64(py)
+        n0 = False
+        n1 = False
+        n2 = False
+        for i in range(W):
+            px = c0 + i
+            u = np.uint64(px)
+            z = np.float32(zrow + dzx * np.float64(np.int32(px)))
+            d = depth[v, u]
+            win = (((w0 + a0 * i) | (w1 + a1 * i) | (w2 + a2 * i)) >= 0) & (z < d)
+            depth[v, u] = z if win else d
+            n0 |= win & (px < split)
+            if W > 1 << TILE_SHIFT:  # (W is a constant: decided when compiled)
+                n1 |= win & (px >= split) & (px < split2)
+                n2 |= win & (px >= split2)
+            else:
+                n1 |= win & (px >= split)
+        ty = np.uint64(py >> TILE_SHIFT)
+        t = np.uint64(c0 >> TILE_SHIFT)
+        if n0:
+            was = owner[ty, t]
+            owner[ty, t] = m if was == TILE_EMPTY or was == m else TILE_MIXED
+        if n1:
+            was = owner[ty, t + np.uint64(1)]
+            owner[ty, t + np.uint64(1)] = m if was == TILE_EMPTY or was == m else TILE_MIXED
+        if n2:
+            was = owner[ty, t + np.uint64(2)]
+            owner[ty, t + np.uint64(2)] = m if was == TILE_EMPTY or was == m else TILE_MIXED
+
+
+
 @njit(**_OPTS)
 def depth_strip(k0, k1, bins, tX, tY, tflag, tzp, trow, tmat, ys0, ys1, width, depth, owner,
                 nearer, nearer8):
@@ -911,34 +955,12 @@ def depth_strip(k0, k1, bins, tX, tY, tflag, tzp, trow, tmat, ys0, ys1, width, d
             # a narrow triangle: each row's SMALL columns from c0 in one loop of fixed
             # length, each tested by the edge functions and the depth (no loop whose
             # length varies from row to row, whose ends the processor mispredicts)
-            a0, a1, a2 = e[0], e[3], e[6]
-            split = ((c0 >> TILE_SHIFT) + 1) << TILE_SHIFT
-            for py in range(y0, y1 + 1):
-                w0 = e[1] * py + e[2] + a0 * c0
-                w1 = e[4] * py + e[5] + a1 * c0
-                w2 = e[7] * py + e[8] + a2 * c0
-                zrow = zc + dzy * py
-                v = np.uint64(py)
-                n0 = False
-                n1 = False
-                for i in range(SMALL):
-                    px = c0 + i
-                    u = np.uint64(px)
-                    z = np.float32(zrow + dzx * np.float64(np.int32(px)))
-                    d = depth[v, u]
-                    win = (((w0 + a0 * i) | (w1 + a1 * i) | (w2 + a2 * i)) >= 0) & (z < d)
-                    depth[v, u] = z if win else d
-                    n0 |= win & (px < split)
-                    n1 |= win & (px >= split)
-                ty = np.uint64(py >> TILE_SHIFT)
-                if n0:
-                    t = np.uint64(c0 >> TILE_SHIFT)
-                    was = owner[ty, t]
-                    owner[ty, t] = m if was == TILE_EMPTY or was == m else TILE_MIXED
-                if n1:
-                    t = np.uint64((c0 >> TILE_SHIFT) + 1)
-                    was = owner[ty, t]
-                    owner[ty, t] = m if was == TILE_EMPTY or was == m else TILE_MIXED
+            _depth_window(SMALL, e, c0, y0, y1, zc, dzx, dzy, m, depth, owner)
+            continue
+        if c1 - c0 < 2 * SMALL and y1 - y0 >= 4 and c0 + 2 * SMALL <= width:
+            # one of middle width (a shadow map's triangles a few texels across): the
+            # same, 2 SMALL columns (one vector register of 16 float32 depths)
+            _depth_window(2 * SMALL, e, c0, y0, y1, zc, dzx, dzy, m, depth, owner)
             continue
         for py in range(y0, y1 + 1):
             if small:
