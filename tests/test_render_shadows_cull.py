@@ -1,6 +1,7 @@
-"""The shadow pass's culling of closed casters (shadows._closed_orientation, _cull_rows)
-and its drawing order (_nearest_first)."""
+"""The shadow pass's culling of closed casters (shadows._closed_orientation, _cull_rows),
+its drawing order (_nearest_first), and the views and boxes its maps are fitted with."""
 import numpy as np
+import pytest
 import trimesh
 
 from animator.render import shadows
@@ -45,3 +46,26 @@ def test_casters_are_drawn_by_their_far_end():
     boxes = np.array([[[-7.0, -7.0, -1.2], [7.0, 7.0, -1.2]],
                       [[-4.9, -4.9, -0.4], [-4.1, -4.1, 0.4]]])
     assert shadows._nearest_first(m, boxes).tolist() == [1, 0]
+
+
+@pytest.mark.parametrize("forward, up", [
+    ((0.3, -1.0, 0.2), None), ((0.0, -5.0, 0.0), None), ((0.0, 2.0, 0.0), None),
+    ((1e-5, 3e-6, -2e-5), None), ((1.0, 0.0, 0.0), (1.0, 0.0, 0.0)), ((0.0, 0.0, 1.0), (0.0, 1.0, 0.0)),
+])
+def test_a_maps_view_basis_is_orthonormal_right_handed_and_looks_along_forward(forward, up):
+    rot = shadows._basis(np.array(forward), None if up is None else np.array(up))
+    np.testing.assert_allclose(rot @ rot.T, np.eye(3), atol=1e-12)
+    assert np.linalg.det(rot) == pytest.approx(1.0)
+    f = np.array(forward) / np.linalg.norm(forward)
+    np.testing.assert_allclose(rot[2], -f, atol=1e-12)  # the view looks down -Z
+    if up is not None and np.linalg.norm(np.cross(f, up)) > 1e-6:
+        assert rot[1] @ np.array(up) > 0.0  # the hint's side is up
+
+
+def test_box_corners_are_every_combination_of_the_ends():
+    boxes = np.array([[[0.0, 1.0, 2.0], [10.0, 11.0, 12.0]], [[-1.0, -2.0, -3.0], [1.0, 2.0, 3.0]]])
+    c = shadows._corners(boxes).reshape(8, 2, 3)
+    for i in range(8):
+        for b in range(2):
+            want = [boxes[b, (i >> k) & 1, k] for k in range(3)]
+            assert c[i, b].tolist() == want

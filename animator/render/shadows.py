@@ -70,22 +70,26 @@ CUBE = ((( 1.0, 0.0, 0.0), (0.0, 1.0, 0.0)), ((-1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
         (( 0.0, 1.0, 0.0), (0.0, 0.0, -1.0)), ((0.0, -1.0, 0.0), (0.0, 0.0, 1.0)),
         (( 0.0, 0.0, 1.0), (0.0, 1.0, 0.0)), ((0.0, 0.0, -1.0), (0.0, 1.0, 0.0)))
 _LIT = (FLAT, GOURAUD, PHONG, BLINN_PHONG)
+_IS_LIT = np.isin(np.arange(max(_LIT) + 8), _LIT)  # by shading code (np.isin is slow)
 
 
 # ---------------------------------------------------------------- kernels
 
 @njit(parallel=True, **_OPTS)
 def span_bounds(pos, spans, out):
-    """out[k] = (min, max) corner of the world positions pos[spans[k, 0]:spans[k, 1]]."""
+    """out[k] = (min, max) corner of the world positions pos[spans[k, 0]:spans[k, 1]]
+    (+inf, -inf for an empty span). Kept in locals over the span: stored at each
+    vertex, the sums could not leave memory."""
     for k in prange(spans.shape[0]):
-        for c in range(3):
-            out[k, 0, c] = np.inf
-            out[k, 1, c] = -np.inf
+        x0 = y0 = z0 = np.inf
+        x1 = y1 = z1 = -np.inf
         for i in range(spans[k, 0], spans[k, 1]):
-            for c in range(3):
-                v = pos[i, c]
-                out[k, 0, c] = min(out[k, 0, c], v)
-                out[k, 1, c] = max(out[k, 1, c], v)
+            x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
+            x0, x1 = min(x0, x), max(x1, x)
+            y0, y1 = min(y0, y), max(y1, y)
+            z0, z1 = min(z0, z), max(z1, z)
+        out[k, 0, 0], out[k, 0, 1], out[k, 0, 2] = x0, y0, z0
+        out[k, 1, 0], out[k, 1, 1], out[k, 1, 2] = x1, y1, z1
 
 
 @njit(parallel=True, **_OPTS)
@@ -240,16 +244,23 @@ class _Map:
 
 
 def _basis(forward: np.ndarray, up_hint: np.ndarray | None = None) -> np.ndarray:
-    """Rows right, up, -forward: world -> a view looking down -Z along `forward`."""
-    f = forward / np.linalg.norm(forward)
-    ups = ([up_hint] if up_hint is not None else []) + [np.array([0.0, 1.0, 0.0]),
-                                                        np.array([0.0, 0.0, -1.0])]
-    for up in ups:
-        right = np.cross(f, up)
-        if np.linalg.norm(right) > 1e-6:
+    """Rows right, up, -forward: world -> a view looking down -Z along `forward`. (In
+    plain floats: a frame fits a map or six for each shadowed light, and numpy's cross
+    and norm of 3-vectors cost tens of microseconds each.)"""
+    fx, fy, fz = (float(c) for c in forward)
+    n = math.sqrt(fx * fx + fy * fy + fz * fz)
+    fx, fy, fz = fx / n, fy / n, fz / n
+    ups = ([tuple(float(c) for c in up_hint)] if up_hint is not None else []) + [
+        (0.0, 1.0, 0.0), (0.0, 0.0, -1.0)]
+    for ux, uy, uz in ups:
+        rx, ry, rz = fy * uz - fz * uy, fz * ux - fx * uz, fx * uy - fy * ux
+        n = math.sqrt(rx * rx + ry * ry + rz * rz)
+        if n > 1e-6:
             break
-    right /= np.linalg.norm(right)
-    return np.array([right, np.cross(right, f), -f])
+    rx, ry, rz = rx / n, ry / n, rz / n
+    return np.array([[rx, ry, rz],
+                     [ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx],
+                     [-fx, -fy, -fz]])
 
 
 def _view(rot: np.ndarray, origin: np.ndarray) -> np.ndarray:
@@ -259,13 +270,14 @@ def _view(rot: np.ndarray, origin: np.ndarray) -> np.ndarray:
     return view
 
 
+# which end of a box each of its 8 corners takes along x, y and z (corner i: bit k of i)
+_CORNER_ENDS = np.array([[(i >> k) & 1 for k in range(3)] for i in range(8)])
+
+
 def _corners(boxes: np.ndarray) -> np.ndarray:
-    """The 8 corners of each (2, 3) box, (8 n, 3)."""
-    lo, hi = boxes[:, 0], boxes[:, 1]
-    out = []
-    for i in range(8):
-        out.append(np.where([(i & 1) != 0, (i & 2) != 0, (i & 4) != 0], hi, lo))
-    return np.concatenate(out)
+    """The 8 corners of each (2, 3) box, (8 n, 3): corner i of every box, then corner
+    i + 1 (bit k of i: the high end along axis k)."""
+    return np.asarray(boxes)[:, _CORNER_ENDS, np.arange(3)].transpose(1, 0, 2).reshape(-1, 3)
 
 
 def _padding(size: int, soft: float) -> float:
@@ -402,7 +414,7 @@ def _same_frame(a: tuple, b: tuple) -> bool:
 
 def _prepare(state: FrameState, geo: Geometry, ws: Workspace, shadowed: list[int]):
     """prepare's work for a frame unlike the last one."""
-    lit = np.isin(geo.mmode, _LIT)
+    lit = _IS_LIT[geo.mmode]
     objs = state.objects
     casters = [k for k, o in enumerate(objs) if o.cast_shadows and lit[k]
                and geo.spans[k][4] > geo.spans[k][3]]
@@ -704,8 +716,7 @@ def _nearest_first(m: _Map, boxes: np.ndarray) -> np.ndarray:
     to the balls before it would come first, and every ball's tiles would be mixed.)
     The order decides only how fast the lookups are: the depths are the nearest
     whatever the order."""
-    corners = np.stack([np.where([(i & 1) != 0, (i & 2) != 0, (i & 4) != 0],
-                                 boxes[:, 1], boxes[:, 0]) for i in range(8)], axis=1)
+    corners = np.asarray(boxes)[:, _CORNER_ENDS, np.arange(3)]  # (n, 8, 3)
     if m.ortho:
         depth = -(corners @ m.view[2, :3])  # along the light
     else:
