@@ -136,33 +136,39 @@ def _lit_groups(n, px, py, pz, out, owners, me, ortho, size, tbase, rad, w0x, w0
     in and out once a chunk), whose groups of GROUP points (_group_box: loops of fixed
     length, integer reductions) run in vector registers."""
     nt = (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT
-    for k in range(n):
-        out[np.uint64(k)] = np.float32(0.0)
     for g0 in range(0, n, GROUP):
-        if g0 + GROUP <= n:
+        g1 = min(g0 + GROUP, n)
+        if g1 - g0 == GROUP:
             ilo, ihi, jlo, jhi, unseen = _group_box(
                 px, py, pz, g0, GROUP, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z, w1w,
                 w2x, w2y, w2z, w2w, d15, d16, d17, d18, size)
         else:
             ilo, ihi, jlo, jhi, unseen = _group_box(
-                px, py, pz, g0, n - g0, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z,
+                px, py, pz, g0, g1 - g0, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z,
                 w1w, w2x, w2y, w2z, w2w, d15, d16, d17, d18, size)
-        if unseen != 0:
-            continue
         tx0 = min(max(ilo >> TILE_SHIFT, 0), nt - 1)
         tx1 = min(max(ihi >> TILE_SHIFT, 0), nt - 1)
         ty0 = min(max(jlo >> TILE_SHIFT, 0), nt - 1)
         ty1 = min(max(jhi >> TILE_SHIFT, 0), nt - 1)
-        if (tx1 - tx0 + 1) * (ty1 - ty0 + 1) > 16:
-            continue  # spread over the map: point by point
-        alone = True
-        for ty in range(ty0, ty1 + 1):
-            for tx in range(tx0, tx1 + 1):
-                who = owners[np.uint64(tbase + ty * nt + tx)]
-                alone &= (who == TILE_EMPTY) | (who == me)
-        if alone:
-            for k in range(g0, min(g0 + GROUP, n)):
-                out[np.uint64(k)] = np.float32(2.0)
+        alone = unseen == 0
+        if alone and tx1 - tx0 <= 1 and ty1 - ty0 <= 1:
+            # at most 2 x 2 tiles (most groups): the four corners', without a loop
+            a0 = owners[np.uint64(tbase + ty0 * nt + tx0)]
+            a1 = owners[np.uint64(tbase + ty0 * nt + tx1)]
+            a2 = owners[np.uint64(tbase + ty1 * nt + tx0)]
+            a3 = owners[np.uint64(tbase + ty1 * nt + tx1)]
+            alone = (((a0 == TILE_EMPTY) | (a0 == me)) & ((a1 == TILE_EMPTY) | (a1 == me))
+                     & ((a2 == TILE_EMPTY) | (a2 == me)) & ((a3 == TILE_EMPTY) | (a3 == me)))
+        elif alone and (tx1 - tx0 + 1) * (ty1 - ty0 + 1) <= 16:
+            for ty in range(ty0, ty1 + 1):
+                for tx in range(tx0, tx1 + 1):
+                    who = owners[np.uint64(tbase + ty * nt + tx)]
+                    alone &= (who == TILE_EMPTY) | (who == me)
+        else:
+            alone = False  # behind a perspective map's near plane, or spread over the map
+        mark = np.float32(2.0) if alone else np.float32(0.0)
+        for k in range(g0, g1):
+            out[np.uint64(k)] = mark
 
 @njit
 def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me):
