@@ -89,6 +89,9 @@ MAX_TIME = 86400
 MAX_COORDINATE = 1e9
 #: The largest scale factor (each component of an object's scale, either sign).
 MAX_SCALE = 1e6
+#: The largest morph weight, either sign: a weight scales its target's offsets as a
+#: scale does (and keys near the float limit overflowed the tween between them).
+MAX_MORPH_WEIGHT = 1e6
 #: The farthest a vertex may get from the origin once scales, parents and morphs are
 #: applied (checked on frames spread over the video, animator.extent).
 MAX_WORLD = 1e12
@@ -366,7 +369,7 @@ PROPERTIES: tuple[Property, ...] = (
     _p("object", "morphs", "special", None,
        "Morph targets by name: meshes with the same vertices in the same order"),
     _p("object", "morph", "number", 0.0, "Morph weights by name, e.g. {squash: 0.7}",
-       definable=False, **_ADD),
+       low=-MAX_MORPH_WEIGHT, high=MAX_MORPH_WEIGHT, definable=False, **_ADD),
     _p("object", "aim", "special", None,
        "Turn the object to point at something: {at: NAME or [x, y, z], axis: -z, up: y} "
        "(Blender's Track To) or {along: path, axis, up}; its rotation is then not keyed"),

@@ -553,6 +553,34 @@ def test_morph_errors(tmp_path):
         assert info.value.location.line == 4 and fragment in info.value.message, info.value
 
 
+@pytest.mark.parametrize("keys, col, message", [
+    ("{morph: {squash: 1e308}}", 28, "must be in [-1e6, 1e6], got 1e308"),
+    ("{morph: {squash: -1000001}}", 28, "must be in [-1e6, 1e6], got -1000001"),
+    ("{morph: {squash: {by: 999999.5}}}", 33, "by 999999.5 takes morph.squash from 0.7 to "
+                                              "1000000.2, but it must be in [-1e6, 1e6]"),
+])
+def test_morph_weights_stay_within_a_million_either_way(tmp_path, keys, col, message):
+    """A weight multiplies its target's offsets as a scale does (MAX_MORPH_WEIGHT); keys
+    of +-1e308 overflowed the tween between them, with numpy's warnings and no line."""
+    (tmp_path / "tri.obj").write_text(TRI)
+    path = board(tmp_path, f"""
+        objects:
+          ball:
+            mesh: {{file: tri.obj}}
+            morphs: {{squash: {{file: tri.obj}}}}
+        keyframes:
+          - at: 0s
+            ball: {{morph: {{squash: 0.7}}}}
+          - at: 1s
+            ball: {keys}
+    """)
+    with pytest.raises(StoryboardError) as info:
+        load(path)
+    err = info.value
+    assert (err.location.line, err.location.col) == (9, col), err
+    assert err.message == "ball.morph.squash in key frame at 1s " + message
+
+
 @pytest.mark.parametrize("written,meant", [("cube", "box"), ("sphere", "icosphere"),
                                            ("{donut: {}}", "torus")])
 def test_common_names_for_primitives_suggest_the_contracts_name(tmp_path, written, meant):

@@ -191,6 +191,12 @@ def read_keyframes(node: Node | None, ctx: Context, scene: Scene,
     return tuple(result)
 
 
+def _number_text(x: float) -> str:
+    """A value as people write numbers: 15 significant digits at most (so a sum just past
+    a bound does not print as the bound), 1e308 rather than 1e+308."""
+    return f"{x:.15g}".replace("e+0", "e").replace("e+", "e").replace("e-0", "e-")
+
+
 def _seconds(t: Fraction) -> str:
     return f"{t.numerator} s" if t.denominator == 1 else f"{float(t):.6g} s"
 
@@ -498,7 +504,8 @@ class _Reader:
                 from animator.storyboard.units import _range_text  # the loader's wording
 
                 raise fail(node, f"{by_what} {node.text} takes {prop} from "  # type: ignore[union-attr]
-                                 f"{float(previous):g} to {value:g}, but it must be "
+                                 f"{_number_text(float(previous))} to "
+                                 f"{_number_text(value)}, but it must be "
                                  f"{_range_text(low, high, spec.low_open, spec.high_open, spec.unit)}")
             return value, delta
         if spec.kind == "scale":
@@ -514,7 +521,8 @@ class _Reader:
         if is_null(node):
             raise fail(node, f"{what} has no value")
         if kind == "object" and prop.startswith("morph."):
-            return units.number(node, what)  # type: ignore[arg-type]
+            return units.number(node, what, low=-properties.MAX_MORPH_WEIGHT,  # type: ignore[arg-type]
+                                high=properties.MAX_MORPH_WEIGHT)
         if kind == "object":
             return object_value(prop, node, what)
         if kind == "light":
