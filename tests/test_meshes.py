@@ -461,6 +461,26 @@ def test_a_malformed_mesh_file_is_named_in_our_words(tmp_path, name, content):
                            f"is not a valid {kind} (its reader found it malformed)")
 
 
+_MISSING_VIEW = ('{"asset": {"version": "2.0"}, "meshes": [{"primitives": [{"attributes": '
+                 '{"POSITION": 0}}]}], "accessors": [{"bufferView": 0, "count": 3, '
+                 '"componentType": 5126, "type": "VEC3"}]')
+
+
+@pytest.mark.parametrize("content, why", [
+    (_MISSING_VIEW + ', "bufferViews": [{"buffer": 0, "byteLength": 36}]}',
+     "one of its indices points past the end of what it indexes"),
+    (_MISSING_VIEW + ', "bufferViews": [{"buffer": 0, "byteLength": 36}], '
+     '"buffers": [{"byteLength": 36}]}', "its reader looked for 'uri' and found none"),
+])
+def test_a_gltf_missing_a_part_is_named_in_our_words(tmp_path, content, why):
+    """trimesh's KeyError or IndexError on a glTF without a buffer, or a buffer without its
+    data: the message says what is wrong in words, not as a Python exception's name."""
+    (tmp_path / "t.gltf").write_text(content)
+    err = mesh_error(tmp_path, "{file: t.gltf}", col=18)
+    assert err.message == ("mesh file 't.gltf' could not be read as glTF: the file is not "
+                           f"a valid glTF ({why})")
+
+
 def test_ply_with_indices_out_of_range(tmp_path):
     (tmp_path / "bad.ply").write_text(textwrap.dedent("""\
         ply

@@ -519,6 +519,12 @@ def _reader_said(error: Exception, kind: str) -> str:
     said = str(error).strip()
     if not said or isinstance(error, _READER_INTERNAL):
         return f"the file is not a valid {kind} (its reader found it malformed)"
+    if isinstance(error, KeyError):  # a field the format requires, missing
+        return (f"the file is not a valid {kind} (its reader looked for "
+                f"{error.args[0]!r} and found none)")
+    if isinstance(error, IndexError):  # an index (an accessor's, a view's) out of range
+        return (f"the file is not a valid {kind} (one of its indices points past the "
+                "end of what it indexes)")
     return f"{type(error).__name__}: {said}"
 
 
