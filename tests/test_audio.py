@@ -79,7 +79,8 @@ def test_audio_is_read_with_its_offset_and_volume(write_board, tmp_path):
 @pytest.mark.parametrize("audio, fragment", [
     ("sound/tnoe.wav", "audio file 'sound/tnoe.wav' does not exist"),
     ({"file": "sound/tone.wav", "volume": -1}, "volume (a linear gain) must be"),
-    ({"file": "sound/tone.wav", "offset": "soon"}, "must be a time like"),
+    ({"file": "sound/tone.wav", "offset": "soon"}, "output.audio offset must be a time such "
+     "as -0.3s, 250ms or 6f (the audio's time at frame 0); got 'soon'"),
     ({"fille": "sound/tone.wav"}, "did you mean 'file'?"),
     ({"volume": 1}, "needs a file"),
     ("/etc/passwd", "must be a relative path"),

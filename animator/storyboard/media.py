@@ -11,7 +11,6 @@ decoding is the output layer's.
 from __future__ import annotations
 
 import os
-from fractions import Fraction
 
 from animator import properties
 from animator.errors import StoryboardError
@@ -19,10 +18,11 @@ from animator.storyboard import paths, textures, units
 from animator.storyboard.context import Context
 from animator.storyboard.model import Audio, MotionBlur, TextureSpec
 from animator.storyboard.names import suggestion
+from animator.storyboard.times import signed_time
 from animator.storyboard.reader import check_keys, mapping
 from animator.storyboard.units import fail, is_null
 from animator.storyboard.values import read_value
-from animator.storyboard.yaml_source import Map, Node, Scalar, kind_name, render
+from animator.storyboard.yaml_source import Map, Node, Scalar, kind_name
 
 #: The largest number of renders per frame motion blur may ask for.
 MAX_BLUR_SAMPLES = 64
@@ -107,20 +107,6 @@ def read_background(node: Node | None):
 
 # ---------------------------------------------------------------- audio
 
-def _signed_time(node: Node, what: str, ctx: Context) -> Fraction:
-    """A time that may be negative: -1s starts the sound 1 s into the video."""
-    if isinstance(node, Scalar) and node.kind == "number":
-        return units.within_time_limit(node, units.exact(node, what), what)
-    if isinstance(node, Scalar) and node.kind == "str":
-        try:
-            return units.within_time_limit(node, units.time_from_text(node.text, ctx.fps),
-                                           what)
-        except ValueError:
-            pass
-    raise fail(node, f"{what} must be a time like 0s, 1.5s, -500ms or 45f (the audio's "
-                     f"time at frame 0), got {render(node)}")
-
-
 def read_audio(node: Node | None, ctx: Context) -> Audio | None:
     """`output.audio`: a sound file, or {file, offset, volume}."""
     if is_null(node):
@@ -134,8 +120,9 @@ def read_audio(node: Node | None, ctx: Context) -> Audio | None:
         file_node = _value(node, "file", "output.audio file")
         fields = {}
         if "offset" in node:
-            fields["offset"] = _signed_time(_value(node, "offset", "output.audio offset"),
-                                            "output.audio offset", ctx)
+            fields["offset"] = signed_time(_value(node, "offset", "output.audio offset"),
+                                           "output.audio offset", ctx.fps,
+                                           " (the audio's time at frame 0)")
         if "volume" in node:
             v = _value(node, "volume", "output.audio volume")
             fields["volume"] = units.number(v, "output.audio volume (a linear gain)", low=0)

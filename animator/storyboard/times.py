@@ -130,8 +130,9 @@ def _named(node: Node, name: str, what: str, names: dict[str, Named], index: int
                      "write a number with a unit: 1.5s, 500ms, 45f)")
 
 
-def signed_time(node: Node | None, what: str, fps: Fraction) -> Fraction:
-    """A time that may be negative: -0.3s, 0.25s, -12f, 0 (within a day of 0)."""
+def signed_time(node: Node | None, what: str, fps: Fraction, meaning: str = "") -> Fraction:
+    """A time that may be negative: -0.3s, 0.25s, -12f, 0 (within a day of 0). meaning:
+    what the time is, for the error (" (the audio's time at frame 0)")."""
     if isinstance(node, Scalar) and node.kind == "number":
         return within_time_limit(node, exact(node, what), what)
     if isinstance(node, Scalar) and node.kind == "str":
@@ -140,5 +141,5 @@ def signed_time(node: Node | None, what: str, fps: Fraction) -> Fraction:
         except ValueError as error:
             if str(error) == "too large":
                 raise fail(node, f"{what} is too large, got {render(node)}") from None
-    raise fail(node, f"{what} must be a time such as -0.3s, 250ms or 6f; got "
+    raise fail(node, f"{what} must be a time such as -0.3s, 250ms or 6f{meaning}; got "
                      f"{kind_name(node) if not isinstance(node, Scalar) else repr(node.text)}")
