@@ -40,13 +40,14 @@ def test_validate_still_and_render_refuse_it_with_its_line(write_board, capsys):
 
 def test_a_morph_weight_that_throws_the_vertices_past_the_limit(write_board, tmp_path):
     (tmp_path / "tri.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
-    (tmp_path / "far.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 2 0\nf 1 2 3\n")
+    (tmp_path / "far.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 20000001 0\nf 1 2 3\n")
     board = write_board(small_board(
         objects={"ball": {"mesh": {"icosphere": None, "file": "tri.obj"},
                           "morphs": {"far": {"file": "far.obj"}}}},
-        keyframes=[{"at": "0s"}, {"at": "1s", "ball": {"morph": {"far": Yaml("1e13")}}}]))
-    # the weight passes 1e12 after a tenth of the second
-    with pytest.raises(StoryboardError, match=r":5:3: object 'ball' reaches 1e12 units "
+        keyframes=[{"at": "0s"}, {"at": "1s", "ball": {"morph": {"far": Yaml("1e6")}}}]))
+    # the weight (at most 1e6) times the target's offset (2e7) is 2e12 after a tenth
+    # of the second
+    with pytest.raises(StoryboardError, match=r":5:3: object 'ball' reaches 2e12 units "
                                               r"from the origin at 0.1 s \(frame 1\)"):
         check_scene(animator.load(board))
 
