@@ -90,3 +90,53 @@ def test_points_far_outside_the_map_are_clamped_to_its_edge_tiles():
     owners[nt - 1] = TILE_EMPTY
     V._lit_groups(n, px, py, pz, out, owners, 7, True, size, 0, 1.0, *m)
     assert (out == 2.0).all()
+
+
+def _cube_table(size: int, near: float):
+    """The map table of a point light's cube at the origin (shadows.light_maps' six
+    maps, laid out as shadows._prepare does), the eye at the origin too."""
+    from animator.render import shadows
+    from animator.render.visibility import MAP_WIDTH, MP_OFFSET, MP_ORTHO, MP_PROJ, MP_SIZE, \
+        MP_TILES, MP_VIEW
+
+    t = 1.0 / (1.0 - shadows._padding(size, 1.0))
+    maps = [shadows.perspective_map(np.zeros(3), fwd, up, t, near, size)
+            for fwd, up in shadows.CUBE]
+    table = np.zeros((6, MAP_WIDTH))
+    tiles = (size >> TILE_SHIFT) ** 2
+    for i, m in enumerate(maps):
+        table[i, MP_OFFSET], table[i, MP_SIZE], table[i, MP_TILES] = 0, size, i * tiles
+        table[i, MP_ORTHO] = 0.0
+        table[i, MP_VIEW:MP_VIEW + 12] = m.view[:3].reshape(-1)
+        table[i, MP_PROJ:MP_PROJ + 8] = m.params
+    return table, tiles
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_cube_groups_points_on_one_face_and_tests_them_on_its_map(seed):
+    rng = np.random.default_rng(seed)
+    size, rad, me = 64, 1.0, 5
+    table, tiles = _cube_table(size, 0.05)
+    owners = rng.choice(np.array([TILE_EMPTY, me, 2], np.int32), 6 * tiles,
+                        p=[0.7, 0.25, 0.05])
+    n = 16 * 12 + seed
+    # points in runs around the light, some runs across two faces
+    p = np.concatenate([c + np.cumsum(rng.normal(0.0, 0.01, (16, 3)), axis=0)
+                        for c in rng.normal(0.0, 1.0, (n // 16 + 1, 3))])[:n]
+    px, py, pz = (np.ascontiguousarray(p[:, i], dtype=np.float32) for i in range(3))
+    out = np.full(n, 5.0, np.float32)
+    V._lit_cube_groups(n, px, py, pz, out, owners, me, table, 0, 0.0, 0.0, 0.0, rad)
+    want = np.zeros(n, np.float32)
+    faces = np.array([V._cube_face(float(a), float(b), float(c)) for a, b, c in
+                      zip(px, py, pz)])
+    for g0 in range(0, n, V.GROUP):
+        g = slice(g0, min(g0 + V.GROUP, n))
+        if len(set(faces[g])) != 1:
+            continue
+        f = faces[g0]
+        m = tuple(table[f, 3:19])
+        mine = _expected(len(faces[g]), px[g], py[g], pz[g],
+                         owners[f * tiles:(f + 1) * tiles], me, False, size, rad, m)
+        want[g] = mine
+    np.testing.assert_array_equal(out, want)
+    assert (want == 2.0).any() and (want == 0.0).any()

@@ -126,6 +126,78 @@ def _group_box(px, py, pz, k0, m, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z,
     return ilo, ihi, jlo, jhi, unseen
 
 
+@njit(inline="always")
+def _group_alone(ilo, ihi, jlo, jhi, unseen, nt, tbase, owners, me):
+    """Whether a group whose filter boxes cover texels ilo..ihi, jlo..jhi (_group_box)
+    of a map of nt x nt tiles (its owners from tbase) lies in tiles only `me` or
+    nobody drew in, all its points in front of the map (unseen 0)."""
+    tx0 = min(max(ilo >> TILE_SHIFT, 0), nt - 1)
+    tx1 = min(max(ihi >> TILE_SHIFT, 0), nt - 1)
+    ty0 = min(max(jlo >> TILE_SHIFT, 0), nt - 1)
+    ty1 = min(max(jhi >> TILE_SHIFT, 0), nt - 1)
+    alone = unseen == 0
+    if alone and tx1 - tx0 <= 1 and ty1 - ty0 <= 1:
+        # at most 2 x 2 tiles (most groups): the four corners', without a loop
+        a0 = owners[np.uint64(tbase + ty0 * nt + tx0)]
+        a1 = owners[np.uint64(tbase + ty0 * nt + tx1)]
+        a2 = owners[np.uint64(tbase + ty1 * nt + tx0)]
+        a3 = owners[np.uint64(tbase + ty1 * nt + tx1)]
+        alone = (((a0 == TILE_EMPTY) | (a0 == me)) & ((a1 == TILE_EMPTY) | (a1 == me))
+                 & ((a2 == TILE_EMPTY) | (a2 == me)) & ((a3 == TILE_EMPTY) | (a3 == me)))
+    elif alone and (tx1 - tx0 + 1) * (ty1 - ty0 + 1) <= 16:
+        for ty in range(ty0, ty1 + 1):
+            for tx in range(tx0, tx1 + 1):
+                who = owners[np.uint64(tbase + ty * nt + tx)]
+                alone &= (who == TILE_EMPTY) | (who == me)
+    else:
+        alone = False  # behind a perspective map's near plane, or spread over the map
+    return alone
+
+
+@njit(inline="always")
+def _cube_face(lx, ly, lz):
+    """The face of a cube map (0..5: +X, -X, +Y, -Y, +Z, -Z) a direction from the light
+    points into most (its largest coordinate)."""
+    ax, ay, az = abs(lx), abs(ly), abs(lz)
+    if ax >= ay and ax >= az:
+        return 0 if lx > 0.0 else 1
+    if ay >= az:
+        return 2 if ly > 0.0 else 3
+    return 4 if lz > 0.0 else 5
+
+
+@njit(error_model="numpy")
+def _lit_cube_groups(n, px, py, pz, out, owners, me, smaps, first, lpx, lpy, lpz, rad):
+    """_lit_groups over a cube of six maps: a group whose points all look into one face
+    of the cube is tested on that face's map (a group across two faces goes point by
+    point)."""
+    for g0 in range(0, n, GROUP):
+        g1 = min(g0 + GROUP, n)
+        face = _cube_face(np.float64(px[np.uint64(g0)]) - lpx,
+                          np.float64(py[np.uint64(g0)]) - lpy,
+                          np.float64(pz[np.uint64(g0)]) - lpz)
+        same = True
+        for kq in range(g0 + 1, g1):
+            k = np.uint64(kq)
+            same &= _cube_face(np.float64(px[k]) - lpx, np.float64(py[k]) - lpy,
+                               np.float64(pz[k]) - lpz) == face
+        alone = False
+        if same:
+            r = np.uint64(first + face)
+            size = np.int64(smaps[r, MP_SIZE])
+            ilo, ihi, jlo, jhi, unseen = _group_box(
+                px, py, pz, g0, g1 - g0, False, rad, smaps[r, 3], smaps[r, 4], smaps[r, 5],
+                smaps[r, 6], smaps[r, 7], smaps[r, 8], smaps[r, 9], smaps[r, 10],
+                smaps[r, 11], smaps[r, 12], smaps[r, 13], smaps[r, 14], smaps[r, 15],
+                smaps[r, 16], smaps[r, 17], smaps[r, 18], size)
+            alone = _group_alone(ilo, ihi, jlo, jhi, unseen,
+                                 (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT,
+                                 np.int64(smaps[r, MP_TILES]), owners, me)
+        mark = np.float32(2.0) if alone else np.float32(0.0)
+        for k in range(g0, g1):
+            out[np.uint64(k)] = mark
+
+
 @njit(error_model="numpy")
 def _lit_groups(n, px, py, pz, out, owners, me, ortho, size, tbase, rad, w0x, w0y, w0z,
                 w0w, w1x, w1y, w1z, w1w, w2x, w2y, w2z, w2w, d15, d16, d17, d18):
@@ -146,26 +218,7 @@ def _lit_groups(n, px, py, pz, out, owners, me, ortho, size, tbase, rad, w0x, w0
             ilo, ihi, jlo, jhi, unseen = _group_box(
                 px, py, pz, g0, g1 - g0, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z,
                 w1w, w2x, w2y, w2z, w2w, d15, d16, d17, d18, size)
-        tx0 = min(max(ilo >> TILE_SHIFT, 0), nt - 1)
-        tx1 = min(max(ihi >> TILE_SHIFT, 0), nt - 1)
-        ty0 = min(max(jlo >> TILE_SHIFT, 0), nt - 1)
-        ty1 = min(max(jhi >> TILE_SHIFT, 0), nt - 1)
-        alone = unseen == 0
-        if alone and tx1 - tx0 <= 1 and ty1 - ty0 <= 1:
-            # at most 2 x 2 tiles (most groups): the four corners', without a loop
-            a0 = owners[np.uint64(tbase + ty0 * nt + tx0)]
-            a1 = owners[np.uint64(tbase + ty0 * nt + tx1)]
-            a2 = owners[np.uint64(tbase + ty1 * nt + tx0)]
-            a3 = owners[np.uint64(tbase + ty1 * nt + tx1)]
-            alone = (((a0 == TILE_EMPTY) | (a0 == me)) & ((a1 == TILE_EMPTY) | (a1 == me))
-                     & ((a2 == TILE_EMPTY) | (a2 == me)) & ((a3 == TILE_EMPTY) | (a3 == me)))
-        elif alone and (tx1 - tx0 + 1) * (ty1 - ty0 + 1) <= 16:
-            for ty in range(ty0, ty1 + 1):
-                for tx in range(tx0, tx1 + 1):
-                    who = owners[np.uint64(tbase + ty * nt + tx)]
-                    alone &= (who == TILE_EMPTY) | (who == me)
-        else:
-            alone = False  # behind a perspective map's near plane, or spread over the map
+        alone = _group_alone(ilo, ihi, jlo, jhi, unseen, nt, tbase, owners, me)
         mark = np.float32(2.0) if alone else np.float32(0.0)
         for k in range(g0, g1):
             out[np.uint64(k)] = mark
@@ -196,7 +249,10 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
     slope = BIAS_SLOPE * (rad + 1.0)
     area = 1.0 / (4.0 * rad * rad) if rad > 0.0 else 1.0
     small = 2.0 * rad < (1 << TILE_SHIFT) - 1  # the filter's box spans at most 2 tiles
-    if not cube:  # first, GROUP points at a time: those lit at once are marked 2
+    # first, GROUP points at a time: those lit at once are marked 2
+    if cube:
+        _lit_cube_groups(n, px, py, pz, out, owners, me, smaps, first, lpx, lpy, lpz, rad)
+    else:
         r = np.uint64(first)
         _lit_groups(n, px, py, pz, out, owners, me, smaps[r, MP_ORTHO] != 0.0,
                     np.int64(smaps[r, MP_SIZE]), np.int64(smaps[r, MP_TILES]), rad,
@@ -215,7 +271,7 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
     tbase = np.int64(0)
     ortho = False
     for k in range(n):
-        if not cube and out[k] == np.float32(2.0):
+        if out[k] == np.float32(2.0):
             out[k] = np.float32(1.0)
             continue
         out[k] = np.float32(1.0)
@@ -225,14 +281,7 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
         mx, my, mz = np.float64(nx[k]), np.float64(ny[k]), np.float64(nz[k])
         row = first
         if cube:  # the face the direction from the light points into most
-            lx, ly, lz = qx - lpx, qy - lpy, qz - lpz
-            ax, ay, az = abs(lx), abs(ly), abs(lz)
-            if ax >= ay and ax >= az:
-                row += 0 if lx > 0.0 else 1
-            elif ay >= az:
-                row += 2 if ly > 0.0 else 3
-            else:
-                row += 4 if lz > 0.0 else 5
+            row += _cube_face(qx - lpx, qy - lpy, qz - lpz)
         if row != cur:
             cur = row
             r = np.uint64(row)
