@@ -14,7 +14,7 @@ spread (the middle half of the rounds).
 (the same tree twice with --env-b or --python-b compares settings or environments)
 
 Scenes: those of benchmarks/frame_scenes.py (build_scenes), plus `dense-floor`,
-`crowd-spot` (shadows on; `-plain` for the same without), `textured`, `dense-flat`,
+`crowd-spot`, `point-floor` (shadows on; `-plain` for the same without), `textured`, `dense-flat`,
 `dense-gouraud`, `dense-floor-flat`, `dense-floor-gouraud` (shadow receivers lit at
 faces or vertices), and `sphere-dither` and `dense-dither` (dithered, as a storyboard's sRGB
 frames are by default).

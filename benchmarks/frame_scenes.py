@@ -17,6 +17,8 @@ Shadow scenes (`shadow_scenes()`, each with and without shadows):
   crowd-spot    the crowd before a 14 x 14 backdrop at z = -1.2; the light along
                 (1, -1, -1) and a spot at (2, 3, 9) toward (0, 0, -1.2), outer angle 35,
                 inner 25, range 20, with shadows
+  point-floor   dense-floor under a point light at (1.5, 3, 1), range 20, with shadows
+                (a cube of six maps)
 
 Texture scene (`textured_sphere_frame()`):
   dense + 1024^2 trilinear texture   the dense scene, its sphere's UVs the sphere's
@@ -46,7 +48,9 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(1, str(ROOT / "tests"))  # tests/builders.py: the FrameState builders
 
 from animator.scene.state import CameraState, FrameState, MaterialState, ObjectState  # noqa: E402
-from builders import camera, directional, frame, material, obj, spot_light  # noqa: E402
+from builders import (  # noqa: E402
+    camera, directional, frame, material, obj, point_light, spot_light,
+)
 
 MATERIAL = material("phong", specular=0.5)
 LIGHT = directional((1, -1, -1))
@@ -135,6 +139,10 @@ def shadow_scenes(shadows: bool) -> dict[str, FrameState]:
                              encoding="srgb"),
         "crowd-spot": frame(crowd + [backdrop], size=(1280, 720), cam=_camera(12.0),
                             lights=(LIGHT, spot), encoding="srgb"),
+        # a point light's cube of six maps
+        "point-floor": frame([floor, dense], size=(1280, 720), cam=look,
+                             lights=(point_light((1.5, 3.0, 1.0), range_=20.0,
+                                                 shadows=shadows),), encoding="srgb"),
     }
 
 

@@ -32,7 +32,7 @@ Prints, for this machine (core count, numba threads and threading layer, load):
   frames at 1280x720, and 31 frames at 1920x1080 (`--workers 1`: drawn in that process);
 - shadows: the shadow scenes of benchmarks/frame_scenes.py (the dense sphere on a floor
   under a directional light with shadows; the crowd before a backdrop under a spot
-  with shadows), ms per frame beside the same scene without shadows, their ratio
+  with shadows; the dense sphere on a floor under a point light with shadows), ms per frame beside the same scene without shadows, their ratio
   (goal: at most 1.6), and the shadow-map pass alone;
 - textures: the dense scene untextured and with a 1024^2 trilinear texture
   (benchmarks/frame_scenes.py), drawn in turn, and their ratio (goal: at most 1.3);
