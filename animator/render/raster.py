@@ -915,7 +915,6 @@ def _depth_window(W, e, c0, y0, y1, zc, dzx, dzy, m, depth, owner):
             owner[ty, t + np.uint64(2)] = m if was == TILE_EMPTY or was == m else TILE_MIXED
 
 
-
 @njit(**_OPTS)
 def depth_strip(k0, k1, bins, tX, tY, tflag, tzp, trow, tmat, ys0, ys1, width, depth, owner,
                 nearer, nearer8):
@@ -959,7 +958,8 @@ def depth_strip(k0, k1, bins, tX, tY, tflag, tzp, trow, tmat, ys0, ys1, width, d
             continue
         if c1 - c0 < 2 * SMALL and y1 - y0 >= 4 and c0 + 2 * SMALL <= width:
             # one of middle width (a shadow map's triangles a few texels across): the
-            # same, 2 SMALL columns (one vector register of 16 float32 depths)
+            # same, 2 SMALL columns (one vector register of 16 float32 depths); from 5
+            # rows on (a sliver's few rows are solved for less than 16 tests each)
             _depth_window(2 * SMALL, e, c0, y0, y1, zc, dzx, dzy, m, depth, owner)
             continue
         for py in range(y0, y1 + 1):
