@@ -127,6 +127,15 @@ def _group_box(px, py, pz, k0, m, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z,
 
 
 @njit(inline="always")
+def _free(who, me):
+    """Whether a tile whose owner is `who` (raster.depth_strip) is one nobody drew in,
+    or only `me` (an object that cannot shadow itself): a point of `me` there is lit.
+    Scalars only: the owners are read by the caller (an array passed to a helper is
+    counted in and out at every call)."""
+    return (who == TILE_EMPTY) | (who == me)
+
+
+@njit(inline="always")
 def _group_alone(ilo, ihi, jlo, jhi, unseen, nt, tbase, owners, me):
     """Whether a group whose filter boxes cover texels ilo..ihi, jlo..jhi (_group_box)
     of a map of nt x nt tiles (its owners from tbase) lies in tiles only `me` or
@@ -142,13 +151,12 @@ def _group_alone(ilo, ihi, jlo, jhi, unseen, nt, tbase, owners, me):
         a1 = owners[np.uint64(tbase + ty0 * nt + tx1)]
         a2 = owners[np.uint64(tbase + ty1 * nt + tx0)]
         a3 = owners[np.uint64(tbase + ty1 * nt + tx1)]
-        alone = (((a0 == TILE_EMPTY) | (a0 == me)) & ((a1 == TILE_EMPTY) | (a1 == me))
-                 & ((a2 == TILE_EMPTY) | (a2 == me)) & ((a3 == TILE_EMPTY) | (a3 == me)))
+        alone = _free(a0, me) & _free(a1, me) & _free(a2, me) & _free(a3, me)
     elif alone and (tx1 - tx0 + 1) * (ty1 - ty0 + 1) <= 16:
         for ty in range(ty0, ty1 + 1):
             for tx in range(tx0, tx1 + 1):
                 who = owners[np.uint64(tbase + ty * nt + tx)]
-                alone &= (who == TILE_EMPTY) | (who == me)
+                alone &= _free(who, me)
     else:
         alone = False  # behind a perspective map's near plane, or spread over the map
     return alone
@@ -321,14 +329,13 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
             a1 = owners[np.uint64(tbase + ty0 * nt + tx1)]
             a2 = owners[np.uint64(tbase + ty1 * nt + tx0)]
             a3 = owners[np.uint64(tbase + ty1 * nt + tx1)]
-            alone = (((a0 == TILE_EMPTY) | (a0 == me)) & ((a1 == TILE_EMPTY) | (a1 == me))
-                     & ((a2 == TILE_EMPTY) | (a2 == me)) & ((a3 == TILE_EMPTY) | (a3 == me)))
+            alone = _free(a0, me) & _free(a1, me) & _free(a2, me) & _free(a3, me)
         else:
             alone = True
             for ty in range(ty0, ty1 + 1):
                 for tx in range(tx0, tx1 + 1):
                     who = owners[np.uint64(tbase + ty * nt + tx)]
-                    alone &= (who == TILE_EMPTY) | (who == me)
+                    alone &= _free(who, me)
         if alone:
             continue
         NX = v0x * mx + v0y * my + v0z * mz
