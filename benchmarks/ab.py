@@ -14,7 +14,8 @@ spread (the middle half of the rounds).
 (the same tree twice with --env-b or --python-b compares settings or environments)
 
 Scenes: those of benchmarks/frame_scenes.py (build_scenes), plus `dense-floor`,
-`crowd-spot`, `point-floor` (shadows on; `-plain` for the same without), `textured`, `dense-flat`,
+`crowd-spot`, `point-floor` (shadows on; `-plain` for the same without, `-turning`
+for them turning 2 degrees a frame, so their maps are drawn again every frame), `textured`, `dense-flat`,
 `dense-gouraud`, `dense-floor-flat`, `dense-floor-gouraud` (shadow receivers lit at
 faces or vertices), and `sphere-dither` and `dense-dither` (dithered, as a storyboard's sRGB
 frames are by default).
@@ -41,6 +42,8 @@ for name, state in fs.shadow_scenes(True).items():
     scenes[name] = state
 for name, state in fs.shadow_scenes(False).items():
     scenes[name + "-plain"] = state
+for name, state in fs.shadow_scenes(True).items():  # the maps drawn again every frame
+    scenes[name + "-turning"] = [fs.turned(state, a) for a in range(0, 60, 2)]
 scenes["textured"] = fs.textured_sphere_frame()
 for model in ("flat", "gouraud"):
     scenes["dense-" + model] = fs.sphere_frame(6, shading=model)
@@ -52,16 +55,25 @@ for model in ("flat", "gouraud"):
 for name in ("sphere", "dense"):  # dithered, as a storyboard's sRGB frames are
     scenes[name + "-dither"] = dataclasses.replace(scenes[name], dither=True)
 wanted = sys.argv[1].split(",")
+states = {name: s if isinstance(s, list) else [s] for name, s in scenes.items()}
+drawn = dict.fromkeys(states, 0)
+
+
+def draw(name):
+    render(states[name][drawn[name] % len(states[name])])
+    drawn[name] += 1
+
+
 for name in wanted:
-    render(scenes[name])  # compile or load the kernels, size the buffers
-    render(scenes[name])
+    draw(name)  # compile or load the kernels, size the buffers
+    draw(name)
 print("ready", flush=True)
 for line in sys.stdin:
     name, count = line.split()
     times = []
     for _ in range(int(count)):
         t = time.perf_counter()
-        render(scenes[name])
+        draw(name)
         times.append(time.perf_counter() - t)
     print(json.dumps(times), flush=True)
 """

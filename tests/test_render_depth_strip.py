@@ -3,13 +3,13 @@ main rasterizer's (coverage_count: the same fill rule), each keeps the nearest d
 and each tile's owner is the one object that came nearest in it (or TILE_MIXED), for
 triangles of every width the pass has a path for: narrow (under SMALL columns), of
 middle width (under 2 SMALL columns, a few rows and more), wide, and by the map's
-right edge."""
+right edge; and each tile's farthest texel (shadows._tile_far)."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from animator.render import raster
+from animator.render import raster, shadows
 from animator.render.raster import (
     BACK, FRONT, SMALL, TILE_EMPTY, TILE_MIXED, TILE_SHIFT, coverage_count, snap_screen,
 )
@@ -86,3 +86,29 @@ def test_every_width_class_is_drawn():
         depth, _ = _draw(X[pick], Y[pick], np.array([1.0, 2.0]), np.array([0, 0]))
         cov = coverage_count(X[pick], Y[pick], W, H, False) > 0
         assert cov.sum() > 0 and (np.isfinite(depth) == cov).all()
+
+
+@pytest.mark.parametrize("size", [64, 45])
+def test_each_tiles_farthest_texel(size):
+    # shadows._tile_far against numpy: the largest depth of each tile, +inf where the
+    # tile is empty; a map whose side is not a whole number of tiles keeps partial tiles
+    rng = np.random.default_rng(size)
+    depth = (rng.random((size, size)) * 4 - 1).astype(np.float32)
+    depth[rng.random((size, size)) < 0.005] = np.inf  # texels nothing drew in
+    side = 1 << raster.TILE_SHIFT
+    tiles = -(-size // side)
+    owner = rng.integers(0, 3, (tiles, tiles)).astype(np.int32)
+    owner[rng.random((tiles, tiles)) < 0.25] = raster.TILE_EMPTY
+    far = np.zeros((tiles, tiles), np.float32)
+    shadows._tile_far(0, size, depth, owner, far)
+    want = np.full((tiles, tiles), np.inf, np.float32)
+    for ty in range(tiles):
+        for tx in range(tiles):
+            if owner[ty, tx] != raster.TILE_EMPTY:
+                want[ty, tx] = depth[ty * side:(ty + 1) * side, tx * side:(tx + 1) * side].max()
+    assert np.array_equal(far, want)
+    # a strip of rows: only its rows of tiles are written
+    part = np.full((tiles, tiles), -7.0, np.float32)
+    shadows._tile_far(2 * side, 4 * side, depth, owner, part)
+    assert np.array_equal(part[2:4], want[2:4])
+    assert (part[:2] == -7.0).all() and (part[4:] == -7.0).all()

@@ -129,27 +129,41 @@ def draw_depth(starts, bins, tX, tY, tflag, tzp, trow, tmat, S, depth, owner, fa
         _tile_far(ys0, ys1, depth, owner, far)
 
 
-@njit(inline="always")
+@njit(**_OPTS)
 def _tile_far(ys0, ys1, depth, owner, far):
     """The farthest texel of each tile in rows ys0..ys1 (whole tiles), +inf where the
-    tile is empty."""
+    tile is empty. Per row of tiles, the texels' maximum down each column first (a
+    loop over the row LLVM vectorises), then across each tile's columns: a maximum
+    taken texel by texel is one chain of dependent compares, 3.4 times as long (2048^2
+    texels: 1.0 against 3.45 ms on one thread, the same values). A kernel of its own
+    (one call a strip), not inlined into draw_depth's parallel loop: there the arrays'
+    uses would each take a reference-count call, and the loops would not vectorise."""
     size = depth.shape[0]
+    width = depth.shape[1]
+    column = np.empty(width, np.float32)
     for ty in range(ys0 >> raster.TILE_SHIFT, min((ys1 + (1 << raster.TILE_SHIFT) - 1)
                                                  >> raster.TILE_SHIFT, owner.shape[0])):
         j0 = ty << raster.TILE_SHIFT
         j1 = min(j0 + (1 << raster.TILE_SHIFT), size)
+        for x in range(width):
+            column[np.uint64(x)] = depth[np.uint64(j0), np.uint64(x)]
+        for j in range(j0 + 1, j1):
+            v = np.uint64(j)
+            for x in range(width):
+                u = np.uint64(x)
+                d = depth[v, u]
+                m = column[u]
+                column[u] = d if d > m else m
         for tx in range(owner.shape[1]):
             t = (np.uint64(ty), np.uint64(tx))
             if owner[t] == raster.TILE_EMPTY:
                 far[t] = np.inf
                 continue
-            i0 = tx << raster.TILE_SHIFT
-            i1 = min(i0 + (1 << raster.TILE_SHIFT), depth.shape[1])
             m = np.float32(-np.inf)
-            for j in range(j0, j1):
-                for i in range(i0, i1):
-                    d = depth[np.uint64(j), np.uint64(i)]
-                    m = d if d > m else m
+            for i in range(tx << raster.TILE_SHIFT,
+                           min((tx + 1) << raster.TILE_SHIFT, width)):
+                d = column[np.uint64(i)]
+                m = d if d > m else m
             far[t] = m
 
 
