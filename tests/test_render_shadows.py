@@ -358,3 +358,21 @@ def test_a_frame_like_the_last_keeps_its_maps_and_any_change_draws_them_again(mo
         assert (got != first).any(), what  # (a change the picture shows)
         draw(base, ws)  # back to the first frame: the maps drawn again, as they were
         np.testing.assert_array_equal(draw(base, ws).image, first)
+
+
+@pytest.mark.parametrize("kind", list(LIGHTS))
+@pytest.mark.parametrize("softness", [0.0, 1.0])
+def test_a_deformed_ball_shadows_and_is_lit_as_the_same_ball_at_rest(kind, softness):
+    # a morphed object is taken as a caster that may shadow itself (nothing worked out
+    # per vertex array for it, shadows._self_safe): its own lit side still finds no
+    # shadow of itself (no acne), and the floor the same shadow. Where the ball's own
+    # map texels are tested, a hard shadow's terminator may round another way: a few
+    # pixels there (2 to 11 of 76,800 at softness 0, none at 1), by a few levels
+    state = scene(LIGHTS[kind](shadows=True), softness=softness)
+    ball = state.objects[1]
+    moved = dataclasses.replace(ball, vertices=ball.vertices.copy(), deformed=True)
+    rest = render(state)
+    deformed = render(dataclasses.replace(state, objects=(state.objects[0], moved)))
+    diff = np.abs(deformed.astype(int) - rest.astype(int)).max(axis=2)
+    assert diff.max() <= 4
+    assert (diff > 1).sum() <= (12 if softness == 0.0 else 0)

@@ -1,5 +1,8 @@
 """The shadow pass's culling of closed casters (shadows._closed_orientation, _cull_rows),
-its drawing order (_nearest_first), and the views and boxes its maps are fitted with."""
+its drawing order (_nearest_first), the views and boxes its maps are fitted with, and
+what it works out (and does not) for a deformed, morphed object."""
+import dataclasses
+
 import numpy as np
 import pytest
 import trimesh
@@ -69,3 +72,38 @@ def test_box_corners_are_every_combination_of_the_ends():
         for b in range(2):
             want = [boxes[b, (i >> k) & 1, k] for k in range(3)]
             assert c[i, b].tolist() == want
+
+
+def _state(v, f, deformed):
+    """An ObjectState of mesh (v, f) for the shadow pass's per-mesh questions."""
+    from builders import material, obj
+    o = obj(trimesh.Trimesh(v, f, process=False), material("phong"))
+    return dataclasses.replace(o, deformed=deformed)
+
+
+def test_a_deformed_object_is_a_caster_that_may_shadow_itself(monkeypatch):
+    # its vertices are new every frame its morph weights move: no convex hull, no plane
+    # fitted (each would be paid every frame), whatever its shape
+    def refused(*_):
+        raise AssertionError("worked out for a deformed object")
+
+    monkeypatch.setattr(shadows, "_convex_or_flat", refused)
+    monkeypatch.setattr(shadows, "_flat_plane", refused)
+    ball = trimesh.creation.icosphere(subdivisions=2)
+    quad = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    for v, f in ((ball.vertices, ball.faces), (quad, np.array([[0, 1, 2], [0, 2, 3]]))):
+        o = _state(np.array(v, float), np.asarray(f), deformed=True)
+        assert shadows._self_safe(o) is False
+        assert shadows._world_plane(o) is None
+
+
+def test_a_deformed_objects_closed_side_is_its_volumes_sign_every_frame():
+    # closed and consistently wound: from its faces, once; which side faces out: from
+    # the frame's vertices (a morph may turn the surface inside out)
+    ball = trimesh.creation.icosphere(subdivisions=2)
+    f = np.asarray(ball.faces, np.int32)
+    v = np.array(ball.vertices, float)
+    assert shadows._closed_side(_state(v, f, deformed=True)) == 1
+    assert shadows._closed_side(_state(v * [1.0, 1.0, -1.0], f, deformed=True)) == -1
+    assert shadows._closed_side(_state(v, f, deformed=False)) == 1
+    assert shadows._closed_side(_state(v, f[1:].copy(), deformed=True)) == 0  # a hole

@@ -98,6 +98,20 @@ def test_morph_weight_widens_the_silhouette(tmp_path):
         assert widths.max() == round(PX * (1 + w))
 
 
+def test_a_morphed_object_is_marked_deformed_while_its_weights_are_not_zero(tmp_path):
+    # the shadow pass works out nothing per vertex array for a deformed object (its
+    # vertices new every frame the weights move); at weight 0 the object keeps its own
+    # unmorphed vertex array, the same in every frame state
+    tl = animator.timeline(_morph_board(tmp_path))
+    rest = tl.at(0).objects[0]
+    assert not rest.deformed
+    assert tl.at(0).objects[0].vertices is rest.vertices
+    for t in (0.25, 1, 1.5):
+        block = tl.at(t).objects[0]
+        assert block.deformed, t
+        assert block.vertices is not rest.vertices
+
+
 def test_morph_moves_the_normals_too(tmp_path):
     # the wedge target tilts the front face back: Phong lights it with the blended
     # face's own normal (0, s, 1) / |.|, s = 0.5 w, as the formula says

@@ -545,6 +545,8 @@ def _same_signature(a, b) -> bool:
 _self_safe_memo: dict[int, tuple] = {}
 _closed_memo: dict[int, tuple] = {}
 _plane_memo: dict[int, tuple] = {}
+# id(face array) -> (a weak reference to it, its vertex count, whether it is closed)
+_topology_memo: dict[int, tuple] = {}
 
 
 def _per_vertex_array(memo: dict[int, tuple], obj, answer):
@@ -567,7 +569,13 @@ def _per_vertex_array(memo: dict[int, tuple], obj, answer):
 def _self_safe(obj) -> bool:
     """Whether an object cannot shadow itself, whatever its transform: a flat mesh (all
     its faces in one plane), or a closed convex one (its volume that of its convex
-    hull). Worked out once per vertex array."""
+    hull). Worked out once per vertex array; a deformed object (its vertices a morph
+    blend, new every frame it moves) is taken as one that may: the hull of a dense mesh
+    takes tens of milliseconds, which it would pay every frame (50 ms for a ball of
+    10,242 vertices), and the answer must be the frame's own, not the memo's of
+    another frame (chunked renders draw any frame first)."""
+    if obj.deformed:
+        return False
     return _per_vertex_array(_self_safe_memo, obj, _convex_or_flat)
 
 
@@ -621,7 +629,11 @@ def _convex_or_flat(v: np.ndarray, f: np.ndarray) -> bool:
 
 def _world_plane(obj) -> tuple[np.ndarray, float] | None:
     """The plane a flat object lies in, in world space: (unit normal n, c) with n . x = c
-    on it; None for an object that is not flat (_flat_plane, once per vertex array)."""
+    on it; None for an object that is not flat (_flat_plane, once per vertex array) or
+    is deformed (as in _self_safe: not worked out every frame; it is then drawn into
+    the maps as any caster)."""
+    if obj.deformed:
+        return None
     local = _per_vertex_array(_plane_memo, obj, _flat_plane)
     if local is None:
         return None
@@ -676,25 +688,57 @@ def _closed_side(obj) -> int:
     """Which side of a closed mesh faces out: 1 its front faces' (counter-clockwise
     seen from outside), -1 its back faces', 0 when it is not a closed, consistently
     wound surface (every directed edge once, and its reverse once). Worked out once per
-    vertex array. (gather already turns the faces of a mirrored object around.)"""
+    vertex array; for a deformed object (_self_safe), whether it is closed once per
+    face array and its volume's sign every frame (a morph may turn it inside out).
+    (gather already turns the faces of a mirrored object around.)"""
+    if obj.deformed:
+        f = obj.faces
+        known = _topology_memo.get(id(f))
+        if known is not None and known[0]() is f and known[1] == len(obj.vertices):
+            closed = known[2]
+        else:
+            closed = _closed_topology(np.asarray(f, dtype=np.int64).reshape(-1, 3),
+                                      len(obj.vertices))
+            try:
+                _topology_memo[id(f)] = (weakref.ref(f), len(obj.vertices), closed)
+                weakref.finalize(f, _topology_memo.pop, id(f), None)
+            except TypeError:  # not weakly referable: worked out again next time
+                pass
+        if not closed:
+            return 0
+        return _volume_sign(np.asarray(obj.vertices, dtype=np.float64),
+                            np.asarray(f, dtype=np.int64).reshape(-1, 3))
     return _per_vertex_array(_closed_memo, obj, _closed_orientation)
 
 
 def _closed_orientation(v: np.ndarray, f: np.ndarray) -> int:
-    if len(f) < 4 or len(v) < 4 or len(f) > 4_000_000:
+    if not _closed_topology(f, len(v)):
         return 0
-    if f.min() < 0 or f.max() >= len(v):
-        return 0
-    n = np.int64(len(v))
+    return _volume_sign(v, f)
+
+
+def _closed_topology(f: np.ndarray, vertices: int) -> bool:
+    """Whether faces f (over `vertices` vertices) form a closed, consistently wound
+    surface: every directed edge once, and its reverse once."""
+    if len(f) < 4 or vertices < 4 or len(f) > 4_000_000:
+        return False
+    if f.min() < 0 or f.max() >= vertices:
+        return False
+    n = np.int64(vertices)
     a = np.concatenate([f[:, 0], f[:, 1], f[:, 2]])
     b = np.concatenate([f[:, 1], f[:, 2], f[:, 0]])
     if (a == b).any():
-        return 0
+        return False
     fwd = np.sort(a * n + b)
     if (fwd[1:] == fwd[:-1]).any():  # a directed edge twice: not consistently wound
-        return 0
-    if not np.array_equal(fwd, np.sort(b * n + a)):  # an edge without its reverse: open
-        return 0
+        return False
+    # an edge without its reverse: open
+    return bool(np.array_equal(fwd, np.sort(b * n + a)))
+
+
+def _volume_sign(v: np.ndarray, f: np.ndarray) -> int:
+    """1 where the closed surface f encloses a positive volume (its front faces seen from
+    outside), -1 a negative one, 0 none to speak of."""
     p, q, r = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
     volume = float(np.einsum("ij,ij->i", p, np.cross(q, r)).sum())
     scale = float(np.abs(v).max()) or 1.0

@@ -335,7 +335,8 @@ def _object_state(obj: ObjectTemplate, values: dict[str, Any], world: np.ndarray
                   materials: dict[str, MaterialState]) -> ObjectState:
     positions, normals = obj.base_positions, obj.base_normals
     weights = {m: float(values[f"{obj.name}.morph.{m}"]) for m in obj.morph_deltas}
-    if any(w != 0.0 for w in weights.values()):
+    deformed = any(w != 0.0 for w in weights.values())
+    if deformed:
         topo = obj.topo_vertices.copy()
         for m, w in weights.items():
             if w != 0.0:
@@ -360,6 +361,7 @@ def _object_state(obj: ObjectTemplate, values: dict[str, Any], world: np.ndarray
         face_edges=obj.render_mesh.face_edges, uvs=obj.render_mesh.uvs,
         cast_shadows=bool(values[f"{obj.name}.cast_shadows"]),
         receive_shadows=bool(values[f"{obj.name}.receive_shadows"]),
+        deformed=deformed,
     )
 
 

@@ -78,6 +78,10 @@ class ObjectState:
     uvs: np.ndarray | None = None
     cast_shadows: bool = True  # drawn into the shadow maps
     receive_shadows: bool = True  # darkened where a shadow map says it is shadowed
+    # its vertices a blend of morph targets at this frame's weights (new arrays every
+    # frame the weights move): the renderer then works out nothing it would keep per
+    # vertex array (the shadow pass takes it as a caster that may shadow itself)
+    deformed: bool = False
 
 
 @dataclass(frozen=True, eq=False)
