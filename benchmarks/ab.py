@@ -15,7 +15,9 @@ spread (the middle half of the rounds).
 
 Scenes: those of benchmarks/frame_scenes.py (build_scenes), plus `dense-floor`,
 `crowd-spot`, `point-floor` (shadows on; `-plain` for the same without, `-turning`
-for them turning 2 degrees a frame, so their maps are drawn again every frame), `textured`, `dense-flat`,
+for each object turning about its own Y axis 2 degrees a frame, so their maps are
+drawn again every frame), `dense-floor-morphing` (its sphere squashing, as a morph
+blends it: new vertices every frame), `textured`, `dense-flat`,
 `dense-gouraud`, `dense-floor-flat`, `dense-floor-gouraud` (shadow receivers lit at
 faces or vertices), and `sphere-dither` and `dense-dither` (dithered, as a storyboard's sRGB
 frames are by default).
@@ -44,6 +46,7 @@ for name, state in fs.shadow_scenes(False).items():
     scenes[name + "-plain"] = state
 for name, state in fs.shadow_scenes(True).items():  # the maps drawn again every frame
     scenes[name + "-turning"] = [fs.turned(state, a) for a in range(0, 60, 2)]
+scenes["dense-floor-morphing"] = fs.squashing(fs.shadow_scenes(True)["dense-floor"])
 scenes["textured"] = fs.textured_sphere_frame()
 for model in ("flat", "gouraud"):
     scenes["dense-" + model] = fs.sphere_frame(6, shading=model)

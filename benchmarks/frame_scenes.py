@@ -103,6 +103,26 @@ def textured_sphere_frame(size=(1280, 720), texels: int = 1024) -> FrameState:
     return _frame(size, _camera(3.0), [ball])
 
 
+def squashing(state: FrameState, frames: int = 30) -> list[FrameState]:
+    """The scene over `frames` frames with its sphere (the object named "ball")
+    squashing and widening as a morph blends it: a new vertex array every frame,
+    marked deformed where ObjectState has that field (a tree without it draws the
+    same frames)."""
+    fields = {f.name for f in dataclasses.fields(ObjectState)}
+    out = []
+    for k in range(frames):
+        squash = 0.3 * np.sin(2.0 * np.pi * k / frames)
+        objs = []
+        for o in state.objects:
+            if o.name == "ball":
+                v = o.vertices * np.array([1.0 + 0.5 * squash, 1.0 - squash, 1.0 + 0.5 * squash])
+                o = dataclasses.replace(o, vertices=v, **(
+                    {"deformed": True} if "deformed" in fields else {}))
+            objs.append(o)
+        out.append(dataclasses.replace(state, objects=tuple(objs)))
+    return out
+
+
 def turned(state: FrameState, angle_deg: float) -> FrameState:
     """The scene with every object turned about Y (a new world matrix: no reuse of the
     last frame's transforms)."""

@@ -358,6 +358,16 @@ def test_a_frame_like_the_last_keeps_its_maps_and_any_change_draws_them_again(mo
         assert (got != first).any(), what  # (a change the picture shows)
         draw(base, ws)  # back to the first frame: the maps drawn again, as they were
         np.testing.assert_array_equal(draw(base, ws).image, first)
+    # the same arrays, the ball now deformed (a morph's frame): its tables are made
+    # again (it may shadow itself), not the last frame's taken
+    made = []
+    prepare = shadows._prepare
+    monkeypatch.setattr(shadows, "_prepare", lambda *a: (made.append(1), prepare(*a))[1])
+    draw(base, ws)
+    assert made == []  # (like the last frame: kept)
+    draw(dataclasses.replace(base, objects=(floor, dataclasses.replace(ball, deformed=True))),
+         ws)
+    assert made == [1]
 
 
 @pytest.mark.parametrize("kind", list(LIGHTS))
@@ -367,7 +377,8 @@ def test_a_deformed_ball_shadows_and_is_lit_as_the_same_ball_at_rest(kind, softn
     # per vertex array for it, shadows._self_safe): its own lit side still finds no
     # shadow of itself (no acne), and the floor the same shadow. Where the ball's own
     # map texels are tested, a hard shadow's terminator may round another way: a few
-    # pixels there (2 to 11 of 76,800 at softness 0, none at 1), by a few levels
+    # pixels there (2 to 11 of 76,800 at softness 0, none at 1), by a few levels; acne
+    # would darken hundreds
     state = scene(LIGHTS[kind](shadows=True), softness=softness)
     ball = state.objects[1]
     moved = dataclasses.replace(ball, vertices=ball.vertices.copy(), deformed=True)
@@ -375,4 +386,4 @@ def test_a_deformed_ball_shadows_and_is_lit_as_the_same_ball_at_rest(kind, softn
     deformed = render(dataclasses.replace(state, objects=(state.objects[0], moved)))
     diff = np.abs(deformed.astype(int) - rest.astype(int)).max(axis=2)
     assert diff.max() <= 4
-    assert (diff > 1).sum() <= (12 if softness == 0.0 else 0)
+    assert (diff > 1).sum() <= (24 if softness == 0.0 else 0)

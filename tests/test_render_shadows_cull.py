@@ -107,3 +107,20 @@ def test_a_deformed_objects_closed_side_is_its_volumes_sign_every_frame():
     assert shadows._closed_side(_state(v * [1.0, 1.0, -1.0], f, deformed=True)) == -1
     assert shadows._closed_side(_state(v, f, deformed=False)) == 1
     assert shadows._closed_side(_state(v, f[1:].copy(), deformed=True)) == 0  # a hole
+
+
+def test_a_deformed_objects_closedness_is_worked_out_once_per_face_array(monkeypatch):
+    # every frame brings new vertices but the same faces: the edge pairing once, then
+    # kept while that face array lives (a new vertex count, or new faces: again)
+    calls = []
+    real = shadows._closed_topology
+    monkeypatch.setattr(shadows, "_closed_topology",
+                        lambda f, n: calls.append(n) or real(f, n))
+    ball = trimesh.creation.icosphere(subdivisions=2)
+    o = _state(np.array(ball.vertices, float), np.asarray(ball.faces), deformed=True)
+    for k in range(4):
+        frame = dataclasses.replace(o, vertices=o.vertices * (1.0 + 0.1 * k))
+        assert shadows._closed_side(frame) == 1
+    assert len(calls) == 1
+    assert shadows._closed_side(dataclasses.replace(o, faces=o.faces.copy())) == 1
+    assert len(calls) == 2

@@ -44,6 +44,43 @@ def test_matches_the_exact_bt709_conversion(size):
     assert (got != want).mean() < 0.01
 
 
+def kernel_model(frame: np.ndarray) -> np.ndarray:
+    """The kernel's own arithmetic in numpy, for a bit-exact comparison: Y' in fixed
+    point with 16 fraction bits, chroma in float32 from each block's channel sums."""
+    h, w = frame.shape[:2]
+    c = frame.astype(np.int64)
+    k = [round(65536 * 219.0 / 255.0 * x) for x in (KR, 1 - KR - KB, KB)]
+    y = ((c[..., 0] * k[0] + c[..., 1] * k[1] + c[..., 2] * k[2] + 16 * 65536 + 32768)
+         >> 16).astype(np.uint8)
+    # blocks of 2 x 2; a last odd row pairs with itself, a last odd column stands alone
+    rows = np.minimum(np.arange(0, h, 2)[:, None] + np.array([0, 1]), h - 1)  # (ch, 2)
+    sums = c[rows[:, 0]] + c[rows[:, 1]]  # (ch, w, 3): the pair of rows
+    pairs = sums[:, : w - w % 2].reshape(sums.shape[0], -1, 2, 3).sum(axis=2)
+    count = np.full(pairs.shape[1], 4.0, np.float32)
+    if w % 2:
+        pairs = np.concatenate([pairs, sums[:, -1:]], axis=1)
+        count = np.append(count, np.float32(2.0))
+    mean = pairs.astype(np.float32) * (np.float32(1.0) / count)[None, :, None]
+    luma = (np.float32(KR) * mean[..., 0] + np.float32(1 - KR - KB) * mean[..., 1]
+            + np.float32(KB) * mean[..., 2])
+    cu = np.float32(224.0 / 255.0 / (2.0 * (1.0 - KB)))
+    cv = np.float32(224.0 / 255.0 / (2.0 * (1.0 - KR)))
+    cb = (np.float32(128.5) + cu * (mean[..., 2] - luma)).astype(np.uint8)
+    cr = (np.float32(128.5) + cv * (mean[..., 0] - luma)).astype(np.uint8)
+    return np.concatenate([y.ravel(), cb.ravel(), cr.ravel()])
+
+
+@pytest.mark.parametrize("size", [(64, 48), (64, 47), (63, 48), (63, 47), (1, 1), (1, 2),
+                                  (2, 1), (1279, 3), (5, 2), (2, 5)])
+def test_every_byte_is_the_kernels_arithmetic(size):
+    # bit for bit (the float32 chroma rounds as written), at every parity of the sides:
+    # the rows of a block, the last odd row and column, the planes' layout
+    w, h = size
+    rng = np.random.default_rng(7 * w + h)
+    frame = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+    assert np.array_equal(to_yuv420(frame), kernel_model(frame))
+
+
 def test_known_code_values():
     frame = np.zeros((2, 4, 3), np.uint8)
     frame[:, :2] = (255, 255, 255)  # white block

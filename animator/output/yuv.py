@@ -72,7 +72,8 @@ def _convert(flat, h, w, out):
     each row for Y' and one over the pair's 2 x 2 blocks for chroma: each a straight
     run of loads and arithmetic that LLVM vectorises (one loop reading each block once
     for its four Y' and its chroma, with four scattered stores, did not vectorise and
-    took 3.4 times as long: 1.36 against 0.45 ms a 1280 x 720 frame on one thread).
+    took three times as long: 1.36 against 0.45 ms a 1280 x 720 frame on one thread,
+    1.15-1.24 against 0.36-0.40 ms on two).
     Unsigned flat indices: no wraparound tests."""
     cw, ch = (w + 1) // 2, (h + 1) // 2
     u0 = w * h
@@ -95,10 +96,11 @@ def _convert(flat, h, w, out):
             a = p0 + np.uint64(6) * i
             c = p1 + np.uint64(6) * i
             # a row paired with itself counts twice: the mean is its own. The loads and
-            # stores are here, not in a helper (an array handed to one, even inlined,
-            # costs reference-count calls at each use), and their offsets are literals
-            # in the loop (a name bound outside the prange reaches the loop as an
-            # argument, its value unknown to LLVM): either stops the vectoriser
+            # stores are here, not in a helper called per block (an array handed to a
+            # helper, even an inlined one, costs reference-count calls at each call:
+            # _luma_row is called once a row), and their offsets are literals in the
+            # loop (a name bound outside the prange reaches the loop as an argument,
+            # its value unknown to LLVM): either stops the vectoriser
             r = np.float32(np.int32(flat[a]) + np.int32(flat[a + np.uint64(3)])
                            + np.int32(flat[c]) + np.int32(flat[c + np.uint64(3)])) * np.float32(0.25)
             g = np.float32(np.int32(flat[a + np.uint64(1)]) + np.int32(flat[a + np.uint64(4)])

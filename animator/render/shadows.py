@@ -414,7 +414,7 @@ def _frame_key(state: FrameState, geo: Geometry) -> tuple:
                     values(light.direction), float(light.range), float(light.inner_angle),
                     float(light.outer_angle)) for light in state.lights)
     objs = tuple((o.vertices, o.faces, values(o.world), bool(o.cast_shadows),
-                  bool(o.receive_shadows)) for o in state.objects)
+                  bool(o.receive_shadows), bool(o.deformed)) for o in state.objects)
     return (lights, objs, geo.mmode.tobytes(), values(geo.eye.view_proj),
             values(geo.eye.position), tuple(state.size), int(state.shadow_map_size),
             float(state.shadow_softness))
@@ -569,11 +569,12 @@ def _per_vertex_array(memo: dict[int, tuple], obj, answer):
 def _self_safe(obj) -> bool:
     """Whether an object cannot shadow itself, whatever its transform: a flat mesh (all
     its faces in one plane), or a closed convex one (its volume that of its convex
-    hull). Worked out once per vertex array; a deformed object (its vertices a morph
-    blend, new every frame it moves) is taken as one that may: the hull of a dense mesh
-    takes tens of milliseconds, which it would pay every frame (50 ms for a ball of
-    10,242 vertices), and the answer must be the frame's own, not the memo's of
-    another frame (chunked renders draw any frame first)."""
+    hull). Worked out once per vertex array. A deformed object (ObjectState.deformed:
+    its vertices a morph blend, a new array every frame its weights move) is taken as
+    one that may, whatever its shape: the hull of a dense mesh takes tens of
+    milliseconds (50 ms for a ball of 10,242 vertices), which it would pay every frame.
+    (The answer depends on the frame alone, as a chunked render needs: not on which
+    frames were drawn before it.)"""
     if obj.deformed:
         return False
     return _per_vertex_array(_self_safe_memo, obj, _convex_or_flat)
@@ -688,8 +689,9 @@ def _closed_side(obj) -> int:
     """Which side of a closed mesh faces out: 1 its front faces' (counter-clockwise
     seen from outside), -1 its back faces', 0 when it is not a closed, consistently
     wound surface (every directed edge once, and its reverse once). Worked out once per
-    vertex array; for a deformed object (_self_safe), whether it is closed once per
-    face array and its volume's sign every frame (a morph may turn it inside out).
+    vertex array; for a deformed object (ObjectState.deformed: new vertices every
+    frame, see _self_safe), whether it is closed once per face array and its volume's
+    sign every frame (a morph may turn it inside out).
     (gather already turns the faces of a mirrored object around.)"""
     if obj.deformed:
         f = obj.faces
