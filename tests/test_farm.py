@@ -231,6 +231,37 @@ def test_a_render_in_this_process_encodes_each_chunk_with_an_encoder_of_its_own(
 
 
 @pytest.mark.video
+def test_each_segment_is_probed_as_it_is_finished_not_at_the_join(board, tmp_path,
+                                                                    monkeypatch):
+    # the join compares the segments' stream parameters: those of the segments this
+    # process finished were taken as each was finished (while the next chunk drew)
+    probed, joining = [], []
+    real_probe, real_join = farm.stream_parameters, farm.join_segments
+    monkeypatch.setattr(farm, "stream_parameters",
+                        lambda path: probed.append((Path(path).name, bool(joining)))
+                        or real_probe(path))
+    monkeypatch.setattr(farm, "join_segments",
+                        lambda *a, **k: joining.append(1) or real_join(*a, **k))
+    out = tmp_path / "out.mp4"
+    assert main(["render", str(board), "-o", str(out), "--workers", "1", *CHUNK, "-q"]) == 0
+    assert sorted(probed) == [(f"chunk-{i:04d}.mp4", False) for i in range(CHUNKS)]
+    assert count_frames(out) == FRAMES
+
+
+def test_a_kept_probe_is_used_only_for_the_very_file_it_was_made_of(tmp_path, monkeypatch):
+    segment = tmp_path / "chunk-0000.mp4"
+    segment.write_bytes(b"x" * 10)
+    monkeypatch.setattr(farm, "stream_parameters", lambda path: {"probed": "now"})
+    monkeypatch.setattr(farm, "_probed", {})
+    farm._probed[str(segment)] = (farm._stamp(segment), {"probed": "when finished"})
+    assert farm._segment_parameters(segment) == {"probed": "when finished"}
+    assert farm._segment_parameters(segment) == {"probed": "now"}  # taken once
+    farm._probed[str(segment)] = (farm._stamp(segment), {"probed": "when finished"})
+    segment.write_bytes(b"y" * 12)  # written again since: probed again
+    assert farm._segment_parameters(segment) == {"probed": "now"}
+
+
+@pytest.mark.video
 def test_missing_chunks_between_finished_ones_are_rendered_in_runs(board, tmp_path,
                                                                    monkeypatch, calls,
                                                                    reference):

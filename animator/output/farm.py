@@ -291,10 +291,51 @@ def render_segment_bytes(source: FrameSource, chunk: Chunk, encoding: Encoding,
 # -- the chunks in this process ----------------------------------------------------------
 
 def _finish_segment(writer, chunk: Chunk, digests: list[str]) -> tuple[int, list[str]]:
-    """End a chunk's encoder: its digests beside it, then the segment under its name."""
+    """End a chunk's encoder: its digests beside it, then the segment under its name;
+    then its stream parameters, for the join (_probe_finished)."""
     _write_digests(writer.path, digests)
     writer.close()
+    _probe_finished(Path(writer.path))
     return chunk.index, digests
+
+
+#: stream_parameters of the segments this process finished, by path, with the file's
+#: stamp (_stamp) when they were probed: the join probes only the others. A probe is
+#: an ffmpeg run of some 30-70 ms; made as each segment is finished, while the next
+#: chunk draws, it is off the render's end, where the join waited for all of them.
+_probed: dict[str, tuple[tuple[int, int, int], dict[str, str]]] = {}
+_probed_lock = threading.Lock()
+
+
+def _stamp(path: Path) -> tuple[int, int, int]:
+    """The file's inode, size and modification time: a segment written again differs."""
+    st = os.stat(path)
+    return st.st_ino, st.st_size, st.st_mtime_ns
+
+
+def _probe_finished(path: Path) -> None:
+    """Keep a finished segment's stream parameters for the join (where the probe fails
+    the join probes it again, and says why)."""
+    try:
+        found = (_stamp(path), stream_parameters(path))
+    except (OSError, ExternalFailure):
+        return
+    with _probed_lock:
+        _probed[str(path)] = found
+
+
+def _segment_parameters(path: Path) -> dict[str, str]:
+    """stream_parameters of a segment: as _probe_finished kept them, if the file is
+    still the one probed, else probed now."""
+    with _probed_lock:
+        kept = _probed.pop(str(path), None)
+    if kept is not None:
+        try:
+            if kept[0] == _stamp(path):
+                return kept[1]
+        except OSError:
+            pass
+    return stream_parameters(path)
 
 
 class _SegmentFeeder:
@@ -701,9 +742,10 @@ def join_segments(segments: Sequence[Path], out_path: Path, expected_frames: int
     from animator.output.video import _partial_path, ffmpeg_exe, ffmpeg_path, last_line, \
         read_frames
 
-    # one ffmpeg probe per segment, run side by side (each is mostly ffmpeg's start-up)
+    # one ffmpeg probe per segment not probed as it was finished here (_segment_parameters),
+    # run side by side (each is mostly ffmpeg's start-up)
     with ThreadPoolExecutor(max_workers=min(len(segments), 2 * usable_cores())) as pool:
-        found = list(pool.map(stream_parameters, segments))
+        found = list(pool.map(_segment_parameters, segments))
     first = found[0]
     for segment, other in zip(segments[1:], found[1:]):
         if other != first:
