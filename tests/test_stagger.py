@@ -129,6 +129,25 @@ def test_a_stagger_that_overtakes_the_next_key_is_an_error():
     message = str(info.value)
     assert message.startswith("g.yaml:15:") and "b4.scale is keyed at 1.2 s" in message
     assert "before its previous key at 1.3 s (line 13)" in message
+    assert message.endswith("shorten the stagger or move the key frame")
+
+
+def test_keys_out_of_order_without_a_stagger_name_the_key_frames_to_move():
+    text = """version: 1
+objects:
+  ball: {mesh: {icosphere: {}}}
+keyframes:
+  - at: 2s
+    ball: {position: [1, 0, 0]}
+  - at: 1s
+    ball: {position: [2, 0, 0]}
+"""
+    with pytest.raises(animator.errors.StoryboardError) as info:
+        loads(text, "o.yaml")
+    message = str(info.value)
+    assert message.startswith("o.yaml:8:")
+    assert "before its previous key at 2 s (line 6)" in message
+    assert message.endswith("move one of the two key frames")
 
 
 def test_a_staggered_key_after_the_end_of_the_video_is_an_error():

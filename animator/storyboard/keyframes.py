@@ -132,6 +132,7 @@ class _Last:
     value: Any
     time: Fraction
     location: Location
+    staggered: bool = False  # its time a group member's share of a stagger
 
 
 def _key_frame_names(items: list, ctx: Context) -> dict[str, Named]:
@@ -456,7 +457,7 @@ class _Reader:
             self.scene.objects[name].use_rotation(prop, loc, here, f"{here} keys")
         handles, left, right = self.handles(name, kind, prop, w, what)
         self.check_order(target, time, loc, group)
-        self.last[target] = _Last(value, time, loc)
+        self.last[target] = _Last(value, time, loc, group is not None)
         self.check_pace(name, kind, prop, w.ease, loc)
         return Key(target=target, time=time, value=value, ease=w.ease or "linear",
                    location=loc, delta=delta, group=group.name if group else None,
@@ -468,10 +469,12 @@ class _Reader:
         before = self.last.get(target)
         if before is not None and time < before.time:
             why = (f" (its share of group '{group.name}''s stagger)" if group else "")
+            fix = "shorten the stagger or move the key frame" if group or before.staggered \
+                else "move one of the two key frames"
             raise fail(loc, f"{target} is keyed at {_seconds(time)}{why}, before its "
                             f"previous key at {_seconds(before.time)} (line "
                             f"{before.location.line}); one property's keys must stay in time "
-                            "order: shorten the stagger or move the key frame")
+                            f"order: {fix}")
 
     def property_of(self, kind: str, prop: str) -> properties.Property:
         return properties.get("object", "morph") if prop.startswith("morph.") else \
