@@ -87,6 +87,14 @@ def _compiling_notice():
 _said_compiling = False
 
 
+def _early_helper() -> None:
+    """On the first run after installing, the helper that compiles the strip pass
+    (render/prewarm.py) starts now, while the storyboard loads, not at the first frame."""
+    from animator.render import prewarm
+
+    prewarm.early()
+
+
 def _is_terminal(stream) -> bool:
     try:
         return bool(stream.isatty())
@@ -158,6 +166,7 @@ def _cmd_still(args: argparse.Namespace) -> int:
     from animator.watch import storyboard_files
 
     _compiling_notice()
+    _early_helper()
 
     def once() -> tuple[str, list]:
         sb = load(args.storyboard)
@@ -179,6 +188,8 @@ def _cmd_render(args: argparse.Namespace) -> int:
     from animator.watch import storyboard_files
 
     _compiling_notice()
+    if not args.scheduler and (args.workers or 1) <= 1:  # drawn in this process
+        _early_helper()
 
     def once() -> tuple[str, list]:
         sb = load(args.storyboard)
@@ -213,6 +224,7 @@ def _cmd_sheet(args: argparse.Namespace) -> int:
         raise UsageError(f"a sheet is written as PNG; '{args.output}' does not end in .png")
 
     _compiling_notice()
+    _early_helper()
 
     def once() -> tuple[str, list]:
         sb = load(args.storyboard)

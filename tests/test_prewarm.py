@@ -288,3 +288,78 @@ def test_a_helper_that_never_says_its_types_is_not_waited_for(tmp_path, monkeypa
     prewarm.wait((1,))
     assert proc.poll() is not None
     assert not work.exists()
+
+
+def test_a_helper_launched_early_gets_its_frame_at_the_first_frame(monkeypatch, launches):
+    """`animator still` and `render` launch the helper before the storyboard loads
+    (prewarm.early): it waits, and the first frame writes what it compiles for."""
+    started = launches
+    monkeypatch.setattr(prewarm, "_has_cache", lambda dispatcher: False)
+    prewarm.early()
+    assert len(started) == 1 and prewarm._waiting
+    work = prewarm._helper[1]
+    assert not (work / "frame.pickle").exists()
+    prewarm.early()  # once
+    assert len(started) == 1
+    state = animator.timeline(animator.load(BOARDS / "orbit.yaml")).at(Fraction(0))
+    prewarm.start(state, False, None, False)
+    assert len(started) == 1  # no second helper: the early one has its frame
+    assert (work / "frame.pickle").exists() and not prewarm._waiting
+    assert prewarm.claim(work, prewarm.ROW_SHADER)  # left to whoever is free first
+    prewarm._stop()
+    assert not work.exists()
+
+
+def test_no_early_helper_where_the_strip_pass_is_cached(monkeypatch, launches):
+    started = launches
+    monkeypatch.setattr(prewarm, "_has_cache", lambda dispatcher: True)
+    prewarm.early()
+    assert started == [] and prewarm._helper is None
+
+
+def test_an_early_helper_whose_frame_never_came_is_stopped_not_waited_for(monkeypatch,
+                                                                           tmp_path):
+    work = tmp_path / "work"
+    work.mkdir()
+    proc = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    monkeypatch.setattr(prewarm, "_helper", (proc, work))
+    monkeypatch.setattr(prewarm, "_waiting", True)
+    prewarm.wait((1,))
+    assert proc.poll() is not None  # killed at once, not after SIGNATURE_WAIT
+    assert not work.exists() and prewarm._helper is None and not prewarm._waiting
+
+
+def test_the_helper_waits_for_its_frame_and_gives_up_when_its_parent_is_gone(
+        tmp_path, monkeypatch):
+    work = tmp_path / "work"
+    work.mkdir()
+    parents = iter([100, 100, 100, 1])  # launched by 100, which then ends
+    monkeypatch.setattr(prewarm_helper.os, "getppid", lambda: next(parents))
+    monkeypatch.setattr(prewarm_helper.time, "sleep", lambda s: None)
+    assert prewarm_helper._frame_written(work) is False
+    (work / "frame.pickle").write_bytes(b"")
+    assert prewarm_helper._frame_written(work) is True
+
+
+def test_a_helper_started_before_its_frame_compiles_for_it(tmp_path, strip_call):
+    """The real helper, started on an empty folder as prewarm.early starts it, then
+    given the frame: it writes the frame's types and where its strip pass is."""
+    import os
+
+    state = animator.timeline(animator.load(BOARDS / "orbit.yaml")).at(Fraction(0))
+    env = prewarm.environment(tmp_path)
+    if "NUMBA_CACHE_DIR" in os.environ:  # this process's cache: the strip pass loads
+        env["NUMBA_CACHE_DIR"] = os.environ["NUMBA_CACHE_DIR"]
+    else:
+        del env["NUMBA_CACHE_DIR"]
+    proc = subprocess.Popen([sys.executable, "-c", prewarm._HELPER, str(tmp_path)], env=env,
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        assert proc.poll() is None  # waiting
+        prewarm.write_frame(tmp_path, state, False, None, False)
+        out, err = proc.communicate(timeout=600)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, err
+    assert (tmp_path / "signature").read_text() == prewarm.signature(strip_call(state))

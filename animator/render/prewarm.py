@@ -32,6 +32,13 @@ and the row shader goes to whichever of the two is free first:
   compiled it, into this process's cache, so they then load instead of compiling;
   different (or the helper failed), it stops the helper and compiles as before.
 
+`animator still`, `render` (drawn in this process) and `sheet` call `early` before they
+load the storyboard: the helper is launched then and waits for its frame, which
+`start` writes on the first frame, so its Python starts and imports the renderer (and
+sets up numba's compiler) while this process loads the storyboard and builds its
+meshes; the sphere's first still, the two trees in turn, 11 rounds: median 9.9
+against 10.5 s.
+
 Only when draw_strips has no valid cache at all (the first run after installing, or
 after strips.py changed), or, launched late at the strip pass's call (`_late`), when
 neither it nor the row shader is cached for that frame's kind (a storyboard that brings
@@ -67,6 +74,8 @@ ROW_SHADER = "row-shader"
 _lock = threading.Lock()
 _started = False
 _helper: tuple[subprocess.Popen, Path] | None = None
+#: the helper was launched by `early` and waits for its frame (frame.pickle)
+_waiting = False
 #: whether this process claimed the row shader when it launched the helper (it had it
 #: cached already: loading it takes milliseconds, the helper's compile some seconds)
 _row_mine = False
@@ -104,15 +113,64 @@ def start(state, export: bool, linear, add: bool) -> None:
         _launch(state, export, linear, add)
 
 
-def _launch(state, export: bool, linear, add: bool, late: bool = False) -> None:
-    global _helper, _row_mine, _pending
+def _may_launch() -> bool:
+    """Whether a helper may run at all: turned on, JIT on, two cores, and the strip
+    pass not compiled in this process already."""
     import numba
 
+    from animator.render.strips import draw_strips
+
+    return not (os.environ.get(_OFF) == "0" or numba.config.DISABLE_JIT
+                or draw_strips.signatures or usable_cores() < 2)
+
+
+def early() -> None:
+    """Launch the helper now, before the storyboard is loaded (the drawing commands call
+    this first), when the strip pass has no valid cache: its Python starts and imports
+    the renderer while this process loads the storyboard and builds its meshes
+    (importing trimesh alone takes most of a second), and it waits for its frame,
+    which `start` writes on the first frame. Never drawn (an error in the storyboard,
+    say), it is stopped at exit, as any helper is."""
+    global _helper, _waiting
+    from animator.render.strips import draw_strips
+
+    with _lock:
+        if _started or _helper is not None or not _may_launch() or _has_cache(draw_strips):
+            return
+        work = Path(tempfile.mkdtemp(prefix="animator-prewarm-"))
+        try:
+            proc = _popen(work)
+        except Exception:
+            shutil.rmtree(work, ignore_errors=True)
+            return
+        _helper, _waiting = (proc, work), True
+        atexit.register(_stop)
+
+
+def _popen(work: Path) -> subprocess.Popen:
+    """The helper process on folder `work`. Run in its folder: from the current folder
+    a source tree of animator there would be imported instead of this one (whose cache
+    files are the ones to take)."""
+    return subprocess.Popen([sys.executable, "-c", _HELPER, str(work)], cwd=work,
+                            env=environment(work), stdin=subprocess.DEVNULL,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def _launch(state, export: bool, linear, add: bool, late: bool = False) -> None:
+    global _helper, _row_mine, _pending, _waiting
     from animator.render.shading import shade_row
     from animator.render.strips import draw_strips
 
-    if os.environ.get(_OFF) == "0" or numba.config.DISABLE_JIT or draw_strips.signatures \
-            or usable_cores() < 2:
+    if _waiting and _helper is not None:  # launched early (`early`): its frame now
+        _waiting = False
+        proc, work = _helper
+        try:
+            _row_mine = _has_cache(shade_row) and claim(work, ROW_SHADER)
+            write_frame(work, state, export, linear, add)
+        except Exception:
+            _stop()
+        return
+    if not _may_launch():
         return
     if not late and _has_cache(draw_strips):
         _pending = (state, export, linear, add)  # for `wait`: another kind, maybe
@@ -124,12 +182,8 @@ def _launch(state, export: bool, linear, add: bool, late: bool = False) -> None:
         # this frame's kind, this process compiles it, as without a helper); launched
         # late, this process has its set-up done and takes the row shader at once
         _row_mine = (late or _has_cache(shade_row)) and claim(work, ROW_SHADER)
-        env = prepare(work, state, export, linear, add)
-        # run in its folder: from the current folder a source tree of animator there
-        # would be imported instead of this one (whose cache files are the ones to take)
-        proc = subprocess.Popen([sys.executable, "-c", _HELPER, str(work)], cwd=work,
-                                env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL)
+        write_frame(work, state, export, linear, add)
+        proc = _popen(work)
     except Exception:
         shutil.rmtree(work, ignore_errors=True)
         return
@@ -138,13 +192,24 @@ def _launch(state, export: bool, linear, add: bool, late: bool = False) -> None:
 
 
 def prepare(work: Path, state, export: bool, linear, add: bool) -> dict[str, str]:
+    """write_frame, then the helper's environment (environment)."""
+    write_frame(work, state, export, linear, add)
+    return environment(work)
+
+
+def write_frame(work: Path, state, export: bool, linear, add: bool) -> None:
     """Write the helper's frame into `work` (frame.pickle: the state, frame.draw's
-    other arguments, and this module's file, which the helper's animator must have) and
-    return the helper's environment: a kernel cache of its own in `work`, no helper of
-    its own, and this animator first on its path where it is not installed."""
+    other arguments, and this module's file, which the helper's animator must have):
+    under a temporary name, then renamed, as a helper launched early waits for it."""
     spec = None if linear is None else (linear.shape, linear.dtype.str)
-    (work / "frame.pickle").write_bytes(pickle.dumps((state, export, spec, add,
-                                                      str(Path(__file__).resolve()))))
+    temp = work / "frame.pickle.tmp"
+    temp.write_bytes(pickle.dumps((state, export, spec, add, str(Path(__file__).resolve()))))
+    os.replace(temp, work / "frame.pickle")
+
+
+def environment(work: Path) -> dict[str, str]:
+    """The helper's environment: a kernel cache of its own in `work`, no helper of its
+    own, and this animator first on its path where it is not installed."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(work / "cache"), **{_OFF: "0"})
     # LLVM at -O2 rather than numba's -O3 unless the user chose a level, as in this
     # process (animator.runtime): the strip pass compiles some 15 % faster (the longer
@@ -159,12 +224,13 @@ def prepare(work: Path, state, export: bool, linear, add: bool) -> dict[str, str
 
 def _stop() -> None:
     """End the helper (if any) and remove its folder."""
-    global _helper, _row_mine
+    global _helper, _row_mine, _waiting
     if _helper is None:
         return
     proc, work = _helper
     _helper = None
     _row_mine = False
+    _waiting = False
     if proc.poll() is None:
         proc.kill()
         proc.wait()
@@ -181,6 +247,8 @@ def wait(args: tuple) -> None:
     if _helper is None:
         return
     with _lock:
+        if _waiting:  # launched early, but its frame was never written: of no use
+            _stop()
         if _helper is not None:
             _wait(args)
 

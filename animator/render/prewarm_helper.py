@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import time
 from pathlib import Path
 
 from animator.render import prewarm
@@ -86,6 +87,30 @@ def _restore(swapped: list) -> None:
         setattr(mod, name, value)
 
 
+def _frame_written(work: Path) -> bool:
+    """Wait for FOLDER/frame.pickle (a helper launched early, prewarm.early, starts
+    before the frame is known), meanwhile setting up numba's compiler (its typing and
+    target contexts: some tenths of a second of the first compile) so that the strip
+    pass's compile begins at once. False if the process that launched this one ends
+    first."""
+    frame = work / "frame.pickle"
+    if frame.exists():
+        return True
+    parent = os.getppid()
+    try:
+        from numba.core.registry import cpu_target
+
+        cpu_target.typing_context.refresh()
+        cpu_target.target_context.refresh()
+    except Exception:  # noqa: BLE001 - only a head start
+        pass
+    while not frame.exists():
+        if os.getppid() != parent:
+            return False
+        time.sleep(0.02)
+    return True
+
+
 def main(folder: str) -> int:
     """The helper: draw the reduced frame, draw_strips compiled (and the row shader,
     if unclaimed); say where their cache is."""
@@ -98,6 +123,8 @@ def main(folder: str) -> int:
     from animator.render.strips import draw_strips
 
     work = Path(folder)
+    if not _frame_written(work):
+        return 5  # the process that asked is gone
     state, export, spec, add, theirs = pickle.loads((work / "frame.pickle").read_bytes())
     if str(Path(prewarm.__file__).resolve()) != theirs:
         return 4  # another copy of animator than the one that asked: of no use to it
