@@ -79,8 +79,9 @@ def target_problem(storyboard: Storyboard, path: str | os.PathLike, *,
     """Why animator must not write `path` for this storyboard, or None: it is a URL
     (ffmpeg would open it), its name is too long (with `beside`, the suffix of a file
     written next to it), it is the storyboard itself or a file the storyboard reads,
-    or it exists and is not a regular file (a device, a pipe, a socket; `folder`: a
-    folder is what is written there)."""
+    it exists and is not a regular file (a device, a pipe, a socket; `folder`: a
+    folder is what is written there), or a file stands where a folder on its way
+    would be."""
     from animator.output.files import name_problem
 
     text = os.fspath(path)
@@ -101,6 +102,12 @@ def target_problem(storyboard: Storyboard, path: str | os.PathLike, *,
             kind = "a folder" if path.is_dir() else \
                 "not a regular file (a device, a pipe or a socket)"
             return f"cannot write '{text}': it is {kind}; give a file name"
+        for above in path.parents:  # the nearest folder on the way that exists
+            if above.exists():
+                if not above.is_dir():
+                    return (f"cannot write '{text}': '{above}' is a file, not a folder; "
+                            "give a path in a folder")
+                break
     except OSError as error:  # a path too long to open, a folder on the way not searchable
         return f"cannot write '{text}': {error.strerror or error}"
     return None

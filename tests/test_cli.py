@@ -296,6 +296,22 @@ def test_an_output_that_is_a_device_is_refused(board, tmp_path, capsys):
     assert capsys.readouterr().err.startswith(f"{board}:2:")
 
 
+def test_an_output_under_a_file_is_refused_as_the_command_lines(board, tmp_path, capsys):
+    # a file where a folder on the way would be: one line, exit 2 (not the file
+    # system's failure, exit 3), nothing written; a folder that does not exist yet is
+    # made as before
+    (tmp_path / "taken.png").write_bytes(b"mine")
+    for command in (["still", str(board), "-o", "taken.png/x.png", "-q"],
+                    ["render", str(board), "-o", "taken.png/sub/x.mp4", "-q"],
+                    ["sheet", str(board), "-o", "taken.png/s.png"]):
+        assert main(command) == 2, command
+        assert capsys.readouterr().err.strip().endswith(
+            "'taken.png' is a file, not a folder; give a path in a folder")
+    assert (tmp_path / "taken.png").read_bytes() == b"mine"
+    assert main(["still", str(board), "-o", "new/deeper/x.png", "-q"]) == 0
+    assert (tmp_path / "new" / "deeper" / "x.png").exists()
+
+
 def test_an_output_name_longer_than_a_file_name_can_be_is_refused_before_rendering(
         board, capsys):
     assert main(["render", str(board), "-o", "x" * 252 + ".mp4", "-q"]) == 2
