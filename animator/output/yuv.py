@@ -98,18 +98,20 @@ def _convert(flat, h, w, out):
             # a row paired with itself counts twice: the mean is its own. The loads and
             # stores are here, not in a helper called per block (an array handed to a
             # helper, even an inlined one, costs reference-count calls at each call:
-            # _luma_row is called once a row), and their offsets are literals in the
-            # loop (a name bound outside the prange reaches the loop as an argument,
-            # its value unknown to LLVM): either stops the vectoriser
-            r = np.float32(np.int32(flat[a]) + np.int32(flat[a + np.uint64(3)])
-                           + np.int32(flat[c]) + np.int32(flat[c + np.uint64(3)])) * np.float32(0.25)
-            g = np.float32(np.int32(flat[a + np.uint64(1)]) + np.int32(flat[a + np.uint64(4)])
-                           + np.int32(flat[c + np.uint64(1)]) + np.int32(flat[c + np.uint64(4)])) * np.float32(0.25)
-            b = np.float32(np.int32(flat[a + np.uint64(2)]) + np.int32(flat[a + np.uint64(5)])
-                           + np.int32(flat[c + np.uint64(2)]) + np.int32(flat[c + np.uint64(5)])) * np.float32(0.25)
-            luma = np.float32(KR) * r + np.float32(KG) * g + np.float32(KB) * b
-            out[uo + i] = np.uint8(np.float32(128.5) + _CU * (b - luma))
-            out[vo + i] = np.uint8(np.float32(128.5) + _CV * (r - luma))
+            # _luma_row is called once a row; _cbcr takes numbers only), and their
+            # offsets are literals in the loop (a name bound outside the prange reaches
+            # the loop as an argument, its value unknown to LLVM): either stops the
+            # vectoriser
+            cb, cr = _cbcr(
+                np.float32(np.int32(flat[a]) + np.int32(flat[a + np.uint64(3)])
+                           + np.int32(flat[c]) + np.int32(flat[c + np.uint64(3)])),
+                np.float32(np.int32(flat[a + np.uint64(1)]) + np.int32(flat[a + np.uint64(4)])
+                           + np.int32(flat[c + np.uint64(1)]) + np.int32(flat[c + np.uint64(4)])),
+                np.float32(np.int32(flat[a + np.uint64(2)]) + np.int32(flat[a + np.uint64(5)])
+                           + np.int32(flat[c + np.uint64(2)]) + np.int32(flat[c + np.uint64(5)])),
+                np.float32(4.0))
+            out[uo + i] = cb
+            out[vo + i] = cr
         if w % 2:  # the last column of an odd width
             a = p0 + np.uint64(3 * (w - 1))
             c = p1 + np.uint64(3 * (w - 1))
