@@ -539,31 +539,38 @@ def _same_signature(a, b) -> bool:
         x[0] == y[0] and x[1] is y[1] and x[2] is y[2] and x[3] == y[3] for x, y in zip(a, b))
 
 
-# id(vertex array) -> (a weak reference to it, its faces, the answer), one table per
-# question; an entry goes when its array does (numpy arrays cannot be keys of a
-# WeakKeyDictionary)
+# id(array) -> (a weak reference to it, its tag, the answer), one table per question:
+# by vertex array (its faces the tag), and for deformed objects by face array (its
+# vertex count the tag); an entry goes when its array does (numpy arrays cannot be
+# keys of a WeakKeyDictionary)
 _self_safe_memo: dict[int, tuple] = {}
 _closed_memo: dict[int, tuple] = {}
 _plane_memo: dict[int, tuple] = {}
-# id(face array) -> (a weak reference to it, its vertex count, whether it is closed)
 _topology_memo: dict[int, tuple] = {}
+
+
+def _kept(memo: dict[int, tuple], array, tag, make):
+    """make(), worked out once while `array` lives and comes with the same `tag` (the
+    very object, or an equal whole number), and kept in `memo` meanwhile."""
+    known = memo.get(id(array))
+    if known is not None and known[0]() is array and (
+            known[1] is tag or (isinstance(tag, int) and known[1] == tag)):
+        return known[2]
+    result = make()
+    try:
+        memo[id(array)] = (weakref.ref(array), tag, result)
+        weakref.finalize(array, memo.pop, id(array), None)
+    except TypeError:  # not weakly referable: worked out again next time
+        pass
+    return result
 
 
 def _per_vertex_array(memo: dict[int, tuple], obj, answer):
     """answer(vertices, faces) for obj's mesh (float64 (V, 3), int64 (F, 3)), worked out
     once per vertex array and kept in `memo` while that array and its faces live."""
-    v = obj.vertices
-    known = memo.get(id(v))
-    if known is not None and known[0]() is v and known[1] is obj.faces:
-        return known[2]
-    result = answer(np.asarray(v, dtype=np.float64),
-                    np.asarray(obj.faces, dtype=np.int64).reshape(-1, 3))
-    try:
-        memo[id(v)] = (weakref.ref(v), obj.faces, result)
-        weakref.finalize(v, memo.pop, id(v), None)
-    except TypeError:  # not weakly referable: worked out again next time
-        pass
-    return result
+    return _kept(memo, obj.vertices, obj.faces, lambda: answer(
+        np.asarray(obj.vertices, dtype=np.float64),
+        np.asarray(obj.faces, dtype=np.int64).reshape(-1, 3)))
 
 
 def _self_safe(obj) -> bool:
@@ -694,22 +701,11 @@ def _closed_side(obj) -> int:
     sign every frame (a morph may turn it inside out).
     (gather already turns the faces of a mirrored object around.)"""
     if obj.deformed:
-        f = obj.faces
-        known = _topology_memo.get(id(f))
-        if known is not None and known[0]() is f and known[1] == len(obj.vertices):
-            closed = known[2]
-        else:
-            closed = _closed_topology(np.asarray(f, dtype=np.int64).reshape(-1, 3),
-                                      len(obj.vertices))
-            try:
-                _topology_memo[id(f)] = (weakref.ref(f), len(obj.vertices), closed)
-                weakref.finalize(f, _topology_memo.pop, id(f), None)
-            except TypeError:  # not weakly referable: worked out again next time
-                pass
-        if not closed:
+        f = np.asarray(obj.faces, dtype=np.int64).reshape(-1, 3)
+        n = len(obj.vertices)
+        if not _kept(_topology_memo, obj.faces, n, lambda: _closed_topology(f, n)):
             return 0
-        return _volume_sign(np.asarray(obj.vertices, dtype=np.float64),
-                            np.asarray(f, dtype=np.int64).reshape(-1, 3))
+        return _volume_sign(np.asarray(obj.vertices, dtype=np.float64), f)
     return _per_vertex_array(_closed_memo, obj, _closed_orientation)
 
 
