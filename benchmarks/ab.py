@@ -40,13 +40,14 @@ sys.path.insert(0, "benchmarks")
 import frame_scenes as fs
 from animator.render import render
 scenes = dict(fs.build_scenes())
-for name, state in fs.shadow_scenes(True).items():
+shadowed = fs.shadow_scenes(True)
+for name, state in shadowed.items():
     scenes[name] = state
+    # the maps drawn again every frame
+    scenes[name + "-turning"] = [fs.turned(state, a) for a in range(0, 60, 2)]
 for name, state in fs.shadow_scenes(False).items():
     scenes[name + "-plain"] = state
-for name, state in fs.shadow_scenes(True).items():  # the maps drawn again every frame
-    scenes[name + "-turning"] = [fs.turned(state, a) for a in range(0, 60, 2)]
-scenes["dense-floor-morphing"] = fs.squashing(fs.shadow_scenes(True)["dense-floor"])
+scenes["dense-floor-morphing"] = fs.squashing(shadowed["dense-floor"])
 scenes["textured"] = fs.textured_sphere_frame()
 for model in ("flat", "gouraud"):
     scenes["dense-" + model] = fs.sphere_frame(6, shading=model)
