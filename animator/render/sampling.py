@@ -26,18 +26,22 @@ clamped to the last level). Wraps, per texel index i of a level n texels wide (w
 `repeat` i mod n, `clamp` min(max(i, 0), n - 1), `mirror` the image and its mirror
 image alternating (period 2 n).
 
-Speed: each filter has its own loop (the filter is per texture, so per run), texel
-indices are worked out in floating point (by a bitwise and where the wrap is repeat and
-a level's side a power of two: the same indices) and loaded as unsigned integers
-(numba tests a signed index for wraparound on every load), and the weights are float32
-like the texels; only trilinear computes the derivatives and a logarithm, in three passes
-(`_trilinear_run`), the logarithm by `log2_normal`. The helpers the loops call take and return scalars only: an array
-handed to a helper, even an inlined one, costs a call to numba's reference counting a
-use (a null test on the strip pass's borrowed arrays, borrowed.py, but still a call,
-around which LLVM saves every live float register): 15 % of trilinear's time.
+Speed: nearest has a loop of its own; bilinear and trilinear run in passes over the
+run (`_filtered_run`): each pixel's (s, t) (and, trilinear, its footprint and then its
+levels), then per stretch of pixels on the same level(s) the taps' indices and weights
+(a loop of arithmetic alone, the level's constants fixed: vectorised), then the
+texels. Texel indices are worked out in floating point (by a bitwise and where the
+wrap is repeat and a level's side a power of two: the same indices) and loaded as
+unsigned integers (numba tests a signed index for wraparound on every load, and that
+test keeps LLVM from vectorising a loop), and the weights are float32 like the texels;
+the logarithm is `log2_normal`. The helpers the loops call take and return scalars
+only: an array handed to a helper, even an inlined one, costs a call to numba's
+reference counting a use (a null test on the strip pass's borrowed arrays,
+borrowed.py, but still a call, around which LLVM saves every live float register):
+15 % of trilinear's time.
 
 A note on numba's cache: shading.py's kernels link `texel_run` (and it
-`_trilinear_run`); after changing this module remove animator/render/__pycache__/*.nbi
+`_filtered_run`); after changing this module remove animator/render/__pycache__/*.nbi
 (docs/rendering.md).
 """
 from __future__ import annotations
@@ -142,40 +146,10 @@ def _wrap_pair(xf, fn, inv, wrap):
 
 
 @njit(inline="always")
-def _taps(base, row, w, h, iw, ih, mw, mh, wrap, s, t):
-    """The four texel centers nearest (s, t) on the level whose first float is `base`,
-    `row` floats a row, w x h texels (iw = 1 / w, ih = 1 / h): their buffer indices
-    and float32 weights (a b / c d: the upper row, then the lower). Scalars in and out:
-    a helper given an array makes reference-count calls at each use, inlined or not
-    (module notes), so the loads stay in texel_run's loops. Floors stay floating point
-    (np.floor): no round trip through an integer."""
-    x = s * w - 0.5
-    y = (1.0 - t) * h - 0.5
-    xf = np.floor(x)
-    yf = np.floor(y)
-    fx = np.float32(x - xf)
-    fy = np.float32(y - yf)
-    j0, j1 = _wrap_pair_mask(xf, w, iw, wrap, mw)
-    i0, i1 = _wrap_pair_mask(yf, h, ih, wrap, mh)
-    r0 = base + i0 * row
-    r1 = base + i1 * row
-    gx = np.float32(1.0) - fx
-    gy = np.float32(1.0) - fy
-    return (r0 + _U3 * j0, r0 + _U3 * j1, r1 + _U3 * j0, r1 + _U3 * j1,
-            gy * gx, gy * fx, fy * gx, fy * fx)
-
-
-@njit(inline="always")
-def _level_taps(offset, w, h, iw, ih, maskw, maskh, wrap, s, t):
-    """_taps on the level whose tlev row is (offset, w, h, iw, ih, maskw, maskh), passed
-    as scalars (the loads of the row stay in the caller's loop)."""
-    return _taps(_index(offset), _U3 * _index(w), w, h, iw, ih, np.int64(maskw),
-                 np.int64(maskh), wrap, s, t)
-
-
-@njit(inline="always")
 def _texel_at(base, w, h, iw, ih, mw, mh, wrap, s, t):
-    """The buffer index of the texel (s, t) falls in, on the level of _taps' constants."""
+    """The buffer index of the texel (s, t) falls in, on the level whose first float is
+    `base`, w x h texels (iw = 1 / w, ih = 1 / h; mw, mh its sides less one where a
+    power of two, else -1)."""
     j = _wrap_index(np.floor(s * w), w, iw, wrap, mw)
     i = _wrap_index(np.floor((1.0 - t) * h), h, ih, wrap, mh)
     return base + _U3 * (i * _index(w) + j)
@@ -295,20 +269,19 @@ def texel_run(n, x0, fy, idrow, tpl, col, ti, ou, ov, ru, rv, tex, ttab, tlev, o
     column col), times the repeat (ru, rv) plus the offset (ou, ov).
 
     One call per run of pixels (the filter is the texture's, the same for the whole
-    run; only trilinear needs the derivatives, in a kernel of its own): a call per
+    run; bilinear and trilinear in a kernel of their own, _filtered_run): a call per
     pixel would pay the arrays' reference counts every time, and inlining the sampling
     into each of shade_row's call sites multiplies its compile time."""
-    outr, outg, outb = out[0], out[1], out[2]
     filt, wrap, nlev, first = ttab[ti, 0], ttab[ti, 1], ttab[ti, 2], ttab[ti, 3]
-    # level 0's constants, for the filters that sample only it
+    if filt != NEAREST:
+        _filtered_run(n, x0, fy, idrow, tpl, col, ou, ov, ru, rv, tex, tlev, first, nlev,
+                      wrap, filt == TRILINEAR, out)
+        return
+    outr, outg, outb = out[0], out[1], out[2]
+    # level 0's constants: nearest samples only it
     base = _index(tlev[first, 0])
     w0, h0, iw0, ih0 = tlev[first, 1], tlev[first, 2], tlev[first, 3], tlev[first, 4]
-    row0 = _U3 * _index(w0)
     mw0, mh0 = np.int64(tlev[first, 5]), np.int64(tlev[first, 6])
-    if filt == TRILINEAR:
-        _trilinear_run(n, x0, fy, idrow, tpl, col, ou, ov, ru, rv, tex, tlev, first, nlev,
-                       wrap, out)
-        return
     for k in range(n):
         r = np.uint64(idrow[np.uint64(x0 + k)])
         fx = float(x0 + k)
@@ -317,30 +290,33 @@ def texel_run(n, x0, fy, idrow, tpl, col, ti, ou, ov, ru, rv, tex, ttab, tlev, o
                                 (tpl[r, col + 3] + tpl[r, col + 5] * fy) + tpl[r, col + 4] * fx,
                                 (tpl[r, col + 6] + tpl[r, col + 8] * fy) + tpl[r, col + 7] * fx)
         s, t = _finite_st(u * ru + ou, v * rv + ov)
-        if filt == NEAREST:
-            i = _texel_at(base, w0, h0, iw0, ih0, mw0, mh0, wrap, s, t)
-            outr[k], outg[k], outb[k] = tex[i], tex[i + _U1], tex[i + _U2]
-            continue
-        a, b, c, d, wa, wb, wc, wd = _taps(base, row0, w0, h0, iw0, ih0, mw0, mh0, wrap, s, t)
-        outr[k] = wa * tex[a] + wb * tex[b] + wc * tex[c] + wd * tex[d]
-        outg[k] = wa * tex[a + _U1] + wb * tex[b + _U1] + wc * tex[c + _U1] + wd * tex[d + _U1]
-        outb[k] = wa * tex[a + _U2] + wb * tex[b + _U2] + wc * tex[c + _U2] + wd * tex[d + _U2]
+        i = _texel_at(base, w0, h0, iw0, ih0, mw0, mh0, wrap, s, t)
+        outr[k], outg[k], outb[k] = tex[i], tex[i + _U1], tex[i + _U2]
 
 
 @njit(cache=True, error_model="numpy")
-def _trilinear_run(n, x0, fy, idrow, tpl, col, ou, ov, ru, rv, tex, tlev, first, nlev, wrap,
-                   out):
-    """texel_run's trilinear pixels, in three passes over the run: each pixel's (s, t)
-    and footprint, then its levels, then their taps. A pixel's steps form one long
-    chain (UV planes, division, derivatives, logarithm, level, the level's table row,
-    indices, texels); cut in pieces the processor overlaps more pixels, and the middle
-    pass, branch-free arithmetic alone, is vectorised. Against two passes with the level
-    worked out in the first: 31 against 41 ns a pixel on one core, and the textured
-    benchmark frame 13 % faster. Pass two keeps a pixel's first level as its tlev row,
-    negated less one where a second level is mixed in by the fraction f."""
+def _filtered_run(n, x0, fy, idrow, tpl, col, ou, ov, ru, rv, tex, tlev, first, nlev, wrap,
+                  trilinear, out):
+    """texel_run's bilinear and trilinear pixels, in passes over the run: each pixel's
+    (s, t) (and under trilinear its footprint), then (trilinear) its levels, then, for
+    each stretch of pixels on the same level or pair of levels and for each of those
+    levels, the taps' indices and weights of all its pixels, then their texels.
+
+    A pixel's steps form one long chain (UV planes, division, derivatives, logarithm,
+    level, the level's table row, indices, texels); cut in pieces the processor
+    overlaps more pixels, and the pieces that are arithmetic alone, the levels and the
+    indices (a level's constants loop-invariant over its stretch), run in vector
+    registers. Their loops index by unsigned integers: a signed index that may be
+    negative (a loop from k0, not 0) gets numba's wraparound test, which keeps LLVM from
+    vectorising them. Pass two keeps a pixel's first level as its tlev row, negated
+    less one where a second level is mixed in by the fraction f; the second level's
+    texels are mixed into the first's in `out` (the same float32 steps as mixing two
+    pixel values held apart)."""
     outr, outg, outb = out[0], out[1], out[2]
     scratch = np.empty((4, n))
     ss, ts, ls, fs = scratch[0], scratch[1], scratch[2], scratch[3]
+    taps = np.empty((4, n), np.uint64)  # per pixel: its two rows' and two columns' offsets
+    frac = np.empty((2, n), np.float32)  # its fractions across and down
     w0, h0 = tlev[first, 1], tlev[first, 2]
     top = float(nlev - 1)
     last2 = 4.0 ** (nlev - 1)
@@ -350,47 +326,99 @@ def _trilinear_run(n, x0, fy, idrow, tpl, col, ou, ov, ru, rv, tex, tlev, first,
         u, v, iw = _perspective((tpl[r, col] + tpl[r, col + 2] * fy) + tpl[r, col + 1] * fx,
                                 (tpl[r, col + 3] + tpl[r, col + 5] * fy) + tpl[r, col + 4] * fx,
                                 (tpl[r, col + 6] + tpl[r, col + 8] * fy) + tpl[r, col + 7] * fx)
-        ux = (tpl[r, col + 1] - u * tpl[r, col + 7]) * iw
-        uy = (tpl[r, col + 2] - u * tpl[r, col + 8]) * iw
-        vx = (tpl[r, col + 4] - v * tpl[r, col + 7]) * iw
-        vy = (tpl[r, col + 5] - v * tpl[r, col + 8]) * iw
         s, t = _finite_st(u * ru + ou, v * rv + ov)
         ss[k] = s
         ts[k] = t
-        ls[k] = _rho2(w0, h0, ux * ru, vx * rv, uy * ru, vy * rv)
-    # the levels, lod = log2 rho = log2(rho^2) / 2, without a branch (LLVM vectorises
-    # this loop): lod <= 0 (NaN too), the finest level alone; lod >= the last level
-    # (infinity too), the last alone; else levels floor(lod) and floor(lod) + 1
-    for k in range(n):
-        q = ls[k]
-        q = q if q > 1.0 else 1.0
-        q = q if q < last2 else last2
-        lod = 0.5 * log2_normal(q)
-        kf = np.floor(lod)
-        one = lod <= 0.0 or lod >= top
-        lf = float(first) + kf
-        ls[k] = lf if one else -1.0 - lf
-        fs[k] = lod - kf
-    for k in range(n):
-        s, t, lf = ss[k], ts[k], ls[k]
-        one = lf >= 0.0
-        lv = np.int64(lf) if one else np.int64(-1.0 - lf)
-        a, b, c, d, wa, wb, wc, wd = _level_taps(
-            tlev[lv, 0], tlev[lv, 1], tlev[lv, 2], tlev[lv, 3], tlev[lv, 4], tlev[lv, 5],
-            tlev[lv, 6], wrap, s, t)
-        r0 = wa * tex[a] + wb * tex[b] + wc * tex[c] + wd * tex[d]
-        g0 = wa * tex[a + _U1] + wb * tex[b + _U1] + wc * tex[c + _U1] + wd * tex[d + _U1]
-        b0 = wa * tex[a + _U2] + wb * tex[b + _U2] + wc * tex[c + _U2] + wd * tex[d + _U2]
-        if one:
-            outr[k], outg[k], outb[k] = r0, g0, b0
-            continue
-        lv += 1
-        a, b, c, d, wa, wb, wc, wd = _level_taps(
-            tlev[lv, 0], tlev[lv, 1], tlev[lv, 2], tlev[lv, 3], tlev[lv, 4], tlev[lv, 5],
-            tlev[lv, 6], wrap, s, t)
-        r1 = wa * tex[a] + wb * tex[b] + wc * tex[c] + wd * tex[d]
-        g1 = wa * tex[a + _U1] + wb * tex[b + _U1] + wc * tex[c + _U1] + wd * tex[d + _U1]
-        b1 = wa * tex[a + _U2] + wb * tex[b + _U2] + wc * tex[c + _U2] + wd * tex[d + _U2]
-        f = np.float32(fs[k])
-        e = np.float32(1.0) - f
-        outr[k], outg[k], outb[k] = e * r0 + f * r1, e * g0 + f * g1, e * b0 + f * b1
+        if trilinear:
+            ux = (tpl[r, col + 1] - u * tpl[r, col + 7]) * iw
+            uy = (tpl[r, col + 2] - u * tpl[r, col + 8]) * iw
+            vx = (tpl[r, col + 4] - v * tpl[r, col + 7]) * iw
+            vy = (tpl[r, col + 5] - v * tpl[r, col + 8]) * iw
+            ls[k] = _rho2(w0, h0, ux * ru, vx * rv, uy * ru, vy * rv)
+    if trilinear:
+        # the levels, lod = log2 rho = log2(rho^2) / 2, without a branch (LLVM
+        # vectorises this loop): lod <= 0 (NaN too), the finest level alone; lod >= the
+        # last level (infinity too), the last alone; else levels floor(lod) and
+        # floor(lod) + 1
+        for k in range(n):
+            q = ls[k]
+            q = q if q > 1.0 else 1.0
+            q = q if q < last2 else last2
+            lod = 0.5 * log2_normal(q)
+            kf = np.floor(lod)
+            one = lod <= 0.0 or lod >= top
+            lf = float(first) + kf
+            ls[k] = lf if one else -1.0 - lf
+            fs[k] = lod - kf
+    k0 = 0
+    while k0 < n:
+        # a stretch k0 .. k1 - 1 of pixels on the same level(s): all the run (bilinear)
+        k1 = n
+        lv0 = first
+        levels = 1
+        if trilinear:
+            lf = ls[k0]
+            k1 = k0 + 1
+            while k1 < n and ls[k1] == lf:
+                k1 += 1
+            lv0 = np.int64(lf) if lf >= 0.0 else np.int64(-1.0 - lf)
+            levels = 1 if lf >= 0.0 else 2
+        for lv in range(lv0, lv0 + levels):
+            base = _index(tlev[lv, 0])
+            w, h, iw, ih = tlev[lv, 1], tlev[lv, 2], tlev[lv, 3], tlev[lv, 4]
+            row = _U3 * _index(w)
+            mw, mh = np.int64(tlev[lv, 5]), np.int64(tlev[lv, 6])
+            # the four texel centers nearest (s, t) on the level: their rows' and
+            # columns' offsets, and the fractions across and down (a b / c d: the upper
+            # row, then the lower); floors in floating point
+            if wrap == REPEAT and mw >= 0 and mh >= 0:  # by bitwise ands (_wrap_pair_mask)
+                for kq in range(k0, k1):
+                    k = np.uint64(kq)
+                    x = ss[k] * w - 0.5
+                    y = (1.0 - ts[k]) * h - 0.5
+                    xf = np.floor(x)
+                    yf = np.floor(y)
+                    frac[0, k] = np.float32(x - xf)
+                    frac[1, k] = np.float32(y - yf)
+                    q = np.int64(xf)
+                    p = np.int64(yf)
+                    taps[0, k] = base + np.uint64(p & mh) * row
+                    taps[1, k] = base + np.uint64((p + 1) & mh) * row
+                    taps[2, k] = _U3 * np.uint64(q & mw)
+                    taps[3, k] = _U3 * np.uint64((q + 1) & mw)
+            else:
+                for kq in range(k0, k1):
+                    k = np.uint64(kq)
+                    x = ss[k] * w - 0.5
+                    y = (1.0 - ts[k]) * h - 0.5
+                    xf = np.floor(x)
+                    yf = np.floor(y)
+                    frac[0, k] = np.float32(x - xf)
+                    frac[1, k] = np.float32(y - yf)
+                    j0, j1 = _wrap_pair_mask(xf, w, iw, wrap, mw)
+                    i0, i1 = _wrap_pair_mask(yf, h, ih, wrap, mh)
+                    taps[0, k] = base + i0 * row
+                    taps[1, k] = base + i1 * row
+                    taps[2, k] = _U3 * j0
+                    taps[3, k] = _U3 * j1
+            second = lv != lv0
+            for kq in range(k0, k1):
+                k = np.uint64(kq)
+                fx, fy_ = frac[0, k], frac[1, k]
+                gx = np.float32(1.0) - fx
+                gy = np.float32(1.0) - fy_
+                wa, wb, wc, wd = gy * gx, gy * fx, fy_ * gx, fy_ * fx
+                r0, r1, c0, c1 = taps[0, k], taps[1, k], taps[2, k], taps[3, k]
+                a, b, c, d = r0 + c0, r0 + c1, r1 + c0, r1 + c1
+                tr = wa * tex[a] + wb * tex[b] + wc * tex[c] + wd * tex[d]
+                tg = wa * tex[a + _U1] + wb * tex[b + _U1] + wc * tex[c + _U1] + wd * tex[d + _U1]
+                tb = wa * tex[a + _U2] + wb * tex[b + _U2] + wc * tex[c + _U2] + wd * tex[d + _U2]
+                if second:  # the finer level's texels are in out: mixed by the fraction
+                    f = np.float32(fs[k])
+                    e = np.float32(1.0) - f
+                    outr[k] = e * outr[k] + f * tr
+                    outg[k] = e * outg[k] + f * tg
+                    outb[k] = e * outb[k] + f * tb
+                else:
+                    outr[k], outg[k], outb[k] = tr, tg, tb
+        k0 = k1
