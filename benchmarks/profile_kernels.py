@@ -4,7 +4,8 @@
 
 perf sees numba's machine code as anonymous memory, without names. This draws a scene
 of benchmarks/frame_scenes.py (or `ab.py`'s `textured`, `dense-floor`, `crowd-spot`,
-each turning, so shadow maps are drawn every frame) in a fresh Python on one thread
+each turning, so shadow maps are drawn every frame; `-still` after the name: not
+turning, the maps kept) in a fresh Python on one thread
 (NUMBA_NUM_THREADS=1), with an empty kernel cache and no prewarm helper, so that every
 kernel is compiled in that process and numba's code libraries still hold their LLVM
 modules; it then writes perf's symbol map for the process (/tmp/perf-PID.map: each
@@ -38,8 +39,11 @@ import frame_scenes as fs
 from animator.render import render
 
 name, seconds = sys.argv[1], float(sys.argv[2])
-if name in ("dense-floor", "crowd-spot"):
-    states = [fs.turned(fs.shadow_scenes(True)[name], a) for a in range(0, 60, 2)]
+if name in ("dense-floor", "crowd-spot", "point-floor"):
+    scene = fs.shadow_scenes(True)[name]  # built once: its meshes the same every frame
+    states = [fs.turned(scene, a) for a in range(0, 60, 2)]
+elif name.endswith("-still"):
+    states = [fs.shadow_scenes(True)[name[:-len("-still")]]]
 elif name == "textured":
     states = [fs.textured_sphere_frame()]
 else:
@@ -105,7 +109,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scene", default="dense",
                         help="sphere, sphere-640, dense, crowd (frame_scenes.py), textured, "
-                             "dense-floor or crowd-spot (turning, shadows on)")
+                             "dense-floor, crowd-spot or point-floor (turning, shadows on; "
+                             "with -still: not turning, their maps kept)")
     parser.add_argument("--seconds", type=float, default=8.0)
     parser.add_argument("--top", type=int, default=25)
     args = parser.parse_args()
