@@ -1,6 +1,7 @@
 """visibility._lit_groups, the shadow lookup's first pass: a group of points is marked
 lit (2) exactly when the filter boxes of all its points lie in tiles that nobody or
-the points' own object drew in, as the point-by-point lookup finds them."""
+the points' own object drew in, as the point-by-point lookup finds them; a group
+marked in shadow (3) changes no point's visibility."""
 from __future__ import annotations
 
 import numpy as np
@@ -8,6 +9,11 @@ import pytest
 
 from animator.render import visibility as V
 from animator.render.raster import TILE_EMPTY, TILE_MIXED, TILE_SHIFT
+
+
+# texels whose tiles' farthest texel is +inf (as an empty tile's): no group is in
+# shadow at once, so _lit_groups marks only the lit ones
+_NO_DEPTHS = (np.full(1 << 16, np.inf, np.float32), 0, 1.0, 0.0, 1e-3, 1e-3)
 
 
 def _expected(n, px, py, pz, owners, me, ortho, size, rad, m):
@@ -67,7 +73,7 @@ def _check(ortho: bool, seed: int) -> set[float]:
         m = (1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0,
              2.9 if seed % 2 else 0.1, 1.0, 2.0 / size)
     out = np.full(n, 5.0, np.float32)
-    V._lit_groups(n, px, py, pz, out, owners, me, ortho, size, 0, rad, *m)
+    V._lit_groups(n, px, py, pz, out, owners, me, ortho, size, 0, rad, *m, *_NO_DEPTHS)
     want = _expected(n, px, py, pz, owners, me, ortho, size, rad, m)
     np.testing.assert_array_equal(out, want, err_msg=f"seed {seed}")
     return set(want.tolist())
@@ -85,10 +91,10 @@ def test_points_far_outside_the_map_are_clamped_to_its_edge_tiles():
     pz = np.full(n, -1.0, np.float32)
     m = (1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 1.0)
     out = np.zeros(n, np.float32)
-    V._lit_groups(n, px, py, pz, out, owners, 7, True, size, 0, 1.0, *m)
+    V._lit_groups(n, px, py, pz, out, owners, 7, True, size, 0, 1.0, *m, *_NO_DEPTHS)
     assert (out == 0.0).all()  # the top right tile is another's: point by point
     owners[nt - 1] = TILE_EMPTY
-    V._lit_groups(n, px, py, pz, out, owners, 7, True, size, 0, 1.0, *m)
+    V._lit_groups(n, px, py, pz, out, owners, 7, True, size, 0, 1.0, *m, *_NO_DEPTHS)
     assert (out == 2.0).all()
 
 
@@ -140,3 +146,72 @@ def test_a_cube_groups_points_on_one_face_and_tests_them_on_its_map(seed):
         want[g] = mine
     np.testing.assert_array_equal(out, want)
     assert (want == 2.0).any() and (want == 0.0).any()
+
+
+def _frame_tables(kind: str, softness: float, map_size: int):
+    """A ball over a floor under a light of `kind` with shadows (test_render_shadows'
+    scene), rendered: its shadow tables, its eye, its floor's material row, and the
+    floor's points (relative to the eye) where the pixels' rays meet it."""
+    from animator.render import render, shadows
+    from test_render_shadows import CAM, LIGHTS, SIZE, floor_points, scene
+
+    got = {}
+    prepare = shadows.prepare
+
+    def spy(state, geo, ws):
+        got["sh"] = prepare(state, geo, ws)
+        got["eye"] = np.asarray(geo.eye.position, np.float64)
+        return got["sh"]
+
+    shadows.prepare = spy
+    try:
+        render(scene(LIGHTS[kind](shadows=True), softness=softness, map_size=map_size))
+    finally:
+        shadows.prepare = prepare
+    p = floor_points(CAM, SIZE).reshape(-1, 3)
+    p = p[np.isfinite(p).all(axis=1)] - got["eye"]
+    return got["sh"], p.astype(np.float32)
+
+
+@pytest.mark.parametrize("map_size", [256, 2048])
+@pytest.mark.parametrize("softness", [0.0, 1.0, 2.5])
+@pytest.mark.parametrize("kind", ["directional", "spot"])
+def test_groups_in_shadow_at_once_change_no_points_visibility(kind, softness, map_size):
+    """The floor's visibility under a ball's shadow, point by point, against the same
+    lookup with every tile's farthest texel set to +inf (nothing is found in shadow
+    without the filter, neither a group nor a point): the same values to the bit. With
+    a map of about half a texel a pixel and a small filter, the shadow's middle is
+    taken a group at once (a denser map puts a group's boxes over more tiles than the
+    test takes, and a tile the ball does not cover whole has an empty texel, whose
+    depth is +inf)."""
+    sh, p = _frame_tables(kind, softness, map_size)
+    table, sdata, slots = sh[0], sh[1], sh[2]
+    n = p.shape[0] // 256 * 256
+    px, py, pz = (np.ascontiguousarray(p[:n, i]) for i in range(3))
+    normal = [np.zeros(n, np.float32), np.ones(n, np.float32), np.zeros(n, np.float32)]
+    lit = np.ones(n, np.float32)
+    size, offset = int(table[0, V.MP_SIZE]), int(table[0, V.MP_OFFSET])
+    tiles = -(-size >> TILE_SHIFT) ** 2
+    blind = sdata.copy()
+    blind[offset + size * size:offset + size * size + tiles] = np.inf
+    floor_row = -3  # (the floor is flat: it cannot shadow itself, but -3 asks nothing)
+    outs = []
+    for texels in (sdata, blind):
+        tables = (table, texels, *sh[2:])
+        out = np.zeros(n, np.float32)
+        for k0 in range(0, n, 256):
+            V.visibility_rows(256, px[k0:], py[k0:], pz[k0:], *(a[k0:] for a in normal),
+                              lit[k0:], lit[k0:], out[k0:], 0, tables, False, floor_row)
+        outs.append(out)
+    np.testing.assert_array_equal(outs[0].view(np.uint32), outs[1].view(np.uint32))
+    assert 0.005 < (outs[0] == 0.0).mean() < 0.5  # the shadow is there
+    # and the groups do take much of it at once
+    marks = np.zeros(n, np.float32)
+    r = 0
+    for k0 in range(0, n, 256):
+        V._lit_groups(256, px[k0:], py[k0:], pz[k0:], marks[k0:], sh[5], floor_row,
+                      table[r, V.MP_ORTHO] != 0.0, size, int(table[r, V.MP_TILES]), sh[3],
+                      *table[r, 3:19], sdata, offset + size * size, *table[r, 19:23])
+    if map_size == 256 and softness <= 1.0:  # (a shadow some 35 pixels across: its middle)
+        assert (marks == 3.0).sum() >= 4 * V.GROUP
+    assert (outs[0][marks == 3.0] == 0.0).all()

@@ -29,7 +29,10 @@ point). A cube map's face is the one the point's direction from the light points
 into most (its largest coordinate); each face covers a little more than its 90
 degrees, so that the filter's box never leaves it and the faces meet without seams.
 Where the box lies in tiles only the point's own object drew in (and it cannot shadow
-itself: flat, or closed and convex), or nobody did, the point is lit at once.
+itself: flat, or closed and convex), or nobody did, the point is lit at once; where
+the farthest texel of every tile under it lies nearer the light than the point's
+threshold can be, it is in shadow at once. Both are asked of GROUP points together
+first (_lit_groups), then of each point left.
 
 The depth bias (why a lit surface does not shadow itself): each texel's test compares
 with the depth the point's own face (through it, its normal N: the plane the map
@@ -47,6 +50,7 @@ import numpy as np
 from numba import njit
 
 from animator.render.raster import TILE_EMPTY, TILE_SHIFT
+from animator.render.sampling import _bits_float, _float_bits
 
 # the map table's columns
 MP_OFFSET, MP_SIZE, MP_ORTHO = 0, 1, 2
@@ -94,36 +98,61 @@ _FAR_TEXELS = 1e9
 
 @njit(inline="always")
 def _group_box(px, py, pz, k0, m, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z, w1w,
-               w2x, w2y, w2z, w2w, d15, d16, d17, d18, size):
+               w2x, w2y, w2z, w2w, d15, d16, d17, d18, size, lo_a, lo_b):
     """The texels under the filter boxes of points k0 .. k0 + m - 1: the least and
     greatest integer floor of u - rad, u + rad, v - rad, v + rad (as visibility_rows
-    takes u and v), and how many points lie at or behind a perspective map's near plane.
-    In integers, so that the reductions run in vector registers."""
+    takes u and v), how many points lie at or behind a perspective map's near plane,
+    and the least of the points' depths in the map less a margin, each lo_a (-Z) +
+    lo_b (orthographic) or lo_a / max(-Z, near) (perspective; _lit_groups says which).
+    In integers, so that the reductions run in vector registers (LLVM keeps a float
+    minimum scalar): the least depth as its bits, flipped below zero so that their
+    order as integers is the floats' (_ordered)."""
     far = _FAR_TEXELS
     ilo = jlo = np.int64(1) << 40
     ihi = jhi = -ilo
     unseen = 0
+    least = _ORDER_MAG  # (any float's key is below it)
     for i in range(m):
         k = np.uint64(k0 + i)
         qx, qy, qz = np.float64(px[k]), np.float64(py[k]), np.float64(pz[k])
         X = w0x * qx + w0y * qy + w0z * qz + w0w
         Y = w1x * qx + w1y * qy + w1z * qz + w1w
+        Z = w2x * qx + w2y * qy + w2z * qz + w2w
         if ortho:
             u = (X - d15) * d16
             v = (d17 - Y) * d18
+            low = lo_a * (-Z) + lo_b
         else:
-            Z = w2x * qx + w2y * qy + w2z * qz + w2w
             unseen += 0 if -Z > d16 else 1
             kw = d17 / max(-Z, d16)
             u = (X * kw + 1.0) * 0.5 * size
             v = (1.0 - Y * kw) * 0.5 * size
+            low = lo_a * kw
         u = min(max(u, -far), far)
         v = min(max(v, -far), far)
         ilo = min(ilo, np.int64(np.floor(u - rad)))
         ihi = max(ihi, np.int64(np.floor(u + rad)))
         jlo = min(jlo, np.int64(np.floor(v - rad)))
         jhi = max(jhi, np.int64(np.floor(v + rad)))
-    return ilo, ihi, jlo, jhi, unseen
+        least = min(least, _ordered(low))
+    return ilo, ihi, jlo, jhi, unseen, _ordered_back(least)
+
+
+_ORDER_MAG = np.int64((1 << 63) - 1)
+
+
+@njit(inline="always")
+def _ordered(x):
+    """A float64 as an int64 key ordered as the floats are (a NaN aside): its bits,
+    the magnitude's flipped where the sign bit is set."""
+    b = _float_bits(x)
+    return b ^ ((b >> 63) & _ORDER_MAG)
+
+
+@njit(inline="always")
+def _ordered_back(key):
+    """The float64 of _ordered's key."""
+    return _bits_float(key ^ ((key >> 63) & _ORDER_MAG))
 
 
 @njit(inline="always")
@@ -193,11 +222,11 @@ def _lit_cube_groups(n, px, py, pz, out, owners, me, smaps, first, lpx, lpy, lpz
         if same:
             r = np.uint64(first + face)
             size = np.int64(smaps[r, MP_SIZE])
-            ilo, ihi, jlo, jhi, unseen = _group_box(
+            ilo, ihi, jlo, jhi, unseen, _ = _group_box(
                 px, py, pz, g0, g1 - g0, False, rad, smaps[r, 3], smaps[r, 4], smaps[r, 5],
                 smaps[r, 6], smaps[r, 7], smaps[r, 8], smaps[r, 9], smaps[r, 10],
                 smaps[r, 11], smaps[r, 12], smaps[r, 13], smaps[r, 14], smaps[r, 15],
-                smaps[r, 16], smaps[r, 17], smaps[r, 18], size)
+                smaps[r, 16], smaps[r, 17], smaps[r, 18], size, 0.0, 0.0)
             alone = _group_alone(ilo, ihi, jlo, jhi, unseen,
                                  (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT,
                                  np.int64(smaps[r, MP_TILES]), owners, me)
@@ -208,28 +237,63 @@ def _lit_cube_groups(n, px, py, pz, out, owners, me, smaps, first, lpx, lpy, lpz
 
 @njit(error_model="numpy")
 def _lit_groups(n, px, py, pz, out, owners, me, ortho, size, tbase, rad, w0x, w0y, w0z,
-                w0w, w1x, w1y, w1z, w1w, w2x, w2y, w2z, w2w, d15, d16, d17, d18):
-    """visibility_rows' first pass over a single map: GROUP points at a time, where the
+                w0w, w1x, w1y, w1z, w1w, w2x, w2y, w2z, w2w, d15, d16, d17, d18, sdata, fb,
+                d19, d20, d21, d22):
+    """visibility_rows' first pass over a single map, GROUP points at a time. Where the
     filter boxes of all of them lie in tiles that nobody or only `me` drew in, they are
-    lit (most of a scene) and are marked so (out = 2) for its loop; every other point's
-    out is 0. A kernel of its own, called once per chunk of points (its arrays counted
-    in and out once a chunk), whose groups of GROUP points (_group_box: loops of fixed
-    length, integer reductions) run in vector registers."""
+    lit (most of a scene) and are marked so (out = 2). Where, instead, every texel
+    under their boxes lies nearer the light than any of their thresholds can be, they
+    are in shadow, and are marked 3: visibility_rows' loop then only asks whether each
+    faces the light (a face turned away is lit). That test: the farthest texel of every
+    tile under the group's boxes (the tiles' far values from sdata[fb], written by
+    shadows.draw_depth) before the least lower bound of the points' thresholds (its
+    own depth less the most the slope-scaled margin and the receiver plane can take
+    away, tan theta at its limit TAN_MAX), the boxes inside the map, no point at or
+    behind a perspective map's near plane, and none of those tiles the points' own
+    object's alone: what the filter would find (every texel's test fails: 0), without
+    it. Every other point's out is 0.
+
+    A kernel of its own, called once per chunk of points (its arrays counted in and
+    out once a chunk), whose groups of GROUP points (_group_box: loops of fixed length,
+    integer reductions) run in vector registers."""
     nt = (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT
+    slope = BIAS_SLOPE * (rad + 1.0)
+    # the most a point's threshold lies below its own depth, in texel depths
+    below = BIAS_TEXELS + slope * TAN_MAX + (rad + 0.5) * np.sqrt(2.0) * TAN_MAX
+    if ortho:  # depth d19 (-Z) + d20, a texel's depth d21 across and d22 down
+        lo_a, lo_b = d19, d20 - below * max(d21, d22)
+    else:  # depth -near / w, a texel's depth near / w d18: all over max(-Z, near)
+        lo_a, lo_b = -d16 * (1.0 + d18 * below) / d17, 0.0
     for g0 in range(0, n, GROUP):
         g1 = min(g0 + GROUP, n)
         if g1 - g0 == GROUP:
-            ilo, ihi, jlo, jhi, unseen = _group_box(
+            ilo, ihi, jlo, jhi, unseen, least = _group_box(
                 px, py, pz, g0, GROUP, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z, w1w,
-                w2x, w2y, w2z, w2w, d15, d16, d17, d18, size)
+                w2x, w2y, w2z, w2w, d15, d16, d17, d18, size, lo_a, lo_b)
         else:
-            ilo, ihi, jlo, jhi, unseen = _group_box(
+            ilo, ihi, jlo, jhi, unseen, least = _group_box(
                 px, py, pz, g0, g1 - g0, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z,
-                w1w, w2x, w2y, w2z, w2w, d15, d16, d17, d18, size)
-        alone = _group_alone(ilo, ihi, jlo, jhi, unseen, nt, tbase, owners, me)
-        mark = np.float32(2.0) if alone else np.float32(0.0)
+                w1w, w2x, w2y, w2z, w2w, d15, d16, d17, d18, size, lo_a, lo_b)
+        mark = np.float32(0.0)
+        if _group_alone(ilo, ihi, jlo, jhi, unseen, nt, tbase, owners, me):
+            mark = np.float32(2.0)
+        elif unseen == 0 and ilo >= 0 and jlo >= 0 and ihi < size and jhi < size:
+            tx0, tx1 = ilo >> TILE_SHIFT, ihi >> TILE_SHIFT
+            ty0, ty1 = jlo >> TILE_SHIFT, jhi >> TILE_SHIFT
+            if (tx1 - tx0 + 1) * (ty1 - ty0 + 1) <= 16:
+                deepest = -np.inf
+                mine = False
+                for ty in range(ty0, ty1 + 1):
+                    for tx in range(tx0, tx1 + 1):
+                        t = ty * nt + tx
+                        deepest = max(deepest, np.float64(sdata[np.uint64(fb + t)]))
+                        mine |= owners[np.uint64(tbase + t)] == me
+                least -= 1e-9 * abs(least)  # (room for the rounding of the thresholds)
+                if deepest < least and not mine:
+                    mark = np.float32(3.0)
         for k in range(g0, g1):
             out[np.uint64(k)] = mark
+
 
 @njit
 def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me):
@@ -257,17 +321,21 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
     slope = BIAS_SLOPE * (rad + 1.0)
     area = 1.0 / (4.0 * rad * rad) if rad > 0.0 else 1.0
     small = 2.0 * rad < (1 << TILE_SHIFT) - 1  # the filter's box spans at most 2 tiles
-    # first, GROUP points at a time: those lit at once are marked 2
+    # first, GROUP points at a time: those lit at once are marked 2, those in shadow at
+    # once 3 (but for a cube)
     if cube:
         _lit_cube_groups(n, px, py, pz, out, owners, me, smaps, first, lpx, lpy, lpz, rad)
     else:
         r = np.uint64(first)
+        size0 = np.int64(smaps[r, MP_SIZE])
         _lit_groups(n, px, py, pz, out, owners, me, smaps[r, MP_ORTHO] != 0.0,
-                    np.int64(smaps[r, MP_SIZE]), np.int64(smaps[r, MP_TILES]), rad,
+                    size0, np.int64(smaps[r, MP_TILES]), rad,
                     smaps[r, 3], smaps[r, 4], smaps[r, 5], smaps[r, 6],
                     smaps[r, 7], smaps[r, 8], smaps[r, 9], smaps[r, 10],
                     smaps[r, 11], smaps[r, 12], smaps[r, 13], smaps[r, 14],
-                    smaps[r, 15], smaps[r, 16], smaps[r, 17], smaps[r, 18])
+                    smaps[r, 15], smaps[r, 16], smaps[r, 17], smaps[r, 18],
+                    sdata, np.int64(smaps[r, MP_OFFSET]) + size0 * size0,
+                    smaps[r, 19], smaps[r, 20], smaps[r, 21], smaps[r, 22])
     # the map's constants, read into locals for the row in use (one row but for a cube:
     # read again only where a point's face differs from the last point's)
     cur = np.int64(-1)
@@ -279,10 +347,12 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
     tbase = np.int64(0)
     ortho = False
     for k in range(n):
-        if out[k] == np.float32(2.0):
+        mark = out[k]
+        if mark == np.float32(2.0):
             out[k] = np.float32(1.0)
             continue
         out[k] = np.float32(1.0)
+        dark = mark == np.float32(3.0)  # in shadow if it faces the light (_shadowed_groups)
         if not every and not (dif[k] > 0.0 and kk[k] > 0.0):
             continue
         qx, qy, qz = np.float64(px[k]), np.float64(py[k]), np.float64(pz[k])
@@ -318,24 +388,26 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
             u = (X * kw + 1.0) * 0.5 * size
             v = (1.0 - Y * kw) * 0.5 * size
         # the tiles under the filter's box: drawn by nobody, or by the point's own object
-        # (which cannot shadow itself): lit
+        # (which cannot shadow itself): lit (not so for a point marked dark)
         # (truncation is the floor above 0, and below it the tile is clamped to 0 anyway)
-        tx0 = min(max(np.int64(u - rad) >> TILE_SHIFT, 0), nt - 1)
-        tx1 = min(max(np.int64(u + rad) >> TILE_SHIFT, 0), nt - 1)
-        ty0 = min(max(np.int64(v - rad) >> TILE_SHIFT, 0), nt - 1)
-        ty1 = min(max(np.int64(v + rad) >> TILE_SHIFT, 0), nt - 1)
-        if small:  # at most 2 x 2 tiles: the four corners' (no loop, no branch)
-            a0 = owners[np.uint64(tbase + ty0 * nt + tx0)]
-            a1 = owners[np.uint64(tbase + ty0 * nt + tx1)]
-            a2 = owners[np.uint64(tbase + ty1 * nt + tx0)]
-            a3 = owners[np.uint64(tbase + ty1 * nt + tx1)]
-            alone = _free(a0, me) & _free(a1, me) & _free(a2, me) & _free(a3, me)
-        else:
-            alone = True
-            for ty in range(ty0, ty1 + 1):
-                for tx in range(tx0, tx1 + 1):
-                    who = owners[np.uint64(tbase + ty * nt + tx)]
-                    alone &= _free(who, me)
+        alone = False  # (a point marked dark: its group's tiles were tested)
+        if not dark:
+            tx0 = min(max(np.int64(u - rad) >> TILE_SHIFT, 0), nt - 1)
+            tx1 = min(max(np.int64(u + rad) >> TILE_SHIFT, 0), nt - 1)
+            ty0 = min(max(np.int64(v - rad) >> TILE_SHIFT, 0), nt - 1)
+            ty1 = min(max(np.int64(v + rad) >> TILE_SHIFT, 0), nt - 1)
+            if small:  # at most 2 x 2 tiles: the four corners' (no loop, no branch)
+                a0 = owners[np.uint64(tbase + ty0 * nt + tx0)]
+                a1 = owners[np.uint64(tbase + ty0 * nt + tx1)]
+                a2 = owners[np.uint64(tbase + ty1 * nt + tx0)]
+                a3 = owners[np.uint64(tbase + ty1 * nt + tx1)]
+                alone = _free(a0, me) & _free(a1, me) & _free(a2, me) & _free(a3, me)
+            else:
+                alone = True
+                for ty in range(ty0, ty1 + 1):
+                    for tx in range(tx0, tx1 + 1):
+                        who = owners[np.uint64(tbase + ty * nt + tx)]
+                        alone &= _free(who, me)
         if alone:
             continue
         NX = v0x * mx + v0y * my + v0z * mz
@@ -345,6 +417,9 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
             # the light travels along -Z: N's Z is cos theta; the plane's depth per unit
             # of X and Y is (NX, NY) / NZ, of length tan theta (at most TAN_MAX)
             if not NZ > 0.0:
+                continue
+            if dark:
+                out[k] = np.float32(0.0)
                 continue
             inv = 1.0 / NZ
             gx = NX * inv
@@ -364,6 +439,9 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
             cq = NX * X + NY * Y + NZ * Z  # N . Q, < 0 where the face turns to the light
             near = c16
             if not cq < 0.0:
+                continue
+            if dark:
+                out[k] = np.float32(0.0)
                 continue
             icq = 1.0 / cq
             # tan theta, from cos theta = -N.Q / |Q|
