@@ -131,7 +131,8 @@ def test_a_cube_groups_points_on_one_face_and_tests_them_on_its_map(seed):
                         for c in rng.normal(0.0, 1.0, (n // 16 + 1, 3))])[:n]
     px, py, pz = (np.ascontiguousarray(p[:, i], dtype=np.float32) for i in range(3))
     out = np.full(n, 5.0, np.float32)
-    V._lit_cube_groups(n, px, py, pz, out, owners, me, table, 0, 0.0, 0.0, 0.0, rad)
+    V._lit_cube_groups(n, px, py, pz, out, owners, me, table, 0, 0.0, 0.0, 0.0, rad,
+                       _NO_DEPTHS[0])
     want = np.zeros(n, np.float32)
     faces = np.array([V._cube_face(float(a), float(b), float(c)) for a, b, c in
                       zip(px, py, pz)])
@@ -175,7 +176,7 @@ def _frame_tables(kind: str, softness: float, map_size: int):
 
 @pytest.mark.parametrize("map_size", [256, 2048])
 @pytest.mark.parametrize("softness", [0.0, 1.0, 2.5])
-@pytest.mark.parametrize("kind", ["directional", "spot"])
+@pytest.mark.parametrize("kind", ["directional", "spot", "point"])
 def test_groups_in_shadow_at_once_change_no_points_visibility(kind, softness, map_size):
     """The floor's visibility under a ball's shadow, point by point, against the same
     lookup with every tile's farthest texel set to +inf (nothing is found in shadow
@@ -190,10 +191,11 @@ def test_groups_in_shadow_at_once_change_no_points_visibility(kind, softness, ma
     px, py, pz = (np.ascontiguousarray(p[:n, i]) for i in range(3))
     normal = [np.zeros(n, np.float32), np.ones(n, np.float32), np.zeros(n, np.float32)]
     lit = np.ones(n, np.float32)
-    size, offset = int(table[0, V.MP_SIZE]), int(table[0, V.MP_OFFSET])
-    tiles = -(-size >> TILE_SHIFT) ** 2
     blind = sdata.copy()
-    blind[offset + size * size:offset + size * size + tiles] = np.inf
+    for row in table:  # (a cube's six maps)
+        size, offset = int(row[V.MP_SIZE]), int(row[V.MP_OFFSET])
+        tiles = -(-size >> TILE_SHIFT) ** 2
+        blind[offset + size * size:offset + size * size + tiles] = np.inf
     floor_row = -3  # (the floor is flat: it cannot shadow itself, but -3 asks nothing)
     outs = []
     for texels in (sdata, blind):
@@ -207,11 +209,16 @@ def test_groups_in_shadow_at_once_change_no_points_visibility(kind, softness, ma
     assert 0.005 < (outs[0] == 0.0).mean() < 0.5  # the shadow is there
     # and the groups do take much of it at once
     marks = np.zeros(n, np.float32)
-    r = 0
+    size, offset = int(table[0, V.MP_SIZE]), int(table[0, V.MP_OFFSET])
     for k0 in range(0, n, 256):
-        V._lit_groups(256, px[k0:], py[k0:], pz[k0:], marks[k0:], sh[5], floor_row,
-                      table[r, V.MP_ORTHO] != 0.0, size, int(table[r, V.MP_TILES]), sh[3],
-                      *table[r, 3:19], sdata, offset + size * size, *table[r, 19:23])
+        if kind == "point":
+            V._lit_cube_groups(256, px[k0:], py[k0:], pz[k0:], marks[k0:], sh[5], floor_row,
+                               table, 0, *slots[0, V.SL_POS:V.SL_POS + 3], sh[3], sdata)
+        else:
+            V._lit_groups(256, px[k0:], py[k0:], pz[k0:], marks[k0:], sh[5], floor_row,
+                          table[0, V.MP_ORTHO] != 0.0, size, int(table[0, V.MP_TILES]),
+                          sh[3], *table[0, 3:19], sdata, offset + size * size,
+                          *table[0, 19:23])
     if map_size == 256 and softness <= 1.0:  # (a shadow some 35 pixels across: its middle)
         assert (marks == 3.0).sum() >= 4 * V.GROUP
     assert (outs[0][marks == 3.0] == 0.0).all()

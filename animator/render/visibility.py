@@ -192,6 +192,45 @@ def _group_alone(ilo, ihi, jlo, jhi, unseen, nt, tbase, owners, me):
 
 
 @njit(inline="always")
+def _group_dark(ilo, ihi, jlo, jhi, unseen, least, size, nt, tbase, fb, owners, sdata, me):
+    """Whether a group whose filter boxes cover texels ilo..ihi, jlo..jhi (_group_box)
+    of a map of size^2 texels and nt x nt tiles (their owners from tbase, their
+    farthest texels from sdata[fb]) is in shadow at once: all its points in front of
+    the map (unseen 0), the boxes inside it over at most 16 tiles, none of them only
+    `me`'s, and the farthest texel of them all nearer the light than `least`, the
+    least the points' thresholds can be (_lit_groups)."""
+    if unseen != 0 or ilo < 0 or jlo < 0 or ihi >= size or jhi >= size:
+        return False
+    tx0, tx1 = ilo >> TILE_SHIFT, ihi >> TILE_SHIFT
+    ty0, ty1 = jlo >> TILE_SHIFT, jhi >> TILE_SHIFT
+    if (tx1 - tx0 + 1) * (ty1 - ty0 + 1) > 16:
+        return False
+    deepest = -np.inf
+    mine = False
+    for ty in range(ty0, ty1 + 1):
+        for tx in range(tx0, tx1 + 1):
+            t = ty * nt + tx
+            deepest = max(deepest, np.float64(sdata[np.uint64(fb + t)]))
+            mine |= owners[np.uint64(tbase + t)] == me
+    least -= 1e-9 * abs(least)  # (room for the rounding of the thresholds)
+    return deepest < least and not mine
+
+
+@njit(inline="always")
+def _below(ortho, rad, d16, d17, d18, d19, d20, d21, d22):
+    """_group_box's lo_a and lo_b on a map of projection constants d16..d22 (MP_PROJ):
+    a point's depth less the most the slope-scaled margin and the receiver plane can
+    take from its threshold (tan theta at its limit TAN_MAX, the filter's box of
+    half-width rad around the point, each texel's test at its center)."""
+    slope = BIAS_SLOPE * (rad + 1.0)
+    below = BIAS_TEXELS + slope * TAN_MAX + (rad + 0.5) * np.sqrt(2.0) * TAN_MAX  # texels
+    if ortho:  # depth d19 (-Z) + d20, a texel's depth d21 across and d22 down
+        return d19, d20 - below * max(d21, d22)
+    # depth -near / w, a texel's depth near / w d18: both over max(-Z, near)
+    return -d16 * (1.0 + d18 * below) / d17, 0.0
+
+
+@njit(inline="always")
 def _cube_face(lx, ly, lz):
     """The face of a cube map (0..5: +X, -X, +Y, -Y, +Z, -Z) a direction from the light
     points into most (its largest coordinate)."""
@@ -204,7 +243,8 @@ def _cube_face(lx, ly, lz):
 
 
 @njit(error_model="numpy")
-def _lit_cube_groups(n, px, py, pz, out, owners, me, smaps, first, lpx, lpy, lpz, rad):
+def _lit_cube_groups(n, px, py, pz, out, owners, me, smaps, first, lpx, lpy, lpz, rad,
+                     sdata):
     """_lit_groups over a cube of six maps: a group whose points all look into one face
     of the cube is tested on that face's map (a group across two faces goes point by
     point)."""
@@ -218,19 +258,24 @@ def _lit_cube_groups(n, px, py, pz, out, owners, me, smaps, first, lpx, lpy, lpz
             k = np.uint64(kq)
             same &= _cube_face(np.float64(px[k]) - lpx, np.float64(py[k]) - lpy,
                                np.float64(pz[k]) - lpz) == face
-        alone = False
+        mark = np.float32(0.0)
         if same:
             r = np.uint64(first + face)
             size = np.int64(smaps[r, MP_SIZE])
-            ilo, ihi, jlo, jhi, unseen, _ = _group_box(
+            nt = (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT
+            tbase = np.int64(smaps[r, MP_TILES])
+            lo_a, lo_b = _below(False, rad, smaps[r, 16], smaps[r, 17], smaps[r, 18],
+                                smaps[r, 19], smaps[r, 20], smaps[r, 21], smaps[r, 22])
+            ilo, ihi, jlo, jhi, unseen, least = _group_box(
                 px, py, pz, g0, g1 - g0, False, rad, smaps[r, 3], smaps[r, 4], smaps[r, 5],
                 smaps[r, 6], smaps[r, 7], smaps[r, 8], smaps[r, 9], smaps[r, 10],
                 smaps[r, 11], smaps[r, 12], smaps[r, 13], smaps[r, 14], smaps[r, 15],
-                smaps[r, 16], smaps[r, 17], smaps[r, 18], size, 0.0, 0.0)
-            alone = _group_alone(ilo, ihi, jlo, jhi, unseen,
-                                 (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT,
-                                 np.int64(smaps[r, MP_TILES]), owners, me)
-        mark = np.float32(2.0) if alone else np.float32(0.0)
+                smaps[r, 16], smaps[r, 17], smaps[r, 18], size, lo_a, lo_b)
+            if _group_alone(ilo, ihi, jlo, jhi, unseen, nt, tbase, owners, me):
+                mark = np.float32(2.0)
+            elif _group_dark(ilo, ihi, jlo, jhi, unseen, least, size, nt, tbase,
+                             np.int64(smaps[r, MP_OFFSET]) + size * size, owners, sdata, me):
+                mark = np.float32(3.0)
         for k in range(g0, g1):
             out[np.uint64(k)] = mark
 
@@ -257,13 +302,7 @@ def _lit_groups(n, px, py, pz, out, owners, me, ortho, size, tbase, rad, w0x, w0
     out once a chunk), whose groups of GROUP points (_group_box: loops of fixed length,
     integer reductions) run in vector registers."""
     nt = (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT
-    slope = BIAS_SLOPE * (rad + 1.0)
-    # the most a point's threshold lies below its own depth, in texel depths
-    below = BIAS_TEXELS + slope * TAN_MAX + (rad + 0.5) * np.sqrt(2.0) * TAN_MAX
-    if ortho:  # depth d19 (-Z) + d20, a texel's depth d21 across and d22 down
-        lo_a, lo_b = d19, d20 - below * max(d21, d22)
-    else:  # depth -near / w, a texel's depth near / w d18: all over max(-Z, near)
-        lo_a, lo_b = -d16 * (1.0 + d18 * below) / d17, 0.0
+    lo_a, lo_b = _below(ortho, rad, d16, d17, d18, d19, d20, d21, d22)
     for g0 in range(0, n, GROUP):
         g1 = min(g0 + GROUP, n)
         if g1 - g0 == GROUP:
@@ -277,20 +316,9 @@ def _lit_groups(n, px, py, pz, out, owners, me, ortho, size, tbase, rad, w0x, w0
         mark = np.float32(0.0)
         if _group_alone(ilo, ihi, jlo, jhi, unseen, nt, tbase, owners, me):
             mark = np.float32(2.0)
-        elif unseen == 0 and ilo >= 0 and jlo >= 0 and ihi < size and jhi < size:
-            tx0, tx1 = ilo >> TILE_SHIFT, ihi >> TILE_SHIFT
-            ty0, ty1 = jlo >> TILE_SHIFT, jhi >> TILE_SHIFT
-            if (tx1 - tx0 + 1) * (ty1 - ty0 + 1) <= 16:
-                deepest = -np.inf
-                mine = False
-                for ty in range(ty0, ty1 + 1):
-                    for tx in range(tx0, tx1 + 1):
-                        t = ty * nt + tx
-                        deepest = max(deepest, np.float64(sdata[np.uint64(fb + t)]))
-                        mine |= owners[np.uint64(tbase + t)] == me
-                least -= 1e-9 * abs(least)  # (room for the rounding of the thresholds)
-                if deepest < least and not mine:
-                    mark = np.float32(3.0)
+        elif _group_dark(ilo, ihi, jlo, jhi, unseen, least, size, nt, tbase, fb, owners,
+                         sdata, me):
+            mark = np.float32(3.0)
         for k in range(g0, g1):
             out[np.uint64(k)] = mark
 
@@ -322,9 +350,10 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
     area = 1.0 / (4.0 * rad * rad) if rad > 0.0 else 1.0
     small = 2.0 * rad < (1 << TILE_SHIFT) - 1  # the filter's box spans at most 2 tiles
     # first, GROUP points at a time: those lit at once are marked 2, those in shadow at
-    # once 3 (but for a cube)
+    # once 3
     if cube:
-        _lit_cube_groups(n, px, py, pz, out, owners, me, smaps, first, lpx, lpy, lpz, rad)
+        _lit_cube_groups(n, px, py, pz, out, owners, me, smaps, first, lpx, lpy, lpz, rad,
+                         sdata)
     else:
         r = np.uint64(first)
         size0 = np.int64(smaps[r, MP_SIZE])
