@@ -26,7 +26,7 @@ def _expected(n, px, py, pz, owners, me, ortho, size, rad, m):
         u, v, seen = (X - d15) * d16, (d17 - Y) * d18, np.ones(n, bool)
     else:
         seen = -Z > d16
-        kw = d17 / np.maximum(-Z, d16)
+        kw = d17 * (1.0 / np.maximum(-Z, d16))
         u, v = (X * kw + 1.0) * 0.5 * size, (1.0 - Y * kw) * 0.5 * size
     nt = (size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT
     tiles = owners.reshape(nt, nt)
@@ -171,7 +171,54 @@ def _frame_tables(kind: str, softness: float, map_size: int):
         shadows.prepare = prepare
     p = floor_points(CAM, SIZE).reshape(-1, 3)
     p = p[np.isfinite(p).all(axis=1)] - got["eye"]
+    _frame_tables.eye = got["eye"]
     return got["sh"], p.astype(np.float32)
+
+
+def _blind(table, sdata):
+    """The texels with every tile's farthest texel (after each map's texels) +inf."""
+    blind = sdata.copy()
+    for row in table:  # (a cube's six maps)
+        size, offset = int(row[V.MP_SIZE]), int(row[V.MP_OFFSET])
+        tiles = ((size + (1 << TILE_SHIFT) - 1) >> TILE_SHIFT) ** 2
+        far = blind[offset + size * size:offset + size * size + tiles]
+        assert far.size == tiles
+        far[:] = np.inf
+    assert not np.array_equal(blind, sdata)  # (some tiles were drawn in)
+    return blind
+
+
+def _lookup(sh, texels, p, normal, dif, me):
+    """visibility_rows over the points p in chunks of 256 (the last one shorter)."""
+    n = p.shape[0]
+    px, py, pz = (np.ascontiguousarray(p[:, i]) for i in range(3))
+    tables = (sh[0], texels, *sh[2:])
+    out = np.zeros(n, np.float32)
+    for k0 in range(0, n, 256):
+        V.visibility_rows(min(256, n - k0), px[k0:], py[k0:], pz[k0:],
+                          *(a[k0:] for a in normal), dif[k0:], dif[k0:], out[k0:], 0,
+                          tables, False, me)
+    return out
+
+
+def _marks(kind, sh, p, me):
+    """The first pass's marks of the points p (2 lit, 3 in shadow, 0 neither)."""
+    table, sdata, slots = sh[0], sh[1], sh[2]
+    n = p.shape[0]
+    px, py, pz = (np.ascontiguousarray(p[:, i]) for i in range(3))
+    marks = np.zeros(n, np.float32)
+    size, offset = int(table[0, V.MP_SIZE]), int(table[0, V.MP_OFFSET])
+    for k0 in range(0, n, 256):
+        m = min(256, n - k0)
+        if kind == "point":
+            V._lit_cube_groups(m, px[k0:], py[k0:], pz[k0:], marks[k0:], sh[5], me, table,
+                               0, *slots[0, V.SL_POS:V.SL_POS + 3], sh[3], sdata)
+        else:
+            V._lit_groups(m, px[k0:], py[k0:], pz[k0:], marks[k0:], sh[5], me,
+                          table[0, V.MP_ORTHO] != 0.0, size, int(table[0, V.MP_TILES]),
+                          sh[3], *table[0, 3:19], sdata, offset + size * size,
+                          *table[0, 19:23])
+    return marks
 
 
 @pytest.mark.parametrize("map_size", [256, 2048])
@@ -180,45 +227,63 @@ def _frame_tables(kind: str, softness: float, map_size: int):
 def test_groups_in_shadow_at_once_change_no_points_visibility(kind, softness, map_size):
     """The floor's visibility under a ball's shadow, point by point, against the same
     lookup with every tile's farthest texel set to +inf (nothing is found in shadow
-    without the filter, neither a group nor a point): the same values to the bit. With
-    a map of about half a texel a pixel and a small filter, the shadow's middle is
-    taken a group at once (a denser map puts a group's boxes over more tiles than the
-    test takes, and a tile the ball does not cover whole has an empty texel, whose
-    depth is +inf)."""
+    without the filter, neither a group nor a point): the same values to the bit, with
+    every fifth point's face turned away from the light (lit) and every seventh out of
+    its reach (not looked up), in chunks whose last group is short. Taken as the
+    ball's points (whose tiles are then their own: lit at once, never in shadow at
+    once) the same. With a map of about half a texel a pixel and a small filter, the
+    shadow's middle is taken a group at once (a denser map puts a group's boxes over
+    more tiles than the test takes, and a tile the ball does not cover whole has an
+    empty texel, whose depth is +inf)."""
     sh, p = _frame_tables(kind, softness, map_size)
-    table, sdata, slots = sh[0], sh[1], sh[2]
-    n = p.shape[0] // 256 * 256
-    px, py, pz = (np.ascontiguousarray(p[:n, i]) for i in range(3))
-    normal = [np.zeros(n, np.float32), np.ones(n, np.float32), np.zeros(n, np.float32)]
-    lit = np.ones(n, np.float32)
-    blind = sdata.copy()
-    for row in table:  # (a cube's six maps)
-        size, offset = int(row[V.MP_SIZE]), int(row[V.MP_OFFSET])
-        tiles = -(-size >> TILE_SHIFT) ** 2
-        blind[offset + size * size:offset + size * size + tiles] = np.inf
-    floor_row = -3  # (the floor is flat: it cannot shadow itself, but -3 asks nothing)
-    outs = []
-    for texels in (sdata, blind):
-        tables = (table, texels, *sh[2:])
-        out = np.zeros(n, np.float32)
-        for k0 in range(0, n, 256):
-            V.visibility_rows(256, px[k0:], py[k0:], pz[k0:], *(a[k0:] for a in normal),
-                              lit[k0:], lit[k0:], out[k0:], 0, tables, False, floor_row)
-        outs.append(out)
-    np.testing.assert_array_equal(outs[0].view(np.uint32), outs[1].view(np.uint32))
-    assert 0.005 < (outs[0] == 0.0).mean() < 0.5  # the shadow is there
-    # and the groups do take much of it at once
-    marks = np.zeros(n, np.float32)
-    size, offset = int(table[0, V.MP_SIZE]), int(table[0, V.MP_OFFSET])
-    for k0 in range(0, n, 256):
-        if kind == "point":
-            V._lit_cube_groups(256, px[k0:], py[k0:], pz[k0:], marks[k0:], sh[5], floor_row,
-                               table, 0, *slots[0, V.SL_POS:V.SL_POS + 3], sh[3], sdata)
-        else:
-            V._lit_groups(256, px[k0:], py[k0:], pz[k0:], marks[k0:], sh[5], floor_row,
-                          table[0, V.MP_ORTHO] != 0.0, size, int(table[0, V.MP_TILES]),
-                          sh[3], *table[0, 3:19], sdata, offset + size * size,
-                          *table[0, 19:23])
-    if map_size == 256 and softness <= 1.0:  # (a shadow some 35 pixels across: its middle)
-        assert (marks == 3.0).sum() >= 4 * V.GROUP
-    assert (outs[0][marks == 3.0] == 0.0).all()
+    p = p[:p.shape[0] // 256 * 256 - 37]  # (a last chunk of 219 points)
+    n = p.shape[0]
+    up = np.ones(n, np.float32)
+    up[::5] = -1.0  # facing away from the light
+    normal = [np.zeros(n, np.float32), up, np.zeros(n, np.float32)]
+    dif = np.ones(n, np.float32)
+    dif[3::7] = 0.0  # out of its reach
+    blind = _blind(sh[0], sh[1])
+    for me in (-3, 1):  # as the floor's points (-3: asks nothing), as the ball's (row 1)
+        out = _lookup(sh, sh[1], p, normal, dif, me)
+        want = _lookup(sh, blind, p, normal, dif, me)
+        np.testing.assert_array_equal(out.view(np.uint32), want.view(np.uint32))
+        assert (out[::5] == 1.0).all() and (out[3::7] == 1.0).all()
+        marks = _marks(kind, sh, p, me)
+        dark = marks == 3.0
+        if me == 1:
+            assert not dark.any()  # (its tiles are its own)
+            continue
+        assert 0.003 < (out == 0.0).mean() < 0.5  # the shadow is there
+        assert (out[dark & (up > 0) & (dif > 0)] == 0.0).all()
+        if map_size == 256 and softness <= 1.0:  # (a shadow some 35 pixels across)
+            assert dark.sum() >= 4 * V.GROUP
+
+
+@pytest.mark.parametrize("softness", [0.0, 1.0])
+@pytest.mark.parametrize("kind", ["directional", "spot", "point"])
+def test_groups_on_a_caster_that_may_shadow_itself_keep_every_points_visibility(kind,
+                                                                                softness):
+    """Points on the ball itself, taken as an object that may shadow itself (me -3: no
+    tile is its own), in rows over its surface with its own normals: their groups'
+    tiles hold the ball's texels, some a little nearer the light than the points and
+    some a little farther, where a bound too bold would find a lit point in shadow.
+    The visibility is the same to the bit as without the tiles' farthest texels."""
+    from test_render_shadows import CENTER, RADIUS
+
+    sh, _ = _frame_tables(kind, softness, 2048)  # (the ball some 30 tiles across)
+    eye = _frame_tables.eye
+    lat, lon = np.meshgrid(np.linspace(-1.5, 1.5, 60), np.linspace(-3.1, 3.1, 300),
+                           indexing="ij")
+    d = np.stack([np.cos(lat) * np.cos(lon), np.sin(lat), np.cos(lat) * np.sin(lon)], -1)
+    d = d.reshape(-1, 3)
+    p = (CENTER + (RADIUS * 0.999) * d - eye).astype(np.float32)
+    normal = [np.ascontiguousarray(d[:, i], dtype=np.float32) for i in range(3)]
+    dif = np.ones(p.shape[0], np.float32)
+    out = _lookup(sh, sh[1], p, normal, dif, -3)
+    want = _lookup(sh, _blind(sh[0], sh[1]), p, normal, dif, -3)
+    np.testing.assert_array_equal(out.view(np.uint32), want.view(np.uint32))
+    # groups on the side turned from the light are found in shadow at once (and lit
+    # point by point: they face away), groups on the lit side are not
+    marks = _marks(kind, sh, p, -3)
+    assert 0.1 < (marks == 3.0).mean() < 0.9

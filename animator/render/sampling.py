@@ -29,8 +29,8 @@ image alternating (period 2 n).
 Speed: nearest has a loop of its own; bilinear and trilinear run in passes over the
 run (`_filtered_run`): each pixel's (s, t) (and, trilinear, its footprint and then its
 levels), then per stretch of pixels on the same level(s) the taps' indices and weights
-(a loop of arithmetic alone, the level's constants fixed: vectorised), then the
-texels. Texel indices are worked out in floating point (by a bitwise and where the
+(a loop of arithmetic alone, the level's constants fixed: vectorised where the wrap
+is repeat on power-of-two sides, the common case), then the texels. Texel indices are worked out in floating point (by a bitwise and where the
 wrap is repeat and a level's side a power of two: the same indices) and loaded as
 unsigned integers (numba tests a signed index for wraparound on every load, and that
 test keeps LLVM from vectorising a loop), and the weights are float32 like the texels;
@@ -305,8 +305,8 @@ def _filtered_run(n, x0, fy, idrow, tpl, col, ou, ov, ru, rv, tex, tlev, first, 
     A pixel's steps form one long chain (UV planes, division, derivatives, logarithm,
     level, the level's table row, indices, texels); cut in pieces the processor
     overlaps more pixels, and the pieces that are arithmetic alone, the levels and the
-    indices (a level's constants loop-invariant over its stretch), run in vector
-    registers. Their loops index by unsigned integers: a signed index that may be
+    indices (a level's constants loop-invariant over its stretch; repeat on
+    power-of-two sides), run in vector registers. Their loops index by unsigned integers: a signed index that may be
     negative (a loop from k0, not 0) gets numba's wraparound test, which keeps LLVM from
     vectorising them. Pass two keeps a pixel's first level as its tlev row, negated
     less one where a second level is mixed in by the fraction f; the second level's

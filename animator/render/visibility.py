@@ -103,7 +103,7 @@ def _group_box(px, py, pz, k0, m, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z,
     greatest integer floor of u - rad, u + rad, v - rad, v + rad (as visibility_rows
     takes u and v), how many points lie at or behind a perspective map's near plane,
     and the least of the points' depths in the map less a margin, each lo_a (-Z) +
-    lo_b (orthographic) or lo_a / max(-Z, near) (perspective; _lit_groups says which).
+    lo_b (orthographic) or lo_a kw, kw = d17 / max(-Z, near) (perspective; _below).
     In integers, so that the reductions run in vector registers (LLVM keeps a float
     minimum scalar): the least depth as its bits, flipped below zero so that their
     order as integers is the floats' (_ordered)."""
@@ -124,7 +124,7 @@ def _group_box(px, py, pz, k0, m, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z,
             low = lo_a * (-Z) + lo_b
         else:
             unseen += 0 if -Z > d16 else 1
-            kw = d17 / max(-Z, d16)
+            kw = d17 * (1.0 / max(-Z, d16))  # (visibility_rows' kw to the bit)
             u = (X * kw + 1.0) * 0.5 * size
             v = (1.0 - Y * kw) * 0.5 * size
             low = lo_a * kw
@@ -223,10 +223,12 @@ def _below(ortho, rad, d16, d17, d18, d19, d20, d21, d22):
     take from its threshold (tan theta at its limit TAN_MAX, the filter's box of
     half-width rad around the point, each texel's test at its center)."""
     slope = BIAS_SLOPE * (rad + 1.0)
-    below = BIAS_TEXELS + slope * TAN_MAX + (rad + 0.5) * np.sqrt(2.0) * TAN_MAX  # texels
+    # in texel depths (and a millionth more: room for the thresholds' rounding, which
+    # _group_dark's relative room does not make where the depth is near 0)
+    below = BIAS_TEXELS + slope * TAN_MAX + (rad + 0.5) * np.sqrt(2.0) * TAN_MAX + 1e-6
     if ortho:  # depth d19 (-Z) + d20, a texel's depth d21 across and d22 down
         return d19, d20 - below * max(d21, d22)
-    # depth -near / w, a texel's depth near / w d18: both over max(-Z, near)
+    # depth -near / w, a texel's depth near / w d18, 1 / w = kw / d17 (_group_box's kw)
     return -d16 * (1.0 + d18 * below) / d17, 0.0
 
 
@@ -381,7 +383,7 @@ def visibility_rows(n, px, py, pz, nx, ny, nz, dif, kk, out, slot, sh, every, me
             out[k] = np.float32(1.0)
             continue
         out[k] = np.float32(1.0)
-        dark = mark == np.float32(3.0)  # in shadow if it faces the light (_shadowed_groups)
+        dark = mark == np.float32(3.0)  # in shadow if it faces the light (_group_dark)
         if not every and not (dif[k] > 0.0 and kk[k] > 0.0):
             continue
         qx, qy, qz = np.float64(px[k]), np.float64(py[k]), np.float64(pz[k])
