@@ -534,3 +534,24 @@ def test_storyboards_made_in_code_take_track_options():
     tl = animator.timeline(sb)
     assert tl.value("ball.position", 0.5)[0] == pytest.approx(4 * 0.15625, abs=1e-15)
     assert tl.value("camera.fov", 1.9) == 45.0 and tl.value("camera.fov", 2) == 90.0
+
+
+@pytest.mark.parametrize("curve", ["smooth", "catmull-rom", "cardinal", "tcb", "bezier"])
+def test_a_rise_and_fall_never_rounds_past_its_keys(curve):
+    """0 -> 1 -> 0 over 0, 1, 2 s, its peak and ends flat or inward: every value in
+    [0, 1], to the last bit, on a dense grid and at the times closest to each key
+    (a smooth curve once came out -2.2e-16 just before its last key: 1 - h01 rounded
+    past 1; the documented example in docs/testing-curves.md found it)."""
+    from animator.tweening import curves
+
+    try:
+        c = curves.build("number", [0.0, 1.0, 2.0], [[0.0], [1.0], [0.0]], curve)
+    except (ValueError, KeyError):
+        pytest.skip(f"{curve} is not a curve name here")
+    # each segment's u on a dense grid and at the 4,000 floats nearest each of its ends
+    # (an ease hands the curve any u, however near 1)
+    ends = np.concatenate([np.arange(1, 4000) * 2.0 ** -60, 1.0 - np.arange(1, 4000) * 2.0 ** -53])
+    u = np.concatenate([np.linspace(0.0, 1.0, 200_001), ends])
+    seg = np.repeat([0, 1], u.size)
+    v = c.evaluate(seg, np.concatenate([u, u]))[:, 0]
+    assert v.min() >= 0.0 and v.max() <= 1.0

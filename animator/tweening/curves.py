@@ -353,10 +353,15 @@ class HermiteCurve(Curve):
         s = s[:, None]
         a, b = self.values[seg], self.values[seg + 1]
         s2, s3 = s * s, s * s * s
-        h01 = 3 * s2 - 2 * s3  # h00 = 1 - h01: written as a lerp, equal keys stay exact
         h10 = s3 - 2 * s2 + s
         h11 = s3 - s2
-        value = a + (b - a) * h01 + h10 * self.m0[seg] + h11 * self.m1[seg]
+        # h00 a + h01 b written as a lerp from the nearer key, by the smaller weight (at
+        # most 1/2): it cannot round past either key (1 - h01 near the right key could:
+        # a fall from 1 to 0 came out -2.2e-16 just before it), and equal keys stay exact
+        t = 1.0 - s
+        near_a = a + (b - a) * (s2 * (3.0 - 2.0 * s))  # h01 = 3 s^2 - 2 s^3
+        near_b = b + (a - b) * (t * t * (1.0 + 2.0 * s))  # h00 = (1 - s)^2 (1 + 2 s)
+        value = np.where(s < 0.5, near_a, near_b) + h10 * self.m0[seg] + h11 * self.m1[seg]
         value = np.where(s == 1.0, b, value)  # the right key exactly
         return value + (b - a) * beyond[:, None]
 
@@ -384,6 +389,10 @@ class BezierCurve(Curve):
         q = 1.0 - r
         y1, y2 = self.ty[seg, 0], self.ty[seg, 1]
         value = q * q * q * a + 3 * q * q * r * y1 + 3 * q * r * r * y2 + r * r * r * b
+        # inside its control values' range, as the curve is (a Bezier lies in their hull):
+        # the sum can round past it (1 + 2.2e-16 at a peak of 1)
+        value = np.clip(value, np.minimum(np.minimum(a, b), np.minimum(y1, y2)),
+                        np.maximum(np.maximum(a, b), np.maximum(y1, y2)))
         value = np.where(target == 1.0, b, np.where(target == 0.0, a, value))
         return value + (b - a) * beyond[:, None]
 
