@@ -287,3 +287,35 @@ def test_groups_on_a_caster_that_may_shadow_itself_keep_every_points_visibility(
     # point by point: they face away), groups on the lit side are not
     marks = _marks(kind, sh, p, -3)
     assert 0.1 < (marks == 3.0).mean() < 0.9
+
+
+def test_a_group_over_one_of_its_own_tiles_is_not_found_in_shadow_at_once():
+    """A group of points whose boxes lie in four tiles, every texel of them nearer the
+    light than the points: in shadow at once (3) while another object drew in all four;
+    not (0: point by point) once one of them is the points' own object's alone, where
+    the point-by-point lookup finds a point lit at once; lit at once (2) when all four
+    are its own."""
+    size, me, nt = 256, 7, 256 >> TILE_SHIFT
+    n = V.GROUP
+    px = np.linspace(-1.0, -0.99, n).astype(np.float32)  # u = (X + 2) 64: 64 .. 64.6
+    py = np.zeros(n, np.float32)  # v = (2 - Y) 64 = 128
+    pz = np.full(n, -3.0, np.float32)  # depth 1 (-Z) + 0 = 3
+    m = (1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -2.0, 64.0, 2.0, 64.0)
+    far = np.zeros(nt * nt, np.float32)  # every tile's farthest texel at depth 0: nearer
+    depths = (far, 0, 1.0, 0.0, 1e-3, 1e-3)
+    under = [15 * nt + 7, 15 * nt + 8, 16 * nt + 7, 16 * nt + 8]  # tiles (ty, tx)
+
+    def marks(owners):
+        out = np.full(n, 5.0, np.float32)
+        V._lit_groups(n, px, py, pz, out, owners, me, True, size, 0, 1.0, *m, *depths)
+        return set(out.tolist())
+
+    owners = np.full(nt * nt, 3, np.int32)  # another object's, everywhere
+    assert marks(owners) == {3.0}
+    owners[under[0]] = me
+    assert marks(owners) == {0.0}
+    owners[under] = me
+    assert marks(owners) == {2.0}
+    far[:] = np.inf  # (a tile with an empty texel: never in shadow at once)
+    owners[:] = 3
+    assert marks(owners) == {0.0}
