@@ -146,6 +146,19 @@ def _wrap_pair(xf, fn, inv, wrap):
 
 
 @njit(inline="always")
+def _corner(s, t, w, h):
+    """The texel-center grid position below and left of (s, t) on a level w x h texels
+    wide (its column and row, whole numbers as floats; texel centers at half-integers,
+    row 0 the image's top) and the float32 fractions across and down from it: the
+    weights of bilinear's four taps."""
+    x = s * w - 0.5
+    y = (1.0 - t) * h - 0.5
+    xf = np.floor(x)
+    yf = np.floor(y)
+    return xf, yf, np.float32(x - xf), np.float32(y - yf)
+
+
+@njit(inline="always")
 def _texel_at(base, w, h, iw, ih, mw, mh, wrap, s, t):
     """The buffer index of the texel (s, t) falls in, on the level whose first float is
     `base`, w x h texels (iw = 1 / w, ih = 1 / h; mw, mh its sides less one where a
@@ -374,12 +387,7 @@ def _filtered_run(n, x0, fy, idrow, tpl, col, ou, ov, ru, rv, tex, tlev, first, 
             if wrap == REPEAT and mw >= 0 and mh >= 0:  # by bitwise ands (_wrap_pair_mask)
                 for kq in range(k0, k1):
                     k = np.uint64(kq)
-                    x = ss[k] * w - 0.5
-                    y = (1.0 - ts[k]) * h - 0.5
-                    xf = np.floor(x)
-                    yf = np.floor(y)
-                    frac[0, k] = np.float32(x - xf)
-                    frac[1, k] = np.float32(y - yf)
+                    xf, yf, frac[0, k], frac[1, k] = _corner(ss[k], ts[k], w, h)
                     q = np.int64(xf)
                     p = np.int64(yf)
                     taps[0, k] = base + np.uint64(p & mh) * row
@@ -389,12 +397,7 @@ def _filtered_run(n, x0, fy, idrow, tpl, col, ou, ov, ru, rv, tex, tlev, first, 
             else:
                 for kq in range(k0, k1):
                     k = np.uint64(kq)
-                    x = ss[k] * w - 0.5
-                    y = (1.0 - ts[k]) * h - 0.5
-                    xf = np.floor(x)
-                    yf = np.floor(y)
-                    frac[0, k] = np.float32(x - xf)
-                    frac[1, k] = np.float32(y - yf)
+                    xf, yf, frac[0, k], frac[1, k] = _corner(ss[k], ts[k], w, h)
                     j0, j1 = _wrap_pair_mask(xf, w, iw, wrap, mw)
                     i0, i1 = _wrap_pair_mask(yf, h, ih, wrap, mh)
                     taps[0, k] = base + i0 * row

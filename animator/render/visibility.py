@@ -217,6 +217,18 @@ def _group_dark(ilo, ihi, jlo, jhi, unseen, least, size, nt, tbase, fb, owners, 
 
 
 @njit(inline="always")
+def _group_mark(ilo, ihi, jlo, jhi, unseen, least, size, nt, tbase, fb, owners, sdata, me):
+    """A group's mark for visibility_rows' loop (_group_box's box, _group_dark's
+    arguments): 2 lit at once (_group_alone), 3 in shadow at once (_group_dark), else
+    0 (point by point)."""
+    if _group_alone(ilo, ihi, jlo, jhi, unseen, nt, tbase, owners, me):
+        return np.float32(2.0)
+    if _group_dark(ilo, ihi, jlo, jhi, unseen, least, size, nt, tbase, fb, owners, sdata, me):
+        return np.float32(3.0)
+    return np.float32(0.0)
+
+
+@njit(inline="always")
 def _below(ortho, rad, d16, d17, d18, d19, d20, d21, d22):
     """_group_box's lo_a and lo_b on a map of projection constants d16..d22 (MP_PROJ):
     a point's depth less the most the slope-scaled margin and the receiver plane can
@@ -273,11 +285,9 @@ def _lit_cube_groups(n, px, py, pz, out, owners, me, smaps, first, lpx, lpy, lpz
                 smaps[r, 6], smaps[r, 7], smaps[r, 8], smaps[r, 9], smaps[r, 10],
                 smaps[r, 11], smaps[r, 12], smaps[r, 13], smaps[r, 14], smaps[r, 15],
                 smaps[r, 16], smaps[r, 17], smaps[r, 18], size, lo_a, lo_b)
-            if _group_alone(ilo, ihi, jlo, jhi, unseen, nt, tbase, owners, me):
-                mark = np.float32(2.0)
-            elif _group_dark(ilo, ihi, jlo, jhi, unseen, least, size, nt, tbase,
-                             np.int64(smaps[r, MP_OFFSET]) + size * size, owners, sdata, me):
-                mark = np.float32(3.0)
+            mark = _group_mark(ilo, ihi, jlo, jhi, unseen, least, size, nt, tbase,
+                               np.int64(smaps[r, MP_OFFSET]) + size * size, owners, sdata,
+                               me)
         for k in range(g0, g1):
             out[np.uint64(k)] = mark
 
@@ -315,12 +325,8 @@ def _lit_groups(n, px, py, pz, out, owners, me, ortho, size, tbase, rad, w0x, w0
             ilo, ihi, jlo, jhi, unseen, least = _group_box(
                 px, py, pz, g0, g1 - g0, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z,
                 w1w, w2x, w2y, w2z, w2w, d15, d16, d17, d18, size, lo_a, lo_b)
-        mark = np.float32(0.0)
-        if _group_alone(ilo, ihi, jlo, jhi, unseen, nt, tbase, owners, me):
-            mark = np.float32(2.0)
-        elif _group_dark(ilo, ihi, jlo, jhi, unseen, least, size, nt, tbase, fb, owners,
-                         sdata, me):
-            mark = np.float32(3.0)
+        mark = _group_mark(ilo, ihi, jlo, jhi, unseen, least, size, nt, tbase, fb, owners,
+                           sdata, me)
         for k in range(g0, g1):
             out[np.uint64(k)] = mark
 
