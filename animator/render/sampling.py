@@ -57,11 +57,15 @@ NEAREST, BILINEAR, TRILINEAR = 0, 1, 2
 FILTER_CODES = {"nearest": NEAREST, "bilinear": BILINEAR, "trilinear": TRILINEAR}
 REPEAT, CLAMP, MIRROR = 0, 1, 2
 WRAP_CODES = {"repeat": REPEAT, "clamp": CLAMP, "mirror": MIRROR}
+#: floats after the last texel of the buffer: a texel is read as four floats at once
+#: (its RGB and the next float, _taps), the last texel's too
+_PAD = 1
 
 
 def no_textures() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The buffer and tables of a frame that samples no texture."""
-    return (np.zeros(3, np.float32), np.zeros((1, 4), np.int64), np.ones((1, 7), np.float64))
+    return (np.zeros(3 + _PAD, np.float32), np.zeros((1, 4), np.int64),
+            np.ones((1, 7), np.float64))
 
 
 def _mask(n: int) -> float:
@@ -77,7 +81,8 @@ def pack_textures(textures) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if not textures:
         return no_textures()
     total = sum(level.size for tex in textures for level in tex.levels)
-    buf = np.empty(total, np.float32)
+    buf = np.empty(total + _PAD, np.float32)
+    buf[total:] = 0.0
     nlev = sum(len(tex.levels) for tex in textures)
     ttab = np.zeros((len(textures), 4), np.int64)
     tlev = np.zeros((nlev, 7), np.float64)
@@ -94,8 +99,6 @@ def pack_textures(textures) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 _U3 = np.uint64(3)
-_U1 = np.uint64(1)
-_U2 = np.uint64(2)
 
 
 @njit(inline="always")
@@ -216,6 +219,68 @@ def _bits_float(typingctx, b):
     return types.float64(types.int64), codegen
 
 
+def _lanes(builder, vec, lanes):
+    """vec's first `lanes` elements."""
+    return [builder.extract_element(vec, ir.Constant(ir.IntType(32), i)) for i in range(lanes)]
+
+
+def _texel_vector(context, builder, aryty, ary, index):
+    """The four floats of float32 array `ary` from `index` (a uint64) on, in one load."""
+    data = context.make_array(aryty)(context, builder, value=ary).data
+    ptr = builder.gep(data, [index])
+    vec4 = ir.VectorType(ir.FloatType(), 4)
+    return builder.load(builder.bitcast(ptr, vec4.as_pointer()), align=4)
+
+
+@intrinsic
+def _texel(typingctx, tex, i):
+    """(tex[i], tex[i + 1], tex[i + 2]): one texel's RGB in one four-float load (the
+    fourth float, the next texel's or the buffer's padding, is not used)."""
+    if not (isinstance(tex, types.Array) and tex.dtype == types.float32 and tex.ndim == 1
+            and i == types.uint64):
+        return None
+    ret = types.UniTuple(types.float32, 3)
+
+    def codegen(context, builder, signature, args):
+        vec = _texel_vector(context, builder, signature.args[0], args[0], args[1])
+        return context.make_tuple(builder, ret, _lanes(builder, vec, 3))
+
+    return ret(tex, i), codegen
+
+
+@intrinsic
+def _taps(typingctx, tex, a, b, c, d, wa, wb, wc, wd):
+    """wa tex[a] + wb tex[b] + wc tex[c] + wd tex[d] for each of the three channels
+    (a texel's RGB at a, a + 1, a + 2): bilinear's four taps. Each tap is one
+    four-float load and the sums run in vector registers, the three channels at once;
+    per channel the same float32 products and sums, in the same order, as written out
+    in scalars (12 loads and 21 operations where this has 4 loads and 7)."""
+    if not (isinstance(tex, types.Array) and tex.dtype == types.float32 and tex.ndim == 1
+            and all(x == types.uint64 for x in (a, b, c, d))
+            and all(w == types.float32 for w in (wa, wb, wc, wd))):
+        return None
+    ret = types.UniTuple(types.float32, 3)
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        vec4 = ir.VectorType(ir.FloatType(), 4)
+        zeros = ir.Constant(ir.VectorType(ir.IntType(32), 4), [0, 0, 0, 0])
+
+        def splat(x):
+            one = builder.insert_element(ir.Constant(vec4, ir.Undefined), x,
+                                         ir.Constant(ir.IntType(32), 0))
+            return builder.shuffle_vector(one, ir.Constant(vec4, ir.Undefined), zeros)
+
+        texels = [_texel_vector(context, builder, aryty, args[0], x) for x in args[1:5]]
+        weights = [splat(w) for w in args[5:9]]
+        acc = builder.fmul(weights[0], texels[0])
+        for w, t in zip(weights[1:], texels[1:]):
+            acc = builder.fadd(acc, builder.fmul(w, t))
+        return context.make_tuple(builder, ret, _lanes(builder, acc, 3))
+
+    return ret(tex, a, b, c, d, wa, wb, wc, wd), codegen
+
+
 _MANTISSA = (1 << 52) - 1
 _ONE_BITS = 1023 << 52
 _SQRT2 = math.sqrt(2.0)
@@ -304,7 +369,7 @@ def texel_run(n, x0, fy, idrow, tpl, col, ti, ou, ov, ru, rv, tex, ttab, tlev, o
                                 (tpl[r, col + 6] + tpl[r, col + 8] * fy) + tpl[r, col + 7] * fx)
         s, t = _finite_st(u * ru + ou, v * rv + ov)
         i = _texel_at(base, w0, h0, iw0, ih0, mw0, mh0, wrap, s, t)
-        outr[k], outg[k], outb[k] = tex[i], tex[i + _U1], tex[i + _U2]
+        outr[k], outg[k], outb[k] = _texel(tex, i)
 
 
 @njit(cache=True, error_model="numpy")
@@ -412,10 +477,7 @@ def _filtered_run(n, x0, fy, idrow, tpl, col, ou, ov, ru, rv, tex, tlev, first, 
                 gy = np.float32(1.0) - fy_
                 wa, wb, wc, wd = gy * gx, gy * fx, fy_ * gx, fy_ * fx
                 r0, r1, c0, c1 = taps[0, k], taps[1, k], taps[2, k], taps[3, k]
-                a, b, c, d = r0 + c0, r0 + c1, r1 + c0, r1 + c1
-                tr = wa * tex[a] + wb * tex[b] + wc * tex[c] + wd * tex[d]
-                tg = wa * tex[a + _U1] + wb * tex[b + _U1] + wc * tex[c + _U1] + wd * tex[d + _U1]
-                tb = wa * tex[a + _U2] + wb * tex[b + _U2] + wc * tex[c + _U2] + wd * tex[d + _U2]
+                tr, tg, tb = _taps(tex, r0 + c0, r0 + c1, r1 + c0, r1 + c1, wa, wb, wc, wd)
                 if second:  # the finer level's texels are in out: mixed by the fraction
                     f = np.float32(fs[k])
                     e = np.float32(1.0) - f
