@@ -124,3 +124,111 @@ def test_a_deformed_objects_closedness_is_worked_out_once_per_face_array(monkeyp
     assert len(calls) == 1
     assert shadows._closed_side(dataclasses.replace(o, faces=o.faces.copy())) == 1
     assert len(calls) == 2
+
+
+# ---------------------------------------------------------------- what a map's pass skips
+
+def _floor_and_ball(light, at=(0.0, 0.9, 0.0), map_size=256, before=(), after=()):
+    """A 6 x 6 floor (a caster that can shadow nothing above it) and a ball at `at`
+    under `light` (and the lights `before` and `after` it), seen from above."""
+    from builders import camera, frame, material, obj
+
+    t = np.linspace(-3.0, 3.0, 5)
+    x, z = np.meshgrid(t, t, indexing="ij")
+    v = np.column_stack([x.ravel(), np.zeros(x.size), z.ravel()])
+    f = [[i * 5 + j, i * 5 + j + 1, (i + 1) * 5 + j + 1] for i in range(4) for j in range(4)]
+    f += [[i * 5 + j, (i + 1) * 5 + j + 1, (i + 1) * 5 + j] for i in range(4) for j in range(4)]
+    world = np.eye(4)
+    world[:3, 3] = at
+    floor = obj(trimesh.Trimesh(v, np.array(f), process=False), material("phong"), name="floor")
+    ball = obj(trimesh.creation.icosphere(3, 0.5), material("phong", (0.9, 0.4, 0.3)),
+               world=world, name="ball")
+    return frame([floor, ball], size=(96, 72), lights=[*before, light, *after],
+                 cam=camera(position=(0.0, 4.5, 5.0), target=(0.0, 0.0, -0.3)),
+                 shadow_map_size=map_size, shadow_softness=1.0)
+
+
+def _maps(monkeypatch):
+    """Calls frame.draw in this test's frames record: each frame's shadow texels and
+    tile owners, copied (shadows.prepare's tables)."""
+    seen = []
+    real = shadows.prepare
+
+    def prepare(*args):
+        tables = real(*args)
+        seen.append((tables[1].copy(), tables[5].copy()))
+        return tables
+
+    monkeypatch.setattr(shadows, "prepare", prepare)
+    return seen
+
+
+def _lights():
+    from builders import directional, point_light, spot_light
+
+    return {"directional": directional((0.4, -1.0, 0.3), shadows=True),
+            "spot": spot_light((0.6, 3.0, 0.4), (-0.2, -1.0, -0.1), inner=20, outer=50,
+                               shadows=True),
+            "point": point_light((0.7, 2.4, 0.5), shadows=True)}
+
+
+def test_a_cube_face_that_sees_no_caster_is_drawn_empty_and_the_maps_are_the_same(monkeypatch):
+    # a point light over the ball: the faces that look up and away see neither the
+    # ball nor the floor (which shadows nothing: not drawn at all). They get no faces to
+    # set up, and every map holds what it held when every caster was set up for it
+    from animator.render.frame import draw
+    from animator.render.pipeline import Workspace
+
+    state = _floor_and_ball(_lights()["point"])
+    faces_per_map = []
+    real = shadows.draw_map
+    monkeypatch.setattr(shadows, "draw_map",
+                        lambda m, geo, faces, *a: (faces_per_map.append(len(faces)),
+                                                   real(m, geo, faces, *a))[1])
+    seen = _maps(monkeypatch)
+    image = draw(state, Workspace()).image.copy()
+    ball_faces = 20 * 4 ** 3
+    assert len(faces_per_map) == 6 and faces_per_map.count(0) >= 2
+    assert set(faces_per_map) <= {0, ball_faces}
+    monkeypatch.setattr(shadows, "_in_view", lambda m, boxes: np.ones(len(boxes), bool))
+    faces_per_map.clear()
+    again = draw(state, Workspace()).image
+    assert faces_per_map == [ball_faces] * 6
+    np.testing.assert_array_equal(seen[-1][0].view(np.uint32), seen[-2][0].view(np.uint32))
+    np.testing.assert_array_equal(seen[-1][1], seen[-2][1])
+    np.testing.assert_array_equal(again, image)
+
+
+@pytest.mark.parametrize("kind", ["directional", "spot", "point"])
+def test_maps_drawn_frame_after_frame_hold_what_maps_drawn_afresh_hold(kind, monkeypatch):
+    # the ball moves across the floor, out of the lights' reach and back, in one
+    # workspace: the strips it leaves are cleared (a strip known empty is skipped only
+    # while nothing is drawn in it), its new strips drawn; each frame's texels and tile
+    # owners are those a fresh workspace draws
+    from animator.render.frame import draw
+    from animator.render.pipeline import Workspace
+
+    lights = _lights()
+    light = lights[kind]
+    seen = _maps(monkeypatch)
+    ws = Workspace()
+    path = [(0.0, 0.9, 0.0), (0.8, 0.9, 0.3), (-1.5, 0.9, -1.0), (0.0, 0.9, 0.0),
+            (2.0, 0.6, 2.0), (0.0, 0.9, 0.0), (0.0, 0.9, 0.0), (-0.4, 1.5, 0.2)]
+    # another shadowed light ahead of it in the fourth and fifth frames (its maps take
+    # the buffers' first texels, this light's move behind them), after it in the sixth
+    # (as many maps in the same buffers, laid out anew: a point light's six of half the
+    # size); then larger maps for a frame, and the first size again
+    other = lights["directional" if kind == "point" else "point"]
+    for k, at in enumerate(path):
+        state = _floor_and_ball(light, at, map_size=512 if k == 6 else 256,
+                                before=(other,) if k in (3, 4) else (),
+                                after=(other,) if k == 5 else ())
+        got = draw(state, ws).image.copy()
+        kept = seen[-1]
+        want = draw(state, Workspace()).image
+        fresh = seen[-1]
+        assert kept[0].shape == fresh[0].shape
+        np.testing.assert_array_equal(kept[0].view(np.uint32), fresh[0].view(np.uint32))
+        np.testing.assert_array_equal(kept[1], fresh[1])
+        np.testing.assert_array_equal(got, want)
+    assert np.isfinite(seen[-1][0]).any()  # (the ball is in the maps)

@@ -93,9 +93,11 @@ def span_bounds(pos, spans, out):
 
 
 @njit(parallel=True, **_OPTS)
-def project_to_map(pos, vp, G, hw, hh, clip, vx, vy, vz, viw, vcode):
-    """World positions -> the map's clip coordinates and raster.project_vertex."""
-    for i in prange(pos.shape[0]):
+def project_to_map(pos, rows, vp, G, hw, hh, clip, vx, vy, vz, viw, vcode):
+    """World positions pos[rows] -> the map's clip coordinates and
+    raster.project_vertex (the other rows are left as they are)."""
+    for j in prange(rows.shape[0]):
+        i = rows[j]
         x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
         for k in range(4):
             clip[i, k] = vp[k, 0] * x + vp[k, 1] * y + vp[k, 2] * z + vp[k, 3]
@@ -103,15 +105,27 @@ def project_to_map(pos, vp, G, hw, hh, clip, vx, vy, vz, viw, vcode):
 
 
 @njit(parallel=True, **_OPTS)
-def draw_depth(starts, bins, tX, tY, tflag, tzp, trow, tmat, S, depth, owner, far):
+def draw_depth(starts, bins, tX, tY, tflag, tzp, trow, tmat, S, depth, owner, far, clean):
     """The depth pass: each strip of S rows (a whole number of tiles) cleared to +inf
     (empty) and its tiles to TILE_EMPTY, then its raster triangles drawn depth-only
     (raster.depth_strip), then each of its tiles' farthest texel into far (+inf for an
     empty tile: visibility.py takes a point behind all of it as in shadow without the
-    filter); a strip per task, the strip still in cache for the last step."""
+    filter); a strip per task, the strip still in cache for the last step.
+
+    clean[s]: 1 where strip s is known to be empty (its texels +inf, its tiles empty,
+    their far values +inf): with no triangle binned to it, it is left as it is (most of
+    a map fitted to a floor that casts no shadow, where a ball took a few tiles: clearing
+    a 2048^2 map and reading it back costs 0.6 ms on two threads). Set here for the next
+    frame: 1 where no triangle was binned, else 0."""
     size = depth.shape[0]
     side = 1 << raster.TILE_SHIFT
     for s in prange(starts.shape[0] - 1):
+        if starts[s] == starts[s + 1]:
+            if clean[s]:
+                continue
+            clean[s] = 1
+        else:
+            clean[s] = 0
         ys0 = s * S
         ys1 = min(ys0 + S, size)
         nearer = np.zeros(owner.shape[1] * side, np.uint8)
@@ -496,29 +510,51 @@ def _prepare(state: FrameState, geo: Geometry, ws: Workspace, shadowed: list[int
     same = (memo.get("texels") == (sdata.ctypes.data, owners.ctypes.data)
             and _same_signature(memo.get("geometry"), geometry))
     drawn = memo.get("maps", {}) if same else {}
+    clean = _clean_strips(memo, sdata, owners, table, maps)
     order = None
     sides = np.array([_closed_side(objs[k]) for k in casters], np.int64)
     for i, m in enumerate(maps):
-        key = (m.vp.tobytes(), m.size, int(table[i, MP_OFFSET]), int(table[i, MP_TILES]),
-               drawing[i].tobytes())
+        draw = drawing[i] & _in_view(m, cboxes)
+        # (a map without casters is empty whatever its view: still so, it is kept)
+        key = (m.vp.tobytes() if draw.any() else None, m.size, int(table[i, MP_OFFSET]),
+               int(table[i, MP_TILES]), draw.tobytes())
         if drawn.get(i) == key:
             continue
         nearest = _nearest_first(m, cboxes)
-        nearest = nearest[drawing[i][nearest]]
+        nearest = nearest[draw[nearest]]
         if order is None or not np.array_equal(order, nearest):
             order = nearest
             faces, fmat = _caster_faces(geo, [casters[c] for c in order], objs, memo)
+            rows = _caster_vertices(geo, [casters[c] for c in order], memo)
         o, t, n = int(table[i, MP_OFFSET]), int(table[i, MP_TILES]), _tiles(m.size)
         mcull = _cull_rows(m, geo.mats.shape[0], sides, casters, cboxes)
         e = o + m.size * m.size
-        draw_map(m, geo, faces, fmat, sdata[o:e].reshape(m.size, m.size),
-                 owners[t:t + n * n].reshape(n, n), ws, mcull, sdata[e:e + n * n].reshape(n, n))
+        draw_map(m, geo, faces, fmat, rows, sdata[o:e].reshape(m.size, m.size),
+                 owners[t:t + n * n].reshape(n, n), ws, mcull, sdata[e:e + n * n].reshape(n, n),
+                 clean[i])
         drawn[i] = key
     memo.update(texels=(sdata.ctypes.data, owners.ctypes.data), geometry=geometry,
                 maps={i: k for i, k in drawn.items() if i < len(maps)})
     mself = np.array([_self_safe(o) for o in objs] or [0], dtype=np.int8)
     return (table, sdata, np.array(slots), soft, np.zeros((0, 3), np.float32), owners,
             mself)
+
+
+def _clean_strips(memo: dict, sdata: np.ndarray, owners: np.ndarray, table: np.ndarray,
+                  maps: list[_Map]) -> list[np.ndarray]:
+    """Per map, which of its strips of MAP_STRIP rows are known to be empty (draw_depth's
+    `clean`): what the last frame's depth passes left, where the maps lie where they
+    lay in the same buffers (kept alive in the memo, so that no other buffer can come to
+    the same address); else none is known (all 0)."""
+    layout = tuple((int(table[i, MP_OFFSET]), int(table[i, MP_TILES]), m.size)
+                   for i, m in enumerate(maps))
+    kept = memo.get("clean")
+    if kept is not None and kept[0] is sdata.base and kept[1] is owners.base \
+            and kept[2] == layout:
+        return kept[3]
+    flags = [np.zeros(-(-m.size // MAP_STRIP), np.uint8) for m in maps]
+    memo["clean"] = (sdata.base, owners.base, layout, flags)
+    return flags
 
 
 def _tiles(size: int) -> int:
@@ -781,6 +817,41 @@ def _nearest_first(m: _Map, boxes: np.ndarray) -> np.ndarray:
     return np.argsort(depth.max(axis=1), kind="stable")
 
 
+def _in_view(m: _Map, boxes: np.ndarray) -> np.ndarray:
+    """Per caster (rows of boxes), whether map m may see any of it: not when all eight
+    corners of its bounding box lie beyond one and the same plane of the map's view
+    volume, as most of a point light's casters do for most of its cube's six faces.
+    Each of its triangles' corners would then lie beyond that plane too, and the
+    raster's set-up would drop them all (raster._outcode): left out before, the map
+    is the same and its vertices are not projected nor its faces set up. (Beyond by a
+    margin of a millionth, so that a rounding in the vertices' own projection cannot
+    make a difference.)"""
+    corners = np.asarray(boxes)[:, _CORNER_ENDS, np.arange(3)]  # (n, 8, 3)
+    clip = corners @ m.vp[:, :3].T + m.vp[:, 3]  # (n, 8, 4)
+    x, y, z, w = clip[..., 0], clip[..., 1], clip[..., 2], clip[..., 3]
+    room = 1e-6 * (np.abs(clip).max(axis=2))
+    out = np.zeros(len(boxes), dtype=bool)
+    for beyond in (x - w, -w - x, y - w, -w - y, z - w, -w - z):
+        out |= (beyond > room).all(axis=1)
+    return ~out
+
+
+def _caster_vertices(geo: Geometry, casters: list[int], memo=None) -> np.ndarray:
+    """The rows of geo's vertex arrays that belong to `casters` (int64, ascending per
+    caster): the vertices a map's depth pass projects. Kept in `memo` (the shadow memo)
+    for the same casters in the same places."""
+    key = tuple((geo.spans[k][1], geo.spans[k][2]) for k in casters)
+    kept = memo.setdefault("vertices", {}) if memo is not None else {}
+    rows = kept.get(key)
+    if rows is None:
+        rows = (np.concatenate([np.arange(a, b, dtype=np.int64) for a, b in key])
+                if key else np.zeros(0, np.int64))
+        if len(kept) >= 8:
+            kept.clear()
+        kept[key] = rows
+    return rows
+
+
 def _caster_faces(geo: Geometry, casters: list[int], objs=None, memo=None):
     """The faces to draw into a map, object by object in the order given (and their
     material rows). Kept in `memo` (the shadow memo) while the casters, their order,
@@ -789,31 +860,36 @@ def _caster_faces(geo: Geometry, casters: list[int], objs=None, memo=None):
     drawn = [k for k, s in enumerate(geo.spans) if s[4] > s[3]]
     if drawn == casters:
         return geo.faces, geo.fmat
+    if not casters:  # (a map that sees none of them: drawn empty)
+        return np.zeros((0, 3), geo.faces.dtype), np.zeros(0, geo.fmat.dtype)
     key = None
     if memo is not None and objs is not None:
         worlds = np.array([np.asarray(objs[k].world, dtype=np.float64)[:3, :3]
                            for k in casters])
         key = (tuple(casters), tuple(geo.spans),
                tuple((np.linalg.det(worlds) < 0.0).tolist()))
-        kept = memo.get("faces")
-        if kept is not None and kept[0] == key and all(
-                a is objs[k].faces for a, k in zip(kept[1], casters)):
-            return kept[2], kept[3]
+        kept = memo.setdefault("faces", {}).get(key)
+        if kept is not None and all(a is objs[k].faces for a, k in zip(kept[0], casters)):
+            return kept[1], kept[2]
     ranges = [np.arange(geo.spans[k][3], geo.spans[k][4]) for k in casters]
-    pick = np.concatenate(ranges)
+    pick = np.concatenate(ranges) if ranges else np.zeros(0, np.int64)
     faces = np.ascontiguousarray(geo.faces[pick])
     fmat = np.ascontiguousarray(geo.fmat[pick])
     if key is not None:
-        memo["faces"] = (key, [objs[k].faces for k in casters], faces, fmat)
+        kept = memo["faces"]
+        if len(kept) >= 8:  # (a cube's faces see different casters: one set each)
+            kept.clear()
+        kept[key] = ([objs[k].faces for k in casters], faces, fmat)
     return faces, fmat
 
 
-def draw_map(m: _Map, geo: Geometry, faces, fmat, depth: np.ndarray, owner: np.ndarray,
-             ws: Workspace, mcull: np.ndarray, far: np.ndarray) -> None:
-    """One map's depth pass: project every vertex, set up, clip and bin the casters'
+def draw_map(m: _Map, geo: Geometry, faces, fmat, rows, depth: np.ndarray, owner: np.ndarray,
+             ws: Workspace, mcull: np.ndarray, far: np.ndarray, clean: np.ndarray) -> None:
+    """One map's depth pass: project the casters' vertices (rows of geo's vertex
+    arrays: _caster_vertices), set up, clip and bin the casters'
     faces (raster.py: setup_depth, no shading planes; mcull: per material row, the side
     of its faces left out, _cull_rows), draw them depth-only, and each tile's farthest
-    texel into far (draw_depth)."""
+    texel into far (draw_depth; clean: its strips known empty, _clean_strips)."""
     nv = geo.pos.shape[0]
     size = m.size
     G = raster.guard_band(size, size)
@@ -824,11 +900,20 @@ def draw_map(m: _Map, geo: Geometry, faces, fmat, depth: np.ndarray, owner: np.n
     viw = ws.get("sh_viw", (nv,), np.float64)
     vcode = ws.get("sh_vcode", (nv,), np.uint8)
     nthreads = numba.get_num_threads()
-    with numba.parallel_chunksize(4096):
-        project_to_map(geo.pos, m.vp, G, 0.5 * size, 0.5 * size, clip, vx, vy, vz, viw, vcode)
     nface = faces.shape[0]
     S = MAP_STRIP
     nstrips = -(-size // S)
+    if nface == 0:  # nothing to draw: the map cleared (a parallel call costs 0.1 ms)
+        starts = np.zeros(nstrips + 1, np.int64)
+        none = np.zeros(1, np.int32)
+        with numba.parallel_chunksize(1):
+            draw_depth(starts, none, np.zeros((1, 3), np.int32), np.zeros((1, 3), np.int32),
+                       np.zeros(1, np.int8), np.zeros((1, 3)), np.zeros((1, 2), np.int64),
+                       none, S, depth, owner, far, clean)
+        return
+    with numba.parallel_chunksize(4096):
+        project_to_map(geo.pos, rows, m.vp, G, 0.5 * size, 0.5 * size, clip, vx, vy, vz, viw,
+                       vcode)
     nmat = geo.mats.shape[0]
     mkind = np.full(nmat, raster.PLANE_NONE, np.int64)
     moffset = np.zeros(nmat)
@@ -868,4 +953,5 @@ def draw_map(m: _Map, geo: Geometry, faces, fmat, depth: np.ndarray, owner: np.n
     tasks.run_on_threads(raster.fill_bins, (tflag, trow, nface, ntri, S, offsets, bins,
                                             tasks.new_counter()), nthreads)
     with numba.parallel_chunksize(1):
-        draw_depth(starts, bins, tX, tY, tflag, tzp, trow, bufs[6], S, depth, owner, far)
+        draw_depth(starts, bins, tX, tY, tflag, tzp, trow, bufs[6], S, depth, owner, far,
+                   clean)
