@@ -232,3 +232,44 @@ def test_maps_drawn_frame_after_frame_hold_what_maps_drawn_afresh_hold(kind, mon
         np.testing.assert_array_equal(kept[1], fresh[1])
         np.testing.assert_array_equal(got, want)
     assert np.isfinite(seen[-1][0]).any()  # (the ball is in the maps)
+
+
+def test_a_receiver_only_itself_can_shadow_is_not_one():
+    # receivers 0 (the floor) and 1 (the ball); the ball the only caster drawn
+    assert shadows._shadowable([0, 1], [1], [True, True]) == [0]
+    assert shadows._shadowable([0, 1], [1], [True, False]) == [0, 1]  # it may shadow itself
+    assert shadows._shadowable([0, 1], [0, 1], [True, True]) == [0, 1]
+    assert shadows._shadowable([1], [1], [True, True]) == []
+
+
+@pytest.mark.parametrize("kind", ["directional", "spot", "point"])
+def test_a_ball_over_a_floor_that_shadows_nothing_is_lit_as_without_shadows(kind, monkeypatch):
+    # the floor cannot shadow the ball above it (not drawn into the maps), the ball
+    # cannot shadow itself: the ball's pixels are those of the light without shadows,
+    # the floor's shadowed; and with the floor receiving none, no map is drawn at all
+    from animator.render.frame import draw
+    from animator.render.pipeline import Workspace
+
+    light = _lights()[kind]
+    state = _floor_and_ball(light)
+    plain = _floor_and_ball(dataclasses.replace(light, shadows=False))
+    ball_only = dataclasses.replace(plain, objects=(plain.objects[1],))
+    shadowed = draw(state, Workspace()).image.copy()
+    lit = draw(plain, Workspace()).image.copy()
+    alone = draw(ball_only, Workspace()).image
+    ball = (alone != draw(dataclasses.replace(ball_only, objects=()), Workspace()).image).any(
+        axis=2)
+    assert ball.sum() > 100
+    np.testing.assert_array_equal(shadowed[ball], lit[ball])
+    assert (shadowed[~ball] < lit[~ball]).any()  # (the floor has the ball's shadow)
+    drawn = []
+    real = shadows.draw_map
+    monkeypatch.setattr(shadows, "draw_map", lambda *a: (drawn.append(1), real(*a))[1])
+    floor, sphere = state.objects
+    none = dataclasses.replace(state, objects=(dataclasses.replace(floor, receive_shadows=False),
+                                               sphere))
+    unshadowed = dataclasses.replace(plain, objects=(
+        dataclasses.replace(plain.objects[0], receive_shadows=False), plain.objects[1]))
+    np.testing.assert_array_equal(draw(none, Workspace()).image,
+                                  draw(unshadowed, Workspace()).image)
+    assert drawn == []

@@ -122,8 +122,8 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
     if stables[2].shape[0]:  # each triangle's face normal, for the shadow lookups
         tnrm = ws.get("tnrm", (max(tri.ntri, 1), 3), np.float32)
         with numba.parallel_chunksize(ITEMS_PER_TASK):
-            shading.face_normals(tri.ntri, tri.tflag, tri.tsrc, geo.faces, geo.pos,
-                                 geo.eye.back, tnrm)
+            shading.face_normals(tri.ntri, tri.tflag, tri.tmat, tri.tsrc, geo.faces, geo.pos,
+                                 geo.eye.back, geo.mats, tnrm)
         stables = stables[:4] + (tnrm,) + stables[5:]
     t3 = clock() if clock else 0.0
     with numba.parallel_chunksize(ITEMS_PER_TASK):

@@ -526,12 +526,13 @@ def _texel_run_if_impl(txon, n, x0, fy, idrow, tpl, col, ti, ou, ov, ru, rv, tex
 
 
 @njit(parallel=True, **_OPTS)
-def face_normals(ntri, tflag, tsrc, faces, pos, back, out):
+def face_normals(ntri, tflag, tmat, tsrc, faces, pos, back, mats, out):
     """The unit normal of each drawn raster triangle's source face, turned around for
     one seen from behind (`back` for a face of no area): what a shadow map holds of
-    it (visibility.py compares with its plane)."""
+    it (visibility.py compares with its plane). Only for the triangles of shadow
+    receivers (M_RECEIVE), the only ones whose normals the lookups read."""
     for r in prange(ntri):
-        if _drawn(tflag[r]):
+        if _drawn(tflag[r]) and mats[tmat[r], M_RECEIVE] != 0.0:
             nx, ny, nz = _fallback_normal(np.int32(r), tflag, tsrc, faces, pos, back)
             out[r, 0] = np.float32(nx)
             out[r, 1] = np.float32(ny)

@@ -20,9 +20,10 @@ Per light (a *shadow slot* of the frame, visibility.py's tables):
 
 The casters are the objects with cast_shadows that are lit (flat, gouraud, phong,
 blinn-phong: wireframe and hidden-line objects neither cast nor receive); both sides
-of their faces are drawn. A light without casters, or whose map would cover no
-receiver, gets no slot (its light is never shadowed that frame); a frame without a
-light with shadows does none of this work.
+of their faces are drawn, into the maps whose view volumes they reach (_in_view). A
+light without casters, or whose map would cover no receiver, or whose casters can
+shadow no receiver (_can_shadow, _shadowable), gets no slot (its light is never
+shadowed that frame); a frame without a light with shadows does none of this work.
 
 The depth bias (visibility.py): a receiver-plane bias (each filter texel is compared
 with the receiver's own face's plane at its center: no acne on flat surfaces, however
@@ -468,10 +469,15 @@ def _prepare(state: FrameState, geo: Geometry, ws: Workspace, shadowed: list[int
     eye = geo.eye.position
     planes = [_world_plane(objs[k]) for k in casters]
     drawing: list[np.ndarray] = []  # per map: which casters (rows of cboxes) it draws
+    safe = [_self_safe(o) for o in objs]
+    shadowable: set[int] = set()  # the receivers some light's drawn casters may shadow
     for j in shadowed:
         light = state.lights[j]
         can = _can_shadow(light, planes, casters, receivers, bounds)
         if not can.any():
+            continue
+        reach = _shadowable(receivers, [casters[c] for c in np.flatnonzero(can)], safe)
+        if not reach:
             continue
         found = light_maps(light, cboxes, region, size, soft)
         if not found:
@@ -486,9 +492,10 @@ def _prepare(state: FrameState, geo: Geometry, ws: Workspace, shadowed: list[int
         geo.lights[j, L_SHADOW] = len(slots)
         slots.append(row)
         maps.extend(found)
+        shadowable.update(reach)
     if not slots:
         return empty_tables()
-    geo.mats[receivers, M_RECEIVE] = 1.0
+    geo.mats[sorted(shadowable), M_RECEIVE] = 1.0
     table = np.zeros((len(maps), MAP_WIDTH))
     offset = tiles = 0
     for i, m in enumerate(maps):
@@ -535,7 +542,7 @@ def _prepare(state: FrameState, geo: Geometry, ws: Workspace, shadowed: list[int
         drawn[i] = key
     memo.update(texels=(sdata.ctypes.data, owners.ctypes.data), geometry=geometry,
                 maps={i: k for i, k in drawn.items() if i < len(maps)})
-    mself = np.array([_self_safe(o) for o in objs] or [0], dtype=np.int8)
+    mself = np.array(safe or [0], dtype=np.int8)
     return (table, sdata, np.array(slots), soft, np.zeros((0, 3), np.float32), owners,
             mself)
 
@@ -726,6 +733,18 @@ def _can_shadow(light, planes: list, casters: list[int], receivers: list[int],
         if abs(side) > 1e-9 and not (height > 1e-9 * scale).any():
             can[c] = False
     return can
+
+
+def _shadowable(receivers: list[int], drawn: list[int], safe: list[bool]) -> list[int]:
+    """The receivers that the casters `drawn` into a light's maps may shadow: all but
+    one that is the only caster drawn and cannot shadow itself (safe: _self_safe), as a
+    ball over a floor that shadows nothing (_can_shadow) is. Such a receiver is lit
+    wherever the light reaches it: every tile of the maps is empty or its own, where
+    visibility.py finds it lit without a texel read. Left unmarked (M_RECEIVE), its
+    pixels are shaded as under a light without shadows, the same values with no lookup
+    (and a light none of whose receivers can be shadowed gets no maps at all)."""
+    alone = drawn[0] if len(drawn) == 1 else None
+    return [r for r in receivers if r != alone or not safe[r]]
 
 
 def _closed_side(obj) -> int:
