@@ -256,22 +256,44 @@ def _cube_face(lx, ly, lz):
     return 4 if lz > 0.0 else 5
 
 
+@njit(inline="always")
+def _off_face(px, py, pz, k0, m, lpx, lpy, lpz, face):
+    """How many of points k0 .. k0 + m - 1 look into another face of the cube than
+    `face` (_cube_face's choice, ties and all, made with selects instead of branches:
+    a loop of fixed length over a full group runs in vector registers)."""
+    off = 0
+    for i in range(m):
+        k = np.uint64(k0 + i)
+        lx = np.float64(px[k]) - lpx
+        ly = np.float64(py[k]) - lpy
+        lz = np.float64(pz[k]) - lpz
+        ax, ay, az = abs(lx), abs(ly), abs(lz)
+        isx = (ax >= ay) & (ax >= az)
+        isy = ay >= az
+        fx = 0 if lx > 0.0 else 1
+        fy = 2 if ly > 0.0 else 3
+        fz = 4 if lz > 0.0 else 5
+        f = fx if isx else (fy if isy else fz)
+        off += 1 if f != face else 0
+    return off
+
+
 @njit(error_model="numpy")
 def _lit_cube_groups(n, px, py, pz, out, owners, me, smaps, first, lpx, lpy, lpz, rad,
                      sdata):
     """_lit_groups over a cube of six maps: a group whose points all look into one face
     of the cube is tested on that face's map (a group across two faces goes point by
-    point)."""
+    point). A full group's loops have a fixed length (GROUP), so that they vectorise."""
     for g0 in range(0, n, GROUP):
         g1 = min(g0 + GROUP, n)
+        full = g1 - g0 == GROUP
         face = _cube_face(np.float64(px[np.uint64(g0)]) - lpx,
                           np.float64(py[np.uint64(g0)]) - lpy,
                           np.float64(pz[np.uint64(g0)]) - lpz)
-        same = True
-        for kq in range(g0 + 1, g1):
-            k = np.uint64(kq)
-            same &= _cube_face(np.float64(px[k]) - lpx, np.float64(py[k]) - lpy,
-                               np.float64(pz[k]) - lpz) == face
+        if full:
+            same = _off_face(px, py, pz, g0, GROUP, lpx, lpy, lpz, face) == 0
+        else:
+            same = _off_face(px, py, pz, g0, g1 - g0, lpx, lpy, lpz, face) == 0
         mark = np.float32(0.0)
         if same:
             r = np.uint64(first + face)
@@ -280,11 +302,20 @@ def _lit_cube_groups(n, px, py, pz, out, owners, me, smaps, first, lpx, lpy, lpz
             tbase = np.int64(smaps[r, MP_TILES])
             lo_a, lo_b = _below(False, rad, smaps[r, 16], smaps[r, 17], smaps[r, 18],
                                 smaps[r, 19], smaps[r, 20], smaps[r, 21], smaps[r, 22])
-            ilo, ihi, jlo, jhi, unseen, least = _group_box(
-                px, py, pz, g0, g1 - g0, False, rad, smaps[r, 3], smaps[r, 4], smaps[r, 5],
-                smaps[r, 6], smaps[r, 7], smaps[r, 8], smaps[r, 9], smaps[r, 10],
-                smaps[r, 11], smaps[r, 12], smaps[r, 13], smaps[r, 14], smaps[r, 15],
-                smaps[r, 16], smaps[r, 17], smaps[r, 18], size, lo_a, lo_b)
+            if full:
+                ilo, ihi, jlo, jhi, unseen, least = _group_box(
+                    px, py, pz, g0, GROUP, False, rad, smaps[r, 3], smaps[r, 4],
+                    smaps[r, 5], smaps[r, 6], smaps[r, 7], smaps[r, 8], smaps[r, 9],
+                    smaps[r, 10], smaps[r, 11], smaps[r, 12], smaps[r, 13], smaps[r, 14],
+                    smaps[r, 15], smaps[r, 16], smaps[r, 17], smaps[r, 18], size, lo_a,
+                    lo_b)
+            else:
+                ilo, ihi, jlo, jhi, unseen, least = _group_box(
+                    px, py, pz, g0, g1 - g0, False, rad, smaps[r, 3], smaps[r, 4],
+                    smaps[r, 5], smaps[r, 6], smaps[r, 7], smaps[r, 8], smaps[r, 9],
+                    smaps[r, 10], smaps[r, 11], smaps[r, 12], smaps[r, 13], smaps[r, 14],
+                    smaps[r, 15], smaps[r, 16], smaps[r, 17], smaps[r, 18], size, lo_a,
+                    lo_b)
             mark = _group_mark(ilo, ihi, jlo, jhi, unseen, least, size, nt, tbase,
                                np.int64(smaps[r, MP_OFFSET]) + size * size, owners, sdata,
                                me)
