@@ -128,7 +128,8 @@ def test_a_deformed_objects_closedness_is_worked_out_once_per_face_array(monkeyp
 
 # ---------------------------------------------------------------- what a map's pass skips
 
-def _floor_and_ball(light, at=(0.0, 0.9, 0.0), map_size=256, before=(), after=()):
+def _floor_and_ball(light, at=(0.0, 0.9, 0.0), map_size=256, before=(), after=(),
+                    shading="phong"):
     """A 6 x 6 floor (a caster that can shadow nothing above it) and a ball at `at`
     under `light` (and the lights `before` and `after` it), seen from above."""
     from builders import camera, frame, material, obj
@@ -140,8 +141,9 @@ def _floor_and_ball(light, at=(0.0, 0.9, 0.0), map_size=256, before=(), after=()
     f += [[i * 5 + j, (i + 1) * 5 + j + 1, (i + 1) * 5 + j] for i in range(4) for j in range(4)]
     world = np.eye(4)
     world[:3, 3] = at
-    floor = obj(trimesh.Trimesh(v, np.array(f), process=False), material("phong"), name="floor")
-    ball = obj(trimesh.creation.icosphere(3, 0.5), material("phong", (0.9, 0.4, 0.3)),
+    floor = obj(trimesh.Trimesh(v, np.array(f), process=False), material(shading),
+                name="floor")
+    ball = obj(trimesh.creation.icosphere(3, 0.5), material(shading, (0.9, 0.4, 0.3)),
                world=world, name="ball")
     return frame([floor, ball], size=(96, 72), lights=[*before, light, *after],
                  cam=camera(position=(0.0, 4.5, 5.0), target=(0.0, 0.0, -0.3)),
@@ -242,19 +244,33 @@ def test_a_receiver_only_itself_can_shadow_is_not_one():
     assert shadows._shadowable([1], [1], [True, True]) == []
 
 
+@pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
 @pytest.mark.parametrize("kind", ["directional", "spot", "point"])
-def test_a_ball_over_a_floor_that_shadows_nothing_is_lit_as_without_shadows(kind, monkeypatch):
+def test_a_ball_over_a_floor_that_shadows_nothing_is_lit_as_without_shadows(kind, shading,
+                                                                             monkeypatch):
     # the floor cannot shadow the ball above it (not drawn into the maps), the ball
-    # cannot shadow itself: the ball's pixels are those of the light without shadows,
-    # the floor's shadowed; and with the floor receiving none, no map is drawn at all
+    # cannot shadow itself: the floor is a receiver and the ball not (its material
+    # row's M_RECEIVE), the ball's pixels are those of the light without shadows, the
+    # floor's shadowed; and with the floor receiving none, no map is drawn at all
     from animator.render.frame import draw
     from animator.render.pipeline import Workspace
+    from animator.render.shading import M_RECEIVE
 
+    marks = []
+    real_prepare = shadows.prepare
+
+    def prepare(state, geo, ws):
+        tables = real_prepare(state, geo, ws)
+        marks.append(geo.mats[:, M_RECEIVE].tolist())
+        return tables
+
+    monkeypatch.setattr(shadows, "prepare", prepare)
     light = _lights()[kind]
-    state = _floor_and_ball(light)
-    plain = _floor_and_ball(dataclasses.replace(light, shadows=False))
+    state = _floor_and_ball(light, shading=shading)
+    plain = _floor_and_ball(dataclasses.replace(light, shadows=False), shading=shading)
     ball_only = dataclasses.replace(plain, objects=(plain.objects[1],))
     shadowed = draw(state, Workspace()).image.copy()
+    assert marks[-1] == [1.0, 0.0]  # the floor receives, the ball does not
     lit = draw(plain, Workspace()).image.copy()
     alone = draw(ball_only, Workspace()).image
     ball = (alone != draw(dataclasses.replace(ball_only, objects=()), Workspace()).image).any(
@@ -273,3 +289,44 @@ def test_a_ball_over_a_floor_that_shadows_nothing_is_lit_as_without_shadows(kind
     np.testing.assert_array_equal(draw(none, Workspace()).image,
                                   draw(unshadowed, Workspace()).image)
     assert drawn == []
+
+
+@pytest.mark.parametrize("kind", ["directional", "spot", "point"])
+def test_maps_kept_or_left_empty_while_the_ball_stands_hold_what_maps_drawn_afresh_hold(
+        kind, monkeypatch):
+    # the ball stands still while the light (or, for a directional light, whose map
+    # follows the view, the camera) moves, then the ball moves: maps kept, maps left
+    # empty because no caster is in their view, and maps drawn again all hold what a
+    # fresh workspace draws
+    from builders import camera
+    from animator.render.frame import draw
+    from animator.render.pipeline import Workspace
+
+    light = _lights()[kind]
+    seen = _maps(monkeypatch)
+    ws = Workspace()
+    frames = []
+    base = _floor_and_ball(light)  # (the same mesh arrays in every frame)
+    for k in range(5):
+        state = base
+        if kind == "directional":
+            state = dataclasses.replace(state, camera=camera(
+                position=(0.3 * k, 4.5, 5.0), target=(0.0, 0.0, -0.3)))
+        else:
+            moved = dataclasses.replace(
+                light, position=np.asarray(light.position) + np.array([0.15 * k, 0.0, 0.0]))
+            state = dataclasses.replace(state, lights=(moved,))
+        frames.append(state)
+    floor, ball = base.objects
+    world = ball.world.copy()
+    world[0, 3] += 0.6
+    frames += [frames[-1], dataclasses.replace(frames[-1], objects=(
+        floor, dataclasses.replace(ball, world=world)))]
+    for state in frames:
+        got = draw(state, ws).image.copy()
+        kept = seen[-1]
+        want = draw(state, Workspace()).image
+        fresh = seen[-1]
+        np.testing.assert_array_equal(kept[0].view(np.uint32), fresh[0].view(np.uint32))
+        np.testing.assert_array_equal(kept[1], fresh[1])
+        np.testing.assert_array_equal(got, want)

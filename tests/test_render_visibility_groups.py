@@ -321,16 +321,29 @@ def test_a_group_over_one_of_its_own_tiles_is_not_found_in_shadow_at_once():
     assert marks(owners) == {0.0}
 
 
+def _face(lx, ly, lz):
+    """The cube face a direction looks into, written out: its largest coordinate in
+    magnitude (a tie to X, then to Y), +X 0, -X 1, +Y 2, -Y 3, +Z 4, -Z 5."""
+    ax, ay, az = abs(lx), abs(ly), abs(lz)
+    if ax >= ay and ax >= az:
+        return 0 if lx > 0 else 1
+    if ay >= az:
+        return 2 if ly > 0 else 3
+    return 4 if lz > 0 else 5
+
+
 def test_a_groups_face_count_is_the_cube_faces_each_point_looks_into():
-    # _off_face (selects, for a loop that vectorises) against _cube_face (branches),
-    # ties between coordinates, zeros and signs included: small whole numbers
+    # _cube_face (selects, for loops that vectorise) and _off_face's count against the
+    # choice written out, ties between coordinates, zeros and signs included: small
+    # whole numbers
     rng = np.random.default_rng(5)
     for _ in range(400):
         m = int(rng.integers(1, V.GROUP + 1))
         p = rng.integers(-2, 3, (3, m)).astype(np.float32)
         light = rng.integers(-1, 2, 3).astype(np.float64)
-        faces = [V._cube_face(float(p[0, k]) - light[0], float(p[1, k]) - light[1],
-                              float(p[2, k]) - light[2]) for k in range(m)]
+        d = p.astype(np.float64) - light[:, None]
+        faces = [_face(*d[:, k]) for k in range(m)]
+        assert [V._cube_face(*d[:, k]) for k in range(m)] == faces
         for face in range(6):
             got = V._off_face(p[0], p[1], p[2], 0, m, light[0], light[1], light[2], face)
             assert got == sum(f != face for f in faces)

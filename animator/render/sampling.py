@@ -1,8 +1,9 @@
 """Texture sampling: the frame's textures in one buffer, and the texel at a pixel.
 
 `pack_textures` lays every mip level of every texture a frame samples into one float32
-buffer (RGB interleaved, row 0 the image's top row) with two small tables, so the
-kernels take three arrays whatever the number of textures:
+buffer (RGB interleaved, row 0 the image's top row, then _PAD floats: a texel is read as
+four floats at once) with two small tables, so the kernels take three arrays whatever
+the number of textures:
 
     ttab[t] = (filter code, wrap code, number of levels, first row of tlev)
     tlev[l] = (offset of the level's first float in the buffer, width, height,
@@ -237,7 +238,7 @@ def _texel(typingctx, tex, i):
     """(tex[i], tex[i + 1], tex[i + 2]): one texel's RGB in one four-float load (the
     fourth float, the next texel's or the buffer's padding, is not used)."""
     if not (isinstance(tex, types.Array) and tex.dtype == types.float32 and tex.ndim == 1
-            and i == types.uint64):
+            and tex.layout == "C" and i == types.uint64):
         return None
     ret = types.UniTuple(types.float32, 3)
 
@@ -256,7 +257,7 @@ def _taps(typingctx, tex, a, b, c, d, wa, wb, wc, wd):
     per channel the same float32 products and sums, in the same order, as written out
     in scalars (12 loads and 21 operations where this has 4 loads and 7)."""
     if not (isinstance(tex, types.Array) and tex.dtype == types.float32 and tex.ndim == 1
-            and all(x == types.uint64 for x in (a, b, c, d))
+            and tex.layout == "C" and all(x == types.uint64 for x in (a, b, c, d))
             and all(w == types.float32 for w in (wa, wb, wc, wd))):
         return None
     ret = types.UniTuple(types.float32, 3)

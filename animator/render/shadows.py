@@ -522,10 +522,11 @@ def _prepare(state: FrameState, geo: Geometry, ws: Workspace, shadowed: list[int
     sides = np.array([_closed_side(objs[k]) for k in casters], np.int64)
     for i, m in enumerate(maps):
         draw = drawing[i] & _in_view(m, cboxes)
-        # (a map without casters is empty whatever its view: still so, it is kept)
-        key = (m.vp.tobytes() if draw.any() else None, m.size, int(table[i, MP_OFFSET]),
-               int(table[i, MP_TILES]), draw.tobytes())
-        if drawn.get(i) == key:
+        key = (m.vp.tobytes(), m.size, int(table[i, MP_OFFSET]), int(table[i, MP_TILES]),
+               draw.tobytes())
+        if drawn.get(i) == key or (not draw.any() and clean[i].all()):
+            # (kept; or, with no caster in its view, already empty: every strip clean)
+            drawn[i] = key
             continue
         nearest = _nearest_first(m, cboxes)
         nearest = nearest[draw[nearest]]
@@ -873,7 +874,8 @@ def _caster_vertices(geo: Geometry, casters: list[int], memo=None) -> np.ndarray
 
 def _caster_faces(geo: Geometry, casters: list[int], objs=None, memo=None):
     """The faces to draw into a map, object by object in the order given (and their
-    material rows). Kept in `memo` (the shadow memo) while the casters, their order,
+    material rows). Kept in `memo` (the shadow memo; up to 8 sets of casters, a copy of
+    their faces each: a point light's cube faces may each see others) while the casters, their order,
     their places in the frame's arrays, their face arrays and which are mirrored are the
     last frame's: then geo's faces of them are too (turning objects keep their faces)."""
     drawn = [k for k, s in enumerate(geo.spans) if s[4] > s[3]]

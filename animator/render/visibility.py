@@ -247,33 +247,27 @@ def _below(ortho, rad, d16, d17, d18, d19, d20, d21, d22):
 @njit(inline="always")
 def _cube_face(lx, ly, lz):
     """The face of a cube map (0..5: +X, -X, +Y, -Y, +Z, -Z) a direction from the light
-    points into most (its largest coordinate)."""
+    points into most (its largest coordinate; a tie goes to X, then Y). In selects, not
+    branches: a loop of it runs in vector registers (_off_face)."""
     ax, ay, az = abs(lx), abs(ly), abs(lz)
-    if ax >= ay and ax >= az:
-        return 0 if lx > 0.0 else 1
-    if ay >= az:
-        return 2 if ly > 0.0 else 3
-    return 4 if lz > 0.0 else 5
+    isx = (ax >= ay) & (ax >= az)
+    isy = ay >= az
+    fx = 0 if lx > 0.0 else 1
+    fy = 2 if ly > 0.0 else 3
+    fz = 4 if lz > 0.0 else 5
+    return fx if isx else (fy if isy else fz)
 
 
 @njit(inline="always")
 def _off_face(px, py, pz, k0, m, lpx, lpy, lpz, face):
     """How many of points k0 .. k0 + m - 1 look into another face of the cube than
-    `face` (_cube_face's choice, ties and all, made with selects instead of branches:
-    a loop of fixed length over a full group runs in vector registers)."""
+    `face` (_cube_face; over a full group, a loop of fixed length that runs in vector
+    registers)."""
     off = 0
     for i in range(m):
         k = np.uint64(k0 + i)
-        lx = np.float64(px[k]) - lpx
-        ly = np.float64(py[k]) - lpy
-        lz = np.float64(pz[k]) - lpz
-        ax, ay, az = abs(lx), abs(ly), abs(lz)
-        isx = (ax >= ay) & (ax >= az)
-        isy = ay >= az
-        fx = 0 if lx > 0.0 else 1
-        fy = 2 if ly > 0.0 else 3
-        fz = 4 if lz > 0.0 else 5
-        f = fx if isx else (fy if isy else fz)
+        f = _cube_face(np.float64(px[k]) - lpx, np.float64(py[k]) - lpy,
+                       np.float64(pz[k]) - lpz)
         off += 1 if f != face else 0
     return off
 
