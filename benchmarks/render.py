@@ -412,7 +412,18 @@ def shadow_figures(runs: int) -> None:
             times = {}
             draw(shadowed[name], ws, times=times)
             drawn.append(times["shadows"])
-        print(f"{'':<22}map pass alone: {1e3 * statistics.median(drawn):.2f} ms drawn, "
+        # the turning frames one after another in one workspace: what a moving scene
+        # pays (the memo kept: empty strips and empty cube faces are not cleared again)
+        ws = workspace()
+        moving = []
+        frames = [turned(shadowed[name], 0.5 * k) for k in range(runs + 1)]
+        draw(frames[0], ws)
+        for f in frames[1:]:
+            times = {}
+            draw(f, ws, times=times)
+            moving.append(times["shadows"])
+        print(f"{'':<22}map pass alone: {1e3 * statistics.median(drawn):.2f} ms drawn from "
+              f"nothing, {1e3 * statistics.median(moving):.2f} ms moving, "
               f"{1e3 * statistics.median(kept):.2f} ms kept")
 
 
