@@ -303,10 +303,16 @@ def _view(rot: np.ndarray, origin: np.ndarray) -> np.ndarray:
 _CORNER_ENDS = np.array([[(i >> k) & 1 for k in range(3)] for i in range(8)])
 
 
+def _box_corners(boxes: np.ndarray) -> np.ndarray:
+    """The 8 corners of each (2, 3) box, (n, 8, 3) (bit k of corner i: the high end
+    along axis k)."""
+    return np.asarray(boxes)[:, _CORNER_ENDS, np.arange(3)]
+
+
 def _corners(boxes: np.ndarray) -> np.ndarray:
     """The 8 corners of each (2, 3) box, (8 n, 3): corner i of every box, then corner
-    i + 1 (bit k of i: the high end along axis k)."""
-    return np.asarray(boxes)[:, _CORNER_ENDS, np.arange(3)].transpose(1, 0, 2).reshape(-1, 3)
+    i + 1 (_box_corners)."""
+    return _box_corners(boxes).transpose(1, 0, 2).reshape(-1, 3)
 
 
 def _padding(size: int, soft: float) -> float:
@@ -828,7 +834,7 @@ def _nearest_first(m: _Map, boxes: np.ndarray) -> np.ndarray:
     to the balls before it would come first, and every ball's tiles would be mixed.)
     The order decides only how fast the lookups are: the depths are the nearest
     whatever the order."""
-    corners = np.asarray(boxes)[:, _CORNER_ENDS, np.arange(3)]  # (n, 8, 3)
+    corners = _box_corners(boxes)
     if m.ortho:
         depth = -(corners @ m.view[2, :3])  # along the light
     else:
@@ -846,7 +852,7 @@ def _in_view(m: _Map, boxes: np.ndarray) -> np.ndarray:
     is the same and its vertices are not projected nor its faces set up. (Beyond by a
     margin of a millionth, so that a rounding in the vertices' own projection cannot
     make a difference.)"""
-    corners = np.asarray(boxes)[:, _CORNER_ENDS, np.arange(3)]  # (n, 8, 3)
+    corners = _box_corners(boxes)
     clip = corners @ m.vp[:, :3].T + m.vp[:, 3]  # (n, 8, 4)
     x, y, z, w = clip[..., 0], clip[..., 1], clip[..., 2], clip[..., 3]
     room = 1e-6 * (np.abs(clip).max(axis=2))

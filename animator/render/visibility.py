@@ -138,6 +138,18 @@ def _group_box(px, py, pz, k0, m, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z,
     return ilo, ihi, jlo, jhi, unseen, _ordered_back(least)
 
 
+@njit(inline="always")
+def _group_box_of(px, py, pz, g0, g1, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z, w1w,
+                  w2x, w2y, w2z, w2w, d15, d16, d17, d18, size, lo_a, lo_b):
+    """_group_box of points g0 .. g1 - 1: a full group's by a loop of the fixed length
+    GROUP (which runs in vector registers), a last, shorter one's by its count."""
+    if g1 - g0 == GROUP:
+        return _group_box(px, py, pz, g0, GROUP, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y,
+                          w1z, w1w, w2x, w2y, w2z, w2w, d15, d16, d17, d18, size, lo_a, lo_b)
+    return _group_box(px, py, pz, g0, g1 - g0, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y,
+                      w1z, w1w, w2x, w2y, w2z, w2w, d15, d16, d17, d18, size, lo_a, lo_b)
+
+
 _ORDER_MAG = np.int64((1 << 63) - 1)
 
 
@@ -296,20 +308,11 @@ def _lit_cube_groups(n, px, py, pz, out, owners, me, smaps, first, lpx, lpy, lpz
             tbase = np.int64(smaps[r, MP_TILES])
             lo_a, lo_b = _below(False, rad, smaps[r, 16], smaps[r, 17], smaps[r, 18],
                                 smaps[r, 19], smaps[r, 20], smaps[r, 21], smaps[r, 22])
-            if full:
-                ilo, ihi, jlo, jhi, unseen, least = _group_box(
-                    px, py, pz, g0, GROUP, False, rad, smaps[r, 3], smaps[r, 4],
-                    smaps[r, 5], smaps[r, 6], smaps[r, 7], smaps[r, 8], smaps[r, 9],
-                    smaps[r, 10], smaps[r, 11], smaps[r, 12], smaps[r, 13], smaps[r, 14],
-                    smaps[r, 15], smaps[r, 16], smaps[r, 17], smaps[r, 18], size, lo_a,
-                    lo_b)
-            else:
-                ilo, ihi, jlo, jhi, unseen, least = _group_box(
-                    px, py, pz, g0, g1 - g0, False, rad, smaps[r, 3], smaps[r, 4],
-                    smaps[r, 5], smaps[r, 6], smaps[r, 7], smaps[r, 8], smaps[r, 9],
-                    smaps[r, 10], smaps[r, 11], smaps[r, 12], smaps[r, 13], smaps[r, 14],
-                    smaps[r, 15], smaps[r, 16], smaps[r, 17], smaps[r, 18], size, lo_a,
-                    lo_b)
+            ilo, ihi, jlo, jhi, unseen, least = _group_box_of(
+                px, py, pz, g0, g1, False, rad, smaps[r, 3], smaps[r, 4], smaps[r, 5],
+                smaps[r, 6], smaps[r, 7], smaps[r, 8], smaps[r, 9], smaps[r, 10],
+                smaps[r, 11], smaps[r, 12], smaps[r, 13], smaps[r, 14], smaps[r, 15],
+                smaps[r, 16], smaps[r, 17], smaps[r, 18], size, lo_a, lo_b)
             mark = _group_mark(ilo, ihi, jlo, jhi, unseen, least, size, nt, tbase,
                                np.int64(smaps[r, MP_OFFSET]) + size * size, owners, sdata,
                                me)
@@ -342,14 +345,9 @@ def _lit_groups(n, px, py, pz, out, owners, me, ortho, size, tbase, rad, w0x, w0
     lo_a, lo_b = _below(ortho, rad, d16, d17, d18, d19, d20, d21, d22)
     for g0 in range(0, n, GROUP):
         g1 = min(g0 + GROUP, n)
-        if g1 - g0 == GROUP:
-            ilo, ihi, jlo, jhi, unseen, least = _group_box(
-                px, py, pz, g0, GROUP, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z, w1w,
-                w2x, w2y, w2z, w2w, d15, d16, d17, d18, size, lo_a, lo_b)
-        else:
-            ilo, ihi, jlo, jhi, unseen, least = _group_box(
-                px, py, pz, g0, g1 - g0, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z,
-                w1w, w2x, w2y, w2z, w2w, d15, d16, d17, d18, size, lo_a, lo_b)
+        ilo, ihi, jlo, jhi, unseen, least = _group_box_of(
+            px, py, pz, g0, g1, ortho, rad, w0x, w0y, w0z, w0w, w1x, w1y, w1z, w1w, w2x,
+            w2y, w2z, w2w, d15, d16, d17, d18, size, lo_a, lo_b)
         mark = _group_mark(ilo, ihi, jlo, jhi, unseen, least, size, nt, tbase, fb, owners,
                            sdata, me)
         for k in range(g0, g1):
