@@ -166,6 +166,7 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
             # and their code is not compiled for it (shading.shade_row's `on`)
             True if stables[2].shape[0] else None, True if geo.textures else None,
             True if geo.has_point else None,  # point or spot lights (shading._point_terms_if)
+            _flat_or_gouraud(state, geo),  # (shading._flat_gouraud_if)
             # and which row writer is compiled in (strips._row_out): the encoder of
             # opaque or of transparent frames, or the linear rows
             True if transparent and not lmode else None, True if lmode else None,
@@ -204,6 +205,15 @@ def _textures(geo: Geometry, ws: Workspace):
         memo["textures"] = list(geo.textures)
         memo["packed"] = sampling.pack_textures(geo.textures)
     return memo["packed"]
+
+
+def _flat_or_gouraud(state: FrameState, geo: Geometry) -> bool | None:
+    """True where the row shader must shade flat or gouraud runs: this frame has such a
+    material, or another frame of its storyboard may (FrameState.shadings; not known:
+    it may), so that the strip pass is compiled once for the storyboard; else None."""
+    here = bool(((geo.mmode == shading.FLAT) | (geo.mmode == shading.GOURAUD)).any())
+    later = state.shadings is None or not {"flat", "gouraud"}.isdisjoint(state.shadings)
+    return True if here or later else None
 
 
 def _raster_codes(geo: Geometry, tri: Triangles):

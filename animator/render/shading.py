@@ -927,6 +927,68 @@ def _times_texels_if_impl(txon, x, x1, fy, idrow, tpl, mats, code, tx, fs, outr,
     return impl
 
 
+@njit(inline="always")
+def _flat_gouraud_run(x, x1, n, o, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl, mats,
+                      mextra, unproj, eye, sh, fs, outr, outg, outb, tx, shon, txon):
+    """shade_row's run x .. x1 - 1 (n pixels from o) of a flat or gouraud material: on a
+    shadow receiver _receiver_if's; flat: its triangles' colors; gouraud: color / w
+    over 1 / w; times their texels where textured. Inlined into the row shader of a
+    frame that may show flat or gouraud (_flat_gouraud_if)."""
+    nslots = sh[2].shape[0]
+    if nslots > 0 and mats[code, M_RECEIVE] != 0.0:
+        # flat or gouraud on a shadow receiver (_receiver_run)
+        _receiver_if(shon, x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl,
+                     mats, mextra, unproj, eye, sh, fs, outr, outg, outb, tx, txon)
+    elif mats[code, M_MODE] == FLAT:
+        # a flat triangle's planes are constant (A = B = 0, 1 / w = 1): its color
+        for k in range(n):
+            u = o + np.uint64(k)
+            r = idrow[u]
+            outr[u] = tpl[r, 0]
+            outg[u] = tpl[r, 3]
+            outb[u] = tpl[r, 6]
+        if mats[code, M_TEXTURE] >= 0.0:
+            _times_texels_if(txon, x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb)
+    else:
+        # gouraud: the color / w the rasterizer wrote, over 1 / w. That is the
+        # homogeneous w of the pixel's point mapped back (unproj), a function of
+        # its depth: no read of the triangle's 1 / w plane
+        w0 = unproj[0, 3] + unproj[2, 3] * fy
+        wx, wz = unproj[1, 3], unproj[3, 3]
+        fx0 = float(x)
+        for k in range(n):
+            u = o + np.uint64(k)
+            inv = 1.0 / ((w0 + wx * (fx0 + float(k))) + wz * zs[u])
+            outr[u] = arow0[u] * inv
+            outg[u] = arow1[u] * inv
+            outb[u] = arow2[u] * inv
+        if mats[code, M_TEXTURE] >= 0.0:
+            _times_texels_if(txon, x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb)
+
+
+def _flat_gouraud_if(fgon, x, x1, n, o, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl,
+                     mats, mextra, unproj, eye, sh, fs, outr, outg, outb, tx, shon, txon):
+    """_flat_gouraud_run where fgon is True; nothing where it is None (a frame of a
+    storyboard none of whose materials is ever flat or gouraud: its row shader is
+    compiled without that code, a tenth of its compile)."""
+    raise NotImplementedError("only inside a kernel")
+
+
+@overload(_flat_gouraud_if, inline="always")
+def _flat_gouraud_if_impl(fgon, x, x1, n, o, fy, ly, code, idrow, zs, arow0, arow1, arow2, att,
+                          tpl, mats, mextra, unproj, eye, sh, fs, outr, outg, outb, tx, shon,
+                          txon):
+    if isinstance(fgon, types.NoneType):
+        return (lambda fgon, x, x1, n, o, fy, ly, code, idrow, zs, arow0, arow1, arow2, att,
+                tpl, mats, mextra, unproj, eye, sh, fs, outr, outg, outb, tx, shon, txon: None)
+
+    def impl(fgon, x, x1, n, o, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl, mats,
+             mextra, unproj, eye, sh, fs, outr, outg, outb, tx, shon, txon):
+        _flat_gouraud_run(x, x1, n, o, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl,
+                          mats, mextra, unproj, eye, sh, fs, outr, outg, outb, tx, shon, txon)
+    return impl
+
+
 @njit(**_OPTS)
 def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, linecol, tflag,
               tsrc, faces, pos, mats, view, lights, sh, mextra, tx, on):
@@ -938,18 +1000,20 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
     mextra, raster.py). tx: the frame's textures (sampling.pack_textures); a textured
     material's texel multiplies its diffuse color per pixel (phong, blinn-phong: the
     albedo of the diffuse and ambient terms; flat, gouraud, lit at faces or vertices:
-    their lit color). on: (shon, txon, pton), each None where the frame has no shadow
-    maps, no textures or no point or spot light, else True: by their types the kernels
-    compiled for a frame leave out what it does not use (_visibility_if, _texel_run_if;
-    the texture code and the flat and gouraud shadow receivers: _texels_if,
-    _times_texels_if, _receiver_if; the point and spot lights' terms: _point_terms_if).
+    their lit color). on: (shon, txon, pton, fgon), each None where the frame has no
+    shadow maps, no textures, no point or spot light, or no flat or gouraud material
+    (none in the whole storyboard: FrameState.shadings), else True: by their types the
+    kernels compiled for a frame leave out what it does not use (_visibility_if,
+    _texel_run_if; the texture code and the flat and gouraud shadow receivers:
+    _texels_if, _times_texels_if, _receiver_if; the point and spot lights' terms:
+    _point_terms_if; flat and gouraud runs: _flat_gouraud_if).
 
     One function for the whole row, its views of the buffers made once: a view made
     per run or per chunk (or a call taking arrays) costs two atomic reference-count
     updates for each array. Pixel indices are unsigned (no wraparound test: the loops
     vectorise)."""
     ortho, back, dray, unproj, ambient, has_point, eye = view
-    shon, txon, pton = on
+    shon, txon, pton, fgon = on
     fy = float(py)
     codes = mc[ly]
     idrow = ids[ly]
@@ -1072,35 +1136,11 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                         outr[u] = _lit(cr, amb, ia, dr[k], ks, sr[k], er)
                         outg[u] = _lit(cg, amb, ia, dg[k], ks, sg[k], eg)
                         outb[u] = _lit(cb, amb, ia, db[k], ks, sb[k], eb)
-        elif nslots > 0 and mats[code, M_RECEIVE] != 0.0:
-            # flat or gouraud on a shadow receiver (_receiver_run)
-            _receiver_if(shon, x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl,
-                         mats, mextra, unproj, eye, sh, fs, outr, outg, outb, tx, txon)
-        elif mats[code, M_MODE] == FLAT:
-            # a flat triangle's planes are constant (A = B = 0, 1 / w = 1): its color
-            for k in range(n):
-                u = o + np.uint64(k)
-                r = idrow[u]
-                outr[u] = tpl[r, 0]
-                outg[u] = tpl[r, 3]
-                outb[u] = tpl[r, 6]
-            if mats[code, M_TEXTURE] >= 0.0:
-                _times_texels_if(txon, x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb)
         else:
-            # gouraud: the color / w the rasterizer wrote, over 1 / w. That is the
-            # homogeneous w of the pixel's point mapped back (unproj), a function of
-            # its depth: no read of the triangle's 1 / w plane
-            w0 = unproj[0, 3] + unproj[2, 3] * fy
-            wx, wz = unproj[1, 3], unproj[3, 3]
-            fx0 = float(x)
-            for k in range(n):
-                u = o + np.uint64(k)
-                inv = 1.0 / ((w0 + wx * (fx0 + float(k))) + wz * zs[u])
-                outr[u] = arow0[u] * inv
-                outg[u] = arow1[u] * inv
-                outb[u] = arow2[u] * inv
-            if mats[code, M_TEXTURE] >= 0.0:
-                _times_texels_if(txon, x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb)
+            # flat or gouraud (compiled only for a frame that may show them: fgon)
+            _flat_gouraud_if(fgon, x, x1, n, o, fy, ly, code, idrow, zs, arow0, arow1, arow2,
+                             att, tpl, mats, mextra, unproj, eye, sh, fs, outr, outg, outb,
+                             tx, shon, txon)
         x = x1
 
 

@@ -205,7 +205,7 @@ def _row_out_impl(aon, lon, lframe, lmode, out, oy, xlo, xhi, src, scale, cov, b
 def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
                 mcode, mplanes, mextra, lstarts, lbins, seg, ecol, faces, pos, bg, linecol,
                 mats, ortho, back, dray, unproj, ambient, has_point, eye, lights, smaps, sdata,
-                slots, soft, tnrm, owners, mself, tex, ttab, tlev, shon, txon, pton, aon, lon,
+                slots, soft, tnrm, owners, mself, tex, ttab, tlev, shon, txon, pton, fgon, aon, lon,
                 lnon,
                 srgb, printer, lut, thresholds, dither, etab, dpat, lframe, lmode, zbuf, ibuf,
                 cbuf, abuf, ebuf,
@@ -219,8 +219,8 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
     material and light tables (shading.MATERIAL_COLUMNS, LIGHT_COLUMNS); smaps, sdata,
     slots, soft, tnrm, owners, mself: the shadow tables (visibility.py); mextra: the extra planes of
     each material row (raster.py); tex, ttab, tlev: the textures (sampling.py); shon, txon,
-    pton: None where the frame has no shadow maps / no textures / no point or spot light,
-    else True (their types pick what is compiled: shading.shade_row); aon, lon: None, or True for a transparent
+    pton, fgon: None where the frame has no shadow maps / no textures / no point or spot
+    light / no flat or gouraud material (shading.shade_row), else True (their types pick what is compiled: shading.shade_row); aon, lon: None, or True for a transparent
     frame / linear rows (lmode > 0): which of the row writers is compiled (_row_out);
     lnon: None for a frame without line segments, whose pass leaves them out (_lines_if);
     dither,
@@ -293,7 +293,7 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
     view = (ortho, b(back), b(dray), b(unproj), ambient, has_point, b(eye))
     sh = (b(smaps), b(sdata), b(slots), b(soft), b(tnrm), b(owners), b(mself))
     tx = (b(tex), b(ttab), b(tlev))
-    on = (shon, txon, pton)
+    on = (shon, txon, pton, fgon)
     lut, thresholds, etab, dpat, lframe = b(lut), b(thresholds), b(etab), b(dpat), b(lframe)
     # this thread's buffers
     depth, ids, mc, att = b(zbuf[t]), b(ibuf[t]), b(cbuf[t]), b(abuf[t])

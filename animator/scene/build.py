@@ -69,6 +69,7 @@ class SceneTemplate:
     materials: tuple[str, ...]
     shadow_map_size: int = 2048  # render.shadows
     shadow_softness: float = 1.0
+    shadings: frozenset[str] | None = None  # every shading a material takes (FrameState)
     textures: dict[str, Texture] = field(default_factory=dict)  # material -> its texture
     transparent: bool = False  # output.background: transparent
     dither: bool = False  # render.dither, resolved
@@ -404,6 +405,7 @@ def frame_state(template: SceneTemplate, camera: CameraState, lights: tuple[Ligh
         camera=camera, lights=lights, objects=tuple(objects),
         transparent=template.transparent, dither=template.dither,
         shadow_map_size=template.shadow_map_size, shadow_softness=template.shadow_softness,
+        shadings=template.shadings,
     )
 
 

@@ -103,6 +103,10 @@ class FrameState:
     dither: bool = False  # render.dither, resolved (true under srgb by default)
     shadow_map_size: int = 2048  # texels along a shadow map's side (render.shadows)
     shadow_softness: float = 1.0  # the shadow filter's radius in texels (0: hard)
+    # every shading any material of the storyboard takes at any time (None: not known,
+    # any): the renderer compiles its kernels once for all of them, not again for a
+    # frame that brings one the frames before it did not have
+    shadings: frozenset[str] | None = None
 
     def object(self, name: str) -> ObjectState:
         """The drawn object called `name`; KeyError if it is not drawn at this time

@@ -269,7 +269,20 @@ def _scene_template(sb: Storyboard, tracks: dict[str, Track]) -> SceneTemplate:
         transform_tracks=transform_tracks,
         shadow_map_size=sb.render.shadows.map_size,
         shadow_softness=sb.render.shadows.softness,
+        shadings=_shadings(sb, tracks),
     )
+
+
+def _shadings(sb: Storyboard, tracks: dict[str, Track]) -> frozenset[str]:
+    """Every shading a material of the storyboard takes: its own or render.shading,
+    and each value its keys give it."""
+    found = set()
+    for mat in sb.materials.values():
+        found.add(mat.shading if mat.shading is not None else sb.render.shading)
+        track = tracks.get(f"{mat.name}.shading")
+        if track is not None:
+            found.update(sb.render.shading if v is None else v for v in track.values)
+    return frozenset(found)
 
 
 def _orientation_names(sb: Storyboard) -> set[str]:
