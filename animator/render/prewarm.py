@@ -63,8 +63,7 @@ from pathlib import Path
 from animator.runtime import LLVM_OPT, usable_cores
 
 _OFF = "ANIMATOR_PREWARM"
-_HELPER = ("import sys; from animator.render.prewarm_helper import main; "
-           "sys.exit(main(sys.argv[1]))")
+_HELPER = "import sys; from animator.render.prewarm_helper import run; run(sys.argv[1])"
 #: seconds this process waits for the helper's argument types (written a second or two
 #: after it starts) and for its compile, before compiling itself
 SIGNATURE_WAIT = 120.0

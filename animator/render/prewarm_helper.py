@@ -1,6 +1,6 @@
 """The helper process of prewarm.py: the first frame reduced, the strip pass compiled.
 
-Run as `python -c prewarm._HELPER FOLDER` (prewarm.start): reads FOLDER/frame.pickle
+Run as `python -c prewarm._HELPER FOLDER` (prewarm.start; `run`): reads FOLDER/frame.pickle
 (the frame state and frame.draw's other arguments), draws the frame reduced to one
 triangle an object with every set-up kernel run as plain Python, writes the strip
 pass's argument types to FOLDER/signature, compiles draw_strips for them (into the
@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import os
 import pickle
+import sys
 import time
+import traceback
 from pathlib import Path
 
 from animator.render import prewarm
@@ -158,4 +160,24 @@ def main(folder: str) -> int:
         shaders[0].compile()
         (work / "row_cache_path").write_text(str(shade_row._cache._cache_path))
     return 0
+
+
+def run(folder: str) -> None:
+    """main(folder), then the process ends at once with its exit code (os._exit). The
+    process that launched this one waits for it to end before it takes its cache files,
+    and Python's own exit, tearing down an interpreter that has just compiled the strip
+    pass, took 0.7-1.0 s of the sphere's first still. Everything main writes is closed
+    when it returns (numba's cache files are written as each kernel is compiled)."""
+    code = 1
+    try:
+        code = main(folder)
+    except BaseException:  # noqa: BLE001 - said on stderr, as Python would
+        traceback.print_exc()
+    finally:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(code)
 
