@@ -363,3 +363,28 @@ def test_a_helper_started_before_its_frame_compiles_for_it(tmp_path, strip_call)
         proc.kill()
     assert proc.returncode == 0, err
     assert (tmp_path / "signature").read_text() == prewarm.signature(strip_call(state))
+
+
+def _run_with(main_body: str) -> subprocess.CompletedProcess:
+    """prewarm_helper.run in a fresh Python, its `main` replaced by `main_body`."""
+    code = ("import threading, animator.render.prewarm_helper as h\n"
+            f"def main(folder):\n    {main_body}\n"
+            "h.main = main\n"
+            "threading.Thread(target=threading.Event().wait, daemon=False).start()\n"
+            "h.run('unused')\n")
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+
+
+def test_the_helper_ends_at_once_with_mains_exit_code():
+    # a thread that would keep Python's own exit waiting forever: run leaves regardless,
+    # with what main returned, its output flushed
+    done = _run_with("print('said'); return 3")
+    assert done.returncode == 3
+    assert done.stdout == "said\n"
+
+
+def test_a_helper_whose_main_fails_says_why_and_exits_1():
+    done = _run_with("raise RuntimeError('no frame')")
+    assert done.returncode == 1
+    assert "RuntimeError: no frame" in done.stderr

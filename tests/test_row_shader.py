@@ -48,7 +48,7 @@ def test_the_row_shader_takes_the_types_the_strip_pass_hands_it(name, at, strip_
     # the four switches: None without shadow maps / textures / point or spot lights /
     # flat or gouraud materials, else a boolean (lecture: one directional light, flat
     # and gouraud spheres; shadows: a spot; textures: a point; those two: phong alone)
-    switches = sig.args[23].types
+    switches = sig.args[23:27]
     assert switches == (types.none if name != "shadows" else types.boolean,
                         types.none if name != "textures" else types.boolean,
                         types.none if name == "lecture" else types.boolean,
@@ -94,7 +94,7 @@ keyframes:
 
 
 def _flat_gouraud_switch(args):
-    return row_shader.signature(args[1:]).args[23].types[3]
+    return row_shader.signature(args[1:]).args[26]
 
 
 @pytest.mark.parametrize("later", ["flat", "gouraud"])

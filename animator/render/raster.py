@@ -60,6 +60,7 @@ from numba import njit, types
 from numba.extending import overload
 
 from animator.render import lean
+from animator.render.callee import callee
 from animator.render.tasks import fetch_add
 
 SUBPIXEL = 256  # fixed-point steps per pixel (8 bits)
@@ -773,7 +774,7 @@ def _solve_row(e, i0, i1, i2, py, c0, c1):
     return _bound_fast(e[6], i2, e[7] * py + e[8], lo, hi)
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def raster_strip(k0, k1, bins, tmat, mcode, mplanes, tX, tY, tflag, tzp, trow, tpl, ys0,
                  ys1, width, depth, ids, mc, att, ext, mextra):
     """Draw the rows in [ys0, ys1) of raster triangles bins[k0:k1] into the strip's

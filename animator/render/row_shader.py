@@ -88,8 +88,8 @@ def signature(args: tuple) -> types.Signature:
     """The types shade_row gets from the strip pass, given draw_strips' arguments
     after `shade` (`args`): four int64 (rows and columns), a thread's buffers (one
     slice of each per-thread array), the scene's arrays as they are, and the tuples
-    the strip pass builds of the view, the shadow tables, the textures and the four
-    switches (strips.draw_strips: `view`, `sh`, `tx`, `on`; the thread's slices
+    the strip pass builds of the view, the shadow tables and the textures, and the four
+    switches (strips.draw_strips: `view`, `sh`, `tx`; shon .. fgon; the thread's slices
     `depth`, `ids`, `mc`, `att`, `row`, `scratch`)."""
     a = {name: args[i] for name, i in zip(_USED, _positions())}  # what for_args keys on
 
@@ -109,7 +109,7 @@ def signature(args: tuple) -> types.Signature:
         t("pos"), t("mats"),
         tup("ortho", "back", "dray", "unproj", "ambient", "has_point", "eye"),
         t("lights"), tup("smaps", "sdata", "slots", "soft", "tnrm", "owners", "mself"),
-        t("mextra"), tup("tex", "ttab", "tlev"), tup("shon", "txon", "pton", "fgon"))
+        t("mextra"), tup("tex", "ttab", "tlev"), t("shon"), t("txon"), t("pton"), t("fgon"))
 
 
 def for_args(args: tuple) -> RowShader:

@@ -54,6 +54,8 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
+from animator.render.callee import callee
+
 NEAREST, BILINEAR, TRILINEAR = 0, 1, 2
 FILTER_CODES = {"nearest": NEAREST, "bilinear": BILINEAR, "trilinear": TRILINEAR}
 REPEAT, CLAMP, MIRROR = 0, 1, 2
@@ -373,7 +375,7 @@ def texel_run(n, x0, fy, idrow, tpl, col, ti, ou, ov, ru, rv, tex, ttab, tlev, o
         outr[k], outg[k], outb[k] = _texel(tex, i)
 
 
-@njit(cache=True, error_model="numpy")
+@callee(cache=True, error_model="numpy")
 def _filtered_run(n, x0, fy, idrow, tpl, col, ou, ov, ru, rv, tex, tlev, first, nlev, wrap,
                   trilinear, out):
     """texel_run's bilinear and trilinear pixels, in passes over the run: each pixel's

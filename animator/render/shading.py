@@ -31,6 +31,7 @@ from numba.extending import overload
 
 from animator import properties
 from animator.render import lean
+from animator.render.callee import callee
 from animator.render.encode import LUT_SIZE
 from animator.render.raster import BACK, FRONT, NPLANE, UV_PLANES
 from animator.render.sampling import texel_run
@@ -110,7 +111,8 @@ _TASK_OPTS = dict(_OPTS, nogil=True, **lean.OPTS)
 # The helpers below are compiled as functions of their own, not inlined by numba
 # (inline="always" copies a helper's code into each caller before typing it, which made
 # shade_row the slowest kernel of the first run to compile); LLVM still inlines the
-# small ones where they are called. Called per chunk of pixels from the row shader they
+# small ones where they are called. Those only kernels call are compiled without
+# numba's Python wrappers (`callee`: render/callee.py). Called per chunk of pixels from the row shader they
 # take borrowed arrays (borrowed.py): no reference counts from two threads at once.
 
 # Lighting runs in float32 over CHUNK points at a time (pixels of a row, vertices,
@@ -131,7 +133,7 @@ _F1 = np.float32(1.0)
 _F2 = np.float32(2.0)
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _eye_rows(n, fs, back, ortho):
     """V, the unit vector toward the eye, of the n points in the scratch rows fs (which
     hold P - eye), in float32: `back` (the reverse view direction) if ortho or P is the
@@ -149,7 +151,7 @@ def _eye_rows(n, fs, back, ortho):
         fs[_VZ, k] = bz if ortho or not far else vz * inv
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _vertex_rows(n, v0, pos, nrm, eye, back, ortho, fs):
     """P - eye, N and V of vertices v0 .. v0 + n - 1 into the scratch rows fs."""
     for k in range(n):
@@ -163,7 +165,7 @@ def _vertex_rows(n, v0, pos, nrm, eye, back, ortho, fs):
     _eye_rows(n, fs, back, ortho)
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _flip_normals(n, fs):
     for k in range(n):
         fs[_NX, k] = -fs[_NX, k]
@@ -171,7 +173,7 @@ def _flip_normals(n, fs):
         fs[_NZ, k] = -fs[_NZ, k]
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _colors(n, fs, mat, ambient, lights, eye, sh):
     """I (Phong's specular) of the n points in the scratch rows fs (positions relative
     to the eye) for material row `mat` (a row of the material table), left in
@@ -187,7 +189,7 @@ def _colors(n, fs, mat, ambient, lights, eye, sh):
         fs[_DB, k] = _lit(cb, amb, ia, fs[_DB, k], ks32, fs[_SB, k], eb)
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _share(n, fs, mat, ambient, lights, eye, sh, sel):
     """Unclamped parts of I of the n points in the scratch rows fs, into _DR.._DB: with
     sel UNSHADOWED what no shadow darkens, color kd (ambient + (1 - ambient) D) + ks S
@@ -211,7 +213,7 @@ def _share(n, fs, mat, ambient, lights, eye, sh, sel):
             fs[_DB, k] = cb * ia * fs[_DB, k] + ks * fs[_SB, k]
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _split_out(n, v0, fs, mat, ambient, lights, eye, sh, out, ext, xfirst):
     """A shadow receiver's gouraud colors, split: each shadowed light's share into
     ext[:, xfirst + 3 s + channel] (s its shadow slot), the rest into out."""
@@ -252,7 +254,7 @@ def vertex_colors_split(pos, nrm, mat, ambient, eye, back, ortho, lights, out_fr
             _split_out(n, v0, f, mat, ambient, lights, eye, sh, out_back, ext_back, xfirst)
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _vertex_out(n, v0, fs, out):
     for k in range(n):
         i = np.uint64(v0 + k)
@@ -287,13 +289,13 @@ def vertex_colors(pos, nrm, mat, ambient, eye, back, ortho, lights, out_front, o
             _vertex_out(n, v0, f, out_back)
 
 
-@njit(**_OPTS)
+@njit(inline="always")
 def _corners(f, faces):
     """The vertex indices of face f, unsigned (no wraparound test where they index)."""
     return np.uint64(faces[f, 0]), np.uint64(faces[f, 1]), np.uint64(faces[f, 2])
 
 
-@njit(**_OPTS)
+@njit(inline="always")
 def face_cross(f, faces, pos):
     """(P1 - P0) x (P2 - P0) of face f: its outward normal (counter-clockwise winding)
     times twice its area, unnormalised."""
@@ -310,12 +312,12 @@ def face_cross(f, faces, pos):
     return nx, ny, nz
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _drawn(flag):
     return flag == FRONT or flag == BACK
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _flat_chunk(c, ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, back,
                 ortho, lights, tpl, fs, sel, sh, mextra):
     """Flat colors of the raster triangles drawn among c CHUNK .. (c + 1) CHUNK - 1,
@@ -427,7 +429,7 @@ def flat_planes(ntri, tflag, tmat, tsrc, mflat, mats, faces, pos, ambient, eye, 
 # float64.
 
 
-@njit
+@njit(inline="always")
 def _fallback_normal(r, tflag, tsrc, faces, pos, back):
     """The face normal (outward, unit) for a pixel whose interpolated normal vanished;
     `back` if the face has no area either; turned around for a face seen from behind."""
@@ -439,7 +441,7 @@ def _fallback_normal(r, tflag, tsrc, faces, pos, back):
     return nx * inv, ny * inv, nz * inv
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _point_light(px, py, pz, qx, qy, qz, rng, nx, ny, nz):
     """A point light at (qx, qy, qz) of range rng seen from the pixel at (px, py, pz)
     with unit normal N: the unit direction L from the light, N.L, whether it lights
@@ -457,7 +459,7 @@ def _point_light(px, py, pz, qx, qy, qz, rng, nx, ny, nz):
     return lx, ly, lz, nx * lx + ny * ly + nz * lz, ok, _F1 / (_F1 + q * q)
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _blinn_base(nx, ny, nz, vx, vy, vz, lx, ly, lz):
     """Blinn's specular base N.H, H the unit half vector of V and -L (0 if they
     cancel)."""
@@ -469,13 +471,13 @@ def _blinn_base(nx, ny, nz, vx, vy, vz, lx, ly, lz):
     return c if hn > _F0 else _F0
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _phong_base(nx, ny, nz, vx, vy, vz, lx, ly, lz, ndl):
     """Phong's specular base R.V, R the light's travel direction L mirrored in N."""
     return (lx - _F2 * ndl * nx) * vx + (ly - _F2 * ndl * ny) * vy + (lz - _F2 * ndl * nz) * vz
 
 
-@njit
+@callee
 def visibility_rows(n, fs, slot, sh, every, me):
     """v_j of shadow slot `slot`'s light at the n points of the scratch rows fs (P -
     eye, the face normals _FNX.._FNZ) into _VIS (visibility.visibility_rows: not looked
@@ -594,37 +596,7 @@ def _point_terms(j, n, fs, blinn, lights, origin):
                                        fs[_VZ, k], lx, ly_, lz, ndl)
 
 
-def _point_terms_if(pton, j, n, fs, blinn, lights, origin):
-    """_point_terms where pton is True; where it is None (a frame without point or spot
-    lights: its row shader is compiled without their code) _DIF, _K and _BASE set to 0
-    instead, so that such a light, were there one, would add nothing. In a kernel the
-    overload below decides by pton's type; this body is the same in Python (the
-    prewarm helper runs the set-up kernels' Python functions)."""
-    if pton is not None:
-        _point_terms(j, n, fs, blinn, lights, origin)
-        return
-    for k in range(n):
-        fs[_DIF, k] = _F0
-        fs[_K, k] = _F0
-        fs[_BASE, k] = _F0
-
-
-@overload(_point_terms_if, inline="always")
-def _point_terms_if_impl(pton, j, n, fs, blinn, lights, origin):
-    if isinstance(pton, types.NoneType):
-        def nothing(pton, j, n, fs, blinn, lights, origin):
-            for k in range(n):
-                fs[_DIF, k] = _F0
-                fs[_K, k] = _F0
-                fs[_BASE, k] = _F0
-        return nothing
-
-    def impl(pton, j, n, fs, blinn, lights, origin):
-        _point_terms(j, n, fs, blinn, lights, origin)
-    return impl
-
-
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh, me, shon, pton):
     """The light sums of n points, light by light, over the float32 scratch rows fs
     (CHUNK wide): from unit normals N (_NX.._NZ), unit V (_VX.._VZ) and, for point
@@ -638,7 +610,8 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh, me, shon, pton):
     object cannot shadow itself; UNSHADOWED; or one light's row). shon: None where
     nothing here is shadowed (ALL_SHADOWED is then ALL_LIGHTS, and the shadow lookup is
     not compiled: _visibility_if), else True. pton: None where the light table has no
-    point or spot light (their code is then not compiled: _point_terms_if), else True.
+    point or spot light (their code is then not compiled: numba drops the branch), else
+    True.
     Each step is one loop over the chunk without a test inside (so it vectorises).
     lights: the light table."""
     shin32 = np.float32(shin)
@@ -670,9 +643,14 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh, me, shon, pton):
                     fs[_BASE, k] = _phong_base(nx, ny, nz, fs[_VX, k], fs[_VY, k],
                                                fs[_VZ, k], lx, ly_, lz, ndl)
                     fs[_K, k] = _F1
-        else:
+        elif pton is not None:
             # point and spot lights: compiled only for a frame that has one (pton)
-            _point_terms_if(pton, j, n, fs, blinn, lights, origin)
+            _point_terms(j, n, fs, blinn, lights, origin)
+        else:  # (none in this frame's table: such a light, were there one, adds nothing)
+            for k in range(n):
+                fs[_DIF, k] = _F0
+                fs[_K, k] = _F0
+                fs[_BASE, k] = _F0
         # specular: c ** n, 0 where c <= 0 (1 if n == 0); a whole n by
         # repeated squaring, one pass over the chunk per bit
         if e >= 0:
@@ -738,7 +716,7 @@ def _light_sums(n, fs, blinn, e, shin, lights, origin, sel, sh, me, shon, pton):
             fs[_SB, k] = _F0
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _lit_terms(r, g, b, kd, ks, ambient):
     """The float32 constants of a material's I (color r, g, b): color * kd per channel,
     ks, ambient and 1 - ambient (for _lit). Scalars, not the color row: a view made per
@@ -747,20 +725,20 @@ def _lit_terms(r, g, b, kd, ks, ambient):
             np.float32(ambient), np.float32(1.0 - ambient))
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _emission_terms(r, g, b):
     """The material's emission times its strength (the table's column), float32."""
     return np.float32(r), np.float32(g), np.float32(b)
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _lit(c, amb, ia, d, ks, s, em):
     """One channel of I: color * kd (c) lit by diffuse sum d and specular sum s, plus
     the emission em, clamped to [0, 1]."""
     return min(max(c * (amb + ia * d) + ks * s + em, _F0), _F1)
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _pixel_point(unproj, fx, fy, z, eye):
     """The world point of pixel (fx, fy) at depth z_ndc, relative to the eye."""
     hx = unproj[0, 0] + unproj[1, 0] * fx + unproj[2, 0] * fy + unproj[3, 0] * z
@@ -771,14 +749,34 @@ def _pixel_point(unproj, fx, fy, z, eye):
     return hx * iw - eye[0], hy * iw - eye[1], hz * iw - eye[2]
 
 
-@njit(**_OPTS)
+@njit(inline="always")
 def _plane_at(tpl, r, slot, fy, px):
     """Shading plane `slot` of raster triangle r at pixel (px, fy), as the rasterizer
     would have computed it: (C + B py) + A px."""
     return (tpl[r, slot] + tpl[r, slot + 2] * fy) + tpl[r, slot + 1] * px
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
+def _vanished_normals(n, x0, fy, idrow, tpl, tflag, tsrc, faces, pos, back, fs):
+    """Where the normal of pixels x0 .. x0 + n - 1 of the row vanished in float32 (the
+    scratch rows _NX.._NZ), the face normal instead (_fallback_normal) if the normal
+    planes in float64 vanish too. One kernel with its helpers inlined: a chunk with a
+    vanished normal is rare, and the helpers compiled each on its own cost the first
+    run some tenths of a second."""
+    o = np.uint64(x0)
+    for k in range(n):
+        r = idrow[o + np.uint64(k)]
+        nx = _plane_at(tpl, r, 0, fy, x0 + k)
+        ny = _plane_at(tpl, r, 3, fy, x0 + k)
+        nz = _plane_at(tpl, r, 6, fy, x0 + k)
+        if not nx * nx + ny * ny + nz * nz > 0.0:
+            qx, qy, qz = _fallback_normal(r, tflag, tsrc, faces, pos, back)
+            fs[_NX, k] = np.float32(qx)
+            fs[_NY, k] = np.float32(qy)
+            fs[_NZ, k] = np.float32(qz)
+
+
+@callee(**_OPTS)
 def _texels(n, x0, fy, idrow, tpl, mats, code, tx, txon, fs):
     """The texels of material row `code`'s texture at pixels x0 .. x0 + n - 1 of the
     row (each from its raster triangle's UV planes, sampling.texel_run) into the
@@ -790,7 +788,7 @@ def _texels(n, x0, fy, idrow, tpl, mats, code, tx, txon, fs):
               fs[_TR:_TB + 1])
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, txon, fs, outr, outg, outb):
     """Pixels x .. x1 - 1 of the row (one run of a textured flat or gouraud material)
     times their texels."""
@@ -815,7 +813,7 @@ def _receiver_run(x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl,
     seen with the face's own normal; CHUNK pixels at a time (their P and face normals
     in the scratch rows, like phong's). Inlined into shade_row (its arrays then cost no
     reference counts per run), and only into the row shader of a frame with shadow
-    maps (_receiver_if)."""
+    maps (shon)."""
     nslots = sh[2].shape[0]
     fpx, fpy, fpz = fs[_PX], fs[_PY], fs[_PZ]
     flat = mats[code, M_MODE] == FLAT
@@ -874,46 +872,10 @@ def _receiver_run(x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl,
         _times_texels_if(txon, x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb)
 
 
-def _receiver_if(shon, x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl, mats,
-                 mextra, unproj, eye, sh, fs, outr, outg, outb, tx, txon):
-    """_receiver_run where shon is True; nothing where it is None (a frame without shadow
-    maps has no receiver: its row shader is compiled without that code)."""
-    raise NotImplementedError("only inside a kernel")
-
-
-@overload(_receiver_if, inline="always")
-def _receiver_if_impl(shon, x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl,
-                      mats, mextra, unproj, eye, sh, fs, outr, outg, outb, tx, txon):
-    if isinstance(shon, types.NoneType):
-        return (lambda shon, x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl,
-                mats, mextra, unproj, eye, sh, fs, outr, outg, outb, tx, txon: None)
-
-    def impl(shon, x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl, mats,
-             mextra, unproj, eye, sh, fs, outr, outg, outb, tx, txon):
-        _receiver_run(x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl, mats,
-                      mextra, unproj, eye, sh, fs, outr, outg, outb, tx, shon, txon)
-    return impl
-
-
-def _texels_if(txon, n, x0, fy, idrow, tpl, mats, code, tx, fs):
-    """_texels where txon is True; nothing where it is None (a frame without textures:
-    its row shader is compiled without the texture code, as _texel_run_if leaves the
-    sampler out)."""
-    raise NotImplementedError("only inside a kernel")
-
-
-@overload(_texels_if)
-def _texels_if_impl(txon, n, x0, fy, idrow, tpl, mats, code, tx, fs):
-    if isinstance(txon, types.NoneType):
-        return lambda txon, n, x0, fy, idrow, tpl, mats, code, tx, fs: None
-
-    def impl(txon, n, x0, fy, idrow, tpl, mats, code, tx, fs):
-        _texels(n, x0, fy, idrow, tpl, mats, code, tx, txon, fs)
-    return impl
-
-
 def _times_texels_if(txon, x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb):
-    """_times_texels where txon is True; nothing where it is None (_texels_if)."""
+    """_times_texels where txon is True; nothing where it is None (a frame without
+    textures: its row shader is compiled without the texture code, as _texel_run_if
+    leaves the sampler out)."""
     raise NotImplementedError("only inside a kernel")
 
 
@@ -927,71 +889,9 @@ def _times_texels_if_impl(txon, x, x1, fy, idrow, tpl, mats, code, tx, fs, outr,
     return impl
 
 
-@njit(inline="always")
-def _flat_gouraud_run(x, x1, n, o, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl, mats,
-                      mextra, unproj, eye, sh, fs, outr, outg, outb, tx, shon, txon):
-    """shade_row's run x .. x1 - 1 (n pixels from o) of a flat or gouraud material: on a
-    shadow receiver _receiver_if's; flat: its triangles' colors; gouraud: color / w
-    over 1 / w; times their texels where textured. Inlined into the row shader of a
-    frame that may show flat or gouraud (_flat_gouraud_if)."""
-    nslots = sh[2].shape[0]
-    if nslots > 0 and mats[code, M_RECEIVE] != 0.0:
-        # flat or gouraud on a shadow receiver (_receiver_run)
-        _receiver_if(shon, x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl,
-                     mats, mextra, unproj, eye, sh, fs, outr, outg, outb, tx, txon)
-    elif mats[code, M_MODE] == FLAT:
-        # a flat triangle's planes are constant (A = B = 0, 1 / w = 1): its color
-        for k in range(n):
-            u = o + np.uint64(k)
-            r = idrow[u]
-            outr[u] = tpl[r, 0]
-            outg[u] = tpl[r, 3]
-            outb[u] = tpl[r, 6]
-        if mats[code, M_TEXTURE] >= 0.0:
-            _times_texels_if(txon, x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb)
-    else:
-        # gouraud: the color / w the rasterizer wrote, over 1 / w. That is the
-        # homogeneous w of the pixel's point mapped back (unproj), a function of
-        # its depth: no read of the triangle's 1 / w plane
-        w0 = unproj[0, 3] + unproj[2, 3] * fy
-        wx, wz = unproj[1, 3], unproj[3, 3]
-        fx0 = float(x)
-        for k in range(n):
-            u = o + np.uint64(k)
-            inv = 1.0 / ((w0 + wx * (fx0 + float(k))) + wz * zs[u])
-            outr[u] = arow0[u] * inv
-            outg[u] = arow1[u] * inv
-            outb[u] = arow2[u] * inv
-        if mats[code, M_TEXTURE] >= 0.0:
-            _times_texels_if(txon, x, x1, fy, idrow, tpl, mats, code, tx, fs, outr, outg, outb)
-
-
-def _flat_gouraud_if(fgon, x, x1, n, o, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl,
-                     mats, mextra, unproj, eye, sh, fs, outr, outg, outb, tx, shon, txon):
-    """_flat_gouraud_run where fgon is True; nothing where it is None (a frame of a
-    storyboard none of whose materials is ever flat or gouraud: its row shader is
-    compiled without that code, a tenth of its compile)."""
-    raise NotImplementedError("only inside a kernel")
-
-
-@overload(_flat_gouraud_if, inline="always")
-def _flat_gouraud_if_impl(fgon, x, x1, n, o, fy, ly, code, idrow, zs, arow0, arow1, arow2, att,
-                          tpl, mats, mextra, unproj, eye, sh, fs, outr, outg, outb, tx, shon,
-                          txon):
-    if isinstance(fgon, types.NoneType):
-        return (lambda fgon, x, x1, n, o, fy, ly, code, idrow, zs, arow0, arow1, arow2, att,
-                tpl, mats, mextra, unproj, eye, sh, fs, outr, outg, outb, tx, shon, txon: None)
-
-    def impl(fgon, x, x1, n, o, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl, mats,
-             mextra, unproj, eye, sh, fs, outr, outg, outb, tx, shon, txon):
-        _flat_gouraud_run(x, x1, n, o, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl,
-                          mats, mextra, unproj, eye, sh, fs, outr, outg, outb, tx, shon, txon)
-    return impl
-
-
-@njit(**_OPTS)
+@callee(no_cfunc_wrapper=False, **_OPTS)
 def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, linecol, tflag,
-              tsrc, faces, pos, mats, view, lights, sh, mextra, tx, on):
+              tsrc, faces, pos, mats, view, lights, sh, mextra, tx, shon, txon, pton, fgon):
     """Linear colors of pixels xlo..xhi of supersampled row py (strip row ly) into
     rowbuf[:, xlo:xhi + 1]. mc: per pixel, the material row shown, -1 the background,
     <= -2 a line color (-2 - k). sh: the shadow tables (visibility.py); on a shadow
@@ -1000,20 +900,22 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
     mextra, raster.py). tx: the frame's textures (sampling.pack_textures); a textured
     material's texel multiplies its diffuse color per pixel (phong, blinn-phong: the
     albedo of the diffuse and ambient terms; flat, gouraud, lit at faces or vertices:
-    their lit color). on: (shon, txon, pton, fgon), each None where the frame has no
-    shadow maps, no textures, no point or spot light, or no flat or gouraud material
-    (none in the whole storyboard: FrameState.shadings), else True: by their types the
-    kernels compiled for a frame leave out what it does not use (_visibility_if,
-    _texel_run_if; the texture code and the flat and gouraud shadow receivers:
-    _texels_if, _times_texels_if, _receiver_if; the point and spot lights' terms:
-    _point_terms_if; flat and gouraud runs: _flat_gouraud_if).
+    their lit color). shon, txon, pton, fgon: each None where the frame has no shadow
+    maps, no textures, no point or spot light, or no flat or gouraud material (none in
+    the whole storyboard: FrameState.shadings), else True. By their types the row
+    shader compiled for a frame leaves out what it does not use: numba drops a branch
+    `if ARG is not None` where the argument is None before typing it (the flat and
+    gouraud runs, their shadow receivers, the texture code here), and the helpers
+    that take a switch choose by its type (_visibility_if, _texel_run_if,
+    _times_texels_if; _light_sums prunes on pton). As arguments of their own, not a tuple: a
+    tuple's item is not pruned, and the stand-ins of a helper chosen by type are
+    compiled each on its own (some tenths of a second for one of 27 arguments).
 
     One function for the whole row, its views of the buffers made once: a view made
     per run or per chunk (or a call taking arrays) costs two atomic reference-count
     updates for each array. Pixel indices are unsigned (no wraparound test: the loops
     vectorise)."""
     ortho, back, dray, unproj, ambient, has_point, eye = view
-    shon, txon, pton, fgon = on
     fy = float(py)
     codes = mc[ly]
     idrow = ids[ly]
@@ -1082,16 +984,7 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                     fvy[k] = by if ortho else dy * invd
                     fvz[k] = bz if ortho else dz * invd
                 if nbad:
-                    for k in range(n):
-                        r = idrow[o + np.uint64(k)]
-                        nx = _plane_at(tpl, r, 0, fy, x0 + k)
-                        ny = _plane_at(tpl, r, 3, fy, x0 + k)
-                        nz = _plane_at(tpl, r, 6, fy, x0 + k)
-                        if not nx * nx + ny * ny + nz * nz > 0.0:
-                            qx, qy, qz = _fallback_normal(r, tflag, tsrc, faces, pos, back)
-                            fnx[k] = np.float32(qx)
-                            fny[k] = np.float32(qy)
-                            fnz[k] = np.float32(qz)
+                    _vanished_normals(n, x0, fy, idrow, tpl, tflag, tsrc, faces, pos, back, fs)
                 # P, for point and spot lights and shadows: the pixel center at its depth,
                 # back to world space (float64: z_ndc is steep in the view depth)
                 if has_point or receive:
@@ -1123,7 +1016,8 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                 er, eg, eb = _emission_terms(mats[code, M_EMISSION], mats[code, M_EMISSION + 1],
                                              mats[code, M_EMISSION + 2])
                 if textured:
-                    _texels_if(txon, n, x0, fy, idrow, tpl, mats, code, tx, fs)
+                    if txon is not None:
+                        _texels(n, x0, fy, idrow, tpl, mats, code, tx, txon, fs)
                     tr, tg, tb = fs[_TR], fs[_TG], fs[_TB]
                     for k in range(n):
                         u = o + np.uint64(k)
@@ -1136,15 +1030,47 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
                         outr[u] = _lit(cr, amb, ia, dr[k], ks, sr[k], er)
                         outg[u] = _lit(cg, amb, ia, dg[k], ks, sg[k], eg)
                         outb[u] = _lit(cb, amb, ia, db[k], ks, sb[k], eb)
-        else:
-            # flat or gouraud (compiled only for a frame that may show them: fgon)
-            _flat_gouraud_if(fgon, x, x1, n, o, fy, ly, code, idrow, zs, arow0, arow1, arow2,
-                             att, tpl, mats, mextra, unproj, eye, sh, fs, outr, outg, outb,
-                             tx, shon, txon)
+        elif fgon is not None:
+            # flat or gouraud: compiled only for a frame that may show them (fgon)
+            if nslots > 0 and mats[code, M_RECEIVE] != 0.0:
+                # flat or gouraud on a shadow receiver (_receiver_run)
+                if shon is not None:
+                    _receiver_run(x, x1, fy, ly, code, idrow, zs, arow0, arow1, arow2, att, tpl,
+                                  mats, mextra, unproj, eye, sh, fs, outr, outg, outb, tx, shon,
+                                  txon)
+            elif mats[code, M_MODE] == FLAT:
+                # a flat triangle's planes are constant (A = B = 0, 1 / w = 1): its color
+                for k in range(n):
+                    u = o + np.uint64(k)
+                    r = idrow[u]
+                    outr[u] = tpl[r, 0]
+                    outg[u] = tpl[r, 3]
+                    outb[u] = tpl[r, 6]
+                if txon is not None:
+                    if mats[code, M_TEXTURE] >= 0.0:
+                        _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, txon, fs, outr,
+                                      outg, outb)
+            else:
+                # gouraud: the color / w the rasterizer wrote, over 1 / w. That is the
+                # homogeneous w of the pixel's point mapped back (unproj), a function of
+                # its depth: no read of the triangle's 1 / w plane
+                w0 = unproj[0, 3] + unproj[2, 3] * fy
+                wx, wz = unproj[1, 3], unproj[3, 3]
+                fx0 = float(x)
+                for k in range(n):
+                    u = o + np.uint64(k)
+                    inv = 1.0 / ((w0 + wx * (fx0 + float(k))) + wz * zs[u])
+                    outr[u] = arow0[u] * inv
+                    outg[u] = arow1[u] * inv
+                    outb[u] = arow2[u] * inv
+                if txon is not None:
+                    if mats[code, M_TEXTURE] >= 0.0:
+                        _times_texels(x, x1, fy, idrow, tpl, mats, code, tx, txon, fs, outr,
+                                      outg, outb)
         x = x1
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _level(v, srgb, lut, thresholds):
     """output.encode without its branches: the value is clamped to [0, 1] first (NaN
     to 0: max(0, NaN) is 0), then looked up (an unsigned index: no wraparound test).
@@ -1157,7 +1083,7 @@ def _level(v, srgb, lut, thresholds):
     return np.int32(v * 255.0 + 0.5)
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _copy_outside(o, a, b, brow):
     """o[:a] and o[b:] = brow's (a background row of 8-bit values, flat as o). (Loops
     from index 0, so that they vectorise; not slice assignments: those check for
@@ -1170,7 +1096,7 @@ def _copy_outside(o, a, b, brow):
         tail[i] = btail[i]
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _interleave(dst, levels, n):
     """dst[C k + c] = levels[c, k] for k < n, C = levels' rows (3, or 4 with alpha):
     planar levels into pixels (a loop for each C, every channel stored in it)."""
@@ -1189,7 +1115,7 @@ def _interleave(dst, levels, n):
         dst[4 * k + 3] = l3[k]
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _level_run(q, value, n, srgb, lut, thresholds, flip, cell):
     """q[k] = _level(value[k]) ^ flip for k < n, in passes, so that all but the table
     reads vectorise: the clamped values and their cells (an int32 conversion, which AVX2
@@ -1209,7 +1135,7 @@ def _level_run(q, value, n, srgb, lut, thresholds, flip, cell):
             q[k] = np.uint8(np.int32(v * 255.0 + 0.5) ^ flip)
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _dithered_run(q, value, n, srgb, etab, drow, flip, cell):
     """q[k] = _dithered(value[k], drow[k]) ^ flip for k < n, in passes as _level_run:
     the cells and fractions; the table's levels interpolated (the two reads per value);
@@ -1231,7 +1157,7 @@ def _dithered_run(q, value, n, srgb, etab, drow, flip, cell):
         q[k] = np.uint8(np.int32(min(max(e, 0.0), 255.0)) ^ flip)
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _columns(xlo, xhi, width):
     """The drawn columns [a, b) of a row: xlo..xhi within the image."""
     a = max(min(xlo, width), 0)
@@ -1239,7 +1165,7 @@ def _columns(xlo, xhi, width):
     return a, max(a, b)
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _dithered(v, d, srgb, etab):
     """The 8-bit level of linear v with the dither offset d (|d| < 1/2) added before
     rounding: floor(e + 1/2 + d), e = 255 v (linear) or 255 srgb(v), read from etab
@@ -1255,7 +1181,7 @@ def _dithered(v, d, srgb, etab):
     return np.int32(min(max(np.floor(e + 0.5 + d), 0.0), 255.0))
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def encode_row(out, oy, xlo, xhi, src, scale, srgb, printer, lut, thresholds, bgrows, dither,
                etab, drows, levels, cell, value):
     """out[oy, xlo:xhi + 1] = the 8-bit encoding of the planar linear row src (times
@@ -1286,7 +1212,7 @@ def encode_row(out, oy, xlo, xhi, src, scale, srgb, printer, lut, thresholds, bg
     _interleave(o[3 * a:3 * b], levels[:3], n)
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def encode_row_alpha(out, oy, xlo, xhi, src, scale, cov, srgb, printer, lut, thresholds,
                      bgrows, dither, etab, drows, levels, cell, value, weight):
     """encode_row for a transparent frame (out has 4 channels): src holds the sums of

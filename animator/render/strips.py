@@ -20,10 +20,9 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
-from numba.core import types
-from numba.extending import overload
 
 from animator.render.borrowed import borrow, keep
+from animator.render.callee import callee
 from animator.render.lines import line_strip
 from animator.render.raster import raster_strip
 from animator.render.shading import (_columns, _dithered, _level, encode_row,
@@ -33,7 +32,7 @@ from animator.render.tasks import fetch_add
 _OPTS = dict(cache=True, error_model="numpy")
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def linear_row(lin, add, oy, xlo, xhi, src, scale, cov, bgl):
     """lin[oy] = (add: +=) the linear values the encoders would take for output row oy:
     src * scale inside xlo..xhi, bgl (the background) outside. With 4 channels (a
@@ -92,7 +91,7 @@ def encode_frame(lin, count, srgb, printer, lut, thresholds, dither, etab, dpat,
                                dither, etab, dpat[y & mask], mask)
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _encode_opaque_row(o, src, count, exact, srgb, printer, lut, thresholds, dither, etab,
                        drow, mask):
     """One opaque row of encode_frame (its branches are the same for the whole row:
@@ -111,7 +110,7 @@ def _encode_opaque_row(o, src, count, exact, srgb, printer, lut, thresholds, dit
             o[x, c] = q ^ flip
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _encode_alpha_row(o, src, count, srgb, printer, lut, thresholds, dither, etab, drow,
                       mask):
     """One transparent row of encode_frame (4 channels, the colors premultiplied)."""
@@ -130,7 +129,7 @@ def _encode_alpha_row(o, src, count, srgb, printer, lut, thresholds, dither, eta
             o[x, c] = q ^ flip
 
 
-@njit(**_OPTS)
+@callee(**_OPTS)
 def _clear(width, depth, ids, mc, ext):
     for ly in range(depth.shape[0]):
         for x in range(width):
@@ -140,65 +139,6 @@ def _clear(width, depth, ids, mc, ext):
             mc[ly, u] = -1
         ext[ly, 0] = width
         ext[ly, 1] = -1
-
-
-def _lines_if(lnon, k0, k1, lbins, seg, ecol, aa, ys0, ys1, width, height, depth, ids, mc,
-              ext):
-    """The strip's line segments lbins[k0:k1] (lines.line_strip) where lnon is True;
-    nothing where it is None (a frame without wireframe or hidden-line edges, whose
-    strip pass is compiled without the line drawing)."""
-    raise NotImplementedError("only inside a kernel")
-
-
-@overload(_lines_if)
-def _lines_if_impl(lnon, k0, k1, lbins, seg, ecol, aa, ys0, ys1, width, height, depth, ids,
-                   mc, ext):
-    if isinstance(lnon, types.NoneType):
-        return (lambda lnon, k0, k1, lbins, seg, ecol, aa, ys0, ys1, width, height, depth,
-                ids, mc, ext: None)
-
-    def impl(lnon, k0, k1, lbins, seg, ecol, aa, ys0, ys1, width, height, depth, ids, mc,
-             ext):
-        for k in range(k0, k1):
-            line_strip(lbins[k], seg, ecol, aa, ys0, ys1, width, height, depth, ids, mc, ext)
-    return impl
-
-
-def _row_out(aon, lon, lframe, lmode, out, oy, xlo, xhi, src, scale, cov, bgl, srgb,
-             printer, lut, thresholds, bgrows, dither, etab, drows, levels, cell, value,
-             weight):
-    """An output row's pixels, from src * scale: linear_row into lframe where lon is
-    True (lmode 2 adds), else encode_row into out where aon is None (an opaque frame),
-    else encode_row_alpha. Chosen by the switches' types when draw_strips is compiled:
-    a frame compiles the one it uses (encode_row_alpha and linear_row, some seconds of
-    the first run's compile, only for a transparent or a motion-blurred frame)."""
-    raise NotImplementedError("only inside a kernel")
-
-
-@overload(_row_out)
-def _row_out_impl(aon, lon, lframe, lmode, out, oy, xlo, xhi, src, scale, cov, bgl, srgb,
-                  printer, lut, thresholds, bgrows, dither, etab, drows, levels, cell, value,
-                  weight):
-    if not isinstance(lon, types.NoneType):
-        def linear(aon, lon, lframe, lmode, out, oy, xlo, xhi, src, scale, cov, bgl, srgb,
-                   printer, lut, thresholds, bgrows, dither, etab, drows, levels, cell, value,
-                   weight):
-            linear_row(lframe, lmode == 2, oy, xlo, xhi, src, scale, cov, bgl)
-        return linear
-    if isinstance(aon, types.NoneType):
-        def opaque(aon, lon, lframe, lmode, out, oy, xlo, xhi, src, scale, cov, bgl, srgb,
-                   printer, lut, thresholds, bgrows, dither, etab, drows, levels, cell, value,
-                   weight):
-            encode_row(out, oy, xlo, xhi, src, scale, srgb, printer, lut, thresholds, bgrows,
-                       dither, etab, drows, levels, cell, value)
-        return opaque
-
-    def transparent(aon, lon, lframe, lmode, out, oy, xlo, xhi, src, scale, cov, bgl, srgb,
-                    printer, lut, thresholds, bgrows, dither, etab, drows, levels, cell,
-                    value, weight):
-        encode_row_alpha(out, oy, xlo, xhi, src, scale, cov, srgb, printer, lut, thresholds,
-                         bgrows, dither, etab, drows, levels, cell, value, weight)
-    return transparent
 
 
 @njit(nogil=True, **_OPTS)
@@ -221,8 +161,9 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
     each material row (raster.py); tex, ttab, tlev: the textures (sampling.py); shon, txon,
     pton, fgon: None where the frame has no shadow maps / no textures / no point or spot
     light / no flat or gouraud material (shading.shade_row), else True (their types pick what is compiled: shading.shade_row); aon, lon: None, or True for a transparent
-    frame / linear rows (lmode > 0): which of the row writers is compiled (_row_out);
-    lnon: None for a frame without line segments, whose pass leaves them out (_lines_if);
+    frame / linear rows (lmode > 0): which of the row writers (linear_row, encode_row,
+    encode_row_alpha) is compiled: numba drops the branches of the others;
+    lnon: None for a frame without line segments, whose pass leaves them out;
     dither,
     etab, dpat: add dpat's offsets before rounding (encode.DITHER, ENCODED_LEVELS);
     lmode 1 / 2: write / add the linear rows to lframe ((H, W, 3 or 4) float64, linear_row)
@@ -293,14 +234,13 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
     view = (ortho, b(back), b(dray), b(unproj), ambient, has_point, b(eye))
     sh = (b(smaps), b(sdata), b(slots), b(soft), b(tnrm), b(owners), b(mself))
     tx = (b(tex), b(ttab), b(tlev))
-    on = (shon, txon, pton, fgon)
     lut, thresholds, etab, dpat, lframe = b(lut), b(thresholds), b(etab), b(dpat), b(lframe)
     # this thread's buffers
     depth, ids, mc, att = b(zbuf[t]), b(ibuf[t]), b(cbuf[t]), b(abuf[t])
     ext, row, sums, scratch = b(ebuf[t]), b(rowbuf[t]), b(acc[t]), b(fs[t])
     out, depth_full, ids_full = b(out), b(depth_full), b(ids_full)
     alpha = out.shape[2] == 4
-    # an opaque frame's rows: encode_row; a transparent one's: encode_row_alpha (_row_out)
+    # an opaque frame's rows: encode_row; a transparent one's: encode_row_alpha
     cov = sums[3]  # covered samples per output pixel (alpha)
     height = out.shape[0] * aa
     # strip by strip: raster, lines, shade (`shade`, the row shader), encode, clear
@@ -312,8 +252,10 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
         ys1 = min(ys0 + S, height)
         raster_strip(starts[s], starts[s + 1], bins, tmat, mcode, mplanes, tX, tY, tflag, tzp,
                      trow, tpl, ys0, ys1, width, depth, ids, mc, att, ext, mextra)
-        _lines_if(lnon, lstarts[s], lstarts[s + 1], lbins, seg, ecol, aa, ys0, ys1, width,
-                  height, depth, ids, mc, ext)
+        if lnon is not None:  # (a frame without lines: dropped, not compiled)
+            for k in range(lstarts[s], lstarts[s + 1]):
+                line_strip(lbins[k], seg, ecol, aa, ys0, ys1, width, height, depth, ids, mc,
+                           ext)
         for oy in range(ys0 // aa, ys1 // aa if upto > 1 else ys0 // aa):
             # the output columns something was drawn in
             lo = width
@@ -328,15 +270,23 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                 if ohi >= olo:
                     shade(oy, oy - ys0, olo, ohi, ids, mc, att, tpl, depth, row, scratch, bg,
                           linecol, tflag, tsrc, faces, pos, mats, view, lights, sh, mextra, tx,
-                          on)
+                          shon, txon, pton, fgon)
                     if alpha:
                         ly = np.uint64(oy - ys0)
                         for x in range(olo, ohi + 1):
                             cov[np.uint64(x)] = 1.0 if mc[ly, np.uint64(x)] != -1 else 0.0
                 if upto > 2:
-                    _row_out(aon, lon, lframe, lmode, out, oy, olo, ohi, row, 1.0, cov, bgl,
-                             srgb, printer, lut, thresholds, bgrows, dither, etab, drows, levels,
-                             cell, value, weight)
+                    # the row writer of this kind of frame (the others' branches are
+                    # dropped: their switches are None)
+                    if lon is not None:
+                        linear_row(lframe, lmode == 2, oy, olo, ohi, row, 1.0, cov, bgl)
+                    elif aon is not None:
+                        encode_row_alpha(out, oy, olo, ohi, row, 1.0, cov, srgb, printer, lut,
+                                         thresholds, bgrows, dither, etab, drows, levels, cell,
+                                         value, weight)
+                    else:
+                        encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds,
+                                   bgrows, dither, etab, drows, levels, cell, value)
             else:
                 if ohi >= olo:
                     u0 = np.uint64(olo)
@@ -348,7 +298,7 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                         py = oy * aa + j
                         shade(py, py - ys0, olo * aa, ohi * aa + aa - 1, ids, mc, att, tpl, depth,
                               row, scratch, bg, linecol, tflag, tsrc, faces, pos, mats, view,
-                              lights, sh, mextra, tx, on)
+                              lights, sh, mextra, tx, shon, txon, pton, fgon)
                         for c in range(3):
                             for k in range(n):
                                 x = u0 + k
@@ -362,9 +312,15 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                                     if mc[ly, x * np.uint64(aa) + np.uint64(i)] != -1:
                                         cov[x] += 1.0
                 if upto > 2:
-                    _row_out(aon, lon, lframe, lmode, out, oy, olo, ohi, sums, norm, cov, bgl,
-                             srgb, printer, lut, thresholds, bgrows, dither, etab, drows, levels,
-                             cell, value, weight)
+                    if lon is not None:
+                        linear_row(lframe, lmode == 2, oy, olo, ohi, sums, norm, cov, bgl)
+                    elif aon is not None:
+                        encode_row_alpha(out, oy, olo, ohi, sums, norm, cov, srgb, printer, lut,
+                                         thresholds, bgrows, dither, etab, drows, levels, cell,
+                                         value, weight)
+                    else:
+                        encode_row(out, oy, olo, ohi, sums, norm, srgb, printer, lut, thresholds,
+                                   bgrows, dither, etab, drows, levels, cell, value)
         # (unsigned indices here and above: no wraparound test, so the loops store and load
         # contiguously instead of scattering and gathering)
         if export:
