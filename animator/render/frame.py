@@ -163,12 +163,13 @@ def draw(state: FrameState, ws: Workspace, export: bool = False, upto: int = 3,
             geo.pos, background, linecol, geo.mats,
             *_view(state, geo, sw, sh), geo.lights, *stables, *_textures(geo, ws),
             # None: no shadow maps / no textures / no point or spot light this frame,
-            # and their code is not compiled for it (shading.shade_row's `on`)
+            # and their code is not compiled for it (shading.shade_row's switches)
             True if stables[2].shape[0] else None, True if geo.textures else None,
             True if geo.has_point else None,  # point or spot lights (shading._light_sums)
             _flat_or_gouraud(state, geo),  # flat or gouraud runs (shading.shade_row)
             # and which row writer is compiled in (strips.draw_strips): the encoder of
             # opaque or of transparent frames, or the linear rows
+            True if not transparent and not lmode else None,
             True if transparent and not lmode else None, True if lmode else None,
             True if geo.edges.shape[0] else None,  # lines drawn (strips.draw_strips)
             state.encoding == "srgb", state.tone == "printer", SRGB_CELL_LEVEL, SRGB_CELL_THRESHOLD,

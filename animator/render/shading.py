@@ -112,7 +112,9 @@ _TASK_OPTS = dict(_OPTS, nogil=True, **lean.OPTS)
 # (inline="always" copies a helper's code into each caller before typing it, which made
 # shade_row the slowest kernel of the first run to compile); LLVM still inlines the
 # small ones where they are called. Those only kernels call are compiled without
-# numba's Python wrappers (`callee`: render/callee.py). Called per chunk of pixels from the row shader they
+# numba's Python wrappers (`callee`: render/callee.py). The exceptions, inlined: a few
+# lines each (_corners, face_cross, _plane_at, _fallback_normal), and those that take a
+# switch or must not count references (the *_if overloads, _receiver_run). Called per chunk of pixels from the row shader they
 # take borrowed arrays (borrowed.py): no reference counts from two threads at once.
 
 # Lighting runs in float32 over CHUNK points at a time (pixels of a row, vertices,

@@ -145,7 +145,8 @@ def _clear(width, depth, ids, mc, ext):
 def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat, tsrc,
                 mcode, mplanes, mextra, lstarts, lbins, seg, ecol, faces, pos, bg, linecol,
                 mats, ortho, back, dray, unproj, ambient, has_point, eye, lights, smaps, sdata,
-                slots, soft, tnrm, owners, mself, tex, ttab, tlev, shon, txon, pton, fgon, aon, lon,
+                slots, soft, tnrm, owners, mself, tex, ttab, tlev, shon, txon, pton, fgon, opon, aon,
+                lon,
                 lnon,
                 srgb, printer, lut, thresholds, dither, etab, dpat, lframe, lmode, zbuf, ibuf,
                 cbuf, abuf, ebuf,
@@ -160,9 +161,12 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
     slots, soft, tnrm, owners, mself: the shadow tables (visibility.py); mextra: the extra planes of
     each material row (raster.py); tex, ttab, tlev: the textures (sampling.py); shon, txon,
     pton, fgon: None where the frame has no shadow maps / no textures / no point or spot
-    light / no flat or gouraud material (shading.shade_row), else True (their types pick what is compiled: shading.shade_row); aon, lon: None, or True for a transparent
-    frame / linear rows (lmode > 0): which of the row writers (linear_row, encode_row,
-    encode_row_alpha) is compiled: numba drops the branches of the others;
+    light / no flat or gouraud material in the frame or its storyboard, else True
+    (their types pick what is compiled: shading.shade_row); opon, aon, lon: True for an
+    opaque frame / a transparent one / linear rows (lmode > 0), None for the other two:
+    the row writer compiled (encode_row, encode_row_alpha, linear_row) is the one whose
+    switch is True (numba drops a branch `if SWITCH is not None` where it is None, and
+    keeps one whose switch is a boolean: each writer has a switch of its own);
     lnon: None for a frame without line segments, whose pass leaves them out;
     dither,
     etab, dpat: add dpat's offsets before rounding (encode.DITHER, ENCODED_LEVELS);
@@ -280,11 +284,11 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                     # dropped: their switches are None)
                     if lon is not None:
                         linear_row(lframe, lmode == 2, oy, olo, ohi, row, 1.0, cov, bgl)
-                    elif aon is not None:
+                    if aon is not None:
                         encode_row_alpha(out, oy, olo, ohi, row, 1.0, cov, srgb, printer, lut,
                                          thresholds, bgrows, dither, etab, drows, levels, cell,
                                          value, weight)
-                    else:
+                    if opon is not None:
                         encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds,
                                    bgrows, dither, etab, drows, levels, cell, value)
             else:
@@ -314,11 +318,11 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                 if upto > 2:
                     if lon is not None:
                         linear_row(lframe, lmode == 2, oy, olo, ohi, sums, norm, cov, bgl)
-                    elif aon is not None:
+                    if aon is not None:
                         encode_row_alpha(out, oy, olo, ohi, sums, norm, cov, srgb, printer, lut,
                                          thresholds, bgrows, dither, etab, drows, levels, cell,
                                          value, weight)
-                    else:
+                    if opon is not None:
                         encode_row(out, oy, olo, ohi, sums, norm, srgb, printer, lut, thresholds,
                                    bgrows, dither, etab, drows, levels, cell, value)
         # (unsigned indices here and above: no wraparound test, so the loops store and load
