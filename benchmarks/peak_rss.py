@@ -3,10 +3,15 @@
     python benchmarks/peak_rss.py render board.yaml -o out.mp4 -q
 
 The last line on stderr is `peak_rss_kib N`: VmHWM of this process (the animator
-process itself; ffmpeg, its child, is not counted).
+process itself; ffmpeg, its child, is not counted). The command runs as the installed
+`animator` runs it (animator.cli.run, the entry point: its exit handlers, then
+os._exit), so a timed run ends when the command does, without the interpreter's own
+teardown, which the command skips (0.7 s after a first still that compiled the
+kernels, a quarter of a second after a warm one).
 """
 from __future__ import annotations
 
+import atexit
 import sys
 
 
@@ -20,14 +25,14 @@ def _peak_kib() -> int:
     return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 
 
-def main() -> int:
-    from animator.cli import main as animator_main
+def main() -> None:
+    from animator.cli import run
 
-    try:
-        return animator_main(sys.argv[1:])
-    finally:
-        print(f"peak_rss_kib {_peak_kib()}", file=sys.stderr)
+    # registered first, so run last of the exit handlers (after the command's own)
+    atexit.register(lambda: print(f"peak_rss_kib {_peak_kib()}", file=sys.stderr))
+    sys.argv = ["animator", *sys.argv[1:]]
+    run()
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    main()
