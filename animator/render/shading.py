@@ -114,8 +114,9 @@ _TASK_OPTS = dict(_OPTS, nogil=True, **lean.OPTS)
 # small ones where they are called. Those only kernels call are compiled without
 # numba's Python wrappers (`callee`: render/callee.py). The exceptions, inlined: a few
 # lines each (_corners, face_cross, _plane_at, _fallback_normal), and those that take a
-# switch or must not count references (the *_if overloads, _receiver_run). Called per chunk of pixels from the row shader they
-# take borrowed arrays (borrowed.py): no reference counts from two threads at once.
+# switch or must not count references (the *_if overloads, _receiver_run). Called per
+# chunk of pixels from the row shader they take borrowed arrays (borrowed.py): no
+# reference counts from two threads at once.
 
 # Lighting runs in float32 over CHUNK points at a time (pixels of a row, vertices,
 # faces), light by light, in per-thread scratch rows (_light_sums):
@@ -909,9 +910,9 @@ def shade_row(py, ly, xlo, xhi, ids, mc, att, tpl, depth, rowbuf, fs, bg, lineco
     `if ARG is not None` where the argument is None before typing it (the flat and
     gouraud runs, their shadow receivers, the texture code here), and the helpers
     that take a switch choose by its type (_visibility_if, _texel_run_if,
-    _times_texels_if; _light_sums prunes on pton). As arguments of their own, not a tuple: a
-    tuple's item is not pruned, and the stand-ins of a helper chosen by type are
-    compiled each on its own (some tenths of a second for one of 27 arguments).
+    _times_texels_if; _light_sums prunes on pton). As arguments of their own, not a
+    tuple: a tuple's item is not pruned, and the stand-ins of a helper chosen by type
+    are compiled each on its own (some tenths of a second for one of 27 arguments).
 
     One function for the whole row, its views of the buffers made once: a view made
     per run or per chunk (or a call taking arrays) costs two atomic reference-count

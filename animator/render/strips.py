@@ -146,8 +146,7 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                 mcode, mplanes, mextra, lstarts, lbins, seg, ecol, faces, pos, bg, linecol,
                 mats, ortho, back, dray, unproj, ambient, has_point, eye, lights, smaps, sdata,
                 slots, soft, tnrm, owners, mself, tex, ttab, tlev, shon, txon, pton, fgon, opon, aon,
-                lon,
-                lnon,
+                lon, lnon,
                 srgb, printer, lut, thresholds, dither, etab, dpat, lframe, lmode, zbuf, ibuf,
                 cbuf, abuf, ebuf,
                 rowbuf, acc, fs, out, export, depth_full, ids_full, upto, counter, t):
@@ -279,18 +278,6 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                         ly = np.uint64(oy - ys0)
                         for x in range(olo, ohi + 1):
                             cov[np.uint64(x)] = 1.0 if mc[ly, np.uint64(x)] != -1 else 0.0
-                if upto > 2:
-                    # the row writer of this kind of frame (the others' branches are
-                    # dropped: their switches are None)
-                    if lon is not None:
-                        linear_row(lframe, lmode == 2, oy, olo, ohi, row, 1.0, cov, bgl)
-                    if aon is not None:
-                        encode_row_alpha(out, oy, olo, ohi, row, 1.0, cov, srgb, printer, lut,
-                                         thresholds, bgrows, dither, etab, drows, levels, cell,
-                                         value, weight)
-                    if opon is not None:
-                        encode_row(out, oy, olo, ohi, row, 1.0, srgb, printer, lut, thresholds,
-                                   bgrows, dither, etab, drows, levels, cell, value)
             else:
                 if ohi >= olo:
                     u0 = np.uint64(olo)
@@ -315,16 +302,20 @@ def draw_strips(shade, aa, S, starts, bins, tX, tY, tflag, tzp, trow, tpl, tmat,
                                 for i in range(aa):
                                     if mc[ly, x * np.uint64(aa) + np.uint64(i)] != -1:
                                         cov[x] += 1.0
-                if upto > 2:
-                    if lon is not None:
-                        linear_row(lframe, lmode == 2, oy, olo, ohi, sums, norm, cov, bgl)
-                    if aon is not None:
-                        encode_row_alpha(out, oy, olo, ohi, sums, norm, cov, srgb, printer, lut,
-                                         thresholds, bgrows, dither, etab, drows, levels, cell,
-                                         value, weight)
-                    if opon is not None:
-                        encode_row(out, oy, olo, ohi, sums, norm, srgb, printer, lut, thresholds,
-                                   bgrows, dither, etab, drows, levels, cell, value)
+            if upto > 2:
+                # the row writer of this kind of frame (the others' branches are dropped:
+                # their switches are None), from the shaded row itself (aa 1: norm is 1)
+                # or the sums of its aa x aa samples
+                src = row if aa == 1 else sums
+                if lon is not None:
+                    linear_row(lframe, lmode == 2, oy, olo, ohi, src, norm, cov, bgl)
+                if aon is not None:
+                    encode_row_alpha(out, oy, olo, ohi, src, norm, cov, srgb, printer, lut,
+                                     thresholds, bgrows, dither, etab, drows, levels, cell,
+                                     value, weight)
+                if opon is not None:
+                    encode_row(out, oy, olo, ohi, src, norm, srgb, printer, lut, thresholds,
+                               bgrows, dither, etab, drows, levels, cell, value)
         # (unsigned indices here and above: no wraparound test, so the loops store and load
         # contiguously instead of scattering and gathering)
         if export:
